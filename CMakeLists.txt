@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(gamatr VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GAMATR_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(GAMATR_BUILD_TESTS "Build the test suite" ON)
+
+add_compile_options(-Wall -Wextra)
+if(GAMATR_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Packages of the design card, all from Debian 12.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Torch REQUIRED)
+find_package(CycloneDDS REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(GTest REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
+
+set(GAMATR_BIN_DIR ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${GAMATR_BIN_DIR})
+
+include(cmake/gamatr.cmake)
+
+if(GAMATR_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+add_subdirectory(lib/common)
+add_subdirectory(lib/config)
+add_subdirectory(lib/env)
+add_subdirectory(tools/env)
+if(GAMATR_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

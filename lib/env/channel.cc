@@ -1,0 +1,162 @@
+#include "env/channel.h"
+
+#include <cmath>
+
+namespace gamatr::env {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+double PathLossDb(const EnvParams& p, double d) {
+  return 20.0 * std::log10(4.0 * kPi * p.f_c * d / p.c) + p.eta_LoS_dB;
+}
+
+double ReceivedPowerW(const EnvParams& p, double p_w, double d) {
+  double p_dbm = 10.0 * std::log10(p_w / 1e-3);
+  double rx_dbm = p_dbm - PathLossDb(p, d);
+  return 1e-3 * std::pow(10.0, rx_dbm / 10.0);
+}
+
+double RateBps(const EnvParams& p, double p_w, double b_hz, double d) {
+  if (b_hz <= 0 || p_w <= 0) return 0.0;
+  double prx = ReceivedPowerW(p, p_w, d);
+  return b_hz * std::log2(1.0 + prx / (p.n0 * b_hz));
+}
+
+ChannelConsts::ChannelConsts(const EnvParams& p)
+    : gain_d2(std::pow(p.c / (4.0 * kPi * p.f_c), 2) *
+              std::pow(10.0, -p.eta_LoS_dB / 10.0)),
+      n0(p.n0) {}
+
+double FastRateBps(const ChannelConsts& k, double p_w, double b_hz,
+                   double d2) {
+  if (b_hz <= 0 || p_w <= 0) return 0.0;
+  double prx = p_w * k.gain_d2 / d2;
+  return b_hz * std::log2(1.0 + prx / (k.n0 * b_hz));
+}
+
+void EnforceMinimum(int s, double min_share, double* share) {
+  if (s <= 0) return;
+  if (min_share * s >= 1.0) {
+    for (int i = 0; i < s; ++i) share[i] = 1.0 / s;
+    return;
+  }
+  if (min_share <= 0) return;
+  // Water-filling: pin every share below the minimum to it, rescale the
+  // others into what is left, repeat until no rescaled share falls below.
+  // Each pass pins at least one more share, so at most s passes.
+  constexpr int kMaxStack = 64;
+  bool pinned_stack[kMaxStack];
+  bool* pinned = pinned_stack;
+  bool* heap = nullptr;
+  if (s > kMaxStack) pinned = heap = new bool[s];
+  for (int i = 0; i < s; ++i) pinned[i] = false;
+  int num_pinned = 0;
+  for (;;) {
+    bool changed = false;
+    for (int i = 0; i < s; ++i) {
+      if (!pinned[i] && share[i] < min_share) {
+        pinned[i] = true;
+        ++num_pinned;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+    double free_sum = 0;
+    for (int i = 0; i < s; ++i) if (!pinned[i]) free_sum += share[i];
+    double left = 1.0 - num_pinned * min_share;
+    for (int i = 0; i < s; ++i) {
+      if (pinned[i]) {
+        share[i] = min_share;
+      } else {
+        share[i] = free_sum > 0 ? share[i] * (left / free_sum)
+                                : left / (s - num_pinned);
+      }
+    }
+  }
+  delete[] heap;
+}
+
+void AllocateShares(AllocOption option, int s, const double* d2,
+                    const double* u, double alpha, double c1, double c2,
+                    double min_share, double* out) {
+  if (s <= 0) return;
+  auto distance_shares = [&](double* dst) {
+    double sum = 0;
+    for (int i = 0; i < s; ++i) {
+      // d^-alpha = (d^2)^(-alpha/2); alpha = 2 is the default fast path.
+      double w = alpha == 2.0 ? 1.0 / d2[i] : std::pow(d2[i], -0.5 * alpha);
+      dst[i] = w;
+      sum += w;
+    }
+    for (int i = 0; i < s; ++i) dst[i] /= sum;
+  };
+  auto random_shares = [&](double* dst) {
+    double sum = 0;
+    for (int i = 0; i < s; ++i) sum += u[i];
+    for (int i = 0; i < s; ++i) dst[i] = u[i] / sum;
+  };
+  switch (option) {
+    case AllocOption::kRandom:
+      random_shares(out);
+      break;
+    case AllocOption::kEven:
+      for (int i = 0; i < s; ++i) out[i] = 1.0 / s;
+      break;
+    case AllocOption::kDistance:
+      distance_shares(out);
+      break;
+    case AllocOption::kMixed: {
+      distance_shares(out);
+      double usum = 0;
+      for (int i = 0; i < s; ++i) usum += u[i];
+      for (int i = 0; i < s; ++i) out[i] = c1 * out[i] + c2 * (u[i] / usum);
+      break;
+    }
+  }
+  EnforceMinimum(s, min_share, out);
+}
+
+MeanStd ComputeMeanStd(const double* v, int s) {
+  double sum = 0;
+  for (int i = 0; i < s; ++i) sum += v[i];
+  double mean = sum / s;
+  double var = 0;
+  for (int i = 0; i < s; ++i) var += (v[i] - mean) * (v[i] - mean);
+  return {mean, std::sqrt(var / s)};
+}
+
+double StdRegularisedReward(const double* rates_mbps, int s, double lambda) {
+  MeanStd ms = ComputeMeanStd(rates_mbps, s);
+  return ms.mean - lambda * ms.std;
+}
+
+UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
+                        const double* uav, const double* gu_xy, int s,
+                        AllocOption power, AllocOption bandwidth,
+                        const double* u_p, const double* u_b, double* work,
+                        double* rates_mbps) {
+  double* d2 = work;
+  double* sp = work + s;
+  double* sb = work + 2 * s;
+  for (int i = 0; i < s; ++i) {
+    double dx = uav[0] - gu_xy[2 * i];
+    double dy = uav[1] - gu_xy[2 * i + 1];
+    double dz = uav[2];
+    double v = dx * dx + dy * dy + dz * dz;
+    d2[i] = v < 1e-4 ? 1e-4 : v;
+  }
+  AllocateShares(power, s, d2, u_p, p.alpha, p.c1, p.c2, p.p_min_frac, sp);
+  AllocateShares(bandwidth, s, d2, u_b, p.alpha, p.c1, p.c2,
+                 p.b_min_Hz / p.B_total_Hz, sb);
+  const double p_w = p.PTotalW();
+  for (int i = 0; i < s; ++i) {
+    rates_mbps[i] =
+        1e-6 * FastRateBps(k, sp[i] * p_w, sb[i] * p.B_total_Hz, d2[i]);
+  }
+  MeanStd ms = ComputeMeanStd(rates_mbps, s);
+  return {ms.mean - p.lambda * ms.std, ms.mean, ms.std};
+}
+
+}  // namespace gamatr::env

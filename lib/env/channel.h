@@ -1,0 +1,76 @@
+// The air-to-ground channel and resource allocation of SPEC section 1:
+// LoS path loss, Shannon rate, the four allocation options with minimums,
+// and the std-regularised reward.
+// Thread safety: all functions are pure.
+#ifndef GAMATR_ENV_CHANNEL_H_
+#define GAMATR_ENV_CHANNEL_H_
+
+#include "env/params.h"
+
+namespace gamatr::env {
+
+// Allocation options, numbered as in the paper.
+enum class AllocOption : int { kRandom = 1, kEven = 2, kDistance = 3, kMixed = 4 };
+constexpr int kNumAllocOptions = 4;
+
+// PL_dB = 20 log10(4 pi f_c d / c) + eta_LoS_dB, d in metres.
+double PathLossDb(const EnvParams& p, double d);
+
+// Received power in watts for transmit power `p_w` at distance `d`.
+double ReceivedPowerW(const EnvParams& p, double p_w, double d);
+
+// rate = B log2(1 + Prx / (n0 B)), bit/s. Zero when b_hz <= 0.
+double RateBps(const EnvParams& p, double p_w, double b_hz, double d);
+
+// Precomputed constants for the hot path: Prx = p_w * gain_over_d2 / d^2.
+struct ChannelConsts {
+  explicit ChannelConsts(const EnvParams& p);
+  double gain_d2;   // (c / (4 pi f_c))^2 * 10^(-eta/10)
+  double n0;
+};
+
+// Rate in bit/s with precomputed constants; `d2` is the squared distance.
+double FastRateBps(const ChannelConsts& k, double p_w, double b_hz, double d2);
+
+// Shares for `s` GUs (s >= 1) of one UAV under `option`: out[i] >= 0 and
+// sum(out) == 1 up to rounding. `d2` are squared distances (options 3, 4),
+// `u` the U(0,1) draws (options 1, 4); either may be null if unused.
+// `min_share` is the minimum fraction per GU (b_min / B_total or p_min_frac);
+// shares below it are raised to it and the rest scaled down so the total
+// stays 1; if s * min_share >= 1 the budget is split evenly.
+void AllocateShares(AllocOption option, int s, const double* d2,
+                    const double* u, double alpha, double c1, double c2,
+                    double min_share, double* out);
+
+// Enforces the minimum on shares that already sum to 1 (in place).
+void EnforceMinimum(int s, double min_share, double* share);
+
+// r = mean(rates) - lambda * std(rates) (population std), rates in Mbit/s.
+double StdRegularisedReward(const double* rates_mbps, int s, double lambda);
+
+// Rates in Mbit/s of the s GUs paired with one UAV at `uav` (x, y, z), the
+// GUs at `gu_xy` (s pairs of x, y; z = 0), under the given options. `u_p`,
+// `u_b` are the U(0,1) draws of options 1 and 4 (may be null otherwise).
+// `work` must hold 3 * s doubles. Distances below 1 cm are taken as 1 cm.
+// Returns the std-regularised reward of the UAV.
+struct UavRatesResult {
+  double reward;
+  double mean_mbps;
+  double std_mbps;
+};
+UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
+                        const double* uav, const double* gu_xy, int s,
+                        AllocOption power, AllocOption bandwidth,
+                        const double* u_p, const double* u_b, double* work,
+                        double* rates_mbps);
+
+// Population mean and standard deviation of s >= 1 values.
+struct MeanStd {
+  double mean;
+  double std;
+};
+MeanStd ComputeMeanStd(const double* v, int s);
+
+}  // namespace gamatr::env
+
+#endif  // GAMATR_ENV_CHANNEL_H_

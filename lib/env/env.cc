@@ -1,0 +1,357 @@
+#include "env/env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "env/rng.h"
+
+namespace gamatr::env {
+
+namespace {
+constexpr double kTwoPi = 6.28318530717958647692;
+
+inline double Clip(double v, double lo, double hi) {
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+}  // namespace
+
+ObsLayout MakeObsLayout(int M, int N) {
+  ObsLayout l;
+  l.M = M;
+  l.N = N;
+  l.own_pos = 0;
+  l.gu_base = 3;
+  l.gu_stride = 4;
+  l.other_base = l.gu_base + l.gu_stride * N;
+  l.other_stride = 4 + N;
+  l.time = l.other_base + l.other_stride * (M - 1);
+  l.order = l.time + 1;
+  l.dim = l.order + 1;
+  return l;
+}
+
+int ObservationDim(int M, int N) { return MakeObsLayout(M, N).dim; }
+
+BatchEnv::BatchEnv(const Options& o)
+    : p_(o.params),
+      consts_(o.params),
+      layout_(MakeObsLayout(o.params.M, o.params.N)),
+      seed_(o.seed),
+      first_env_id_(o.first_env_id),
+      num_envs_(o.num_envs) {
+  const int M = p_.M, N = p_.N;
+  st_.resize(num_envs_);
+  for (EnvState& s : st_) {
+    s.uav_pos.assign(3 * M, 0.0);
+    s.gu_pos.assign(2 * N, 0.0);
+    s.order.assign(M, 0);
+    s.order_pos.assign(M, 0);
+    s.taken.assign(N, 0);
+    s.cur_pairing.assign(static_cast<size_t>(M) * N, 0);
+    s.cur_pos.assign(3 * M, 0.0);
+    s.last_pairing.assign(static_cast<size_t>(M) * N, 0);
+    s.last_pos.assign(3 * M, 0.0);
+    s.result.assign(M, AgentStep{});
+    s.gu_rate.assign(N, 0.0);
+  }
+  gu_xy_.assign(2 * N, 0.0);
+  u_p_.assign(N, 0.0);
+  u_b_.assign(N, 0.0);
+  work_.assign(3 * N, 0.0);
+  rates_.assign(N, 0.0);
+  idx_.assign(N, 0);
+  moved_.assign(M, 0);
+  for (int e = 0; e < num_envs_; ++e) Reset(e, 0);
+}
+
+Status BatchEnv::Create(const Options& o, std::unique_ptr<BatchEnv>* out) {
+  GAMATR_RETURN_IF_ERROR(o.params.Validate());
+  if (o.num_envs < 1) {
+    return Status::InvalidArgument("num_envs: must be >= 1 (got " +
+                                   std::to_string(o.num_envs) + ")");
+  }
+  if (static_cast<uint64_t>(o.first_env_id) + o.num_envs > (1ull << 32)) {
+    return Status::InvalidArgument("first_env_id: env ids exceed 2^32");
+  }
+  out->reset(new BatchEnv(o));
+  return Status::Ok();
+}
+
+void BatchEnv::Reset(int e, uint32_t episode) {
+  EnvState& s = st_[e];
+  const int M = p_.M, N = p_.N;
+  const double a = p_.area_half_m;
+  s.episode = episode;
+  s.step = 0;
+  Counter c;
+  c.env = env_id(e);
+  c.episode = episode;
+  c.step = 0;
+  for (int m = 0; m < M; ++m) {
+    c.entity = static_cast<uint32_t>(m);
+    c.purpose = Purpose::kUavInit;
+    c.block = 0;
+    Uniform2 xy = Uniforms(seed_, c);
+    c.block = 1;
+    Uniform2 z = Uniforms(seed_, c);
+    s.uav_pos[3 * m + 0] = -a + 2 * a * xy.a;
+    s.uav_pos[3 * m + 1] = -a + 2 * a * xy.b;
+    s.uav_pos[3 * m + 2] = p_.z_min_m + (p_.z_max_m - p_.z_min_m) * z.a;
+  }
+  c.block = 0;
+  for (int n = 0; n < N; ++n) {
+    c.entity = static_cast<uint32_t>(n);
+    c.purpose = Purpose::kGuInit;
+    Uniform2 xy = Uniforms(seed_, c);
+    s.gu_pos[2 * n + 0] = -a + 2 * a * xy.a;
+    s.gu_pos[2 * n + 1] = -a + 2 * a * xy.b;
+  }
+  // Before the first broadcast every agent knows the others' start positions
+  // (they are counter-derived) and no pairing.
+  std::copy(s.uav_pos.begin(), s.uav_pos.end(), s.last_pos.begin());
+  std::fill(s.last_pairing.begin(), s.last_pairing.end(), 0);
+  std::fill(s.result.begin(), s.result.end(), AgentStep{});
+  std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
+  OpenStep(e);
+}
+
+void BatchEnv::DrawOrder(int e) {
+  EnvState& s = st_[e];
+  const int M = p_.M;
+  for (int k = 0; k < M; ++k) s.order[k] = k;
+  if (p_.random_order && M > 1) {
+    Counter c;
+    c.env = env_id(e);
+    c.episode = s.episode;
+    c.step = static_cast<uint32_t>(s.step);
+    c.purpose = Purpose::kOrder;
+    CounterStream rs(seed_, c);
+    for (int k = M - 1; k > 0; --k) {  // Fisher-Yates
+      int j = static_cast<int>(rs.Next() * (k + 1));
+      if (j > k) j = k;
+      std::swap(s.order[k], s.order[j]);
+    }
+  }
+  for (int k = 0; k < M; ++k) s.order_pos[s.order[k]] = k;
+}
+
+void BatchEnv::OpenStep(int e) {
+  EnvState& s = st_[e];
+  s.num_bcast = 0;
+  std::fill(s.taken.begin(), s.taken.end(), 0);
+  DrawOrder(e);
+}
+
+int BatchEnv::NextAgent(int e) const {
+  const EnvState& s = st_[e];
+  return s.num_bcast < p_.M ? s.order[s.num_bcast] : -1;
+}
+
+Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
+  const EnvState& s = st_[e];
+  if (agent < 0 || agent >= p_.M) {
+    return Status::InvalidArgument("agent: out of range (got " +
+                                   std::to_string(agent) + ")");
+  }
+  if (NextAgent(e) != agent) {
+    return Status::FailedPrecondition(
+        "agent " + std::to_string(agent) + ": not next in the pairing order "
+        "(next is " + std::to_string(NextAgent(e)) + ")");
+  }
+  return ComputePairingMask(s.taken.data(), p_.N, s.order_pos[agent], p_.M,
+                            mask);
+}
+
+void BatchEnv::Observe(int e, int agent, float* out) const {
+  const EnvState& s = st_[e];
+  const int M = p_.M, N = p_.N;
+  const double a = p_.area_half_m;
+  const double inv_a = 1.0 / a, inv_2a = 0.5 / a;
+  const double z_mid = 0.5 * (p_.z_min_m + p_.z_max_m);
+  const double z_half = 0.5 * (p_.z_max_m - p_.z_min_m);
+  const double inv_zh = z_half > 0 ? 1.0 / z_half : 0.0;
+  const double* me = &s.uav_pos[3 * agent];
+  out[0] = static_cast<float>(me[0] * inv_a);
+  out[1] = static_cast<float>(me[1] * inv_a);
+  out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
+  const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
+  float* g = out + layout_.gu_base;
+  for (int n = 0; n < N; ++n, g += 4) {
+    g[0] = static_cast<float>((s.gu_pos[2 * n] - me[0]) * inv_2a);
+    g[1] = static_cast<float>((s.gu_pos[2 * n + 1] - me[1]) * inv_2a);
+    g[2] = s.taken[n] ? 0.0f : 1.0f;
+    g[3] = mine[n] ? 1.0f : 0.0f;
+  }
+  float* o = out + layout_.other_base;
+  for (int j = 0; j < M; ++j) {
+    if (j == agent) continue;
+    bool fresh = s.order_pos[j] < s.num_bcast;
+    const double* pos = fresh ? &s.cur_pos[3 * j] : &s.last_pos[3 * j];
+    const uint8_t* pair = fresh ? &s.cur_pairing[static_cast<size_t>(j) * N]
+                                : &s.last_pairing[static_cast<size_t>(j) * N];
+    o[0] = static_cast<float>(pos[0] * inv_a);
+    o[1] = static_cast<float>(pos[1] * inv_a);
+    o[2] = static_cast<float>((pos[2] - z_mid) * inv_zh);
+    o[3] = fresh ? 1.0f : 0.0f;
+    for (int n = 0; n < N; ++n) o[4 + n] = pair[n] ? 1.0f : 0.0f;
+    o += layout_.other_stride;
+  }
+  out[layout_.time] = static_cast<float>(static_cast<double>(s.step) / p_.T_max);
+  out[layout_.order] =
+      static_cast<float>(M > 1 ? static_cast<double>(s.order_pos[agent]) / (M - 1)
+                               : 0.0);
+}
+
+Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
+                                const double* pos) {
+  EnvState& s = st_[e];
+  const int N = p_.N;
+  uint8_t allowed[256];
+  std::vector<uint8_t> heap;
+  PairingMask mask;
+  mask.allowed = allowed;
+  if (N > 256) {
+    heap.resize(N);
+    mask.allowed = heap.data();
+  }
+  GAMATR_RETURN_IF_ERROR(Mask(e, agent, &mask));
+  GAMATR_RETURN_IF_ERROR(CheckPairing(pairing, N, mask).WithContext(
+      "agent " + std::to_string(agent)));
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(pos[i])) {
+      return Status::InvalidArgument("agent " + std::to_string(agent) +
+                                     ": broadcast position is not finite");
+    }
+  }
+  uint8_t* cur = &s.cur_pairing[static_cast<size_t>(agent) * N];
+  for (int n = 0; n < N; ++n) {
+    cur[n] = pairing[n] ? 1 : 0;
+    if (cur[n]) s.taken[n] = 1;
+  }
+  for (int i = 0; i < 3; ++i) {
+    s.cur_pos[3 * agent + i] = pos[i];
+    s.uav_pos[3 * agent + i] = pos[i];
+  }
+  ++s.num_bcast;
+  return Status::Ok();
+}
+
+Status BatchEnv::SubmitPairing(int e, int agent, const uint8_t* pairing) {
+  if (agent < 0 || agent >= p_.M) {
+    return Status::InvalidArgument("agent: out of range (got " +
+                                   std::to_string(agent) + ")");
+  }
+  double pos[3];
+  std::copy_n(&st_[e].uav_pos[3 * agent], 3, pos);
+  return ApplyBroadcast(e, agent, pairing, pos);
+}
+
+Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
+  EnvState& s = st_[e];
+  const int M = p_.M, N = p_.N;
+  if (s.num_bcast != M) {
+    return Status::FailedPrecondition(
+        "advance: only " + std::to_string(s.num_bcast) + " of " +
+        std::to_string(M) + " pairings are in");
+  }
+  if (Done(e)) {
+    return Status::FailedPrecondition("advance: episode is over; Reset first");
+  }
+  std::fill(moved_.begin(), moved_.end(), 0);
+  for (int i = 0; i < count; ++i) {
+    const AgentAction& act = actions[i];
+    if (act.agent < 0 || act.agent >= M) {
+      return Status::InvalidArgument("action: agent out of range (got " +
+                                     std::to_string(act.agent) + ")");
+    }
+    if (moved_[act.agent]) {
+      return Status::InvalidArgument("action: agent " +
+                                     std::to_string(act.agent) + " twice");
+    }
+    moved_[act.agent] = 1;
+    if (act.power_option < 1 || act.power_option > kNumAllocOptions) {
+      return Status::InvalidArgument("power_option: must be 1-4 (got " +
+                                     std::to_string(act.power_option) + ")");
+    }
+    if (act.bandwidth_option < 1 || act.bandwidth_option > kNumAllocOptions) {
+      return Status::InvalidArgument("bandwidth_option: must be 1-4 (got " +
+                                     std::to_string(act.bandwidth_option) + ")");
+    }
+    for (double v : act.velocity) {
+      if (!std::isfinite(v)) {
+        return Status::InvalidArgument("velocity: must be finite");
+      }
+    }
+  }
+
+  const double a = p_.area_half_m;
+  const double T = p_.decision_interval_s;
+  // Positions advance in dt sub-steps at a constant velocity; with box
+  // clipping after every sub-step that equals one clipped move of v * T.
+  const double reach = p_.v_uav_max * T;
+  for (int i = 0; i < count; ++i) {
+    const AgentAction& act = actions[i];
+    double* pos = &s.uav_pos[3 * act.agent];
+    pos[0] = Clip(pos[0] + Clip(act.velocity[0], -1, 1) * reach, -a, a);
+    pos[1] = Clip(pos[1] + Clip(act.velocity[1], -1, 1) * reach, -a, a);
+    pos[2] = Clip(pos[2] + Clip(act.velocity[2], -1, 1) * reach, p_.z_min_m,
+                  p_.z_max_m);
+  }
+
+  Counter c;
+  c.env = env_id(e);
+  c.episode = s.episode;
+  c.step = static_cast<uint32_t>(s.step);
+  c.purpose = Purpose::kGuMove;
+  const double dv = p_.v_gu_max - p_.v_gu_min;
+  for (int n = 0; n < N; ++n) {
+    c.entity = static_cast<uint32_t>(n);
+    Uniform2 u = Uniforms(seed_, c);
+    double dist = (p_.v_gu_min + dv * u.a) * T;
+    double heading = kTwoPi * u.b;
+    s.gu_pos[2 * n] = Clip(s.gu_pos[2 * n] + dist * std::cos(heading), -a, a);
+    s.gu_pos[2 * n + 1] =
+        Clip(s.gu_pos[2 * n + 1] + dist * std::sin(heading), -a, a);
+  }
+
+  std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
+  for (int m = 0; m < M; ++m) s.result[m] = AgentStep{};
+  c.purpose = Purpose::kShares;
+  for (int i = 0; i < count; ++i) {
+    const AgentAction& act = actions[i];
+    const int m = act.agent;
+    const uint8_t* pair = &s.cur_pairing[static_cast<size_t>(m) * N];
+    const AllocOption po = static_cast<AllocOption>(act.power_option);
+    const AllocOption bo = static_cast<AllocOption>(act.bandwidth_option);
+    const bool need_u = po == AllocOption::kRandom || po == AllocOption::kMixed ||
+                        bo == AllocOption::kRandom || bo == AllocOption::kMixed;
+    int cnt = 0;
+    for (int n = 0; n < N; ++n) {
+      if (!pair[n]) continue;
+      idx_[cnt] = n;
+      gu_xy_[2 * cnt] = s.gu_pos[2 * n];
+      gu_xy_[2 * cnt + 1] = s.gu_pos[2 * n + 1];
+      if (need_u) {
+        c.entity = static_cast<uint32_t>(n);
+        Uniform2 u = Uniforms(seed_, c);
+        u_p_[cnt] = u.a;
+        u_b_[cnt] = u.b;
+      }
+      ++cnt;
+    }
+    UavRatesResult r =
+        UavRates(p_, consts_, &s.uav_pos[3 * m], gu_xy_.data(), cnt, po, bo,
+                 u_p_.data(), u_b_.data(), work_.data(), rates_.data());
+    for (int k = 0; k < cnt; ++k) s.gu_rate[idx_[k]] = rates_[k];
+    s.result[m] = AgentStep{r.reward, r.mean_mbps, r.std_mbps, cnt};
+  }
+
+  std::copy(s.cur_pairing.begin(), s.cur_pairing.end(), s.last_pairing.begin());
+  std::copy(s.cur_pos.begin(), s.cur_pos.end(), s.last_pos.begin());
+  ++s.step;
+  OpenStep(e);
+  return Status::Ok();
+}
+
+}  // namespace gamatr::env

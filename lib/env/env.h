@@ -1,0 +1,191 @@
+// BatchEnv: K independent worlds of SPEC sections 1-2 stepped together.
+//
+// One step of one env follows the sequential protocol:
+//   1. for k in 0..M-1: agent a = Order(e)[k] reads Mask(e, a) and
+//      Observe(e, a, obs), decides, and its pairing is recorded with
+//      SubmitPairing (local agent) or ApplyBroadcast (an agent simulated
+//      elsewhere, from its broadcast);
+//   2. Advance(e, actions of the local agents) moves the local UAVs and all
+//      GUs and computes the local agents' rewards.
+// After T_max steps Done(e) is true; the caller may Observe the final state
+// (for bootstrapping) and then calls Reset(e, next episode).
+//
+// An instance may hold every agent (one process) or only some of them (one
+// process per agent, fed the others' broadcasts). Observations are built only
+// from what broadcasts carry, GU motion and every random draw come from the
+// counter-based generator, so all layouts compute bit-identical values.
+// Buffers are allocated once at construction; stepping allocates nothing.
+//
+// Thread safety: not thread-safe; distinct instances are independent.
+#ifndef GAMATR_ENV_ENV_H_
+#define GAMATR_ENV_ENV_H_
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/status.h"
+#include "env/channel.h"
+#include "env/pairing.h"
+#include "env/params.h"
+
+namespace gamatr::env {
+
+// Observation layout of agent m (floats, all about [-1, 1]):
+//   [own_pos, +3)          own x / a, y / a, (z - z_mid) / z_half
+//   [gu_base, +4 N)        per GU n: (x_n - x_m) / 2a, (y_n - y_m) / 2a,
+//                          free (1 if no earlier agent took it this step),
+//                          mine (1 if m paired it at the previous step)
+//   [other_base, +(4+N)(M-1))  per other agent j (index order, m skipped):
+//                          x / a, y / a, (z - z_mid) / z_half of its last
+//                          broadcast, fresh (1 if broadcast this step),
+//                          then N bits of that broadcast's pairing
+//   [time]                 t / T_max
+//   [order]                order position / max(1, M - 1)
+// a = area_half_m; z_mid, z_half: centre and half-range of [z_min, z_max].
+struct ObsLayout {
+  int M = 0;
+  int N = 0;
+  int own_pos = 0;
+  int gu_base = 3;
+  int gu_stride = 4;
+  int other_base = 0;
+  int other_stride = 0;
+  int time = 0;
+  int order = 0;
+  int dim = 0;
+};
+ObsLayout MakeObsLayout(int M, int N);
+// = 3 + 4 N + (M - 1)(4 + N) + 2
+int ObservationDim(int M, int N);
+
+// The non-pairing part of an agent's action.
+struct AgentAction {
+  int agent = 0;
+  double velocity[3] = {0, 0, 0};  // each clipped to [-1, 1], x v_uav_max
+  int power_option = 2;            // 1..4
+  int bandwidth_option = 2;        // 1..4
+};
+
+// What Advance computed for one local agent.
+struct AgentStep {
+  double reward = 0;      // mean - lambda * std, Mbit/s
+  double mean_mbps = 0;
+  double std_mbps = 0;
+  int num_paired = 0;
+};
+
+class BatchEnv {
+ public:
+  struct Options {
+    EnvParams params;
+    uint64_t seed = 0;
+    uint32_t first_env_id = 0;  // env ids first_env_id .. + num_envs - 1
+    int num_envs = 1;           // K
+  };
+
+  // Validates options (params included) and builds the instance, every env
+  // reset to episode 0.
+  static Status Create(const Options& options, std::unique_ptr<BatchEnv>* out);
+
+  const EnvParams& params() const { return p_; }
+  const ObsLayout& layout() const { return layout_; }
+  int num_envs() const { return num_envs_; }
+  uint64_t seed() const { return seed_; }
+  uint32_t env_id(int e) const { return first_env_id_ + e; }
+
+  // Starts `episode` in env e: UAVs and GUs at counter-derived positions.
+  void Reset(int e, uint32_t episode);
+
+  uint32_t episode(int e) const { return st_[e].episode; }
+  int step(int e) const { return st_[e].step; }
+  bool Done(int e) const { return st_[e].step >= p_.T_max; }
+
+  // The pairing order of the current step (agent at each position) and its
+  // inverse; fixed 0..M-1 unless params.random_order.
+  const int* Order(int e) const { return st_[e].order.data(); }
+  int OrderPosition(int e, int agent) const { return st_[e].order_pos[agent]; }
+  // The agent whose pairing is due next, or -1 once all M are in.
+  int NextAgent(int e) const;
+
+  // Mask of `agent`, which must be the next in order. `allowed` of `mask`
+  // must point to N bytes.
+  Status Mask(int e, int agent, PairingMask* mask) const;
+
+  // Observation of `agent` now (see ObsLayout); `out` holds layout().dim.
+  void Observe(int e, int agent, float* out) const;
+
+  // Records the pairing broadcast of `agent` (N bytes of 0/1) at position
+  // `pos`. The agent must be next in order and the pairing must satisfy its
+  // mask; otherwise an error and nothing changes.
+  Status ApplyBroadcast(int e, int agent, const uint8_t* pairing,
+                        const double* pos);
+  // ApplyBroadcast with the agent's own current position (a local agent).
+  Status SubmitPairing(int e, int agent, const uint8_t* pairing);
+
+  // Ends the step once all M pairings are in: moves the UAVs of `actions`
+  // (the local agents; each at most once), moves every GU, computes the
+  // local agents' rewards, and opens the next step.
+  Status Advance(int e, const AgentAction* actions, int count);
+
+  // Results of the last Advance for `agent` (zeros if it was not local).
+  const AgentStep& LastStep(int e, int agent) const {
+    return st_[e].result[agent];
+  }
+  // Rate (Mbit/s) of every GU at the last Advance; 0 for GUs of non-local
+  // agents.
+  const double* LastGuRates(int e) const { return st_[e].gu_rate.data(); }
+  // Pairing of `agent` at the last completed step (N bytes).
+  const uint8_t* LastPairing(int e, int agent) const {
+    return &st_[e].last_pairing[static_cast<size_t>(agent) * p_.N];
+  }
+  // Pairing broadcast at the current step (valid once it was applied).
+  const uint8_t* CurrentPairing(int e, int agent) const {
+    return &st_[e].cur_pairing[static_cast<size_t>(agent) * p_.N];
+  }
+
+  // Positions: a UAV's x, y, z (true for local agents, last broadcast for the
+  // others) and a GU's x, y.
+  const double* UavPos(int e, int agent) const {
+    return &st_[e].uav_pos[3 * agent];
+  }
+  const double* GuPos(int e, int n) const { return &st_[e].gu_pos[2 * n]; }
+
+ private:
+  struct EnvState {
+    uint32_t episode = 0;
+    int step = 0;
+    int num_bcast = 0;
+    std::vector<double> uav_pos;        // M x 3
+    std::vector<double> gu_pos;         // N x 2
+    std::vector<int> order;             // M
+    std::vector<int> order_pos;         // M
+    std::vector<uint8_t> taken;         // N, this step
+    std::vector<uint8_t> cur_pairing;   // M x N, this step's broadcasts
+    std::vector<double> cur_pos;        // M x 3
+    std::vector<uint8_t> last_pairing;  // M x N, previous step's broadcasts
+    std::vector<double> last_pos;       // M x 3
+    std::vector<AgentStep> result;      // M
+    std::vector<double> gu_rate;        // N
+  };
+
+  BatchEnv(const Options& o);
+  void DrawOrder(int e);
+  void OpenStep(int e);
+
+  EnvParams p_;
+  ChannelConsts consts_;
+  ObsLayout layout_;
+  uint64_t seed_;
+  uint32_t first_env_id_;
+  int num_envs_;
+  std::vector<EnvState> st_;
+  // Scratch for Advance.
+  std::vector<double> gu_xy_, u_p_, u_b_, work_, rates_;
+  std::vector<int> idx_;
+  std::vector<uint8_t> moved_;
+};
+
+}  // namespace gamatr::env
+
+#endif  // GAMATR_ENV_ENV_H_

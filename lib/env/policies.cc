@@ -1,0 +1,185 @@
+#include "env/policies.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "env/rng.h"
+
+namespace gamatr::env {
+namespace {
+
+Counter PolicyCounter(const BatchEnv& env, int e, int agent) {
+  Counter c;
+  c.env = env.env_id(e);
+  c.episode = env.episode(e);
+  c.step = static_cast<uint32_t>(env.step(e));
+  c.entity = static_cast<uint32_t>(agent);
+  c.purpose = Purpose::kPolicy;
+  return c;
+}
+
+class RandomPolicy : public Policy {
+ public:
+  void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
+              uint8_t* pairing, AgentAction* action) const override {
+    const int N = env.params().N;
+    CounterStream rs(env.seed(), PolicyCounter(env, e, agent));
+    int span = mask.max_count - mask.min_count + 1;
+    int count = mask.min_count + std::min(span - 1, static_cast<int>(rs.Next() * span));
+    int free_idx[1024];
+    std::vector<int> heap;
+    int* fi = free_idx;
+    if (N > 1024) {
+      heap.resize(N);
+      fi = heap.data();
+    }
+    int nf = 0;
+    for (int n = 0; n < N; ++n) {
+      pairing[n] = 0;
+      if (mask.allowed[n]) fi[nf++] = n;
+    }
+    for (int k = 0; k < count; ++k) {  // partial Fisher-Yates
+      int j = k + std::min(nf - k - 1, static_cast<int>(rs.Next() * (nf - k)));
+      std::swap(fi[k], fi[j]);
+      pairing[fi[k]] = 1;
+    }
+    action->agent = agent;
+    for (double& v : action->velocity) v = 2.0 * rs.Next() - 1.0;
+    action->power_option = 1 + std::min(3, static_cast<int>(rs.Next() * 4));
+    action->bandwidth_option = 1 + std::min(3, static_cast<int>(rs.Next() * 4));
+  }
+};
+
+class NearestPolicy : public Policy {
+ public:
+  void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
+              uint8_t* pairing, AgentAction* action) const override {
+    const EnvParams& p = env.params();
+    const int N = p.N, M = p.M;
+    const int pos = env.OrderPosition(e, agent);
+    const int* order = env.Order(e);
+    const double* me = env.UavPos(e, agent);
+    auto dist2 = [&](const double* u, int n) {
+      const double* g = env.GuPos(e, n);
+      double dx = u[0] - g[0], dy = u[1] - g[1];
+      return dx * dx + dy * dy + u[2] * u[2];
+    };
+    // margin[n] = (distance to the nearest later agent) - (distance to me):
+    // positive where this agent is the closest that may still take GU n.
+    std::vector<std::pair<double, int>> cand;
+    cand.reserve(N);
+    int count = 0;
+    for (int n = 0; n < N; ++n) {
+      pairing[n] = 0;
+      if (!mask.allowed[n]) continue;
+      double d_me = std::sqrt(dist2(me, n));
+      double d_other = std::numeric_limits<double>::infinity();
+      for (int k = pos + 1; k < M; ++k) {
+        d_other = std::min(d_other, std::sqrt(dist2(env.UavPos(e, order[k]), n)));
+      }
+      double margin = d_other - d_me;
+      cand.emplace_back(-margin, n);
+      if (margin >= 0 || mask.must_take_all()) {
+        pairing[n] = 1;
+        ++count;
+      }
+    }
+    if (count < mask.min_count || count > mask.max_count) {
+      // Take the GUs with the largest margin, as many as allowed.
+      std::sort(cand.begin(), cand.end());
+      int want = std::clamp(count, mask.min_count, mask.max_count);
+      for (int n = 0; n < N; ++n) pairing[n] = 0;
+      for (int k = 0; k < want; ++k) pairing[cand[k].second] = 1;
+    }
+    double cx = 0, cy = 0;
+    int s = 0;
+    for (int n = 0; n < N; ++n) {
+      if (!pairing[n]) continue;
+      cx += env.GuPos(e, n)[0];
+      cy += env.GuPos(e, n)[1];
+      ++s;
+    }
+    cx /= s;
+    cy /= s;
+    double reach = p.v_uav_max * p.decision_interval_s;
+    auto toward = [&](double target, double cur) {
+      return reach > 0 ? std::clamp((target - cur) / reach, -1.0, 1.0) : 0.0;
+    };
+    action->agent = agent;
+    action->velocity[0] = toward(cx, me[0]);
+    action->velocity[1] = toward(cy, me[1]);
+    action->velocity[2] = toward(p.z_min_m, me[2]);
+    action->power_option = static_cast<int>(AllocOption::kEven);
+    action->bandwidth_option = static_cast<int>(AllocOption::kEven);
+  }
+};
+
+}  // namespace
+
+Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out) {
+  if (name == "random") {
+    out->reset(new RandomPolicy());
+  } else if (name == "nearest") {
+    out->reset(new NearestPolicy());
+  } else {
+    return Status::InvalidArgument("policy: unknown '" + name +
+                                   "' (known: random, nearest)");
+  }
+  return Status::Ok();
+}
+
+Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
+                  int episodes, int num_envs, RolloutResult* out) {
+  if (episodes < 1) {
+    return Status::InvalidArgument("episodes: must be >= 1 (got " +
+                                   std::to_string(episodes) + ")");
+  }
+  num_envs = std::max(1, std::min(num_envs, episodes));
+  BatchEnv::Options o;
+  o.params = params;
+  o.seed = seed;
+  o.num_envs = num_envs;
+  std::unique_ptr<BatchEnv> env;
+  GAMATR_RETURN_IF_ERROR(BatchEnv::Create(o, &env));
+  const int M = params.M, N = params.N;
+  std::vector<double> ep_sum(M, 0.0), rate_sum(M, 0.0);
+  std::vector<uint8_t> allowed(N), pairing(N);
+  std::vector<AgentAction> actions(M);
+  int64_t uav_steps = 0;
+  int done_episodes = 0;
+  for (int round = 0; done_episodes < episodes; ++round) {
+    int active = std::min(num_envs, episodes - done_episodes);
+    for (int e = 0; e < active; ++e) env->Reset(e, static_cast<uint32_t>(round));
+    for (int t = 0; t < params.T_max; ++t) {
+      for (int e = 0; e < active; ++e) {
+        for (int k = 0; k < M; ++k) {
+          int agent = env->Order(e)[k];
+          PairingMask mask;
+          mask.allowed = allowed.data();
+          GAMATR_RETURN_IF_ERROR(env->Mask(e, agent, &mask));
+          policy.Decide(*env, e, agent, mask, pairing.data(), &actions[k]);
+          GAMATR_RETURN_IF_ERROR(env->SubmitPairing(e, agent, pairing.data()));
+        }
+        GAMATR_RETURN_IF_ERROR(env->Advance(e, actions.data(), M));
+        for (int m = 0; m < M; ++m) {
+          ep_sum[m] += env->LastStep(e, m).reward;
+          rate_sum[m] += env->LastStep(e, m).mean_mbps;
+        }
+        uav_steps += M;
+      }
+    }
+    done_episodes += active;
+  }
+  out->episodes = episodes;
+  out->uav_steps = uav_steps;
+  out->mean_episode_reward.resize(M);
+  out->mean_rate_mbps.resize(M);
+  for (int m = 0; m < M; ++m) {
+    out->mean_episode_reward[m] = ep_sum[m] / episodes;
+    out->mean_rate_mbps[m] = rate_sum[m] / (static_cast<double>(episodes) * params.T_max);
+  }
+  return Status::Ok();
+}
+
+}  // namespace gamatr::env

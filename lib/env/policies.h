@@ -1,0 +1,50 @@
+// Built-in policies that need no learning: the floors every learner must
+// beat. `random` draws a uniformly random feasible action; `nearest` pairs
+// each free GU with the closest UAV that may still take it and flies toward
+// its GUs' centroid at the lowest altitude, with even power and bandwidth.
+// Both draw only from the counter-based generator (purpose kPolicy), so a
+// rollout is a pure function of the seed.
+// Thread safety: Decide is const and may be called concurrently.
+#ifndef GAMATR_ENV_POLICIES_H_
+#define GAMATR_ENV_POLICIES_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "env/env.h"
+
+namespace gamatr::env {
+
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  // Chooses `agent`'s pairing (N bytes of 0/1, satisfying `mask`) and the
+  // rest of its action for env e's current step.
+  virtual void Decide(const BatchEnv& env, int e, int agent,
+                      const PairingMask& mask, uint8_t* pairing,
+                      AgentAction* action) const = 0;
+};
+
+// "random" or "nearest".
+Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
+
+// Result of RunRollout: per-agent mean episode reward (sum of r_m over an
+// episode, averaged over episodes) and the number of UAV-steps taken.
+struct RolloutResult {
+  std::vector<double> mean_episode_reward;
+  std::vector<double> mean_rate_mbps;  // per agent, mean over all steps
+  int64_t episodes = 0;
+  int64_t uav_steps = 0;
+};
+
+// Runs `episodes` whole episodes with every agent in this process, spread
+// over `num_envs` envs (episode i runs in env i % num_envs as its episode
+// number i / num_envs).
+Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
+                  int episodes, int num_envs, RolloutResult* out);
+
+}  // namespace gamatr::env
+
+#endif  // GAMATR_ENV_POLICIES_H_

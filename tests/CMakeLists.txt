@@ -1,0 +1,5 @@
+# Tests of whole tools and processes (unit tests live beside their code).
+add_test(NAME gamatr_env_cli
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/env_cli_test.sh)
+set_tests_properties(gamatr_env_cli PROPERTIES LABELS "cli" TIMEOUT 120)
