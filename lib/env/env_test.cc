@@ -1,0 +1,394 @@
+#include "env/env.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "env/policies.h"
+
+namespace gamatr::env {
+namespace {
+
+std::unique_ptr<BatchEnv> MakeEnv(const EnvParams& p, uint64_t seed,
+                                  int num_envs = 1, uint32_t first_env = 0) {
+  BatchEnv::Options o;
+  o.params = p;
+  o.seed = seed;
+  o.num_envs = num_envs;
+  o.first_env_id = first_env;
+  std::unique_ptr<BatchEnv> env;
+  Status s = BatchEnv::Create(o, &env);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return env;
+}
+
+EnvParams Preset(const char* name, std::map<std::string, std::string> kv = {}) {
+  EnvParams p;
+  Status s = MakeParams(name, kv, &p);
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return p;
+}
+
+TEST(EnvTest, ObservationDimension) {
+  EXPECT_EQ(ObservationDim(2, 8), 3 + 32 + 12 + 2);
+  EXPECT_EQ(ObservationDim(4, 16), 3 + 64 + 3 * 20 + 2);
+  EXPECT_EQ(ObservationDim(1, 1), 3 + 4 + 2);
+  ObsLayout l = MakeObsLayout(3, 9);
+  EXPECT_EQ(l.other_base, 3 + 36);
+  EXPECT_EQ(l.order, l.dim - 1);
+}
+
+TEST(EnvTest, CreateRejectsBadOptions) {
+  BatchEnv::Options o;
+  o.num_envs = 0;
+  std::unique_ptr<BatchEnv> env;
+  Status s = BatchEnv::Create(o, &env);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind("num_envs:", 0), 0u);
+  o.num_envs = 1;
+  o.params.N = 1;
+  EXPECT_FALSE(BatchEnv::Create(o, &env).ok());
+}
+
+TEST(EnvTest, StartPositionsInsideArea) {
+  EnvParams p = Preset("paper-4x16");
+  auto env = MakeEnv(p, 5, 8);
+  for (int e = 0; e < 8; ++e) {
+    for (int m = 0; m < p.M; ++m) {
+      const double* u = env->UavPos(e, m);
+      EXPECT_LE(std::abs(u[0]), 100.0);
+      EXPECT_LE(std::abs(u[1]), 100.0);
+      EXPECT_GE(u[2], 10.0);
+      EXPECT_LE(u[2], 100.0);
+    }
+    // Different env ids start from different worlds.
+    if (e > 0) {
+      EXPECT_NE(env->GuPos(e, 0)[0], env->GuPos(0, 0)[0]);
+    }
+  }
+}
+
+// Steps every agent with a fixed velocity, pairing GU k to agent k and the
+// rest to the last agent.
+void StepFixed(BatchEnv* env, int e, const double* vel, int popt, int bopt) {
+  const EnvParams& p = env->params();
+  std::vector<uint8_t> pair(p.N);
+  std::vector<AgentAction> acts(p.M);
+  for (int k = 0; k < p.M; ++k) {
+    int a = env->Order(e)[k];
+    std::fill(pair.begin(), pair.end(), 0);
+    if (k < p.M - 1) {
+      // Take the first free GU.
+      for (int n = 0; n < p.N; ++n) {
+        bool free = true;
+        for (int j = 0; j < k; ++j) free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
+        if (free) { pair[n] = 1; break; }
+      }
+    } else {
+      for (int n = 0; n < p.N; ++n) {
+        bool free = true;
+        for (int j = 0; j < k; ++j) free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
+        pair[n] = free;
+      }
+    }
+    ASSERT_TRUE(env->SubmitPairing(e, a, pair.data()).ok());
+    acts[k].agent = a;
+    std::copy_n(vel, 3, acts[k].velocity);
+    acts[k].power_option = popt;
+    acts[k].bandwidth_option = bopt;
+  }
+  ASSERT_TRUE(env->Advance(e, acts.data(), p.M).ok());
+}
+
+TEST(EnvTest, UavsAndGusAreClippedAtTheBounds) {
+  EnvParams p = Preset("paper-2x8", {{"v_gu_min", "50"}, {"v_gu_max", "60"}});
+  auto env = MakeEnv(p, 11);
+  double up[3] = {1, 1, 1}, down[3] = {-1, -1, -1};
+  for (int t = 0; t < 20; ++t) StepFixed(env.get(), 0, up, 2, 2);
+  for (int m = 0; m < 2; ++m) {
+    EXPECT_EQ(env->UavPos(0, m)[0], 100.0);
+    EXPECT_EQ(env->UavPos(0, m)[1], 100.0);
+    EXPECT_EQ(env->UavPos(0, m)[2], 100.0);
+  }
+  for (int t = 0; t < 20; ++t) {
+    StepFixed(env.get(), 0, down, 2, 2);
+    for (int n = 0; n < p.N; ++n) {
+      EXPECT_LE(std::abs(env->GuPos(0, n)[0]), 100.0);
+      EXPECT_LE(std::abs(env->GuPos(0, n)[1]), 100.0);
+    }
+  }
+  for (int m = 0; m < 2; ++m) {
+    EXPECT_EQ(env->UavPos(0, m)[0], -100.0);
+    EXPECT_EQ(env->UavPos(0, m)[1], -100.0);
+    EXPECT_EQ(env->UavPos(0, m)[2], 10.0);
+  }
+  // One step moves at most v_uav_max * interval per axis.
+  double half[3] = {0.5, -0.25, 2.0};
+  double before[3];
+  std::copy_n(env->UavPos(0, 0), 3, before);
+  StepFixed(env.get(), 0, half, 2, 2);
+  EXPECT_DOUBLE_EQ(env->UavPos(0, 0)[0], before[0] + 10.0);
+  EXPECT_DOUBLE_EQ(env->UavPos(0, 0)[1], -100.0);
+  EXPECT_DOUBLE_EQ(env->UavPos(0, 0)[2], before[2] + 20.0);
+}
+
+TEST(EnvTest, RewardIsMeanMinusLambdaStdOfPairedRates) {
+  EnvParams p = Preset("paper-3x9");
+  auto env = MakeEnv(p, 3);
+  double v[3] = {0.3, -0.2, 0.1};
+  for (int opt = 1; opt <= 4; ++opt) {
+    StepFixed(env.get(), 0, v, opt, 5 - opt);
+    for (int m = 0; m < p.M; ++m) {
+      std::vector<double> r;
+      for (int n = 0; n < p.N; ++n) {
+        if (env->LastPairing(0, m)[n]) r.push_back(env->LastGuRates(0)[n]);
+      }
+      ASSERT_EQ(static_cast<int>(r.size()), env->LastStep(0, m).num_paired);
+      EXPECT_NEAR(env->LastStep(0, m).reward,
+                  StdRegularisedReward(r.data(), r.size(), p.lambda), 1e-12);
+      for (double x : r) EXPECT_GT(x, 0.0);
+    }
+  }
+}
+
+TEST(EnvTest, ProtocolViolationsAreRefused) {
+  EnvParams p = Preset("paper-2x8");
+  auto env = MakeEnv(p, 1);
+  std::vector<uint8_t> none(8, 0), all(8, 1);
+  // Agent 1 is not first.
+  EXPECT_FALSE(env->SubmitPairing(0, 1, all.data()).ok());
+  // Agent 0 may not take everything nor nothing.
+  EXPECT_FALSE(env->SubmitPairing(0, 0, all.data()).ok());
+  EXPECT_FALSE(env->SubmitPairing(0, 0, none.data()).ok());
+  AgentAction a[2];
+  a[0].agent = 0;
+  a[1].agent = 1;
+  EXPECT_FALSE(env->Advance(0, a, 2).ok());  // pairings missing
+  std::vector<uint8_t> first(8, 0);
+  first[3] = 1;
+  ASSERT_TRUE(env->SubmitPairing(0, 0, first.data()).ok());
+  std::vector<uint8_t> rest(8, 1);
+  rest[3] = 0;
+  rest[5] = 0;
+  EXPECT_FALSE(env->SubmitPairing(0, 1, rest.data()).ok());  // leaves GU 5
+  rest[5] = 1;
+  ASSERT_TRUE(env->SubmitPairing(0, 1, rest.data()).ok());
+  a[1].power_option = 5;
+  EXPECT_FALSE(env->Advance(0, a, 2).ok());
+  a[1].power_option = 1;
+  a[1].agent = 0;
+  EXPECT_FALSE(env->Advance(0, a, 2).ok());  // agent twice
+  a[1].agent = 1;
+  EXPECT_TRUE(env->Advance(0, a, 2).ok());
+  EXPECT_EQ(env->step(0), 1);
+}
+
+TEST(EnvTest, EpisodeEndsAtTMax) {
+  EnvParams p = Preset("paper-2x8", {{"T_max", "5"}});
+  auto env = MakeEnv(p, 1);
+  double v[3] = {0, 0, 0};
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_FALSE(env->Done(0));
+    StepFixed(env.get(), 0, v, 2, 2);
+  }
+  EXPECT_TRUE(env->Done(0));
+  std::vector<float> obs(env->layout().dim);
+  env->Observe(0, 0, obs.data());
+  EXPECT_FLOAT_EQ(obs[env->layout().time], 1.0f);
+  AgentAction a[2];
+  a[1].agent = 1;
+  env->Reset(0, 1);
+  EXPECT_EQ(env->step(0), 0);
+  EXPECT_EQ(env->episode(0), 1u);
+}
+
+// The state every layout must agree on, as raw bytes: own UAVs, all GUs,
+// rewards, and every observation taken during the step.
+struct Trace {
+  std::vector<double> values;
+  std::vector<float> obs;
+};
+
+// Drives `n_inst` instances, instance i holding the agents in owners[i],
+// through `steps` steps of the random policy. Broadcasts go from the
+// instance that holds an agent to every other instance. Agents' Advance
+// calls are issued in `advance_order` (a permutation of local agents).
+std::vector<Trace> RunLayout(const EnvParams& p, uint64_t seed, int steps,
+                             const std::vector<std::vector<int>>& owners,
+                             bool reverse_advance) {
+  const int M = p.M, N = p.N;
+  std::vector<std::unique_ptr<BatchEnv>> inst;
+  std::vector<int> holder(M, -1);
+  for (size_t i = 0; i < owners.size(); ++i) {
+    inst.push_back(MakeEnv(p, seed, 1, 7));
+    for (int a : owners[i]) holder[a] = static_cast<int>(i);
+  }
+  std::unique_ptr<Policy> pol;
+  EXPECT_TRUE(MakeBuiltinPolicy("random", &pol).ok());
+  std::vector<Trace> per_agent(M);
+  std::vector<uint8_t> allowed(N), pair(N);
+  std::vector<AgentAction> act(M);
+  std::vector<float> obs(inst[0]->layout().dim);
+  for (int t = 0; t < steps; ++t) {
+    for (int k = 0; k < M; ++k) {
+      int a = inst[0]->Order(0)[k];
+      BatchEnv& home = *inst[holder[a]];
+      PairingMask mask;
+      mask.allowed = allowed.data();
+      EXPECT_TRUE(home.Mask(0, a, &mask).ok());
+      home.Observe(0, a, obs.data());
+      per_agent[a].obs.insert(per_agent[a].obs.end(), obs.begin(), obs.end());
+      pol->Decide(home, 0, a, mask, pair.data(), &act[a]);
+      EXPECT_TRUE(home.SubmitPairing(0, a, pair.data()).ok());
+      for (size_t i = 0; i < inst.size(); ++i) {
+        if (static_cast<int>(i) == holder[a]) continue;
+        EXPECT_TRUE(inst[i]->ApplyBroadcast(0, a, pair.data(), home.UavPos(0, a)).ok());
+      }
+    }
+    for (size_t i = 0; i < inst.size(); ++i) {
+      std::vector<AgentAction> local;
+      for (int a : owners[i]) local.push_back(act[a]);
+      if (reverse_advance) std::reverse(local.begin(), local.end());
+      EXPECT_TRUE(inst[i]->Advance(0, local.data(), local.size()).ok());
+      for (int a : owners[i]) {
+        Trace& tr = per_agent[a];
+        const double* u = inst[i]->UavPos(0, a);
+        tr.values.insert(tr.values.end(), u, u + 3);
+        for (int n = 0; n < N; ++n) {
+          tr.values.push_back(inst[i]->GuPos(0, n)[0]);
+          tr.values.push_back(inst[i]->GuPos(0, n)[1]);
+        }
+        tr.values.push_back(inst[i]->LastStep(0, a).reward);
+        tr.values.push_back(inst[i]->LastStep(0, a).mean_mbps);
+      }
+    }
+  }
+  return per_agent;
+}
+
+void ExpectBitIdentical(const std::vector<Trace>& a, const std::vector<Trace>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t m = 0; m < a.size(); ++m) {
+    ASSERT_EQ(a[m].values.size(), b[m].values.size());
+    ASSERT_EQ(a[m].obs.size(), b[m].obs.size());
+    EXPECT_EQ(std::memcmp(a[m].values.data(), b[m].values.data(),
+                          a[m].values.size() * sizeof(double)), 0) << "agent " << m;
+    EXPECT_EQ(std::memcmp(a[m].obs.data(), b[m].obs.data(),
+                          a[m].obs.size() * sizeof(float)), 0) << "agent " << m;
+  }
+}
+
+TEST(EnvTest, SeparateInstancesFedBroadcastsAreBitIdentical) {
+  for (const char* preset : {"paper-2x8", "paper-3x9", "paper-4x16"}) {
+    for (const char* ro : {"false", "true"}) {
+      EnvParams p = Preset(preset, {{"random_order", ro}, {"T_max", "60"}});
+      std::vector<int> all(p.M);
+      for (int m = 0; m < p.M; ++m) all[m] = m;
+      std::vector<std::vector<int>> split(p.M);
+      for (int m = 0; m < p.M; ++m) split[m] = {m};
+      auto one = RunLayout(p, 99, 50, {all}, false);
+      auto many = RunLayout(p, 99, 50, split, false);
+      SCOPED_TRACE(std::string(preset) + " random_order=" + ro);
+      ExpectBitIdentical(one, many);
+      // A mixed layout: agents {0, last} together, the rest apart.
+      if (p.M > 2) {
+        std::vector<std::vector<int>> mixed = {{0, p.M - 1}};
+        for (int m = 1; m < p.M - 1; ++m) mixed.push_back({m});
+        ExpectBitIdentical(one, RunLayout(p, 99, 50, mixed, false));
+      }
+    }
+  }
+}
+
+TEST(EnvTest, AdvancingAgentsInAnotherOrderIsBitIdentical) {
+  EnvParams p = Preset("paper-4x16", {{"random_order", "true"}});
+  std::vector<int> all = {0, 1, 2, 3};
+  ExpectBitIdentical(RunLayout(p, 5, 40, {all}, false),
+                     RunLayout(p, 5, 40, {all}, true));
+}
+
+TEST(EnvTest, SameSeedSameEpisodeDifferentSeedDiffers) {
+  EnvParams p = Preset("paper-2x8");
+  auto a = RunLayout(p, 1, 30, {{0, 1}}, false);
+  auto b = RunLayout(p, 1, 30, {{0, 1}}, false);
+  auto c = RunLayout(p, 2, 30, {{0, 1}}, false);
+  ExpectBitIdentical(a, b);
+  EXPECT_NE(a[0].values, c[0].values);
+}
+
+TEST(EnvTest, RandomOrderIsAPermutationAndVaries) {
+  EnvParams p = Preset("paper-4x16", {{"random_order", "true"}});
+  auto env = MakeEnv(p, 17);
+  std::set<std::vector<int>> seen;
+  double v[3] = {0, 0, 0};
+  for (int t = 0; t < 50; ++t) {
+    std::vector<int> order(env->Order(0), env->Order(0) + 4);
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(sorted, (std::vector<int>{0, 1, 2, 3}));
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(env->OrderPosition(0, order[k]), k);
+    seen.insert(order);
+    StepFixed(env.get(), 0, v, 2, 2);
+  }
+  EXPECT_GT(seen.size(), 5u);
+}
+
+TEST(EnvTest, ObservationFollowsLayout) {
+  EnvParams p = Preset("paper-3x9");
+  auto env = MakeEnv(p, 21);
+  const ObsLayout& l = env->layout();
+  std::vector<float> obs(l.dim);
+  double v[3] = {0, 0, 0};
+  StepFixed(env.get(), 0, v, 2, 2);  // agent k took GU k, agent 2 the rest
+  // Agent 0 broadcasts GU 0 again; observe agent 1.
+  std::vector<uint8_t> pair(9, 0);
+  pair[0] = 1;
+  ASSERT_TRUE(env->SubmitPairing(0, 0, pair.data()).ok());
+  env->Observe(0, 1, obs.data());
+  const double* me = env->UavPos(0, 1);
+  EXPECT_FLOAT_EQ(obs[0], static_cast<float>(me[0] / 100));
+  EXPECT_FLOAT_EQ(obs[2], static_cast<float>((me[2] - 55) / 45));
+  for (int n = 0; n < 9; ++n) {
+    const float* g = &obs[l.gu_base + 4 * n];
+    EXPECT_FLOAT_EQ(g[0], static_cast<float>((env->GuPos(0, n)[0] - me[0]) / 200));
+    EXPECT_EQ(g[2], n == 0 ? 0.0f : 1.0f);           // free
+    EXPECT_EQ(g[3], n == 1 ? 1.0f : 0.0f);           // mine last step
+  }
+  const float* o0 = &obs[l.other_base];              // agent 0, fresh
+  EXPECT_EQ(o0[3], 1.0f);
+  EXPECT_EQ(o0[4 + 0], 1.0f);
+  const float* o2 = &obs[l.other_base + l.other_stride];  // agent 2, last step
+  EXPECT_EQ(o2[3], 0.0f);
+  EXPECT_EQ(o2[4 + 0], 0.0f);
+  EXPECT_EQ(o2[4 + 1], 0.0f);
+  EXPECT_EQ(o2[4 + 2], 1.0f);
+  EXPECT_FLOAT_EQ(obs[l.time], 1.0f / 1000);
+  EXPECT_FLOAT_EQ(obs[l.order], 0.5f);
+  for (float x : obs) {
+    EXPECT_GE(x, -1.0f);
+    EXPECT_LE(x, 1.0f);
+  }
+}
+
+TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
+  // Env id 7 stepped alone equals env id 7 stepped inside a batch of 4.
+  EnvParams p = Preset("paper-2x8");
+  auto single = MakeEnv(p, 4, 1, 7);
+  auto batch = MakeEnv(p, 4, 4, 5);
+  double v[3] = {0.5, 0.1, -0.3};
+  for (int t = 0; t < 30; ++t) {
+    StepFixed(single.get(), 0, v, 4, 1);
+    for (int e = 0; e < 4; ++e) StepFixed(batch.get(), e, v, 4, 1);
+  }
+  for (int n = 0; n < p.N; ++n) {
+    EXPECT_EQ(single->GuPos(0, n)[0], batch->GuPos(2, n)[0]);
+  }
+  EXPECT_EQ(single->LastStep(0, 1).reward, batch->LastStep(2, 1).reward);
+}
+
+}  // namespace
+}  // namespace gamatr::env
