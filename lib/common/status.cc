@@ -5,14 +5,22 @@ namespace gamatr {
 namespace {
 const char* CodeName(Status::Code c) {
   switch (c) {
-    case Status::Code::kOk: return "OK";
-    case Status::Code::kInvalidArgument: return "invalid argument";
-    case Status::Code::kNotFound: return "not found";
-    case Status::Code::kIoError: return "I/O error";
-    case Status::Code::kFailedPrecondition: return "failed precondition";
-    case Status::Code::kInternal: return "internal error";
-    case Status::Code::kTimeout: return "timeout";
-    case Status::Code::kUnavailable: return "unavailable";
+    case Status::Code::kOk:
+      return "OK";
+    case Status::Code::kInvalidArgument:
+      return "invalid argument";
+    case Status::Code::kNotFound:
+      return "not found";
+    case Status::Code::kIoError:
+      return "I/O error";
+    case Status::Code::kFailedPrecondition:
+      return "failed precondition";
+    case Status::Code::kInternal:
+      return "internal error";
+    case Status::Code::kTimeout:
+      return "timeout";
+    case Status::Code::kUnavailable:
+      return "unavailable";
   }
   return "unknown";
 }

@@ -13,8 +13,16 @@ namespace gamatr {
 
 class Status {
  public:
-  enum class Code { kOk = 0, kInvalidArgument, kNotFound, kIoError,
-                    kFailedPrecondition, kInternal, kTimeout, kUnavailable };
+  enum class Code {
+    kOk = 0,
+    kInvalidArgument,
+    kNotFound,
+    kIoError,
+    kFailedPrecondition,
+    kInternal,
+    kTimeout,
+    kUnavailable
+  };
 
   Status() = default;
   static Status Ok() { return Status(); }
@@ -57,10 +65,10 @@ class Status {
 
 }  // namespace gamatr
 
-#define GAMATR_RETURN_IF_ERROR(expr)      \
-  do {                                    \
-    ::gamatr::Status _st = (expr);        \
-    if (!_st.ok()) return _st;            \
+#define GAMATR_RETURN_IF_ERROR(expr) \
+  do {                               \
+    ::gamatr::Status _st = (expr);   \
+    if (!_st.ok()) return _st;       \
   } while (0)
 
 #endif  // GAMATR_COMMON_STATUS_H_

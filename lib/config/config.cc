@@ -14,8 +14,8 @@ const std::vector<std::string>& TopScalars() {
   return k;
 }
 const std::vector<std::string>& SectionNames() {
-  static const std::vector<std::string> k = {"env", "train", "learner", "sim",
-                                             "monitor", "bus"};
+  static const std::vector<std::string> k = {"env", "train",   "learner",
+                                             "sim", "monitor", "bus"};
   return k;
 }
 bool Contains(const std::vector<std::string>& v, const std::string& s) {
@@ -60,13 +60,15 @@ Status ParseConfig(const std::string& text, const std::string& origin,
     const YAML::Node& v = kv.second;
     if (Contains(TopScalars(), key)) {
       if (!v.IsScalar()) {
-        return Status::InvalidArgument(origin + ": " + key + ": must be a scalar");
+        return Status::InvalidArgument(origin + ": " + key +
+                                       ": must be a scalar");
       }
       cfg.top[key] = v.as<std::string>();
     } else if (Contains(SectionNames(), key)) {
       if (v.IsNull()) continue;
       if (!v.IsMap()) {
-        return Status::InvalidArgument(origin + ": " + key + ": must be a mapping");
+        return Status::InvalidArgument(origin + ": " + key +
+                                       ": must be a mapping");
       }
       Section& sec = cfg.sections[key];
       for (const auto& e : v) {
@@ -78,9 +80,9 @@ Status ParseConfig(const std::string& text, const std::string& origin,
         sec[k] = e.second.as<std::string>();
       }
     } else {
-      return Status::InvalidArgument(origin + ": " + key +
-                                     ": unknown key (known: " +
-                                     Join(KnownTopLevel()) + ")");
+      return Status::InvalidArgument(
+          origin + ": " + key +
+          ": unknown key (known: " + Join(KnownTopLevel()) + ")");
     }
   }
   *out = cfg;
@@ -113,9 +115,9 @@ Status ApplySetFlag(const std::string& flag, Config* cfg) {
   }
   std::string sec = key.substr(0, dot), k = key.substr(dot + 1);
   if (!Contains(SectionNames(), sec)) {
-    return Status::InvalidArgument("--set " + flag + ": " + sec +
-                                   ": unknown section (known: " +
-                                   Join(SectionNames()) + ")");
+    return Status::InvalidArgument(
+        "--set " + flag + ": " + sec +
+        ": unknown section (known: " + Join(SectionNames()) + ")");
   }
   if (k.empty()) {
     return Status::InvalidArgument("--set " + flag + ": empty key");

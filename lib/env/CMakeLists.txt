@@ -1,7 +1,7 @@
 # The environment model: pure C++ (no I/O, no DDS, no torch).
-add_library(gamatr_env params.cc channel.cc pairing.cc env.cc policies.cc)
+add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc)
 target_link_libraries(gamatr_env PUBLIC gamatr_common)
-target_compile_options(gamatr_env PRIVATE -O3)
+target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno)
 
 gamatr_test(env_test
   SOURCES params_test.cc channel_test.cc pairing_test.cc env_test.cc

@@ -27,10 +27,10 @@ double RateBps(const EnvParams& p, double p_w, double b_hz, double d) {
 ChannelConsts::ChannelConsts(const EnvParams& p)
     : gain_d2(std::pow(p.c / (4.0 * kPi * p.f_c), 2) *
               std::pow(10.0, -p.eta_LoS_dB / 10.0)),
-      n0(p.n0) {}
+      n0(p.n0),
+      p_total_w(p.PTotalW()) {}
 
-double FastRateBps(const ChannelConsts& k, double p_w, double b_hz,
-                   double d2) {
+double FastRateBps(const ChannelConsts& k, double p_w, double b_hz, double d2) {
   if (b_hz <= 0 || p_w <= 0) return 0.0;
   double prx = p_w * k.gain_d2 / d2;
   return b_hz * std::log2(1.0 + prx / (k.n0 * b_hz));
@@ -43,6 +43,9 @@ void EnforceMinimum(int s, double min_share, double* share) {
     return;
   }
   if (min_share <= 0) return;
+  bool any_below = false;
+  for (int i = 0; i < s; ++i) any_below |= share[i] < min_share;
+  if (!any_below) return;
   // Water-filling: pin every share below the minimum to it, rescale the
   // others into what is left, repeat until no rescaled share falls below.
   // Each pass pins at least one more share, so at most s passes.
@@ -64,7 +67,8 @@ void EnforceMinimum(int s, double min_share, double* share) {
     }
     if (!changed) break;
     double free_sum = 0;
-    for (int i = 0; i < s; ++i) if (!pinned[i]) free_sum += share[i];
+    for (int i = 0; i < s; ++i)
+      if (!pinned[i]) free_sum += share[i];
     double left = 1.0 - num_pinned * min_share;
     for (int i = 0; i < s; ++i) {
       if (pinned[i]) {
@@ -150,7 +154,7 @@ UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
   AllocateShares(power, s, d2, u_p, p.alpha, p.c1, p.c2, p.p_min_frac, sp);
   AllocateShares(bandwidth, s, d2, u_b, p.alpha, p.c1, p.c2,
                  p.b_min_Hz / p.B_total_Hz, sb);
-  const double p_w = p.PTotalW();
+  const double p_w = k.p_total_w;
   for (int i = 0; i < s; ++i) {
     rates_mbps[i] =
         1e-6 * FastRateBps(k, sp[i] * p_w, sb[i] * p.B_total_Hz, d2[i]);

@@ -10,7 +10,12 @@
 namespace gamatr::env {
 
 // Allocation options, numbered as in the paper.
-enum class AllocOption : int { kRandom = 1, kEven = 2, kDistance = 3, kMixed = 4 };
+enum class AllocOption : int {
+  kRandom = 1,
+  kEven = 2,
+  kDistance = 3,
+  kMixed = 4
+};
 constexpr int kNumAllocOptions = 4;
 
 // PL_dB = 20 log10(4 pi f_c d / c) + eta_LoS_dB, d in metres.
@@ -25,8 +30,9 @@ double RateBps(const EnvParams& p, double p_w, double b_hz, double d);
 // Precomputed constants for the hot path: Prx = p_w * gain_over_d2 / d^2.
 struct ChannelConsts {
   explicit ChannelConsts(const EnvParams& p);
-  double gain_d2;   // (c / (4 pi f_c))^2 * 10^(-eta/10)
+  double gain_d2;  // (c / (4 pi f_c))^2 * 10^(-eta/10)
   double n0;
+  double p_total_w;  // P_total in watts
 };
 
 // Rate in bit/s with precomputed constants; `d2` is the squared distance.

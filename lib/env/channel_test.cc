@@ -41,8 +41,9 @@ TEST(ChannelTest, UavRatesAndRewardMatchHandComputation) {
   double uav[3] = {0, 0, 50};
   double gus[4] = {30, 40, 0, 0};
   double work[6], rates[2];
-  UavRatesResult r = UavRates(p, k, uav, gus, 2, AllocOption::kEven,
-                              AllocOption::kEven, nullptr, nullptr, work, rates);
+  UavRatesResult r =
+      UavRates(p, k, uav, gus, 2, AllocOption::kEven, AllocOption::kEven,
+               nullptr, nullptr, work, rates);
   EXPECT_NEAR(rates[0], 12.153286760760173, 1e-9);
   EXPECT_NEAR(rates[1], 19.889045671066768, 1e-9);
   EXPECT_NEAR(r.reward, 14.087226488336823, 1e-9);

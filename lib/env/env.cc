@@ -58,6 +58,8 @@ BatchEnv::BatchEnv(const Options& o)
   gu_xy_.assign(2 * N, 0.0);
   u_p_.assign(N, 0.0);
   u_b_.assign(N, 0.0);
+  share_p_.assign(N, 0.0);
+  share_b_.assign(N, 0.0);
   work_.assign(3 * N, 0.0);
   rates_.assign(N, 0.0);
   idx_.assign(N, 0);
@@ -155,9 +157,10 @@ Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
                                    std::to_string(agent) + ")");
   }
   if (NextAgent(e) != agent) {
-    return Status::FailedPrecondition(
-        "agent " + std::to_string(agent) + ": not next in the pairing order "
-        "(next is " + std::to_string(NextAgent(e)) + ")");
+    return Status::FailedPrecondition("agent " + std::to_string(agent) +
+                                      ": not next in the pairing order "
+                                      "(next is " +
+                                      std::to_string(NextAgent(e)) + ")");
   }
   return ComputePairingMask(s.taken.data(), p_.N, s.order_pos[agent], p_.M,
                             mask);
@@ -197,27 +200,46 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
     for (int n = 0; n < N; ++n) o[4 + n] = pair[n] ? 1.0f : 0.0f;
     o += layout_.other_stride;
   }
-  out[layout_.time] = static_cast<float>(static_cast<double>(s.step) / p_.T_max);
-  out[layout_.order] =
-      static_cast<float>(M > 1 ? static_cast<double>(s.order_pos[agent]) / (M - 1)
-                               : 0.0);
+  out[layout_.time] =
+      static_cast<float>(static_cast<double>(s.step) / p_.T_max);
+  out[layout_.order] = static_cast<float>(
+      M > 1 ? static_cast<double>(s.order_pos[agent]) / (M - 1) : 0.0);
 }
 
 Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
                                 const double* pos) {
   EnvState& s = st_[e];
   const int N = p_.N;
-  uint8_t allowed[256];
-  std::vector<uint8_t> heap;
-  PairingMask mask;
-  mask.allowed = allowed;
-  if (N > 256) {
-    heap.resize(N);
-    mask.allowed = heap.data();
+  if (agent < 0 || agent >= p_.M) {
+    return Status::InvalidArgument("agent: out of range (got " +
+                                   std::to_string(agent) + ")");
   }
-  GAMATR_RETURN_IF_ERROR(Mask(e, agent, &mask));
-  GAMATR_RETURN_IF_ERROR(CheckPairing(pairing, N, mask).WithContext(
-      "agent " + std::to_string(agent)));
+  if (NextAgent(e) != agent) {
+    return Status::FailedPrecondition("agent " + std::to_string(agent) +
+                                      ": not next in the pairing order "
+                                      "(next is " +
+                                      std::to_string(NextAgent(e)) + ")");
+  }
+  // The mask's constraints, checked without materialising the mask; the
+  // slow path below only builds the error message.
+  int num_free = 0, count = 0, clash = 0;
+  for (int n = 0; n < N; ++n) {
+    const int taken = s.taken[n], pick = pairing[n] != 0;
+    num_free += 1 - taken;
+    count += pick;
+    clash |= pick & taken;
+  }
+  const int later = p_.M - 1 - s.order_pos[agent];
+  const int lo = later == 0 ? num_free : 1;
+  const int hi = num_free - later;
+  if (clash || count < lo || count > hi) {
+    std::vector<uint8_t> allowed(N);
+    PairingMask mask;
+    mask.allowed = allowed.data();
+    GAMATR_RETURN_IF_ERROR(Mask(e, agent, &mask));
+    return CheckPairing(pairing, N, mask)
+        .WithContext("agent " + std::to_string(agent));
+  }
   for (int i = 0; i < 3; ++i) {
     if (!std::isfinite(pos[i])) {
       return Status::InvalidArgument("agent " + std::to_string(agent) +
@@ -227,7 +249,7 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
   uint8_t* cur = &s.cur_pairing[static_cast<size_t>(agent) * N];
   for (int n = 0; n < N; ++n) {
     cur[n] = pairing[n] ? 1 : 0;
-    if (cur[n]) s.taken[n] = 1;
+    s.taken[n] |= cur[n];
   }
   for (int i = 0; i < 3; ++i) {
     s.cur_pos[3 * agent + i] = pos[i];
@@ -251,9 +273,9 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
   EnvState& s = st_[e];
   const int M = p_.M, N = p_.N;
   if (s.num_bcast != M) {
-    return Status::FailedPrecondition(
-        "advance: only " + std::to_string(s.num_bcast) + " of " +
-        std::to_string(M) + " pairings are in");
+    return Status::FailedPrecondition("advance: only " +
+                                      std::to_string(s.num_bcast) + " of " +
+                                      std::to_string(M) + " pairings are in");
   }
   if (Done(e)) {
     return Status::FailedPrecondition("advance: episode is over; Reset first");
@@ -276,7 +298,8 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
     }
     if (act.bandwidth_option < 1 || act.bandwidth_option > kNumAllocOptions) {
       return Status::InvalidArgument("bandwidth_option: must be 1-4 (got " +
-                                     std::to_string(act.bandwidth_option) + ")");
+                                     std::to_string(act.bandwidth_option) +
+                                     ")");
     }
     for (double v : act.velocity) {
       if (!std::isfinite(v)) {
@@ -304,28 +327,35 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
   c.episode = s.episode;
   c.step = static_cast<uint32_t>(s.step);
   c.purpose = Purpose::kGuMove;
+  double* su = u_p_.data();  // speed draws
+  double* hu = u_b_.data();  // heading draws
+  UniformsOverEntities(seed_, c, N, su, hu);
   const double dv = p_.v_gu_max - p_.v_gu_min;
   for (int n = 0; n < N; ++n) {
-    c.entity = static_cast<uint32_t>(n);
-    Uniform2 u = Uniforms(seed_, c);
-    double dist = (p_.v_gu_min + dv * u.a) * T;
-    double heading = kTwoPi * u.b;
-    s.gu_pos[2 * n] = Clip(s.gu_pos[2 * n] + dist * std::cos(heading), -a, a);
-    s.gu_pos[2 * n + 1] =
-        Clip(s.gu_pos[2 * n + 1] + dist * std::sin(heading), -a, a);
+    double dist = (p_.v_gu_min + dv * su[n]) * T;
+    double sn, cs;
+    ::sincos(kTwoPi * hu[n], &sn, &cs);
+    s.gu_pos[2 * n] = Clip(s.gu_pos[2 * n] + dist * cs, -a, a);
+    s.gu_pos[2 * n + 1] = Clip(s.gu_pos[2 * n + 1] + dist * sn, -a, a);
   }
 
   std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
   for (int m = 0; m < M; ++m) s.result[m] = AgentStep{};
   c.purpose = Purpose::kShares;
+  bool have_shares = false;
   for (int i = 0; i < count; ++i) {
     const AgentAction& act = actions[i];
     const int m = act.agent;
     const uint8_t* pair = &s.cur_pairing[static_cast<size_t>(m) * N];
     const AllocOption po = static_cast<AllocOption>(act.power_option);
     const AllocOption bo = static_cast<AllocOption>(act.bandwidth_option);
-    const bool need_u = po == AllocOption::kRandom || po == AllocOption::kMixed ||
+    const bool need_u = po == AllocOption::kRandom ||
+                        po == AllocOption::kMixed ||
                         bo == AllocOption::kRandom || bo == AllocOption::kMixed;
+    if (need_u && !have_shares) {
+      UniformsOverEntities(seed_, c, N, share_p_.data(), share_b_.data());
+      have_shares = true;
+    }
     int cnt = 0;
     for (int n = 0; n < N; ++n) {
       if (!pair[n]) continue;
@@ -333,10 +363,8 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
       gu_xy_[2 * cnt] = s.gu_pos[2 * n];
       gu_xy_[2 * cnt + 1] = s.gu_pos[2 * n + 1];
       if (need_u) {
-        c.entity = static_cast<uint32_t>(n);
-        Uniform2 u = Uniforms(seed_, c);
-        u_p_[cnt] = u.a;
-        u_b_[cnt] = u.b;
+        u_p_[cnt] = share_p_[n];
+        u_b_[cnt] = share_b_[n];
       }
       ++cnt;
     }

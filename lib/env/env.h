@@ -69,7 +69,7 @@ struct AgentAction {
 
 // What Advance computed for one local agent.
 struct AgentStep {
-  double reward = 0;      // mean - lambda * std, Mbit/s
+  double reward = 0;  // mean - lambda * std, Mbit/s
   double mean_mbps = 0;
   double std_mbps = 0;
   int num_paired = 0;
@@ -181,7 +181,7 @@ class BatchEnv {
   int num_envs_;
   std::vector<EnvState> st_;
   // Scratch for Advance.
-  std::vector<double> gu_xy_, u_p_, u_b_, work_, rates_;
+  std::vector<double> gu_xy_, u_p_, u_b_, share_p_, share_b_, work_, rates_;
   std::vector<int> idx_;
   std::vector<uint8_t> moved_;
 };

@@ -85,13 +85,18 @@ void StepFixed(BatchEnv* env, int e, const double* vel, int popt, int bopt) {
       // Take the first free GU.
       for (int n = 0; n < p.N; ++n) {
         bool free = true;
-        for (int j = 0; j < k; ++j) free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
-        if (free) { pair[n] = 1; break; }
+        for (int j = 0; j < k; ++j)
+          free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
+        if (free) {
+          pair[n] = 1;
+          break;
+        }
       }
     } else {
       for (int n = 0; n < p.N; ++n) {
         bool free = true;
-        for (int j = 0; j < k; ++j) free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
+        for (int j = 0; j < k; ++j)
+          free &= !env->CurrentPairing(e, env->Order(e)[j])[n];
         pair[n] = free;
       }
     }
@@ -246,7 +251,8 @@ std::vector<Trace> RunLayout(const EnvParams& p, uint64_t seed, int steps,
       EXPECT_TRUE(home.SubmitPairing(0, a, pair.data()).ok());
       for (size_t i = 0; i < inst.size(); ++i) {
         if (static_cast<int>(i) == holder[a]) continue;
-        EXPECT_TRUE(inst[i]->ApplyBroadcast(0, a, pair.data(), home.UavPos(0, a)).ok());
+        EXPECT_TRUE(
+            inst[i]->ApplyBroadcast(0, a, pair.data(), home.UavPos(0, a)).ok());
       }
     }
     for (size_t i = 0; i < inst.size(); ++i) {
@@ -270,15 +276,20 @@ std::vector<Trace> RunLayout(const EnvParams& p, uint64_t seed, int steps,
   return per_agent;
 }
 
-void ExpectBitIdentical(const std::vector<Trace>& a, const std::vector<Trace>& b) {
+void ExpectBitIdentical(const std::vector<Trace>& a,
+                        const std::vector<Trace>& b) {
   ASSERT_EQ(a.size(), b.size());
   for (size_t m = 0; m < a.size(); ++m) {
     ASSERT_EQ(a[m].values.size(), b[m].values.size());
     ASSERT_EQ(a[m].obs.size(), b[m].obs.size());
     EXPECT_EQ(std::memcmp(a[m].values.data(), b[m].values.data(),
-                          a[m].values.size() * sizeof(double)), 0) << "agent " << m;
+                          a[m].values.size() * sizeof(double)),
+              0)
+        << "agent " << m;
     EXPECT_EQ(std::memcmp(a[m].obs.data(), b[m].obs.data(),
-                          a[m].obs.size() * sizeof(float)), 0) << "agent " << m;
+                          a[m].obs.size() * sizeof(float)),
+              0)
+        << "agent " << m;
   }
 }
 
@@ -354,11 +365,12 @@ TEST(EnvTest, ObservationFollowsLayout) {
   EXPECT_FLOAT_EQ(obs[2], static_cast<float>((me[2] - 55) / 45));
   for (int n = 0; n < 9; ++n) {
     const float* g = &obs[l.gu_base + 4 * n];
-    EXPECT_FLOAT_EQ(g[0], static_cast<float>((env->GuPos(0, n)[0] - me[0]) / 200));
-    EXPECT_EQ(g[2], n == 0 ? 0.0f : 1.0f);           // free
-    EXPECT_EQ(g[3], n == 1 ? 1.0f : 0.0f);           // mine last step
+    EXPECT_FLOAT_EQ(g[0],
+                    static_cast<float>((env->GuPos(0, n)[0] - me[0]) / 200));
+    EXPECT_EQ(g[2], n == 0 ? 0.0f : 1.0f);  // free
+    EXPECT_EQ(g[3], n == 1 ? 1.0f : 0.0f);  // mine last step
   }
-  const float* o0 = &obs[l.other_base];              // agent 0, fresh
+  const float* o0 = &obs[l.other_base];  // agent 0, fresh
   EXPECT_EQ(o0[3], 1.0f);
   EXPECT_EQ(o0[4 + 0], 1.0f);
   const float* o2 = &obs[l.other_base + l.other_stride];  // agent 2, last step

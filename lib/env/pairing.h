@@ -19,8 +19,8 @@ namespace gamatr::env {
 struct PairingMask {
   uint8_t* allowed = nullptr;  // 1 where the GU is free and may be taken
   int num_free = 0;
-  int min_count = 0;           // at least this many GUs must be taken
-  int max_count = 0;           // at most this many
+  int min_count = 0;  // at least this many GUs must be taken
+  int max_count = 0;  // at most this many
   bool must_take_all() const { return min_count == num_free; }
 };
 

@@ -75,7 +75,8 @@ TEST(PairingTest, MasksKeepBothConstraintsForEveryPosition) {
       int count = m.min_count +
                   static_cast<int>(rng() % (m.max_count - m.min_count + 1));
       std::vector<int> idx;
-      for (int n = 0; n < N; ++n) if (allowed[n]) idx.push_back(n);
+      for (int n = 0; n < N; ++n)
+        if (allowed[n]) idx.push_back(n);
       std::shuffle(idx.begin(), idx.end(), rng);
       std::fill(pick.begin(), pick.end(), 0);
       for (int i = 0; i < count; ++i) pick[idx[i]] = 1;
@@ -83,7 +84,8 @@ TEST(PairingTest, MasksKeepBothConstraintsForEveryPosition) {
       // One too many (if possible) or a taken GU must be refused.
       if (count < free) {
         pick[idx[count]] = 1;
-        EXPECT_EQ(CheckPairing(pick.data(), N, m).ok(), count + 1 <= m.max_count);
+        EXPECT_EQ(CheckPairing(pick.data(), N, m).ok(),
+                  count + 1 <= m.max_count);
         pick[idx[count]] = 0;
       }
       for (int n = 0; n < N; ++n) {

@@ -18,23 +18,38 @@ struct Field {
   bool EnvParams::*b;
 };
 
-#define GAMATR_INT(name) Field{#name, Kind::kInt, &EnvParams::name, nullptr, nullptr}
-#define GAMATR_DBL(name) Field{#name, Kind::kDouble, nullptr, &EnvParams::name, nullptr}
-#define GAMATR_BOOL(name) Field{#name, Kind::kBool, nullptr, nullptr, &EnvParams::name}
+#define GAMATR_INT(name) \
+  Field { #name, Kind::kInt, &EnvParams::name, nullptr, nullptr }
+#define GAMATR_DBL(name) \
+  Field { #name, Kind::kDouble, nullptr, &EnvParams::name, nullptr }
+#define GAMATR_BOOL(name) \
+  Field { #name, Kind::kBool, nullptr, nullptr, &EnvParams::name }
 
 const Field kFields[] = {
-    GAMATR_INT(M),           GAMATR_INT(N),
-    GAMATR_DBL(area_half_m), GAMATR_DBL(z_min_m),
-    GAMATR_DBL(z_max_m),     GAMATR_DBL(P_total_dBm),
-    GAMATR_DBL(B_total_Hz),  GAMATR_DBL(f_c),
-    GAMATR_DBL(c),           GAMATR_DBL(eta_LoS_dB),
-    GAMATR_DBL(n0),          GAMATR_DBL(b_min_Hz),
-    GAMATR_DBL(p_min_frac),  GAMATR_DBL(alpha),
-    GAMATR_DBL(c1),          GAMATR_DBL(c2),
-    GAMATR_DBL(lambda),      GAMATR_DBL(v_uav_max),
-    GAMATR_DBL(v_gu_min),    GAMATR_DBL(v_gu_max),
-    GAMATR_DBL(decision_interval_s), GAMATR_DBL(dt_s),
-    GAMATR_INT(T_max),       GAMATR_BOOL(random_order),
+    GAMATR_INT(M),
+    GAMATR_INT(N),
+    GAMATR_DBL(area_half_m),
+    GAMATR_DBL(z_min_m),
+    GAMATR_DBL(z_max_m),
+    GAMATR_DBL(P_total_dBm),
+    GAMATR_DBL(B_total_Hz),
+    GAMATR_DBL(f_c),
+    GAMATR_DBL(c),
+    GAMATR_DBL(eta_LoS_dB),
+    GAMATR_DBL(n0),
+    GAMATR_DBL(b_min_Hz),
+    GAMATR_DBL(p_min_frac),
+    GAMATR_DBL(alpha),
+    GAMATR_DBL(c1),
+    GAMATR_DBL(c2),
+    GAMATR_DBL(lambda),
+    GAMATR_DBL(v_uav_max),
+    GAMATR_DBL(v_gu_min),
+    GAMATR_DBL(v_gu_max),
+    GAMATR_DBL(decision_interval_s),
+    GAMATR_DBL(dt_s),
+    GAMATR_INT(T_max),
+    GAMATR_BOOL(random_order),
 };
 
 #undef GAMATR_INT
@@ -80,40 +95,51 @@ Status EnvParams::Validate() const {
       return Bad(f.key, "must be a finite number");
     }
   }
-  if (!(area_half_m > 0)) return Bad("area_half_m", "must be > 0 (got " + Num(area_half_m) + ")");
-  if (!(z_min_m >= 0)) return Bad("z_min_m", "must be >= 0 (got " + Num(z_min_m) + ")");
+  if (!(area_half_m > 0))
+    return Bad("area_half_m", "must be > 0 (got " + Num(area_half_m) + ")");
+  if (!(z_min_m >= 0))
+    return Bad("z_min_m", "must be >= 0 (got " + Num(z_min_m) + ")");
   if (z_min_m > z_max_m) {
     return Bad("z_min_m", "must be <= z_max_m (z_min_m=" + Num(z_min_m) +
                               ", z_max_m=" + Num(z_max_m) + ")");
   }
-  if (!(B_total_Hz > 0)) return Bad("B_total_Hz", "must be > 0 (got " + Num(B_total_Hz) + ")");
+  if (!(B_total_Hz > 0))
+    return Bad("B_total_Hz", "must be > 0 (got " + Num(B_total_Hz) + ")");
   if (!(f_c > 0)) return Bad("f_c", "must be > 0 (got " + Num(f_c) + ")");
   if (!(c > 0)) return Bad("c", "must be > 0 (got " + Num(c) + ")");
   if (!(n0 > 0)) return Bad("n0", "must be > 0 (got " + Num(n0) + ")");
-  if (!(b_min_Hz >= 0)) return Bad("b_min_Hz", "must be >= 0 (got " + Num(b_min_Hz) + ")");
+  if (!(b_min_Hz >= 0))
+    return Bad("b_min_Hz", "must be >= 0 (got " + Num(b_min_Hz) + ")");
   if (!(p_min_frac >= 0 && p_min_frac <= 1)) {
     return Bad("p_min_frac", "must be in [0, 1] (got " + Num(p_min_frac) + ")");
   }
-  if (!(alpha >= 0)) return Bad("alpha", "must be >= 0 (got " + Num(alpha) + ")");
+  if (!(alpha >= 0))
+    return Bad("alpha", "must be >= 0 (got " + Num(alpha) + ")");
   if (!(c1 >= 0)) return Bad("c1", "must be >= 0 (got " + Num(c1) + ")");
   if (!(c2 >= 0)) return Bad("c2", "must be >= 0 (got " + Num(c2) + ")");
   if (std::fabs(c1 + c2 - 1.0) > 1e-9) {
     return Bad("c1", "c1 + c2 must be 1 (got " + Num(c1 + c2) + ")");
   }
-  if (!(lambda >= 0)) return Bad("lambda", "must be >= 0 (got " + Num(lambda) + ")");
-  if (!(v_uav_max >= 0)) return Bad("v_uav_max", "must be >= 0 (got " + Num(v_uav_max) + ")");
-  if (!(v_gu_min >= 0)) return Bad("v_gu_min", "must be >= 0 (got " + Num(v_gu_min) + ")");
+  if (!(lambda >= 0))
+    return Bad("lambda", "must be >= 0 (got " + Num(lambda) + ")");
+  if (!(v_uav_max >= 0))
+    return Bad("v_uav_max", "must be >= 0 (got " + Num(v_uav_max) + ")");
+  if (!(v_gu_min >= 0))
+    return Bad("v_gu_min", "must be >= 0 (got " + Num(v_gu_min) + ")");
   if (v_gu_min > v_gu_max) {
-    return Bad("v_gu_min", "must be <= v_gu_max (got " + Num(v_gu_min) +
-                               " > " + Num(v_gu_max) + ")");
+    return Bad("v_gu_min", "must be <= v_gu_max (got " + Num(v_gu_min) + " > " +
+                               Num(v_gu_max) + ")");
   }
   if (!(decision_interval_s > 0)) {
-    return Bad("decision_interval_s", "must be > 0 (got " + Num(decision_interval_s) + ")");
+    return Bad("decision_interval_s",
+               "must be > 0 (got " + Num(decision_interval_s) + ")");
   }
   if (!(dt_s > 0) || dt_s > decision_interval_s) {
-    return Bad("dt_s", "must be in (0, decision_interval_s] (got " + Num(dt_s) + ")");
+    return Bad("dt_s",
+               "must be in (0, decision_interval_s] (got " + Num(dt_s) + ")");
   }
-  if (T_max < 1) return Bad("T_max", "must be >= 1 (got " + std::to_string(T_max) + ")");
+  if (T_max < 1)
+    return Bad("T_max", "must be >= 1 (got " + std::to_string(T_max) + ")");
   return Status::Ok();
 }
 
@@ -122,9 +148,21 @@ std::vector<std::string> PresetNames() {
 }
 
 Status ApplyPreset(const std::string& name, EnvParams* p) {
-  if (name == "paper-2x8") { p->M = 2; p->N = 8; return Status::Ok(); }
-  if (name == "paper-3x9") { p->M = 3; p->N = 9; return Status::Ok(); }
-  if (name == "paper-4x16") { p->M = 4; p->N = 16; return Status::Ok(); }
+  if (name == "paper-2x8") {
+    p->M = 2;
+    p->N = 8;
+    return Status::Ok();
+  }
+  if (name == "paper-3x9") {
+    p->M = 3;
+    p->N = 9;
+    return Status::Ok();
+  }
+  if (name == "paper-4x16") {
+    p->M = 4;
+    p->N = 16;
+    return Status::Ok();
+  }
   std::string known;
   for (const auto& n : PresetNames()) known += (known.empty() ? "" : ", ") + n;
   return Status::InvalidArgument("scenario: unknown preset '" + name +
@@ -170,7 +208,8 @@ Status ApplyOverride(const std::string& key, const std::string& value,
   }
   return Status::InvalidArgument(key + ": unknown key (known: " + [] {
     std::string all;
-    for (const Field& f : kFields) all += (all.empty() ? "" : ", ") + std::string(f.key);
+    for (const Field& f : kFields)
+      all += (all.empty() ? "" : ", ") + std::string(f.key);
     return all;
   }() + ")");
 }
@@ -204,9 +243,15 @@ std::string DescribeParams(const EnvParams& p) {
   for (const Field& f : kFields) {
     os << f.key << "=";
     switch (f.kind) {
-      case Kind::kInt: os << p.*(f.i); break;
-      case Kind::kDouble: os << p.*(f.d); break;
-      case Kind::kBool: os << (p.*(f.b) ? "true" : "false"); break;
+      case Kind::kInt:
+        os << p.*(f.i);
+        break;
+      case Kind::kDouble:
+        os << p.*(f.d);
+        break;
+      case Kind::kBool:
+        os << (p.*(f.b) ? "true" : "false");
+        break;
     }
     os << "\n";
   }

@@ -17,37 +17,37 @@
 namespace gamatr::env {
 
 struct EnvParams {
-  int M = 2;                       // UAV base stations (agents), >= 1
-  int N = 8;                       // ground users, >= M
-  double area_half_m = 100.0;      // x, y in [-area_half_m, area_half_m]
-  double z_min_m = 10.0;           // UAV altitude bounds
+  int M = 2;                   // UAV base stations (agents), >= 1
+  int N = 8;                   // ground users, >= M
+  double area_half_m = 100.0;  // x, y in [-area_half_m, area_half_m]
+  double z_min_m = 10.0;       // UAV altitude bounds
   double z_max_m = 100.0;
-  double P_total_dBm = 10.0;       // transmit power per UAV
-  double B_total_Hz = 30e6;        // bandwidth per UAV
-  double f_c = 2e9;                // carrier frequency, Hz
-  double c = 299792458.0;          // speed of light, m/s
-  double eta_LoS_dB = 1.0;         // additional LoS loss
-  double n0 = 1e-17;               // noise power spectral density, W/Hz
-  double b_min_Hz = 0.1e6;         // minimum bandwidth per paired GU
-  double p_min_frac = 0.01;        // minimum power per paired GU / P_total
-  double alpha = 2.0;              // distance exponent, options 3 and 4
-  double c1 = 0.5;                 // option 4: weight of the distance share
-  double c2 = 0.5;                 // option 4: weight of the random share
-  double lambda = 0.5;             // std-regularisation coefficient
-  double v_uav_max = 20.0;         // m/s, per axis
-  double v_gu_min = 0.0;           // GU speed ~ U[v_gu_min, v_gu_max], m/s
+  double P_total_dBm = 10.0;  // transmit power per UAV
+  double B_total_Hz = 30e6;   // bandwidth per UAV
+  double f_c = 2e9;           // carrier frequency, Hz
+  double c = 299792458.0;     // speed of light, m/s
+  double eta_LoS_dB = 1.0;    // additional LoS loss
+  double n0 = 1e-17;          // noise power spectral density, W/Hz
+  double b_min_Hz = 0.1e6;    // minimum bandwidth per paired GU
+  double p_min_frac = 0.01;   // minimum power per paired GU / P_total
+  double alpha = 2.0;         // distance exponent, options 3 and 4
+  double c1 = 0.5;            // option 4: weight of the distance share
+  double c2 = 0.5;            // option 4: weight of the random share
+  double lambda = 0.5;        // std-regularisation coefficient
+  double v_uav_max = 20.0;    // m/s, per axis
+  double v_gu_min = 0.0;      // GU speed ~ U[v_gu_min, v_gu_max], m/s
   double v_gu_max = 10.0;
   double decision_interval_s = 1.0;
-  double dt_s = 0.1;               // integration sub-step
-  int T_max = 1000;                // steps per episode
-  bool random_order = false;       // random pairing order per step
+  double dt_s = 0.1;          // integration sub-step
+  int T_max = 1000;           // steps per episode
+  bool random_order = false;  // random pairing order per step
 
   // Checks every field; the message names the first bad field.
   Status Validate() const;
 
   // Derived quantities.
-  double PTotalW() const;              // P_total in watts
-  int SubSteps() const;                // decision_interval_s / dt_s, >= 1
+  double PTotalW() const;  // P_total in watts
+  int SubSteps() const;    // decision_interval_s / dt_s, >= 1
 };
 
 // Names of the presets: "paper-2x8", "paper-3x9", "paper-4x16".

@@ -45,7 +45,9 @@ TEST(ParamsTest, SpecDefaults) {
 TEST(ParamsTest, OverridesApply) {
   EnvParams p;
   ASSERT_TRUE(MakeParams("paper-2x8",
-                         {{"M", "3"}, {"N", "5"}, {"B_total_Hz", "1e6"},
+                         {{"M", "3"},
+                          {"N", "5"},
+                          {"B_total_Hz", "1e6"},
                           {"random_order", "true"}},
                          &p)
                   .ok());
@@ -99,7 +101,8 @@ TEST(ParamsTest, DescribeRoundTrips) {
     size_t nl = text.find('\n', pos);
     std::string line = text.substr(pos, nl - pos);
     size_t eq = line.find('=');
-    ASSERT_TRUE(ApplyOverride(line.substr(0, eq), line.substr(eq + 1), &q).ok());
+    ASSERT_TRUE(
+        ApplyOverride(line.substr(0, eq), line.substr(eq + 1), &q).ok());
     pos = nl + 1;
   }
   EXPECT_EQ(DescribeParams(q), text);

@@ -26,7 +26,8 @@ class RandomPolicy : public Policy {
     const int N = env.params().N;
     CounterStream rs(env.seed(), PolicyCounter(env, e, agent));
     int span = mask.max_count - mask.min_count + 1;
-    int count = mask.min_count + std::min(span - 1, static_cast<int>(rs.Next() * span));
+    int count =
+        mask.min_count + std::min(span - 1, static_cast<int>(rs.Next() * span));
     int free_idx[1024];
     std::vector<int> heap;
     int* fi = free_idx;
@@ -76,7 +77,8 @@ class NearestPolicy : public Policy {
       double d_me = std::sqrt(dist2(me, n));
       double d_other = std::numeric_limits<double>::infinity();
       for (int k = pos + 1; k < M; ++k) {
-        d_other = std::min(d_other, std::sqrt(dist2(env.UavPos(e, order[k]), n)));
+        d_other =
+            std::min(d_other, std::sqrt(dist2(env.UavPos(e, order[k]), n)));
       }
       double margin = d_other - d_me;
       cand.emplace_back(-margin, n);
@@ -117,7 +119,8 @@ class NearestPolicy : public Policy {
 
 }  // namespace
 
-Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out) {
+Status MakeBuiltinPolicy(const std::string& name,
+                         std::unique_ptr<Policy>* out) {
   if (name == "random") {
     out->reset(new RandomPolicy());
   } else if (name == "nearest") {
@@ -150,7 +153,8 @@ Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
   int done_episodes = 0;
   for (int round = 0; done_episodes < episodes; ++round) {
     int active = std::min(num_envs, episodes - done_episodes);
-    for (int e = 0; e < active; ++e) env->Reset(e, static_cast<uint32_t>(round));
+    for (int e = 0; e < active; ++e)
+      env->Reset(e, static_cast<uint32_t>(round));
     for (int t = 0; t < params.T_max; ++t) {
       for (int e = 0; e < active; ++e) {
         for (int k = 0; k < M; ++k) {
@@ -177,7 +181,8 @@ Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
   out->mean_rate_mbps.resize(M);
   for (int m = 0; m < M; ++m) {
     out->mean_episode_reward[m] = ep_sum[m] / episodes;
-    out->mean_rate_mbps[m] = rate_sum[m] / (static_cast<double>(episodes) * params.T_max);
+    out->mean_rate_mbps[m] =
+        rate_sum[m] / (static_cast<double>(episodes) * params.T_max);
   }
   return Status::Ok();
 }

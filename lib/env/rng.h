@@ -19,13 +19,13 @@ namespace gamatr::env {
 // What a draw is for. Values are part of the reproducibility contract:
 // never renumber, only append.
 enum class Purpose : uint8_t {
-  kUavInit = 1,      // entity = UAV; block 0: x, y; block 1: z
-  kGuInit = 2,       // entity = GU; x, y
-  kGuMove = 3,       // entity = GU; speed, heading
-  kOrder = 4,        // entity = 0; blocks: keys of the pairing permutation
-  kShares = 5,       // entity = GU; power and bandwidth U(0,1) draws
-  kPolicy = 6,       // entity = agent; draws of the built-in policies
-  kLearner = 7,      // entity = agent; draws of learned policies' sampling
+  kUavInit = 1,  // entity = UAV; block 0: x, y; block 1: z
+  kGuInit = 2,   // entity = GU; x, y
+  kGuMove = 3,   // entity = GU; speed, heading
+  kOrder = 4,    // entity = 0; blocks: keys of the pairing permutation
+  kShares = 5,   // entity = GU; power and bandwidth U(0,1) draws
+  kPolicy = 6,   // entity = agent; draws of the built-in policies
+  kLearner = 7,  // entity = agent; draws of learned policies' sampling
 };
 
 struct Counter {
@@ -41,20 +41,25 @@ inline std::array<uint32_t, 4> Philox4x32(uint64_t seed, const Counter& c) {
   constexpr uint32_t kM0 = 0xD2511F53u, kM1 = 0xCD9E8D57u;
   constexpr uint32_t kW0 = 0x9E3779B9u, kW1 = 0xBB67AE85u;
   uint32_t x0 = c.env, x1 = c.episode, x2 = c.step;
-  uint32_t x3 = (c.entity << 16) | (static_cast<uint32_t>(c.purpose) << 8) |
-                c.block;
+  uint32_t x3 =
+      (c.entity << 16) | (static_cast<uint32_t>(c.purpose) << 8) | c.block;
   uint32_t k0 = static_cast<uint32_t>(seed);
   uint32_t k1 = static_cast<uint32_t>(seed >> 32);
   for (int r = 0; r < 10; ++r) {
     uint64_t p0 = static_cast<uint64_t>(kM0) * x0;
     uint64_t p1 = static_cast<uint64_t>(kM1) * x2;
-    uint32_t hi0 = static_cast<uint32_t>(p0 >> 32), lo0 = static_cast<uint32_t>(p0);
-    uint32_t hi1 = static_cast<uint32_t>(p1 >> 32), lo1 = static_cast<uint32_t>(p1);
+    uint32_t hi0 = static_cast<uint32_t>(p0 >> 32),
+             lo0 = static_cast<uint32_t>(p0);
+    uint32_t hi1 = static_cast<uint32_t>(p1 >> 32),
+             lo1 = static_cast<uint32_t>(p1);
     uint32_t y0 = hi1 ^ x1 ^ k0;
     uint32_t y1 = lo1;
     uint32_t y2 = hi0 ^ x3 ^ k1;
     uint32_t y3 = lo0;
-    x0 = y0; x1 = y1; x2 = y2; x3 = y3;
+    x0 = y0;
+    x1 = y1;
+    x2 = y2;
+    x3 = y3;
     k0 += kW0;
     k1 += kW1;
   }
@@ -77,6 +82,12 @@ inline Uniform2 Uniforms(uint64_t seed, const Counter& c) {
   auto w = Philox4x32(seed, c);
   return {ToUnitOpen(w[0], w[1]), ToUnitOpen(w[2], w[3])};
 }
+
+// Uniforms for entities 0..count-1 of one counter (c.entity ignored):
+// a[i], b[i] = Uniforms(seed, c with entity i). Written as a flat loop over
+// entities so the compiler can vectorise the rounds.
+void UniformsOverEntities(uint64_t seed, Counter c, int count, double* a,
+                          double* b);
 
 // A sequential stream of draws for one (seed, env, episode, step, purpose),
 // for callers that need many draws for one purpose (e.g. a random

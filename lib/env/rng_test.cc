@@ -16,12 +16,24 @@ TEST(RngTest, PureFunctionOfSeedAndCounter) {
   for (int field = 0; field < 6; ++field) {
     Counter d = c;
     switch (field) {
-      case 0: d.env++; break;
-      case 1: d.episode++; break;
-      case 2: d.step++; break;
-      case 3: d.entity++; break;
-      case 4: d.purpose = Purpose::kShares; break;
-      case 5: d.block++; break;
+      case 0:
+        d.env++;
+        break;
+      case 1:
+        d.episode++;
+        break;
+      case 2:
+        d.step++;
+        break;
+      case 3:
+        d.entity++;
+        break;
+      case 4:
+        d.purpose = Purpose::kShares;
+        break;
+      case 5:
+        d.block++;
+        break;
     }
     EXPECT_NE(Philox4x32(42, d), a) << "field " << field;
   }

@@ -51,14 +51,14 @@ struct EnvFlags {
                     "preset: paper-2x8, paper-3x9, paper-4x16");
     app->add_option("--config", config_path, "YAML config file");
     app->add_option("--set", sets, "override, e.g. --set T_max=200");
-    app->add_option("--seed", seed, "run seed")->each([this](const std::string&) {
-      seed_given = true;
-    });
+    app->add_option("--seed", seed, "run seed")
+        ->each([this](const std::string&) { seed_given = true; });
   }
 
   genv::EnvParams Resolve(CLI::App* app) {
     gamatr::config::Config cfg;
-    if (!config_path.empty()) Check(gamatr::config::LoadConfigFile(config_path, &cfg));
+    if (!config_path.empty())
+      Check(gamatr::config::LoadConfigFile(config_path, &cfg));
     for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &cfg));
     std::string preset = scenario;
     if (app->count("--scenario") == 0 && cfg.top.count("scenario")) {
@@ -68,7 +68,8 @@ struct EnvFlags {
       try {
         seed = std::stoull(cfg.top["seed"]);
       } catch (...) {
-        Fail("seed: expected a non-negative integer, got '" + cfg.top["seed"] + "'");
+        Fail("seed: expected a non-negative integer, got '" + cfg.top["seed"] +
+             "'");
       }
     }
     genv::EnvParams p;
@@ -103,9 +104,14 @@ int RunEval() {
     Fail(std::string("input: not valid JSON: ") + e.what());
   }
   if (!c.is_object()) Fail("input: expected a JSON object");
-  static const std::set<std::string> kKnown = {
-      "uavs", "gus", "pairing", "power_option", "bandwidth_option",
-      "random_power", "random_bandwidth", "params"};
+  static const std::set<std::string> kKnown = {"uavs",
+                                               "gus",
+                                               "pairing",
+                                               "power_option",
+                                               "bandwidth_option",
+                                               "random_power",
+                                               "random_bandwidth",
+                                               "params"};
   for (auto it = c.begin(); it != c.end(); ++it) {
     if (!kKnown.count(it.key())) Fail(it.key() + ": unknown field");
   }
@@ -115,10 +121,11 @@ int RunEval() {
     const json& jp = c.at("params");
     if (!jp.is_object()) Fail("params: expected an object");
     static const std::set<std::string> kParams = {
-        "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0", "b_min_Hz",
-        "p_min_frac", "alpha", "c1", "c2", "lambda"};
+        "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0",    "b_min_Hz",
+        "p_min_frac",  "alpha",      "c1",  "c2",         "lambda"};
     for (auto it = jp.begin(); it != jp.end(); ++it) {
-      if (!kParams.count(it.key())) Fail("params." + it.key() + ": unknown parameter");
+      if (!kParams.count(it.key()))
+        Fail("params." + it.key() + ": unknown parameter");
       double v = NumberAt(it.value(), "params." + it.key());
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -173,7 +180,8 @@ int RunEval() {
   for (int m = 0; m < M; ++m) {
     std::string w = "pairing[" + std::to_string(m) + "]";
     if (!pairing[m].is_array()) Fail(w + ": expected a list of GU indices");
-    if (pairing[m].empty()) Fail(w + ": UAV " + std::to_string(m) + " serves no GU");
+    if (pairing[m].empty())
+      Fail(w + ": UAV " + std::to_string(m) + " serves no GU");
     for (const json& jn : pairing[m]) {
       if (!jn.is_number_integer()) Fail(w + ": GU index must be an integer");
       long long n = jn.get<long long>();
@@ -182,8 +190,9 @@ int RunEval() {
              std::to_string(N) + ")");
       }
       if (owner[n] != -1) {
-        Fail(w + ": GU " + std::to_string(n) + " is paired twice (also with UAV " +
-             std::to_string(owner[n]) + ")");
+        Fail(w + ": GU " + std::to_string(n) +
+             " is paired twice (also with UAV " + std::to_string(owner[n]) +
+             ")");
       }
       owner[n] = m;
       pair[m].push_back(static_cast<int>(n));
@@ -198,21 +207,26 @@ int RunEval() {
       std::string w = std::string(name) + "[" + std::to_string(m) + "]";
       if (!a[m].is_number_integer()) Fail(w + ": expected an integer 1-4");
       int v = a[m].get<int>();
-      if (v < 1 || v > 4) Fail(w + ": must be 1-4 (got " + std::to_string(v) + ")");
+      if (v < 1 || v > 4)
+        Fail(w + ": must be 1-4 (got " + std::to_string(v) + ")");
       return static_cast<genv::AllocOption>(v);
     };
     genv::AllocOption po = option(popt, "power_option");
     genv::AllocOption bo = option(bopt, "bandwidth_option");
     auto draws = [&](const json* a, const char* name, genv::AllocOption o) {
       std::vector<double> u(s, 0.5);
-      bool needed = o == genv::AllocOption::kRandom || o == genv::AllocOption::kMixed;
+      bool needed =
+          o == genv::AllocOption::kRandom || o == genv::AllocOption::kMixed;
       if (!needed) return u;
       std::string w = std::string(name) + "[" + std::to_string(m) + "]";
-      if (!a) Fail(std::string(name) + ": missing (needed by option " +
-                   std::to_string(static_cast<int>(o)) + " of UAV " + std::to_string(m) + ")");
+      if (!a)
+        Fail(std::string(name) + ": missing (needed by option " +
+             std::to_string(static_cast<int>(o)) + " of UAV " +
+             std::to_string(m) + ")");
       const json& v = (*a)[m];
       if (!v.is_array() || static_cast<int>(v.size()) != s) {
-        Fail(w + ": expected " + std::to_string(s) + " draws, one per paired GU");
+        Fail(w + ": expected " + std::to_string(s) +
+             " draws, one per paired GU");
       }
       for (int i = 0; i < s; ++i) {
         u[i] = NumberAt(v[i], w);
@@ -227,9 +241,9 @@ int RunEval() {
       gxy[2 * i] = gpos[2 * pair[m][i]];
       gxy[2 * i + 1] = gpos[2 * pair[m][i] + 1];
     }
-    genv::UavRatesResult res = genv::UavRates(p, k, &upos[3 * m], gxy.data(), s, po,
-                                              bo, up.data(), ub.data(),
-                                              work.data(), r.data());
+    genv::UavRatesResult res =
+        genv::UavRates(p, k, &upos[3 * m], gxy.data(), s, po, bo, up.data(),
+                       ub.data(), work.data(), r.data());
     rates.push_back(r);
     rewards.push_back(res.reward);
   }
@@ -247,13 +261,15 @@ int RunRolloutCmd(const genv::EnvParams& p, uint64_t seed,
   genv::RolloutResult r;
   auto t0 = std::chrono::steady_clock::now();
   Check(genv::RunRollout(p, seed, *policy, episodes, envs, &r));
-  double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
   std::printf("policy: %s  M=%d N=%d  episodes=%lld  seed=%llu  T_max=%d\n",
               policy_name.c_str(), p.M, p.N, static_cast<long long>(r.episodes),
               static_cast<unsigned long long>(seed), p.T_max);
   for (int m = 0; m < p.M; ++m) {
-    std::printf("uav %d: mean_episode_reward %.3f  mean_rate_mbps %.4f\n", m + 1,
-                r.mean_episode_reward[m], r.mean_rate_mbps[m]);
+    std::printf("uav %d: mean_episode_reward %.3f  mean_rate_mbps %.4f\n",
+                m + 1, r.mean_episode_reward[m], r.mean_rate_mbps[m]);
   }
   std::printf("uav_steps_per_s: %.0f\n", r.uav_steps / secs);
   std::printf("mean_episode_reward:");
@@ -317,18 +333,22 @@ int RunBench(const genv::EnvParams& p, uint64_t seed, int envs, double seconds,
             env->Observe(e, agent, obs.data());
             sink += obs[0];
           }
-          Check(env->SubmitPairing(e, agent, &pool_pair[(slot * M + agent) * N]));
+          Check(
+              env->SubmitPairing(e, agent, &pool_pair[(slot * M + agent) * N]));
         }
         Check(env->Advance(e, &pool_act[slot * M], M));
         uav_steps += M;
         if (env->Done(e)) env->Reset(e, ++episode[e]);
       }
     }
-    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count();
   }
-  std::printf("scenario M=%d N=%d envs=%d observe=%d seconds=%.2f (sink %g)\n", M, N,
-              envs, observe ? 1 : 0, elapsed, static_cast<double>(sink));
-  std::printf("env_steps_per_s: %.0f\n", uav_steps / static_cast<double>(M) / elapsed);
+  std::printf("scenario M=%d N=%d envs=%d observe=%d seconds=%.2f (sink %g)\n",
+              M, N, envs, observe ? 1 : 0, elapsed, static_cast<double>(sink));
+  std::printf("env_steps_per_s: %.0f\n",
+              uav_steps / static_cast<double>(M) / elapsed);
   std::printf("uav_steps_per_s: %.0f\n", uav_steps / elapsed);
   return 0;
 }
@@ -339,12 +359,14 @@ int main(int argc, char** argv) {
   CLI::App app{"gamatr-env: the UAV-BS environment model"};
   app.require_subcommand(1);
 
-  CLI::App* eval = app.add_subcommand("eval", "rates and rewards of one JSON case on stdin");
+  CLI::App* eval =
+      app.add_subcommand("eval", "rates and rewards of one JSON case on stdin");
 
   EnvFlags roll_flags;
   std::string policy = "random";
   int episodes = 10, roll_envs = 1;
-  CLI::App* rollout = app.add_subcommand("rollout", "mean episode reward of a built-in policy");
+  CLI::App* rollout =
+      app.add_subcommand("rollout", "mean episode reward of a built-in policy");
   roll_flags.Add(rollout);
   rollout->add_option("--policy", policy, "random | nearest");
   rollout->add_option("--episodes", episodes, "episodes to run");
@@ -355,7 +377,8 @@ int main(int argc, char** argv) {
   int bench_envs = 16;
   double seconds = 3.0;
   bool no_observe = false;
-  CLI::App* bench = app.add_subcommand("bench", "steps per second under random actions");
+  CLI::App* bench =
+      app.add_subcommand("bench", "steps per second under random actions");
   bench_flags.Add(bench);
   bench->add_option("--envs", bench_envs, "environments stepped together (K)");
   bench->add_option("--seconds", seconds, "duration");
