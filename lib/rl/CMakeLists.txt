@@ -1,0 +1,13 @@
+# The learner core: LibTorch actor and critics, trust-region updates, all six
+# algorithms, checkpoints, rollout sources. torch/torch.h is precompiled once
+# for this library and reused by everything that links it.
+add_library(gamatr_rl heads.cc actor.cc critic.cc trust_region.cc gae.cc
+            options.cc batch.cc policy.cc learner.cc source.cc)
+target_link_libraries(gamatr_rl PUBLIC gamatr_env gamatr_common ${TORCH_LIBRARIES})
+target_compile_options(gamatr_rl PUBLIC ${TORCH_CXX_FLAGS})
+target_precompile_headers(gamatr_rl PUBLIC <torch/torch.h>)
+
+gamatr_test(rl_test
+  SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
+          learner_test.cc
+  LIBS gamatr_rl)

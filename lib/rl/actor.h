@@ -1,0 +1,48 @@
+// Actor: one agent's policy network with the four heads of SPEC section 2.
+//
+// obs -> LayerNorm -> [Linear -> ReLU -> LayerNorm] x len(hidden) -> heads:
+// velocity mean (3, learned state-independent log-std), pairing logits (N),
+// power-option logits (4), bandwidth-option logits (4). Orthogonal init
+// (gain sqrt(2) on hidden layers, `output_gain` on the heads), zero biases.
+// Thread safety: a module is not safe for concurrent use; use one per thread.
+#ifndef GAMATR_RL_ACTOR_H_
+#define GAMATR_RL_ACTOR_H_
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "rl/heads.h"
+
+namespace gamatr::rl {
+
+struct ActorOptions {
+  int obs_dim = 0;
+  int num_gus = 0;
+  std::vector<int64_t> hidden = {128, 128};
+  double output_gain = 0.01;
+  double init_log_std = -0.6931471805599453;  // std 0.5
+};
+
+class ActorImpl : public torch::nn::Module {
+ public:
+  explicit ActorImpl(const ActorOptions& options);
+  HeadOutputs forward(const torch::Tensor& obs);
+  const ActorOptions& options() const { return options_; }
+
+ private:
+  ActorOptions options_;
+  torch::nn::LayerNorm in_norm_{nullptr};
+  torch::nn::Sequential body_{nullptr};
+  torch::nn::Linear vel_{nullptr}, pair_{nullptr}, power_{nullptr},
+      bw_{nullptr};
+  torch::Tensor log_std_;
+};
+TORCH_MODULE(Actor);
+
+// Orthogonal initialisation of a Linear layer with zero bias.
+void InitLinear(torch::nn::Linear& layer, double gain);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_ACTOR_H_

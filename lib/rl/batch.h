@@ -1,0 +1,49 @@
+// RolloutBatch: the on-policy data of one iteration from one or more rollout
+// workers, in plain arrays so any source (in-process, DDS) can fill it.
+//
+// A batch holds E whole episodes of T steps each for M agents (row-major
+// [t][e][m][...]); obs has T + 1 steps, the last being each episode's final
+// observation, used to bootstrap the value at the time-limit cut.
+// Thread safety: plain value type.
+#ifndef GAMATR_RL_BATCH_H_
+#define GAMATR_RL_BATCH_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "common/status.h"
+
+namespace gamatr::rl {
+
+struct RolloutBatch {
+  int T = 0, E = 0, M = 0, N = 0, D = 0;
+  int64_t policy_version = 0;
+  std::vector<float> obs;         // (T+1) E M D
+  std::vector<float> vel;         // T E M 3, unclipped Gaussian samples
+  std::vector<uint8_t> pairing;   // T E M N
+  std::vector<uint8_t> allowed;   // T E M N, the pairing mask
+  std::vector<int16_t> count_lo;  // T E M
+  std::vector<int16_t> count_hi;  // T E M
+  std::vector<int8_t> power;      // T E M, option - 1 (0..3)
+  std::vector<int8_t> bandwidth;  // T E M, option - 1
+  std::vector<float> logp;        // T E M, behaviour log-probability
+  std::vector<float> reward;      // T E M
+  std::vector<float> mean_rate;   // T E M, Mbit/s (for metrics)
+
+  // Allocates every array for the given shape (zero-filled).
+  void Resize(int T, int E, int M, int N, int D);
+  // Checks array sizes and value ranges; names the first bad field.
+  Status Validate() const;
+  // Appends the episodes of `other` (same T, M, N, D) as more envs.
+  Status Append(const RolloutBatch& other);
+
+  size_t StepIndex(int t, int e, int m) const {
+    return (static_cast<size_t>(t) * E + e) * M + m;
+  }
+  // Sum of rewards per agent, averaged over the E episodes.
+  std::vector<double> MeanEpisodeReward() const;
+};
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_BATCH_H_

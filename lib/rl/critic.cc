@@ -1,0 +1,256 @@
+#include "rl/critic.h"
+
+#include <cmath>
+
+#include "env/env.h"
+#include "rl/actor.h"
+
+namespace gamatr::rl {
+
+Status ParseCriticKind(const std::string& name, CriticKind* out) {
+  if (name == "local")
+    *out = CriticKind::kLocal;
+  else if (name == "mlp")
+    *out = CriticKind::kMlp;
+  else if (name == "attention")
+    *out = CriticKind::kAttention;
+  else if (name == "gat")
+    *out = CriticKind::kGat;
+  else if (name == "ga")
+    *out = CriticKind::kGa;
+  else
+    return Status::InvalidArgument("critic: unknown '" + name +
+                                   "' (known: local, mlp, attention, gat, ga)");
+  return Status::Ok();
+}
+
+const char* CriticKindName(CriticKind k) {
+  switch (k) {
+    case CriticKind::kLocal:
+      return "local";
+    case CriticKind::kMlp:
+      return "mlp";
+    case CriticKind::kAttention:
+      return "attention";
+    case CriticKind::kGat:
+      return "gat";
+    case CriticKind::kGa:
+      return "ga";
+  }
+  return "?";
+}
+
+namespace {
+
+torch::nn::Sequential Mlp(int64_t in, int64_t hidden, int64_t out_dim,
+                          int layers) {
+  torch::nn::Sequential s;
+  s->push_back(torch::nn::LayerNorm(torch::nn::LayerNormOptions({in})));
+  int64_t prev = in;
+  for (int i = 0; i < layers; ++i) {
+    int64_t width = i == layers - 1 ? out_dim : hidden;
+    torch::nn::Linear lin(prev, width);
+    InitLinear(lin, std::sqrt(2.0));
+    s->push_back(lin);
+    s->push_back(torch::nn::ReLU());
+    s->push_back(torch::nn::LayerNorm(torch::nn::LayerNormOptions({width})));
+    prev = width;
+  }
+  return s;
+}
+
+torch::nn::Linear OutLinear(int64_t in, int64_t out) {
+  torch::nn::Linear lin(in, out);
+  InitLinear(lin, 1.0);
+  return lin;
+}
+
+}  // namespace
+
+GatLayerImpl::GatLayerImpl(int64_t in, int64_t out) {
+  w_ = register_module(
+      "w", torch::nn::Linear(torch::nn::LinearOptions(in, out).bias(false)));
+  torch::nn::init::xavier_uniform_(w_->weight, std::sqrt(2.0));
+  a_src_ =
+      register_parameter("a_src", torch::randn({out}) * (1.0 / std::sqrt(out)));
+  a_dst_ =
+      register_parameter("a_dst", torch::randn({out}) * (1.0 / std::sqrt(out)));
+}
+
+torch::Tensor GatLayerImpl::forward(const torch::Tensor& h,
+                                    const torch::Tensor& adj) {
+  torch::Tensor wh = w_(h);                   // [B, S, out]
+  torch::Tensor src = (wh * a_src_).sum(-1);  // [B, S]: a_1^T W h_i
+  torch::Tensor dst = (wh * a_dst_).sum(-1);  // [B, S]: a_2^T W h_j
+  torch::Tensor e = torch::leaky_relu(src.unsqueeze(2) + dst.unsqueeze(1), 0.2);
+  e = e.masked_fill(adj.logical_not(), -std::numeric_limits<float>::infinity());
+  alpha_ = torch::softmax(e, 2);
+  return torch::elu(torch::matmul(alpha_, wh));
+}
+
+SelfAttentionImpl::SelfAttentionImpl(int64_t d) {
+  q = register_module("q", OutLinear(d, d));
+  k = register_module("k", OutLinear(d, d));
+  v = register_module("v", OutLinear(d, d));
+}
+
+torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
+  torch::Tensor qq = q(x), kk = k(x), vv = v(x);
+  double scale = 1.0 / std::sqrt(static_cast<double>(qq.size(-1)));
+  weights_ = torch::softmax(torch::matmul(qq, kk.transpose(1, 2)) * scale, 2);
+  return torch::matmul(weights_, vv);
+}
+
+CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
+  const int64_t M = o.num_agents, N = o.num_gus, D = o.obs_dim;
+  agent_ids_ = register_buffer("agent_ids", torch::eye(M));
+  switch (o.kind) {
+    case CriticKind::kLocal: {
+      local_ = register_module("local", torch::nn::ModuleList());
+      local_head_ = register_module("local_head", torch::nn::ModuleList());
+      for (int64_t m = 0; m < M; ++m) {
+        local_->push_back(Mlp(D, o.hidden, o.hidden, 2));
+        local_head_->push_back(OutLinear(o.hidden, 1));
+      }
+      state_dim_ = o.hidden;
+      num_nodes_ = M;
+      break;
+    }
+    case CriticKind::kMlp:
+      mlp_ = register_module("mlp", Mlp(M * D, o.hidden, o.hidden, 2));
+      mlp_head_ = register_module("mlp_head", OutLinear(o.hidden, M));
+      state_dim_ = o.hidden;
+      num_nodes_ = 1;
+      break;
+    case CriticKind::kAttention:
+    case CriticKind::kGat:
+    case CriticKind::kGa: {
+      uav_enc_ = register_module("uav_enc", Mlp(D + M, o.hidden, o.embed, 2));
+      state_dim_ = o.embed;
+      num_nodes_ = M;
+      if (o.kind != CriticKind::kAttention) {
+        gu_enc_ = register_module("gu_enc", Mlp(3, o.embed, o.embed, 1));
+        gat1_ = register_module("gat1", GatLayer(o.embed, o.embed));
+        gat2_ = register_module("gat2", GatLayer(o.embed, o.embed));
+        num_nodes_ = M + N;
+      }
+      int64_t head_in = o.embed + M;
+      if (o.kind != CriticKind::kGat) {
+        attn_ = register_module("attn", SelfAttention(o.embed));
+        head_in += o.embed;
+      }
+      torch::nn::Sequential head;
+      torch::nn::Linear l1(head_in, o.hidden);
+      InitLinear(l1, std::sqrt(2.0));
+      head->push_back(l1);
+      head->push_back(torch::nn::ReLU());
+      head->push_back(OutLinear(o.hidden, 1));
+      head_ = register_module("head", head);
+      break;
+    }
+  }
+  if (o.gru)
+    gru_ = register_module("gru", torch::nn::GRUCell(state_dim_, state_dim_));
+}
+
+torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
+  const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
+  const env::ObsLayout l = env::MakeObsLayout(M, N);
+  torch::Tensor adj = torch::zeros({B, M + N, M + N}, torch::kBool);
+  adj.narrow(1, 0, M).narrow(2, 0, M).fill_(true);  // UAV-UAV, incl. self
+  // mine[b, m, n]: agent m paired GU n at the last step.
+  torch::Tensor mine =
+      obs.narrow(2, l.gu_base, 4 * N).reshape({B, M, N, 4}).select(3, 3) > 0.5;
+  adj.narrow(1, 0, M).narrow(2, M, N).copy_(mine);
+  adj.narrow(1, M, N).narrow(2, 0, M).copy_(mine.transpose(1, 2));
+  torch::Tensor eye =
+      torch::eye(N, torch::kBool).unsqueeze(0).expand({B, N, N});
+  adj.narrow(1, M, N).narrow(2, M, N).copy_(eye);
+  return adj;
+}
+
+torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
+  const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
+  switch (options_.kind) {
+    case CriticKind::kLocal: {
+      std::vector<torch::Tensor> xs;
+      for (int64_t m = 0; m < M; ++m) {
+        xs.push_back(local_[m]->as<torch::nn::SequentialImpl>()->forward(
+            obs.select(1, m)));
+      }
+      return torch::stack(xs, 1);  // [B, M, h]
+    }
+    case CriticKind::kMlp:
+      return mlp_->forward(obs.reshape({B, -1})).unsqueeze(1);  // [B, 1, h]
+    default:
+      break;
+  }
+  torch::Tensor ids = agent_ids_.unsqueeze(0).expand({B, M, M});
+  torch::Tensor u = uav_enc_->forward(torch::cat({obs, ids}, 2));  // [B, M, d]
+  if (options_.kind == CriticKind::kAttention) return u;
+  // GU node features: absolute position (in units of the half-width) from
+  // agent 0's view, and the step fraction.
+  const env::ObsLayout l = env::MakeObsLayout(M, N);
+  torch::Tensor o0 = obs.select(1, 0);
+  torch::Tensor rel = o0.narrow(1, l.gu_base, 4 * N).reshape({B, N, 4});
+  torch::Tensor gx = o0.narrow(1, 0, 1) + 2 * rel.select(2, 0);
+  torch::Tensor gy = o0.narrow(1, 1, 1) + 2 * rel.select(2, 1);
+  torch::Tensor t = o0.narrow(1, l.time, 1).expand({B, N});
+  torch::Tensor g =
+      gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [B, N, d]
+  torch::Tensor h = torch::cat({u, g}, 1);
+  torch::Tensor adj = Adjacency(obs);
+  h = gat1_(h, adj);
+  h = gat2_(h, adj);
+  return h;  // [B, M + N, d]
+}
+
+torch::Tensor CriticImpl::Head(const torch::Tensor& states) {
+  const int64_t B = states.size(0), M = options_.num_agents;
+  switch (options_.kind) {
+    case CriticKind::kLocal: {
+      std::vector<torch::Tensor> vs;
+      for (int64_t m = 0; m < M; ++m) {
+        vs.push_back(local_head_[m]->as<torch::nn::LinearImpl>()->forward(
+            states.select(1, m)));
+      }
+      return torch::cat(vs, 1);  // [B, M]
+    }
+    case CriticKind::kMlp:
+      return mlp_head_(states.select(1, 0));
+    default:
+      break;
+  }
+  torch::Tensor u = states.narrow(1, 0, M);  // UAV nodes
+  torch::Tensor ids = agent_ids_.unsqueeze(0).expand({B, M, M});
+  std::vector<torch::Tensor> parts = {u, ids};
+  if (options_.kind != CriticKind::kGat) parts.push_back(attn_(u));
+  return head_->forward(torch::cat(parts, 2)).squeeze(2);
+}
+
+torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
+                                  const torch::Tensor& starts) {
+  const int64_t T = obs.size(0), E = obs.size(1), M = obs.size(2),
+                D = obs.size(3);
+  torch::Tensor states = Encode(obs.reshape({T * E, M, D}));  // [T*E, S, d]
+  if (!gru_) return Head(states).reshape({T, E, M});
+  states = states.reshape({T, E * num_nodes_, state_dim_});
+  torch::Tensor h =
+      torch::zeros({E * num_nodes_, state_dim_}, states.options());
+  torch::Tensor keep = starts.logical_not()
+                           .to(states.scalar_type())
+                           .unsqueeze(2)
+                           .expand({T, E, num_nodes_})
+                           .reshape({T, E * num_nodes_, 1});
+  std::vector<torch::Tensor> outs;
+  outs.reserve(T);
+  for (int64_t t = 0; t < T; ++t) {
+    h = gru_(states[t], h * keep[t]);
+    outs.push_back(h);
+  }
+  torch::Tensor rec =
+      torch::stack(outs, 0).reshape({T * E, num_nodes_, state_dim_});
+  return Head(rec).reshape({T, E, M});
+}
+
+}  // namespace gamatr::rl

@@ -1,0 +1,160 @@
+#include "rl/critic.h"
+
+#include <gtest/gtest.h>
+
+#include "env/env.h"
+
+namespace gamatr::rl {
+namespace {
+
+CriticOptions Opts(CriticKind k, int M, int N, bool gru = false) {
+  CriticOptions o;
+  o.kind = k;
+  o.num_agents = M;
+  o.num_gus = N;
+  o.obs_dim = env::ObservationDim(M, N);
+  o.hidden = 16;
+  o.embed = 8;
+  o.gru = gru;
+  return o;
+}
+
+// Observations with agent m having paired GUs n with n % M == m.
+torch::Tensor GraphObs(int B, int M, int N) {
+  env::ObsLayout l = env::MakeObsLayout(M, N);
+  torch::Tensor obs = torch::rand({B, M, l.dim}) * 2 - 1;
+  for (int m = 0; m < M; ++m)
+    for (int n = 0; n < N; ++n)
+      obs.select(1, m)
+          .select(1, l.gu_base + 4 * n + 3)
+          .fill_(n % M == m ? 1.0 : 0.0);
+  return obs;
+}
+
+TEST(CriticTest, AllKindsGiveOneValuePerAgent) {
+  torch::manual_seed(7);
+  for (CriticKind k :
+       {CriticKind::kLocal, CriticKind::kMlp, CriticKind::kAttention,
+        CriticKind::kGat, CriticKind::kGa}) {
+    for (bool gru : {false, true}) {
+      Critic c(Opts(k, 3, 7, gru));
+      torch::Tensor obs = GraphObs(5 * 2, 3, 7).reshape({5, 2, 3, -1});
+      torch::Tensor v = c->forward(obs, torch::zeros({5, 2}, torch::kBool));
+      EXPECT_EQ(v.sizes(), (std::vector<int64_t>{5, 2, 3}))
+          << CriticKindName(k);
+      v.sum().backward();
+      for (auto& p : c->parameters())
+        ASSERT_TRUE(p.grad().defined() || !p.requires_grad());
+    }
+  }
+}
+
+TEST(CriticTest, GatWeightsSumToOneOverNeighboursAndVanishOffGraph) {
+  torch::manual_seed(8);
+  const int M = 2, N = 5;
+  Critic c(Opts(CriticKind::kGat, M, N));
+  torch::Tensor obs = GraphObs(4, M, N);
+  torch::Tensor adj = c->Adjacency(obs);
+  // UAV-UAV complete, UAV m - GU n iff n % M == m, self loops on GUs.
+  for (int i = 0; i < M + N; ++i) {
+    for (int j = 0; j < M + N; ++j) {
+      bool want;
+      if (i < M && j < M)
+        want = true;
+      else if (i < M)
+        want = (j - M) % M == i;
+      else if (j < M)
+        want = (i - M) % M == j;
+      else
+        want = i == j;
+      EXPECT_EQ(adj[0][i][j].item<bool>(), want) << i << "," << j;
+    }
+  }
+  c->forward(obs.unsqueeze(0), torch::zeros({1, 4}, torch::kBool));
+  for (int layer = 0; layer < 2; ++layer) {
+    torch::Tensor alpha = c->gat_layer(layer)->last_alpha();
+    ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4, M + N, M + N}));
+    EXPECT_TRUE(
+        torch::allclose(alpha.sum(2), torch::ones({4, M + N}), 1e-6, 1e-6));
+    EXPECT_EQ(alpha.masked_select(adj.logical_not()).abs().max().item<float>(),
+              0.0f);
+    EXPECT_GT(alpha.masked_select(adj).min().item<float>(), 0.0f);
+  }
+}
+
+TEST(CriticTest, GatLayerMatchesDefinition) {
+  torch::manual_seed(9);
+  GatLayer g(3, 4);
+  torch::Tensor h = torch::randn({1, 3, 3});
+  torch::Tensor adj = torch::tensor({1, 1, 0, 1, 1, 1, 0, 1, 1})
+                          .reshape({1, 3, 3})
+                          .to(torch::kBool);
+  torch::Tensor out = g->forward(h, adj);
+  auto params = g->named_parameters();
+  torch::Tensor W = *params.find("w.weight");
+  torch::Tensor a1 = *params.find("a_src"), a2 = *params.find("a_dst");
+  for (int i = 0; i < 3; ++i) {
+    torch::Tensor wi = W.matmul(h[0][i]);
+    std::vector<torch::Tensor> e, wj;
+    for (int j = 0; j < 3; ++j) {
+      if (!adj[0][i][j].item<bool>()) continue;
+      torch::Tensor w = W.matmul(h[0][j]);
+      wj.push_back(w);
+      // a^T [W h_i || W h_j] with a = [a1; a2]
+      e.push_back(torch::leaky_relu(
+          torch::cat({a1, a2}).dot(torch::cat({wi, w})), 0.2));
+    }
+    torch::Tensor alpha = torch::softmax(torch::stack(e), 0);
+    torch::Tensor agg = torch::zeros({4});
+    for (size_t k = 0; k < wj.size(); ++k) agg += alpha[k] * wj[k];
+    EXPECT_TRUE(torch::allclose(out[0][i], torch::elu(agg), 1e-5, 1e-6)) << i;
+  }
+}
+
+TEST(CriticTest, AttentionMatchesDirectComputation) {
+  torch::manual_seed(10);
+  SelfAttention att(4);
+  torch::Tensor x = torch::randn({2, 3, 4});
+  torch::Tensor out = att->forward(x);
+  for (int b = 0; b < 2; ++b) {
+    torch::Tensor q = att->q(x[b]), k = att->k(x[b]), v = att->v(x[b]);
+    for (int i = 0; i < 3; ++i) {
+      std::vector<double> s(3);
+      double mx = -1e30;
+      for (int j = 0; j < 3; ++j) {
+        s[j] = q[i].dot(k[j]).item<double>() / 2.0;  // sqrt(d_k) = 2
+        mx = std::max(mx, s[j]);
+      }
+      double z = 0;
+      for (double& x_ : s) {
+        x_ = std::exp(x_ - mx);
+        z += x_;
+      }
+      torch::Tensor want = torch::zeros({4});
+      for (int j = 0; j < 3; ++j) want += (s[j] / z) * v[j];
+      EXPECT_TRUE(torch::allclose(out[b][i], want, 1e-5, 1e-6));
+    }
+  }
+  EXPECT_TRUE(torch::allclose(att->last_weights().sum(2), torch::ones({2, 3}),
+                              1e-6, 1e-6));
+}
+
+TEST(CriticTest, GruStateResetsAtEpisodeStarts) {
+  torch::manual_seed(11);
+  Critic c(Opts(CriticKind::kGa, 2, 4, /*gru=*/true));
+  torch::Tensor obs = GraphObs(6, 2, 4).reshape({6, 1, 2, -1});
+  torch::Tensor starts = torch::zeros({6, 1}, torch::kBool);
+  starts[3][0] = true;
+  torch::NoGradGuard ng;
+  torch::Tensor v = c->forward(obs, starts);
+  // Steps 3..5 after a reset equal a fresh run on steps 3..5.
+  torch::Tensor fresh =
+      c->forward(obs.narrow(0, 3, 3), torch::zeros({3, 1}, torch::kBool));
+  EXPECT_TRUE(torch::allclose(v.narrow(0, 3, 3), fresh, 1e-6, 1e-6));
+  // Without the reset the history matters.
+  torch::Tensor carried = c->forward(obs, torch::zeros({6, 1}, torch::kBool));
+  EXPECT_FALSE(torch::allclose(carried.narrow(0, 3, 3), fresh, 1e-6, 1e-6));
+}
+
+}  // namespace
+}  // namespace gamatr::rl

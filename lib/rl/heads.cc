@@ -1,0 +1,145 @@
+#include "rl/heads.h"
+
+#include <cmath>
+#include <vector>
+
+namespace gamatr::rl {
+
+namespace {
+constexpr double kLogSqrt2Pi = 0.91893853320467274178;
+}
+
+HeadOutputs HeadOutputs::Detached() const {
+  return {vel_mean.detach(), vel_log_std.detach(), pair_logits.detach(),
+          power_logits.detach(), bw_logits.detach()};
+}
+
+torch::Tensor PairingLogProb(const torch::Tensor& logits,
+                             const torch::Tensor& allowed,
+                             const torch::Tensor& x, const torch::Tensor& lo,
+                             const torch::Tensor& hi) {
+  // Double precision: the count DP multiplies up to N probabilities.
+  torch::Tensor l = logits.to(torch::kFloat64);
+  torch::Tensor al = allowed.to(torch::kFloat64);
+  torch::Tensor xd = x.to(torch::kFloat64);
+  torch::Tensor lp1 = torch::nn::functional::logsigmoid(l);
+  torch::Tensor lp0 = torch::nn::functional::logsigmoid(-l);
+  torch::Tensor numer = (al * (xd * lp1 + (1 - xd) * lp0)).sum(1);
+  const int64_t B = l.size(0), N = l.size(1);
+  torch::Tensor p = torch::sigmoid(l) * al;  // 0 where not allowed
+  // dp[:, k] = P(k of the GUs seen so far are taken), independent Bernoullis.
+  torch::Tensor dp = torch::zeros({B, N + 1}, l.options());
+  dp.select(1, 0).fill_(1.0);
+  for (int64_t n = 0; n < N; ++n) {
+    torch::Tensor pn = p.select(1, n).unsqueeze(1);
+    torch::Tensor shifted =
+        torch::cat({torch::zeros({B, 1}, l.options()), dp.narrow(1, 0, N)}, 1);
+    dp = dp * (1 - pn) + shifted * pn;
+  }
+  torch::Tensor k =
+      torch::arange(N + 1, torch::TensorOptions().dtype(torch::kLong))
+          .unsqueeze(0);
+  torch::Tensor window = (k >= lo.unsqueeze(1)) & (k <= hi.unsqueeze(1));
+  torch::Tensor z = (dp * window.to(torch::kFloat64)).sum(1);
+  return (numer - torch::log(z)).to(logits.scalar_type());
+}
+
+LogProbs ComputeLogProbs(const HeadOutputs& h, const ActionBatch& a) {
+  LogProbs out;
+  torch::Tensor std = h.vel_log_std.exp();
+  torch::Tensor z = (a.vel - h.vel_mean) / std;
+  out.vel = (-0.5 * z * z - h.vel_log_std - kLogSqrt2Pi).sum(1);
+  out.pairing = PairingLogProb(h.pair_logits, a.allowed, a.pairing, a.count_lo,
+                               a.count_hi);
+  out.power = torch::log_softmax(h.power_logits, 1)
+                  .gather(1, a.power.unsqueeze(1))
+                  .squeeze(1);
+  out.bandwidth = torch::log_softmax(h.bw_logits, 1)
+                      .gather(1, a.bandwidth.unsqueeze(1))
+                      .squeeze(1);
+  out.total = out.vel + out.pairing + out.power + out.bandwidth;
+  return out;
+}
+
+namespace {
+torch::Tensor CategoricalKl(const torch::Tensor& old_logits,
+                            const torch::Tensor& new_logits) {
+  torch::Tensor lo = torch::log_softmax(old_logits, 1);
+  torch::Tensor ln = torch::log_softmax(new_logits, 1);
+  return (lo.exp() * (lo - ln)).sum(1);
+}
+}  // namespace
+
+torch::Tensor JointKl(const HeadOutputs& o, const HeadOutputs& n,
+                      const ActionBatch& a,
+                      const torch::Tensor& old_pair_logp) {
+  // Gaussian, diagonal: log(sn/so) + (so^2 + (mo - mn)^2) / (2 sn^2) - 1/2.
+  torch::Tensor var_o = (2 * o.vel_log_std).exp();
+  torch::Tensor var_n = (2 * n.vel_log_std).exp();
+  torch::Tensor kl_vel =
+      (n.vel_log_std - o.vel_log_std +
+       (var_o + (o.vel_mean - n.vel_mean).pow(2)) / (2 * var_n) - 0.5)
+          .sum(1);
+  torch::Tensor new_pair = PairingLogProb(n.pair_logits, a.allowed, a.pairing,
+                                          a.count_lo, a.count_hi);
+  torch::Tensor log_r = new_pair - old_pair_logp;
+  torch::Tensor kl_pair = torch::expm1(log_r) - log_r;
+  return kl_vel + kl_pair + CategoricalKl(o.power_logits, n.power_logits) +
+         CategoricalKl(o.bw_logits, n.bw_logits);
+}
+
+torch::Tensor JointEntropy(const HeadOutputs& h,
+                           const torch::Tensor& pair_logp) {
+  torch::Tensor ent_vel = (h.vel_log_std + 0.5 + kLogSqrt2Pi).sum(1);
+  auto cat_ent = [](const torch::Tensor& logits) {
+    torch::Tensor lp = torch::log_softmax(logits, 1);
+    return -(lp.exp() * lp).sum(1);
+  };
+  return ent_vel - pair_logp + cat_ent(h.power_logits) + cat_ent(h.bw_logits);
+}
+
+void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
+                   int hi, const double* u, uint8_t* out) {
+  // suffix[n][k] = P(k of the allowed GUs in n..N-1 are taken).
+  std::vector<double> suffix(static_cast<size_t>(N + 1) * (N + 1), 0.0);
+  auto S = [&](int n, int k) -> double& {
+    return suffix[static_cast<size_t>(n) * (N + 1) + k];
+  };
+  S(N, 0) = 1.0;
+  for (int n = N - 1; n >= 0; --n) {
+    double pn = allowed[n] ? p[n] : 0.0;
+    for (int k = 0; k <= N - n; ++k) {
+      double v = S(n + 1, k) * (1 - pn);
+      if (k > 0) v += S(n + 1, k - 1) * pn;
+      S(n, k) = v;
+    }
+  }
+  auto window_mass = [&](int n, int kmin, int kmax) {
+    double s = 0;
+    if (kmin < 0) kmin = 0;
+    for (int k = kmin; k <= kmax && k <= N - n; ++k) s += S(n, k);
+    return s;
+  };
+  int c = 0;
+  for (int n = 0; n < N; ++n) {
+    out[n] = 0;
+    if (!allowed[n]) continue;
+    // Mass of completions in the window given x_n = 1 / x_n = 0.
+    double w1 = p[n] * window_mass(n + 1, lo - c - 1, hi - c - 1);
+    double w0 = (1 - p[n]) * window_mass(n + 1, lo - c, hi - c);
+    double tot = w0 + w1;
+    bool take;
+    if (!(tot > 0)) {
+      // Only reachable through underflow: follow the feasible branch.
+      take = window_mass(n + 1, lo - c, hi - c) <= 0;
+    } else {
+      take = u[n] * tot < w1;
+    }
+    if (take) {
+      out[n] = 1;
+      ++c;
+    }
+  }
+}
+
+}  // namespace gamatr::rl

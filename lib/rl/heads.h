@@ -1,0 +1,83 @@
+// Distributions of the actor's four action heads (SPEC section 2) and their
+// log-probabilities, entropies and KL divergences, batched over rows.
+//
+// Pairing: one Bernoulli per GU, truncated to the feasible sets of the
+// sequential-pairing mask {x : x_n = 0 where not allowed,
+// lo <= sum(x) <= hi} and renormalised by the Poisson-binomial mass of that
+// count window:  P(x) = prod_n p_n^x_n (1 - p_n)^(1 - x_n) / Z,
+// Z = P_{independent}(lo <= |x| <= hi) over the allowed GUs.
+// This is exactly the distribution SamplePairing draws from, so the
+// log-probability used for learning is that of the executed action.
+//
+// KL(old || new) of the joint action is the sum over heads: exact for the
+// Gaussian and the categoricals; for the pairing head (2^N sets) the
+// unbiased, non-negative per-sample estimate (r - 1) - log r with
+// r = P_new(x) / P_old(x), x drawn from the old policy (the batch). Its
+// value and gradient vanish at new = old and its Hessian there is the
+// Fisher information of the pairing head.
+// Thread safety: pure functions.
+#ifndef GAMATR_RL_HEADS_H_
+#define GAMATR_RL_HEADS_H_
+
+#include <torch/torch.h>
+
+#include <cstdint>
+
+namespace gamatr::rl {
+
+constexpr int kVelDim = 3;
+constexpr int kNumOptions = 4;
+
+// Raw head outputs of an actor for a batch of B observations.
+struct HeadOutputs {
+  torch::Tensor vel_mean;      // [B, 3]
+  torch::Tensor vel_log_std;   // [B, 3] (broadcast of the learned log-std)
+  torch::Tensor pair_logits;   // [B, N]
+  torch::Tensor power_logits;  // [B, 4]
+  torch::Tensor bw_logits;     // [B, 4]
+  HeadOutputs Detached() const;
+};
+
+// Actions of a batch, as tensors.
+struct ActionBatch {
+  torch::Tensor vel;        // [B, 3] float, the unclipped Gaussian sample
+  torch::Tensor pairing;    // [B, N] float 0/1
+  torch::Tensor allowed;    // [B, N] bool
+  torch::Tensor count_lo;   // [B] long
+  torch::Tensor count_hi;   // [B] long
+  torch::Tensor power;      // [B] long, 0..3 (paper option - 1)
+  torch::Tensor bandwidth;  // [B] long, 0..3
+};
+
+// Per-head log-probabilities [B] and their sum.
+struct LogProbs {
+  torch::Tensor vel, pairing, power, bandwidth, total;
+};
+LogProbs ComputeLogProbs(const HeadOutputs& h, const ActionBatch& a);
+
+// log P(x) of the truncated pairing distribution, [B], differentiable in
+// the logits.
+torch::Tensor PairingLogProb(const torch::Tensor& logits,
+                             const torch::Tensor& allowed,
+                             const torch::Tensor& x, const torch::Tensor& lo,
+                             const torch::Tensor& hi);
+
+// Per-sample KL(old || new) of the joint action [B] (see file comment).
+// `old_pair_logp` is log P_old(x) of the batch's pairing, detached.
+torch::Tensor JointKl(const HeadOutputs& old_h, const HeadOutputs& new_h,
+                      const ActionBatch& a, const torch::Tensor& old_pair_logp);
+
+// Per-sample entropy [B]: exact for Gaussian and categoricals, -log P(x) for
+// the pairing head (an unbiased estimate under the behaviour policy).
+torch::Tensor JointEntropy(const HeadOutputs& h,
+                           const torch::Tensor& pair_logp);
+
+// Draws a pairing from the truncated distribution by sequential conditional
+// sampling (exact). p: N probabilities; allowed: N flags; u: N uniforms in
+// (0, 1); out: N bytes. Requires lo <= hi <= number allowed.
+void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
+                   int hi, const double* u, uint8_t* out);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_HEADS_H_

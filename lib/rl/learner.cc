@@ -1,0 +1,384 @@
+#include "rl/learner.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "env/env.h"
+#include "env/rng.h"
+
+namespace gamatr::rl {
+
+namespace {
+
+torch::Tensor Huber(const torch::Tensor& e, double delta) {
+  torch::Tensor a = e.abs();
+  return torch::where(a <= delta, 0.5 * e * e, delta * (a - 0.5 * delta));
+}
+
+// Per-agent tensors of a batch, rows = T * E.
+struct AgentData {
+  torch::Tensor obs;  // [B, D]
+  ActionBatch act;
+};
+
+AgentData Slice(const RolloutBatch& b, const torch::Tensor& obs_all, int m) {
+  const int64_t T = b.T, E = b.E, M = b.M, N = b.N;
+  auto steps = [&](const auto* data, torch::ScalarType type, int64_t width) {
+    torch::Tensor t =
+        torch::from_blob(const_cast<void*>(static_cast<const void*>(data)),
+                         {T, E, M, width}, type);
+    return t.select(2, m).reshape({T * E, width}).clone();
+  };
+  AgentData d;
+  d.obs = obs_all.narrow(0, 0, T).select(2, m).reshape({T * E, -1});
+  d.act.vel = steps(b.vel.data(), torch::kFloat32, 3);
+  d.act.pairing = steps(b.pairing.data(), torch::kUInt8, N).to(torch::kFloat32);
+  d.act.allowed = steps(b.allowed.data(), torch::kUInt8, N).to(torch::kBool);
+  d.act.count_lo =
+      steps(b.count_lo.data(), torch::kInt16, 1).squeeze(1).to(torch::kLong);
+  d.act.count_hi =
+      steps(b.count_hi.data(), torch::kInt16, 1).squeeze(1).to(torch::kLong);
+  d.act.power =
+      steps(b.power.data(), torch::kInt8, 1).squeeze(1).to(torch::kLong);
+  d.act.bandwidth =
+      steps(b.bandwidth.data(), torch::kInt8, 1).squeeze(1).to(torch::kLong);
+  return d;
+}
+
+}  // namespace
+
+Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
+                       uint64_t seed, std::unique_ptr<Learner>* out) {
+  GAMATR_RETURN_IF_ERROR(o.Validate());
+  GAMATR_RETURN_IF_ERROR(p.Validate());
+  AlgoSpec spec;
+  GAMATR_RETURN_IF_ERROR(LookupAlgo(o.algo, &spec));
+  out->reset(new Learner(o, spec, p, seed));
+  return Status::Ok();
+}
+
+Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
+                 const env::EnvParams& p, uint64_t seed)
+    : options_(o),
+      spec_(spec),
+      seed_(seed),
+      M_(p.M),
+      N_(p.N),
+      D_(env::ObservationDim(p.M, p.N)) {
+  torch::manual_seed(seed);
+  ActorOptions ao;
+  ao.obs_dim = D_;
+  ao.num_gus = N_;
+  ao.hidden = {o.actor_hidden, o.actor_hidden};
+  for (int m = 0; m < M_; ++m) actors_.emplace_back(ao);
+  CriticOptions co;
+  co.kind = spec.critic;
+  co.num_agents = M_;
+  co.num_gus = N_;
+  co.obs_dim = D_;
+  co.hidden = o.critic_hidden;
+  co.embed = o.embed;
+  co.gru = o.critic_gru;
+  critic_ = Critic(co);
+  value_norm_ = ValueNorm(M_);
+  critic_opt_ = std::make_unique<torch::optim::Adam>(
+      critic_->parameters(), torch::optim::AdamOptions(o.critic_lr).eps(1e-5));
+  if (spec.update == UpdateKind::kPpo) {
+    for (int m = 0; m < M_; ++m) {
+      actor_opts_.push_back(std::make_unique<torch::optim::Adam>(
+          actors_[m]->parameters(),
+          torch::optim::AdamOptions(o.actor_lr).eps(1e-5)));
+    }
+  }
+}
+
+std::vector<int> Learner::UpdateOrder() const {
+  std::vector<int> order(M_);
+  for (int m = 0; m < M_; ++m) order[m] = m;
+  if (spec_.update != UpdateKind::kSequential) return order;
+  env::Counter c;
+  c.env = 0xFFFFFFFFu;  // reserved: not an env id
+  c.episode = static_cast<uint32_t>(iteration_);
+  c.step = static_cast<uint32_t>(iteration_ >> 32);
+  c.purpose = env::Purpose::kOrder;
+  env::CounterStream rs(seed_, c);
+  for (int k = M_ - 1; k > 0; --k) {
+    int j = std::min(k, static_cast<int>(rs.Next() * (k + 1)));
+    std::swap(order[k], order[j]);
+  }
+  return order;
+}
+
+Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
+  if (b.M != M_ || b.N != N_ || b.D != D_) {
+    return Status::InvalidArgument(
+        "batch: shape does not match the learner (M, N, D)");
+  }
+  GAMATR_RETURN_IF_ERROR(b.Validate());
+  const int64_t T = b.T, E = b.E, M = M_;
+  const TrainOptions& o = options_;
+  torch::Tensor obs = torch::from_blob(const_cast<float*>(b.obs.data()),
+                                       {T + 1, E, M, D_}, torch::kFloat32)
+                          .clone();
+  torch::Tensor starts = torch::zeros({T + 1, E}, torch::kBool);
+  torch::Tensor rewards = torch::from_blob(const_cast<float*>(b.reward.data()),
+                                           {T, E, M}, torch::kFloat32)
+                              .clone();
+
+  // 1. Values and GAE targets.
+  torch::Tensor v_old;  // critic outputs (normalised space if value_norm)
+  torch::Tensor values;
+  {
+    torch::NoGradGuard no_grad;
+    v_old = critic_->forward(obs, starts);  // [T+1, E, M]
+    values = o.value_norm ? value_norm_->Denormalize(v_old) : v_old;
+  }
+  torch::Tensor episode_end = torch::zeros({T, E, M});
+  episode_end[T - 1].fill_(1.0);  // whole episodes: the time limit cuts at T
+  torch::Tensor terminal = torch::zeros({T, E, M});
+  GaeResult g = Gae(rewards, values.narrow(0, 0, T), values.narrow(0, 1, T),
+                    terminal, episode_end, o.gamma, o.gae_lambda);
+  torch::Tensor targets = g.returns;
+  if (o.value_norm) {
+    value_norm_->Update(g.returns.reshape({-1, M}));
+    targets = value_norm_->Normalize(g.returns);
+  }
+  torch::Tensor adv = g.advantages.reshape({T * E, M});
+  if (o.adv_norm) {
+    adv = (adv - adv.mean(0, true)) / (adv.std(0, true, true) + 1e-5);
+  }
+  st->value_mean = values.mean().item<double>();
+
+  // 2. Actors.
+  st->order = UpdateOrder();
+  st->agents.clear();
+  torch::Tensor factor = torch::ones({T * E});
+  for (int m : st->order) {
+    AgentData d = Slice(b, obs, m);
+    Actor& actor = actors_[m];
+    HeadOutputs old_h;
+    LogProbs old_lp;
+    {
+      torch::NoGradGuard no_grad;
+      old_h = actor->forward(d.obs).Detached();
+      old_lp = ComputeLogProbs(old_h, d.act);
+    }
+    torch::Tensor a_m = adv.select(1, m).contiguous();
+    AgentUpdateStats as;
+    as.agent = m;
+    as.factor = spec_.update == UpdateKind::kSequential
+                    ? factor.clone()
+                    : torch::ones_like(factor);
+    if (spec_.update == UpdateKind::kPpo) {
+      auto& opt = *actor_opts_[m];
+      for (int ep = 0; ep < o.ppo_epochs; ++ep) {
+        HeadOutputs h = actor->forward(d.obs);
+        LogProbs lp = ComputeLogProbs(h, d.act);
+        torch::Tensor ratio = torch::exp(lp.total - old_lp.total);
+        torch::Tensor surr = torch::min(
+            ratio * a_m,
+            torch::clamp(ratio, 1 - o.ppo_clip, 1 + o.ppo_clip) * a_m);
+        torch::Tensor ent = JointEntropy(h, lp.pairing).mean();
+        torch::Tensor loss = -surr.mean() - o.entropy_coef * ent;
+        opt.zero_grad();
+        loss.backward();
+        torch::nn::utils::clip_grad_norm_(actor->parameters(), o.max_grad_norm);
+        opt.step();
+      }
+    } else {
+      torch::Tensor w =
+          spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
+      auto surrogate = [&] {
+        LogProbs lp = ComputeLogProbs(actor->forward(d.obs), d.act);
+        return (torch::exp(lp.total - old_lp.total) * w).mean();
+      };
+      auto kl_fn = [&] {
+        return JointKl(old_h, actor->forward(d.obs), d.act, old_lp.pairing)
+            .mean();
+      };
+      auto kl_max_fn = [&] {
+        return JointKl(old_h, actor->forward(d.obs), d.act, old_lp.pairing)
+            .max();
+      };
+      TrustRegionOptions tr;
+      tr.kl_threshold = o.kl_threshold;
+      tr.cg_iters = o.cg_iters;
+      tr.cg_damping = o.cg_damping;
+      tr.ls_coef = o.ls_coef;
+      tr.ls_steps = o.ls_steps;
+      tr.accept_ratio = o.accept_ratio;
+      tr.penalty = o.trust_region == "penalty";
+      if (tr.penalty) {
+        double eps = w.abs().max().item<double>();
+        tr.penalty_c = 4 * o.gamma * eps / ((1 - o.gamma) * (1 - o.gamma));
+      }
+      std::vector<torch::Tensor> params = actor->parameters();
+      TrustRegionResult r =
+          TrustRegionStep(params, surrogate, kl_fn, kl_max_fn, tr);
+      as.accepted = r.accepted;
+      as.backtracks = r.backtracks;
+      as.improvement = r.accepted ? r.improvement : 0.0;
+    }
+    {
+      torch::NoGradGuard no_grad;
+      HeadOutputs h = actor->forward(d.obs);
+      LogProbs lp = ComputeLogProbs(h, d.act);
+      as.kl = JointKl(old_h, h, d.act, old_lp.pairing).mean().item<double>();
+      factor = factor * torch::exp(lp.total - old_lp.total);
+    }
+    st->agents.push_back(as);
+  }
+
+  // 3. Critic.
+  double loss_sum = 0;
+  torch::Tensor v_prev = v_old.narrow(0, 0, T);
+  for (int ep = 0; ep < o.critic_epochs; ++ep) {
+    torch::Tensor v = critic_->forward(obs, starts).narrow(0, 0, T);
+    torch::Tensor clipped =
+        v_prev + (v - v_prev).clamp(-o.value_clip, o.value_clip);
+    torch::Tensor loss = torch::max(Huber(v - targets, o.huber_delta),
+                                    Huber(clipped - targets, o.huber_delta))
+                             .mean();
+    critic_opt_->zero_grad();
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(critic_->parameters(), o.max_grad_norm);
+    critic_opt_->step();
+    loss_sum += loss.item<double>();
+  }
+  st->critic_loss = o.critic_epochs > 0 ? loss_sum / o.critic_epochs : 0.0;
+  ++iteration_;
+  ++version_;
+  return Status::Ok();
+}
+
+std::vector<std::pair<std::string, torch::Tensor>> Learner::ActorParameters(
+    int m) const {
+  std::vector<std::pair<std::string, torch::Tensor>> out;
+  for (const auto& kv : actors_[m]->named_parameters()) {
+    out.emplace_back(kv.key(), kv.value().detach().clone());
+  }
+  return out;
+}
+
+Status Learner::SetActorParameters(
+    int m, const std::vector<std::pair<std::string, torch::Tensor>>& p) {
+  if (m < 0 || m >= M_) return Status::InvalidArgument("agent: out of range");
+  auto named = actors_[m]->named_parameters();
+  if (p.size() != named.size()) {
+    return Status::InvalidArgument("weights: " + std::to_string(p.size()) +
+                                   " tensors, expected " +
+                                   std::to_string(named.size()));
+  }
+  for (const auto& [name, t] : p) {
+    torch::Tensor* dst = named.find(name);
+    if (!dst)
+      return Status::InvalidArgument("weights: unknown tensor '" + name + "'");
+    if (dst->sizes() != t.sizes()) {
+      return Status::InvalidArgument("weights: tensor '" + name +
+                                     "' has the wrong shape");
+    }
+  }
+  torch::NoGradGuard no_grad;
+  for (const auto& [name, t] : p) named.find(name)->copy_(t);
+  return Status::Ok();
+}
+
+Status Learner::Save(const std::string& path) const {
+  try {
+    torch::serialize::OutputArchive ar;
+    for (int m = 0; m < M_; ++m) {
+      torch::serialize::OutputArchive a;
+      actors_[m]->save(a);
+      ar.write("actor" + std::to_string(m), a);
+      if (!actor_opts_.empty()) {
+        torch::serialize::OutputArchive oa;
+        actor_opts_[m]->save(oa);
+        ar.write("actor_opt" + std::to_string(m), oa);
+      }
+    }
+    torch::serialize::OutputArchive c, v, co;
+    critic_->save(c);
+    value_norm_->save(v);
+    critic_opt_->save(co);
+    ar.write("critic", c);
+    ar.write("value_norm", v);
+    ar.write("critic_opt", co);
+    ar.write("meta",
+             torch::tensor({iteration_, version_, static_cast<int64_t>(seed_),
+                            static_cast<int64_t>(M_), static_cast<int64_t>(N_),
+                            static_cast<int64_t>(D_)}));
+    std::vector<int64_t> algo(options_.algo.begin(), options_.algo.end());
+    ar.write("algo", torch::tensor(algo));
+    ar.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
+    const std::string tmp = path + ".tmp";
+    ar.save_to(tmp);
+    int fd = ::open(tmp.c_str(), O_RDONLY);
+    if (fd < 0 || ::fsync(fd) != 0) {
+      if (fd >= 0) ::close(fd);
+      return Status::IoError(path +
+                             ": fsync of the temporary checkpoint failed");
+    }
+    ::close(fd);
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+      return Status::IoError(path + ": rename of the checkpoint failed");
+    }
+  } catch (const c10::Error& e) {
+    return Status::IoError(path + ": " + e.what_without_backtrace());
+  }
+  return Status::Ok();
+}
+
+Status Learner::Load(const std::string& path) {
+  try {
+    torch::serialize::InputArchive ar;
+    ar.load_from(path);
+    torch::Tensor meta, algo, rng;
+    ar.read("meta", meta);
+    ar.read("algo", algo);
+    std::string name;
+    for (int64_t i = 0; i < algo.numel(); ++i)
+      name.push_back(static_cast<char>(algo[i].item<int64_t>()));
+    if (name != options_.algo) {
+      return Status::InvalidArgument(path + ": checkpoint is for algo '" +
+                                     name + "', not '" + options_.algo + "'");
+    }
+    if (meta[3].item<int64_t>() != M_ || meta[4].item<int64_t>() != N_ ||
+        meta[5].item<int64_t>() != D_) {
+      return Status::InvalidArgument(
+          path + ": checkpoint is for another scenario (M, N)");
+    }
+    for (int m = 0; m < M_; ++m) {
+      torch::serialize::InputArchive a;
+      ar.read("actor" + std::to_string(m), a);
+      actors_[m]->load(a);
+      if (!actor_opts_.empty()) {
+        torch::serialize::InputArchive oa;
+        ar.read("actor_opt" + std::to_string(m), oa);
+        actor_opts_[m]->load(oa);
+      }
+    }
+    torch::serialize::InputArchive c, v, co;
+    ar.read("critic", c);
+    ar.read("value_norm", v);
+    ar.read("critic_opt", co);
+    critic_->load(c);
+    value_norm_->load(v);
+    critic_opt_->load(co);
+    ar.read("torch_rng", rng);
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    gen.set_state(rng);
+    iteration_ = meta[0].item<int64_t>();
+    version_ = meta[1].item<int64_t>();
+    seed_ = static_cast<uint64_t>(meta[2].item<int64_t>());
+  } catch (const c10::Error& e) {
+    return Status::IoError(
+        path + ": cannot load checkpoint: " + e.what_without_backtrace());
+  }
+  return Status::Ok();
+}
+
+}  // namespace gamatr::rl

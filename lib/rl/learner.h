@@ -1,0 +1,102 @@
+// Learner: the actors of all agents, the critic, the value normaliser and
+// the optimisers of one training run, and the update of SPEC section 3 /
+// the paper's Algorithm 1 for the chosen algorithm.
+//
+// One Update(batch) = value targets by GAE (time-limit bootstrapped),
+// actor updates (PPO-clip, simultaneous or sequential trust-region steps),
+// then critic epochs. Agents have their own rewards, so every critic has one
+// value output per agent and agent m's advantage comes from its own reward;
+// in the sequential algorithms it is weighted by the compounding factor
+// prod_{j updated before m} pi_j^new(a_j|o_j) / pi_j^old(a_j|o_j).
+// Checkpoints hold everything needed to continue bit-identically.
+// Thread safety: not thread-safe.
+#ifndef GAMATR_RL_LEARNER_H_
+#define GAMATR_RL_LEARNER_H_
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/status.h"
+#include "env/params.h"
+#include "rl/actor.h"
+#include "rl/batch.h"
+#include "rl/critic.h"
+#include "rl/gae.h"
+#include "rl/options.h"
+#include "rl/trust_region.h"
+
+namespace gamatr::rl {
+
+struct AgentUpdateStats {
+  int agent = 0;
+  bool accepted = true;  // trust region: step accepted
+  int backtracks = 0;
+  double kl = 0;           // mean KL(old || new) after the update
+  double improvement = 0;  // surrogate improvement
+  // Per-sample weight of this agent's advantage: the compounding factor of
+  // the agents updated before it (ones unless sequential).
+  torch::Tensor factor;
+};
+
+struct UpdateStats {
+  double critic_loss = 0;
+  double value_mean = 0;                 // mean denormalised value
+  std::vector<int> order;                // agent update order
+  std::vector<AgentUpdateStats> agents;  // in update order
+};
+
+class Learner {
+ public:
+  // The run's shape comes from the env parameters (M, N, observation dim).
+  static Status Create(const TrainOptions& options,
+                       const env::EnvParams& params, uint64_t seed,
+                       std::unique_ptr<Learner>* out);
+
+  Status Update(const RolloutBatch& batch, UpdateStats* stats);
+
+  int num_agents() const { return M_; }
+  Actor& actor(int m) { return actors_[m]; }
+  const std::vector<Actor>& actors() const { return actors_; }
+  Critic& critic() { return critic_; }
+  int64_t iteration() const { return iteration_; }
+  // Version of the current actors: 0 at start, +1 per Update.
+  int64_t version() const { return version_; }
+  const TrainOptions& options() const { return options_; }
+
+  // Atomic checkpoint (temp file, fsync, rename).
+  Status Save(const std::string& path) const;
+  // Loads a checkpoint written by Save for the same algo and shape.
+  Status Load(const std::string& path);
+
+  // Actor parameters of agent m by name, and their import (exact names and
+  // shapes required).
+  std::vector<std::pair<std::string, torch::Tensor>> ActorParameters(
+      int m) const;
+  Status SetActorParameters(
+      int m, const std::vector<std::pair<std::string, torch::Tensor>>& p);
+
+ private:
+  Learner(const TrainOptions& o, const AlgoSpec& spec, const env::EnvParams& p,
+          uint64_t seed);
+  std::vector<int> UpdateOrder() const;
+
+  TrainOptions options_;
+  AlgoSpec spec_;
+  uint64_t seed_;
+  int M_, N_, D_;
+  std::vector<Actor> actors_;
+  Critic critic_{nullptr};
+  ValueNorm value_norm_{nullptr};
+  std::unique_ptr<torch::optim::Adam> critic_opt_;
+  std::vector<std::unique_ptr<torch::optim::Adam>> actor_opts_;  // ippo only
+  int64_t iteration_ = 0;
+  int64_t version_ = 0;
+};
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_LEARNER_H_

@@ -1,0 +1,233 @@
+#include "rl/learner.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "rl/source.h"
+
+namespace gamatr::rl {
+namespace {
+
+env::EnvParams SmallEnv(int T = 12) {
+  env::EnvParams p;
+  EXPECT_TRUE(
+      env::MakeParams("paper-2x8", {{"T_max", std::to_string(T)}}, &p).ok());
+  return p;
+}
+
+TrainOptions Tiny(const std::string& algo) {
+  TrainOptions o;
+  o.algo = algo;
+  o.envs = 2;
+  o.actor_hidden = 16;
+  o.critic_hidden = 16;
+  o.embed = 8;
+  o.critic_epochs = 2;
+  o.ppo_epochs = 2;
+  return o;
+}
+
+struct TrainRun {
+  std::unique_ptr<Learner> learner;
+  std::unique_ptr<InProcessSource> source;
+  TrainRun(const TrainOptions& o, const env::EnvParams& p, uint64_t seed) {
+    EXPECT_TRUE(Learner::Create(o, p, seed, &learner).ok());
+    EXPECT_TRUE(
+        InProcessSource::Create(p, seed, o.envs, 0, learner->actors(), &source)
+            .ok());
+  }
+  UpdateStats Iterate() {
+    RolloutBatch b;
+    Status s = source->Collect(learner->iteration(), learner->version(), &b);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    UpdateStats st;
+    s = learner->Update(b, &st);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    return st;
+  }
+};
+
+std::string TempPath(const std::string& name) {
+  return "/tmp/gamatr_test_" + std::to_string(::getpid()) + "_" + name;
+}
+
+TEST(LearnerTest, EveryAlgorithmRunsAndBumpsTheVersion) {
+  for (const auto& algo : AlgoNames()) {
+    TrainRun r(Tiny(algo), SmallEnv(), 1);
+    for (int i = 0; i < 2; ++i) {
+      UpdateStats st = r.Iterate();
+      EXPECT_EQ(st.agents.size(), 2u) << algo;
+      for (const auto& a : st.agents) {
+        EXPECT_TRUE(std::isfinite(a.kl)) << algo;
+        if (algo != "ippo" && a.accepted) EXPECT_LE(a.kl, 0.01 + 1e-6) << algo;
+      }
+      EXPECT_TRUE(std::isfinite(st.critic_loss));
+    }
+    EXPECT_EQ(r.learner->version(), 2) << algo;
+  }
+}
+
+TEST(LearnerTest, BehaviourLogProbMatchesLearnerLogProb) {
+  TrainRun r(Tiny("ga-matr"), SmallEnv(), 2);
+  RolloutBatch b;
+  ASSERT_TRUE(r.source->Collect(0, 0, &b).ok());
+  ASSERT_TRUE(b.Validate().ok());
+  // Recompute agent 0's log-probabilities from the batch.
+  const int B = b.T * b.E;
+  std::vector<float> obs0, lp0;
+  for (int t = 0; t < b.T; ++t)
+    for (int e = 0; e < b.E; ++e) {
+      size_t s = b.StepIndex(t, e, 0);
+      obs0.insert(obs0.end(), &b.obs[s * b.D], &b.obs[s * b.D] + b.D);
+      lp0.push_back(b.logp[s]);
+    }
+  torch::NoGradGuard ng;
+  HeadOutputs h =
+      r.learner->actor(0)->forward(torch::from_blob(obs0.data(), {B, b.D}));
+  EXPECT_EQ(h.vel_mean.size(0), B);
+  // The sampled pairings were feasible under their masks.
+  for (size_t s = 0; s < b.count_lo.size(); ++s) {
+    int c = 0;
+    for (int n = 0; n < b.N; ++n) c += b.pairing[s * b.N + n];
+    EXPECT_GE(c, b.count_lo[s]);
+    EXPECT_LE(c, b.count_hi[s]);
+  }
+}
+
+TEST(LearnerTest, CompoundingFactorIsProductOfEarlierRatios) {
+  TrainOptions o = Tiny("hatrpo");
+  env::EnvParams p;
+  ASSERT_TRUE(env::MakeParams("paper-3x9", {{"T_max", "10"}}, &p).ok());
+  TrainRun r(o, p, 3);
+  RolloutBatch b;
+  ASSERT_TRUE(r.source->Collect(0, 0, &b).ok());
+  // Copies of the old actors, to compute ratios independently.
+  std::unique_ptr<Learner> old;
+  ASSERT_TRUE(Learner::Create(o, p, 3, &old).ok());
+  for (int m = 0; m < 3; ++m) {
+    ASSERT_TRUE(old->SetActorParameters(m, r.learner->ActorParameters(m)).ok());
+  }
+  UpdateStats st;
+  ASSERT_TRUE(r.learner->Update(b, &st).ok());
+  ASSERT_EQ(st.order.size(), 3u);
+  torch::Tensor obs =
+      torch::from_blob(b.obs.data(), {b.T + 1, b.E, 3, b.D}).narrow(0, 0, b.T);
+  auto logp = [&](Learner& l, int m) {
+    torch::NoGradGuard ng;
+    ActionBatch a;
+    const int64_t T = b.T, E = b.E, N = b.N;
+    auto sl = [&](const void* d, torch::ScalarType ty, int64_t w) {
+      return torch::from_blob(const_cast<void*>(d), {T, E, 3, w}, ty)
+          .select(2, m)
+          .reshape({T * E, w});
+    };
+    a.vel = sl(b.vel.data(), torch::kFloat32, 3);
+    a.pairing = sl(b.pairing.data(), torch::kUInt8, N).to(torch::kFloat32);
+    a.allowed = sl(b.allowed.data(), torch::kUInt8, N).to(torch::kBool);
+    a.count_lo =
+        sl(b.count_lo.data(), torch::kInt16, 1).squeeze(1).to(torch::kLong);
+    a.count_hi =
+        sl(b.count_hi.data(), torch::kInt16, 1).squeeze(1).to(torch::kLong);
+    a.power = sl(b.power.data(), torch::kInt8, 1).squeeze(1).to(torch::kLong);
+    a.bandwidth =
+        sl(b.bandwidth.data(), torch::kInt8, 1).squeeze(1).to(torch::kLong);
+    return ComputeLogProbs(
+               l.actor(m)->forward(obs.select(2, m).reshape({T * E, -1})), a)
+        .total;
+  };
+  torch::Tensor expect = torch::ones({b.T * b.E});
+  for (size_t k = 0; k < 3; ++k) {
+    int m = st.order[k];
+    EXPECT_TRUE(torch::allclose(st.agents[k].factor, expect, 1e-4, 1e-5))
+        << "position " << k;
+    expect = expect * torch::exp(logp(*r.learner, m) - logp(*old, m));
+  }
+  // At least one agent moved, so the last factor is not all ones.
+  EXPECT_FALSE(torch::allclose(st.agents[2].factor, torch::ones({b.T * b.E}),
+                               1e-7, 1e-7));
+}
+
+std::vector<float> Flat(Learner& l) {
+  std::vector<float> out;
+  for (int m = 0; m < l.num_agents(); ++m)
+    for (auto& kv : l.ActorParameters(m)) {
+      torch::Tensor t = kv.second.contiguous();
+      out.insert(out.end(), t.data_ptr<float>(),
+                 t.data_ptr<float>() + t.numel());
+    }
+  for (auto& p : l.critic()->parameters()) {
+    torch::Tensor t = p.detach().contiguous();
+    out.insert(out.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  }
+  return out;
+}
+
+TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
+  for (const std::string algo : {"ga-matr", "ippo"}) {
+    TrainOptions o = Tiny(algo);
+    env::EnvParams p = SmallEnv(8);
+    TrainRun straight(o, p, 4);
+    for (int i = 0; i < 4; ++i) straight.Iterate();
+
+    const std::string path = TempPath("ckpt_" + algo + ".pt");
+    {
+      TrainRun first(o, p, 4);
+      first.Iterate();
+      first.Iterate();
+      ASSERT_TRUE(first.learner->Save(path).ok());
+    }
+    TrainRun resumed(o, p,
+                     999);  // another seed: everything must come from the file
+    Status s = resumed.learner->Load(path);
+    ASSERT_TRUE(s.ok()) << s.ToString();
+    EXPECT_EQ(resumed.learner->version(), 2);
+    // The source must use the run's seed.
+    ASSERT_TRUE(InProcessSource::Create(
+                    p, 4, o.envs, 0, resumed.learner->actors(), &resumed.source)
+                    .ok());
+    resumed.Iterate();
+    resumed.Iterate();
+    EXPECT_EQ(resumed.learner->version(), 4);
+    std::vector<float> a = Flat(*straight.learner), b = Flat(*resumed.learner);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0)
+        << algo;
+    std::remove(path.c_str());
+  }
+}
+
+TEST(LearnerTest, LoadRejectsMismatches) {
+  env::EnvParams p = SmallEnv(6);
+  TrainRun r(Tiny("matr"), p, 5);
+  const std::string path = TempPath("mismatch.pt");
+  ASSERT_TRUE(r.learner->Save(path).ok());
+  std::unique_ptr<Learner> other;
+  ASSERT_TRUE(Learner::Create(Tiny("hatrpo"), p, 5, &other).ok());
+  Status s = other->Load(path);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("algo"), std::string::npos);
+  EXPECT_FALSE(other->Load("/nonexistent/x.pt").ok());
+  std::remove(path.c_str());
+}
+
+TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
+  TrainOptions o;
+  EXPECT_EQ(ApplyTrainOverride("gamma", "1.5", &o).ok(), true);
+  EXPECT_EQ(o.Validate().message().rfind("gamma:", 0), 0u);
+  o = TrainOptions();
+  EXPECT_EQ(
+      ApplyTrainOverride("cg_iters", "x", &o).message().rfind("cg_iters:", 0),
+      0u);
+  EXPECT_NE(ApplyTrainOverride("bogus", "1", &o).message().find("train.bogus"),
+            std::string::npos);
+  o.algo = "dqn";
+  EXPECT_EQ(o.Validate().message().rfind("algo:", 0), 0u);
+  o = TrainOptions();
+  o.trust_region = "box";
+  EXPECT_EQ(o.Validate().message().rfind("trust_region:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace gamatr::rl

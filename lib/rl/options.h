@@ -1,0 +1,75 @@
+// TrainOptions: the learner's hyper-parameters with HARL's HATRPO / MAPPO
+// defaults, parsed from the `train` section of a config file and --set
+// overrides; Validate() names the first bad field.
+// Thread safety: plain value type.
+#ifndef GAMATR_RL_OPTIONS_H_
+#define GAMATR_RL_OPTIONS_H_
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "rl/critic.h"
+
+namespace gamatr::rl {
+
+// How the actors are updated.
+enum class UpdateKind {
+  kPpo,           // ippo: PPO-clip per agent
+  kSimultaneous,  // matr: trust region, all agents against the same old policy
+  kSequential,    // hatrpo & co: trust region in a random agent order with the
+                  // compounding factor of the agents updated before
+};
+
+struct AlgoSpec {
+  UpdateKind update;
+  CriticKind critic;
+};
+// ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr.
+Status LookupAlgo(const std::string& name, AlgoSpec* out);
+std::vector<std::string> AlgoNames();
+
+struct TrainOptions {
+  std::string algo = "ga-matr";
+  int envs = 4;            // K environments, one episode each per iteration
+  int threads = 1;         // torch intra-op threads
+  int actor_hidden = 128;  // actor MLP [h, h]
+  int critic_hidden = 128;
+  int embed = 64;           // GAT / attention width
+  bool critic_gru = false;  // GRU over node states across steps
+  double gamma = 0.99;
+  double gae_lambda = 0.95;
+  bool adv_norm = true;
+  bool value_norm = true;
+  double critic_lr = 5e-4;
+  int critic_epochs = 5;
+  double huber_delta = 10.0;
+  double value_clip = 0.2;
+  double max_grad_norm = 10.0;
+  // Trust region (matr, hatrpo, graph-matr, attention-matr, ga-matr).
+  std::string trust_region = "kl";  // "kl" (constrained) or "penalty"
+  double kl_threshold = 0.01;
+  int cg_iters = 10;
+  double cg_damping = 0.1;
+  double ls_coef = 0.8;
+  int ls_steps = 10;
+  double accept_ratio = 0.5;
+  // PPO (ippo).
+  double actor_lr = 5e-4;
+  int ppo_epochs = 5;
+  double ppo_clip = 0.2;
+  double entropy_coef = 0.01;
+
+  Status Validate() const;
+};
+
+Status ApplyTrainOverride(const std::string& key, const std::string& value,
+                          TrainOptions* o);
+Status ApplyTrainOverrides(const std::map<std::string, std::string>& kv,
+                           TrainOptions* o);
+std::string DescribeTrainOptions(const TrainOptions& o);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_OPTIONS_H_

@@ -1,0 +1,42 @@
+// Acting: one agent's actor sampled for K environments at once, with every
+// random draw from the counter-based generator keyed by (seed, env id,
+// episode, step, agent, purpose kLearner). The same inputs give the same
+// actions in any process.
+// Thread safety: uses the actor's module; one caller per actor at a time.
+#ifndef GAMATR_RL_POLICY_H_
+#define GAMATR_RL_POLICY_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "rl/actor.h"
+
+namespace gamatr::rl {
+
+struct ActRequest {
+  int K = 0;
+  int agent = 0;
+  uint64_t seed = 0;
+  const float* obs = nullptr;          // K x D
+  const uint8_t* allowed = nullptr;    // K x N
+  const int* count_lo = nullptr;       // K
+  const int* count_hi = nullptr;       // K
+  const uint32_t* env_ids = nullptr;   // K
+  const uint32_t* episodes = nullptr;  // K
+  const int* steps = nullptr;          // K
+  bool deterministic = false;          // modes instead of samples
+};
+
+struct ActResult {
+  std::vector<float> vel;         // K x 3, unclipped sample
+  std::vector<uint8_t> pairing;   // K x N
+  std::vector<int8_t> power;      // K, 0..3
+  std::vector<int8_t> bandwidth;  // K, 0..3
+  std::vector<float> logp;        // K, joint log-probability
+};
+
+void Act(Actor& actor, const ActRequest& req, ActResult* out);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_POLICY_H_

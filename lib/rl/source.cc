@@ -1,0 +1,131 @@
+#include "rl/source.h"
+
+#include <algorithm>
+
+#include "rl/policy.h"
+
+namespace gamatr::rl {
+
+Status InProcessSource::Create(const env::EnvParams& params, uint64_t seed,
+                               int num_envs, uint32_t first_env_id,
+                               std::vector<Actor> actors,
+                               std::unique_ptr<InProcessSource>* out) {
+  if (static_cast<int>(actors.size()) != params.M) {
+    return Status::InvalidArgument("actors: need one per agent");
+  }
+  env::BatchEnv::Options o;
+  o.params = params;
+  o.seed = seed;
+  o.num_envs = num_envs;
+  o.first_env_id = first_env_id;
+  std::unique_ptr<env::BatchEnv> env;
+  GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(o, &env));
+  out->reset(new InProcessSource(std::move(env), std::move(actors), seed));
+  return Status::Ok();
+}
+
+InProcessSource::InProcessSource(std::unique_ptr<env::BatchEnv> env,
+                                 std::vector<Actor> actors, uint64_t seed)
+    : env_(std::move(env)), actors_(std::move(actors)), seed_(seed) {}
+
+Status InProcessSource::Collect(int64_t iteration, int64_t version,
+                                RolloutBatch* b) {
+  env::BatchEnv& env = *env_;
+  const env::EnvParams& p = env.params();
+  const int K = env.num_envs(), M = p.M, N = p.N, D = env.layout().dim,
+            T = p.T_max;
+  b->Resize(T, K, M, N, D);
+  b->policy_version = version;
+  const uint32_t episode = static_cast<uint32_t>(iteration);
+  for (int e = 0; e < K; ++e) env.Reset(e, episode);
+
+  std::vector<int> envs;  // envs where the acting agent is at this position
+  std::vector<float> obs;
+  std::vector<uint8_t> allowed;
+  std::vector<int> lo, hi, steps;
+  std::vector<uint32_t> ids, eps;
+  std::vector<env::AgentAction> actions(static_cast<size_t>(K) * M);
+  ActResult res;
+  for (int t = 0; t < T; ++t) {
+    for (int k = 0; k < M; ++k) {
+      for (int a = 0; a < M; ++a) {
+        envs.clear();
+        for (int e = 0; e < K; ++e)
+          if (env.Order(e)[k] == a) envs.push_back(e);
+        if (envs.empty()) continue;
+        const int n = static_cast<int>(envs.size());
+        obs.resize(static_cast<size_t>(n) * D);
+        allowed.resize(static_cast<size_t>(n) * N);
+        lo.resize(n);
+        hi.resize(n);
+        steps.resize(n);
+        ids.resize(n);
+        eps.resize(n);
+        for (int i = 0; i < n; ++i) {
+          const int e = envs[i];
+          env::PairingMask mask;
+          mask.allowed = &allowed[static_cast<size_t>(i) * N];
+          GAMATR_RETURN_IF_ERROR(env.Mask(e, a, &mask));
+          lo[i] = mask.min_count;
+          hi[i] = mask.max_count;
+          env.Observe(e, a, &obs[static_cast<size_t>(i) * D]);
+          ids[i] = env.env_id(e);
+          eps[i] = env.episode(e);
+          steps[i] = env.step(e);
+        }
+        ActRequest req;
+        req.K = n;
+        req.agent = a;
+        req.seed = seed_;
+        req.obs = obs.data();
+        req.allowed = allowed.data();
+        req.count_lo = lo.data();
+        req.count_hi = hi.data();
+        req.env_ids = ids.data();
+        req.episodes = eps.data();
+        req.steps = steps.data();
+        Act(actors_[a], req, &res);
+        for (int i = 0; i < n; ++i) {
+          const int e = envs[i];
+          const size_t s = b->StepIndex(t, e, a);
+          std::copy_n(&obs[static_cast<size_t>(i) * D], D, &b->obs[s * D]);
+          std::copy_n(&allowed[static_cast<size_t>(i) * N], N,
+                      &b->allowed[s * N]);
+          std::copy_n(&res.pairing[static_cast<size_t>(i) * N], N,
+                      &b->pairing[s * N]);
+          std::copy_n(&res.vel[3 * i], 3, &b->vel[s * 3]);
+          b->count_lo[s] = static_cast<int16_t>(lo[i]);
+          b->count_hi[s] = static_cast<int16_t>(hi[i]);
+          b->power[s] = res.power[i];
+          b->bandwidth[s] = res.bandwidth[i];
+          b->logp[s] = res.logp[i];
+          GAMATR_RETURN_IF_ERROR(env.SubmitPairing(
+              e, a, &res.pairing[static_cast<size_t>(i) * N]));
+          env::AgentAction& act = actions[static_cast<size_t>(e) * M + a];
+          act.agent = a;
+          for (int j = 0; j < 3; ++j) act.velocity[j] = res.vel[3 * i + j];
+          act.power_option = res.power[i] + 1;
+          act.bandwidth_option = res.bandwidth[i] + 1;
+        }
+      }
+    }
+    for (int e = 0; e < K; ++e) {
+      GAMATR_RETURN_IF_ERROR(
+          env.Advance(e, &actions[static_cast<size_t>(e) * M], M));
+      for (int m = 0; m < M; ++m) {
+        const size_t s = b->StepIndex(t, e, m);
+        b->reward[s] = static_cast<float>(env.LastStep(e, m).reward);
+        b->mean_rate[s] = static_cast<float>(env.LastStep(e, m).mean_mbps);
+      }
+    }
+  }
+  // Final observations, for bootstrapping at the time limit.
+  for (int e = 0; e < K; ++e) {
+    for (int m = 0; m < M; ++m) {
+      env.Observe(e, m, &b->obs[b->StepIndex(T, e, m) * D]);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace gamatr::rl

@@ -1,0 +1,74 @@
+// The trust-region step of TRPO / HATRPO on one module's parameters:
+// flat parameters, Fisher-vector products by double backprop of the mean KL,
+// conjugate gradient, the step size of the quadratic model, and a
+// backtracking line search that accepts a step only if
+//   KL <= kl_threshold, improvement > 0, improvement / expected >= accept_ratio
+// (or, in the penalty form, if L - C * KL_max improves with that ratio);
+// otherwise the old parameters are restored.
+// Thread safety: functions mutate the given parameters; callers serialise.
+#ifndef GAMATR_RL_TRUST_REGION_H_
+#define GAMATR_RL_TRUST_REGION_H_
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <vector>
+
+namespace gamatr::rl {
+
+struct TrustRegionOptions {
+  double kl_threshold = 0.01;  // delta
+  int cg_iters = 10;
+  double cg_damping = 0.1;
+  double ls_coef = 0.8;  // step fraction multiplier per backtrack
+  int ls_steps = 10;
+  double accept_ratio = 0.5;
+  // Penalty form of the paper: maximise L - penalty_c * KL_max instead of
+  // constraining the mean KL. penalty_c is set per update by the caller
+  // (C = 4 gamma max|A| / (1 - gamma)^2).
+  bool penalty = false;
+  double penalty_c = 0.0;
+};
+
+// Solves A x = b for symmetric positive-definite A given as a product.
+torch::Tensor ConjugateGradient(
+    const std::function<torch::Tensor(const torch::Tensor&)>& Avp,
+    const torch::Tensor& b, int iters, double residual_tol = 1e-10);
+
+// Flattened gradient of scalar y w.r.t. params (zeros for unused params).
+torch::Tensor FlatGrad(const torch::Tensor& y,
+                       const std::vector<torch::Tensor>& params,
+                       bool create_graph = false, bool retain_graph = false);
+
+torch::Tensor FlatParams(const std::vector<torch::Tensor>& params);
+void SetFlatParams(const std::vector<torch::Tensor>& params,
+                   const torch::Tensor& flat);
+
+// F v + damping v, with F the Hessian of kl_fn() (mean KL, zero and flat at
+// the current parameters) computed by double backprop.
+torch::Tensor FisherVectorProduct(const std::function<torch::Tensor()>& kl_fn,
+                                  const std::vector<torch::Tensor>& params,
+                                  const torch::Tensor& v, double damping);
+
+struct TrustRegionResult {
+  bool accepted = false;
+  int backtracks = 0;      // line-search iterations used
+  double kl = 0;           // mean KL at the accepted (or last tried) step
+  double improvement = 0;  // surrogate improvement at that step
+  double expected = 0;     // first-order expected improvement, full step
+  double grad_norm = 0;
+};
+
+// surrogate_fn: the surrogate objective L (to maximise), evaluated at the
+// current parameters. kl_fn: mean KL(old || current). kl_max_fn: max over
+// samples (penalty form only; may be null otherwise).
+TrustRegionResult TrustRegionStep(
+    const std::vector<torch::Tensor>& params,
+    const std::function<torch::Tensor()>& surrogate_fn,
+    const std::function<torch::Tensor()>& kl_fn,
+    const std::function<torch::Tensor()>& kl_max_fn,
+    const TrustRegionOptions& options);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_TRUST_REGION_H_

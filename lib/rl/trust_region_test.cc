@@ -1,0 +1,121 @@
+#include "rl/trust_region.h"
+
+#include <gtest/gtest.h>
+
+#include "rl/actor.h"
+#include "rl/heads.h"
+
+namespace gamatr::rl {
+namespace {
+
+TEST(TrustRegionTest, ConjugateGradientSolvesSpdSystem) {
+  torch::manual_seed(5);
+  const int n = 20;
+  torch::Tensor q = torch::randn({n, n}, torch::kFloat64);
+  torch::Tensor A = q.matmul(q.t()) + n * torch::eye(n, torch::kFloat64);
+  torch::Tensor b = torch::randn({n}, torch::kFloat64);
+  torch::Tensor x = ConjugateGradient(
+      [&](const torch::Tensor& v) { return A.matmul(v); }, b, n, 1e-20);
+  EXPECT_LT((A.matmul(x) - b).abs().max().item<double>(), 1e-6);
+  torch::Tensor exact = torch::linalg::solve(A, b, true);
+  EXPECT_LT((x - exact).abs().max().item<double>(), 1e-6);
+}
+
+struct Fixture {
+  Actor actor{nullptr};
+  torch::Tensor obs;
+  ActionBatch act;
+  HeadOutputs old_h;
+  LogProbs old_lp;
+  torch::Tensor adv;
+  Fixture() {
+    torch::manual_seed(6);
+    ActorOptions o{5, 3, {6}, 1.0};
+    actor = Actor(o);
+    actor->to(torch::kFloat64);
+    obs = torch::randn({40, 5}, torch::kFloat64);
+    act.vel = torch::randn({40, 3}, torch::kFloat64);
+    act.pairing = (torch::rand({40, 3}) > 0.5).to(torch::kFloat64);
+    act.pairing.select(1, 0).fill_(1.0);
+    act.allowed = torch::ones({40, 3}, torch::kBool);
+    act.count_lo = torch::ones({40}, torch::kLong);
+    act.count_hi = torch::full({40}, 3, torch::kLong);
+    act.power = torch::randint(0, 4, {40}, torch::kLong);
+    act.bandwidth = torch::randint(0, 4, {40}, torch::kLong);
+    torch::NoGradGuard ng;
+    old_h = actor->forward(obs).Detached();
+    old_lp = ComputeLogProbs(old_h, act);
+    adv = torch::randn({40}, torch::kFloat64);
+  }
+  torch::Tensor Kl() {
+    return JointKl(old_h, actor->forward(obs), act, old_lp.pairing).mean();
+  }
+  torch::Tensor Surrogate() {
+    LogProbs lp = ComputeLogProbs(actor->forward(obs), act);
+    return (torch::exp(lp.total - old_lp.total) * adv).mean();
+  }
+};
+
+TEST(TrustRegionTest, FisherVectorProductEqualsExplicitHessianProduct) {
+  Fixture f;
+  std::vector<torch::Tensor> params = f.actor->parameters();
+  int64_t n = 0;
+  for (auto& p : params) n += p.numel();
+  // Explicit Hessian of the mean KL, row by row.
+  torch::Tensor kl = f.Kl();
+  torch::Tensor g = FlatGrad(kl, params, /*create_graph=*/true);
+  torch::Tensor H = torch::zeros({n, n}, torch::kFloat64);
+  for (int64_t i = 0; i < n; ++i) {
+    H[i] = FlatGrad(g[i], params, false, /*retain_graph=*/true);
+  }
+  torch::Tensor v = torch::randn({n}, torch::kFloat64);
+  torch::Tensor fvp =
+      FisherVectorProduct([&] { return f.Kl(); }, params, v, 0.0);
+  torch::Tensor direct = H.matmul(v);
+  EXPECT_LT((fvp - direct).abs().max().item<double>(),
+            1e-9 * (1 + direct.abs().max().item<double>()));
+  // Damping adds damping * v.
+  torch::Tensor damped =
+      FisherVectorProduct([&] { return f.Kl(); }, params, v, 0.1);
+  EXPECT_LT((damped - direct - 0.1 * v).abs().max().item<double>(), 1e-9);
+}
+
+TEST(TrustRegionTest, OneStepImprovesSurrogateWithinKl) {
+  Fixture f;
+  std::vector<torch::Tensor> params = f.actor->parameters();
+  double before = f.Surrogate().item<double>();
+  torch::Tensor old_flat = FlatParams(params);
+  TrustRegionOptions o;
+  TrustRegionResult r = TrustRegionStep(
+      params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
+      o);
+  ASSERT_TRUE(r.accepted);
+  torch::NoGradGuard ng;
+  double after = f.Surrogate().item<double>();
+  double kl = f.Kl().item<double>();
+  EXPECT_GT(after, before);
+  EXPECT_LE(kl, o.kl_threshold);
+  EXPECT_GT(kl, 0.0);
+  EXPECT_NEAR(after - before, r.improvement, 1e-12);
+  EXPECT_GE(
+      r.improvement / (r.expected * std::pow(o.ls_coef, r.backtracks - 1)),
+      o.accept_ratio);
+  EXPECT_GT((FlatParams(params) - old_flat).abs().max().item<double>(), 0.0);
+}
+
+TEST(TrustRegionTest, RejectedStepRestoresParameters) {
+  Fixture f;
+  std::vector<torch::Tensor> params = f.actor->parameters();
+  torch::Tensor old_flat = FlatParams(params);
+  TrustRegionOptions o;
+  o.accept_ratio = 1e9;  // unreachable
+  TrustRegionResult r = TrustRegionStep(
+      params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
+      o);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.backtracks, o.ls_steps);
+  EXPECT_TRUE(torch::equal(FlatParams(params), old_flat));
+}
+
+}  // namespace
+}  // namespace gamatr::rl
