@@ -198,7 +198,9 @@ TEST(HeadsTest, KlOfPolicyWithItselfIsZeroWithZeroGradient) {
   auto grads =
       torch::autograd::grad({kl}, actor->parameters(), {}, false, false, true);
   for (const auto& g : grads) {
-    if (g.defined()) EXPECT_LT(g.abs().max().item<double>(), 1e-6);
+    if (g.defined()) {
+      EXPECT_LT(g.abs().max().item<double>(), 1e-6);
+    }
   }
 }
 

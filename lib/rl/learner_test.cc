@@ -61,7 +61,9 @@ TEST(LearnerTest, EveryAlgorithmRunsAndBumpsTheVersion) {
       EXPECT_EQ(st.agents.size(), 2u) << algo;
       for (const auto& a : st.agents) {
         EXPECT_TRUE(std::isfinite(a.kl)) << algo;
-        if (algo != "ippo" && a.accepted) EXPECT_LE(a.kl, 0.01 + 1e-6) << algo;
+        if (algo != "ippo" && a.accepted) {
+          EXPECT_LE(a.kl, 0.01 + 1e-6) << algo;
+        }
       }
       EXPECT_TRUE(std::isfinite(st.critic_loss));
     }
