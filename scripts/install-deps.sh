@@ -7,7 +7,7 @@ set -euo pipefail
 
 BUILD_PKGS=(
   build-essential cmake ninja-build pkg-config git ca-certificates
-  libeigen3-dev libtorch-dev
+  libeigen3-dev libtorch-dev libopenblas0-serial
   cyclonedds-dev cyclonedds-tools
   libprotobuf-dev protobuf-compiler
   libspdlog-dev libfmt-dev
@@ -17,7 +17,7 @@ BUILD_PKGS=(
   procps iproute2
 )
 RUNTIME_PKGS=(
-  libtorch1.13 libcyclonedds0 libprotobuf32 libspdlog1.10 libfmt9
+  libtorch1.13 libopenblas0-serial libcyclonedds0 libprotobuf32 libspdlog1.10 libfmt9
   libyaml-cpp0.7 libsqlite3-0 cyclonedds-tools procps
 )
 

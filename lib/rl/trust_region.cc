@@ -80,15 +80,22 @@ TrustRegionResult TrustRegionStep(
   res.grad_norm = g.norm().item<double>();
   if (!(res.grad_norm > 0) || !std::isfinite(res.grad_norm)) return res;
 
-  auto fvp = [&](const torch::Tensor& v) {
-    return FisherVectorProduct(kl_fn, params, v, o.cg_damping);
-  };
-  torch::Tensor dir = ConjugateGradient(fvp, g, o.cg_iters);
-  double shs = 0.5 * dir.dot(fvp(dir)).item<double>();
-  if (!(shs > 0) || !std::isfinite(shs)) return res;
-  // Quadratic model: 0.5 s^T F s = delta at s = step_size * dir.
-  double step_size = std::sqrt(o.kl_threshold / shs);
-  torch::Tensor full_step = step_size * dir;
+  torch::Tensor full_step;
+  {
+    // The KL gradient graph is built once, reused by every product, and
+    // freed before the line search.
+    torch::Tensor kl_grad = FlatGrad(kl_fn(), params, /*create_graph=*/true);
+    auto fvp = [&](const torch::Tensor& v) {
+      torch::Tensor gv = (kl_grad * v.detach()).sum();
+      return FlatGrad(gv, params, false, /*retain_graph=*/true) +
+             o.cg_damping * v;
+    };
+    torch::Tensor dir = ConjugateGradient(fvp, g, o.cg_iters);
+    double shs = 0.5 * dir.dot(fvp(dir)).item<double>();
+    if (!(shs > 0) || !std::isfinite(shs)) return res;
+    // Quadratic model: 0.5 s^T F s = delta at s = step_size * dir.
+    full_step = std::sqrt(o.kl_threshold / shs) * dir;
+  }
   double expected = g.dot(full_step).item<double>();
   res.expected = expected;
 

@@ -1,0 +1,169 @@
+// gamatr-train: trains one algorithm in one process (in-process rollouts).
+// Prints a progress line per iteration and writes the learning curve as CSV.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "common/process.h"
+#include "config/config.h"
+#include "env/params.h"
+#include "rl/learner.h"
+#include "rl/source.h"
+
+using gamatr::Status;
+namespace genv = gamatr::env;
+namespace rl = gamatr::rl;
+
+namespace {
+
+struct Failure {
+  int code;
+  std::string msg;
+};
+void Check(const Status& s, int code = 2) {
+  if (!s.ok()) throw Failure{code, s.message()};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  CLI::App app{"gamatr-train: in-process training of the six algorithms"};
+  std::string scenario = "paper-2x8", algo, config_path, csv_path, ckpt_path,
+              resume_path;
+  std::vector<std::string> sets;
+  int iterations = 10, envs = 0, ckpt_every = 0;
+  uint64_t seed = 1;
+  app.add_option("--scenario", scenario,
+                 "preset: paper-2x8, paper-3x9, paper-4x16");
+  app.add_option("--algo", algo,
+                 "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
+  app.add_option("--iterations", iterations, "training iterations");
+  app.add_option("--seed", seed, "run seed");
+  app.add_option("--envs", envs, "environments per iteration (train.envs)");
+  app.add_option("--config", config_path,
+                 "YAML config file (sections env, train)");
+  app.add_option("--set", sets, "override: KEY=VALUE (env) or train.KEY=VALUE");
+  app.add_option(
+      "--csv", csv_path,
+      "learning-curve CSV (default runs/<algo>-<scenario>-s<seed>.csv)");
+  app.add_option("--checkpoint", ckpt_path,
+                 "checkpoint file written at the end");
+  app.add_option("--checkpoint-every", ckpt_every,
+                 "also write the checkpoint every N iterations");
+  app.add_option("--resume", resume_path, "continue from this checkpoint");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    gamatr::config::Config cfg;
+    if (!config_path.empty())
+      Check(gamatr::config::LoadConfigFile(config_path, &cfg));
+    for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &cfg));
+    if (app.count("--scenario") == 0 && cfg.top.count("scenario"))
+      scenario = cfg.top["scenario"];
+    if (app.count("--seed") == 0 && cfg.top.count("seed"))
+      seed = std::stoull(cfg.top["seed"]);
+    genv::EnvParams params;
+    Check(genv::MakeParams(scenario, cfg.sections["env"], &params));
+    rl::TrainOptions opts;
+    Check(rl::ApplyTrainOverrides(cfg.sections["train"], &opts));
+    if (!algo.empty()) opts.algo = algo;
+    if (envs > 0) opts.envs = envs;
+    Check(opts.Validate());
+    if (iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
+    torch::set_num_threads(opts.threads);
+
+    std::unique_ptr<rl::Learner> learner;
+    Check(rl::Learner::Create(opts, params, seed, &learner));
+    if (!resume_path.empty()) Check(learner->Load(resume_path), 1);
+    std::unique_ptr<rl::InProcessSource> source;
+    Check(rl::InProcessSource::Create(params, seed, opts.envs, 0,
+                                      learner->actors(), &source));
+
+    if (csv_path.empty()) {
+      std::filesystem::create_directories("runs");
+      csv_path = "runs/" + opts.algo + "-" + scenario + "-s" +
+                 std::to_string(seed) + ".csv";
+    }
+    const bool append =
+        !resume_path.empty() && std::filesystem::exists(csv_path);
+    std::ofstream csv(csv_path, append ? std::ios::app : std::ios::trunc);
+    if (!csv) throw Failure{1, csv_path + ": cannot open for writing"};
+    if (!append) {
+      csv << "iteration,env_steps,uav_steps,samples_per_s,collect_s,update_s,"
+             "critic_loss";
+      for (int m = 0; m < params.M; ++m) csv << ",reward_uav" << m + 1;
+      for (int m = 0; m < params.M; ++m) csv << ",rate_mbps_uav" << m + 1;
+      for (int m = 0; m < params.M; ++m) csv << ",kl_uav" << m + 1;
+      csv << "\n";
+    }
+    std::printf(
+        "gamatr-train: algo=%s scenario=%s M=%d N=%d T_max=%d envs=%d "
+        "seed=%llu\n",
+        opts.algo.c_str(), scenario.c_str(), params.M, params.N, params.T_max,
+        opts.envs, static_cast<unsigned long long>(seed));
+    std::vector<double> last_reward;
+    int64_t total_env_steps = 0;
+    const int64_t start_iter = learner->iteration();
+    for (int64_t it = start_iter; it < start_iter + iterations; ++it) {
+      auto t0 = std::chrono::steady_clock::now();
+      rl::RolloutBatch batch;
+      Check(source->Collect(learner->iteration(), learner->version(), &batch),
+            1);
+      auto t1 = std::chrono::steady_clock::now();
+      rl::UpdateStats st;
+      Check(learner->Update(batch, &st), 1);
+      auto t2 = std::chrono::steady_clock::now();
+      double collect_s = std::chrono::duration<double>(t1 - t0).count();
+      double update_s = std::chrono::duration<double>(t2 - t1).count();
+      const int64_t env_steps = static_cast<int64_t>(batch.T) * batch.E;
+      total_env_steps += env_steps;
+      const double sps = env_steps * params.M / (collect_s + update_s);
+      last_reward = batch.MeanEpisodeReward();
+      std::vector<double> rate(params.M, 0.0), kl(params.M, 0.0);
+      for (size_t s = 0; s < batch.mean_rate.size(); ++s)
+        rate[s % params.M] += batch.mean_rate[s];
+      for (double& r : rate) r /= static_cast<double>(env_steps);
+      for (const auto& a : st.agents) kl[a.agent] = a.kl;
+      std::printf("iter %lld  samples/s %.0f  reward",
+                  static_cast<long long>(it + 1), sps);
+      for (double r : last_reward) std::printf(" %.1f", r);
+      std::printf("  critic_loss %.4f  kl", st.critic_loss);
+      for (double k : kl) std::printf(" %.4f", k);
+      std::printf("\n");
+      std::fflush(stdout);
+      csv << it + 1 << "," << total_env_steps << ","
+          << total_env_steps * params.M << "," << sps << "," << collect_s << ","
+          << update_s << "," << st.critic_loss;
+      for (double r : last_reward) csv << "," << r;
+      for (double r : rate) csv << "," << r;
+      for (double k : kl) csv << "," << k;
+      csv << "\n";
+      csv.flush();
+      if (!ckpt_path.empty() && ckpt_every > 0 && (it + 1) % ckpt_every == 0) {
+        Check(learner->Save(ckpt_path), 1);
+      }
+    }
+    if (!ckpt_path.empty()) Check(learner->Save(ckpt_path), 1);
+    std::printf("csv: %s\n", csv_path.c_str());
+    if (!ckpt_path.empty()) std::printf("checkpoint: %s\n", ckpt_path.c_str());
+    std::printf("final_mean_episode_reward:");
+    for (double r : last_reward) std::printf(" %.3f", r);
+    std::printf("\n");
+  } catch (const Failure& f) {
+    std::fprintf(stderr, "gamatr-train: error: %s\n", f.msg.c_str());
+    return f.code;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gamatr-train: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
