@@ -1,0 +1,23 @@
+# The message bus: protobuf schemas, the IDL topic type (idlc), and the C++
+# layer over Cyclone DDS's C API.
+protobuf_generate_cpp(GAMATR_PROTO_SRCS GAMATR_PROTO_HDRS ${PROJECT_SOURCE_DIR}/proto/gamatr.proto)
+add_library(gamatr_proto ${GAMATR_PROTO_SRCS})
+target_link_libraries(gamatr_proto PUBLIC protobuf::libprotobuf)
+target_include_directories(gamatr_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_compile_options(gamatr_proto PRIVATE -Wno-unused-parameter)
+
+idlc_generate(TARGET gamatr_topics FILES ${PROJECT_SOURCE_DIR}/proto/gamatr_topics.idl)
+
+# The loopback config is compiled in, so tools need not locate deploy/.
+file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml GAMATR_LOOPBACK_XML)
+configure_file(loopback_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/bus/loopback_config.h @ONLY)
+
+add_library(gamatr_bus topics.cc qos.cc bus.cc)
+target_include_directories(gamatr_bus PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(gamatr_bus PUBLIC gamatr_common gamatr_proto
+                      CycloneDDS::ddsc spdlog::spdlog PRIVATE gamatr_topics xxhash)
+
+gamatr_test(bus_test SOURCES bus_test.cc LIBS gamatr_bus LABELS "bus")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml)
+target_compile_definitions(bus_test PRIVATE GAMATR_BIN_DIR="${GAMATR_BIN_DIR}")

@@ -1,0 +1,426 @@
+#include "bus/bus.h"
+
+#include <spdlog/spdlog.h>
+#include <xxhash.h>
+
+#include <chrono>
+#include <cstring>
+#include <map>
+#include <mutex>
+
+#include "bus/loopback_config.h"
+#include "gamatr.pb.h"
+#include "gamatr_topics.h"
+
+namespace gamatr::bus {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+dds_duration_t ToDuration(double s) {
+  if (s < 0) return DDS_INFINITY;
+  return static_cast<dds_duration_t>(s * 1e9);
+}
+
+// Domains created by this process, shared by its participants: deleting a
+// domain deletes its participants, so it lives as long as any of them.
+std::mutex g_domains_mu;
+std::map<uint32_t, std::weak_ptr<Entity>> g_domains;
+
+}  // namespace
+
+const char* LoopbackConfig() { return kLoopbackConfigXml; }
+
+std::string DdsError(dds_return_t rc) {
+  return std::string(dds_strretcode(rc)) + " (" + std::to_string(rc) + ")";
+}
+
+void Entity::Reset() {
+  if (e_ > 0) dds_delete(e_);
+  e_ = 0;
+}
+
+Status BusOptions::Validate() const {
+  if (domain_id > 230) {
+    return Status::InvalidArgument("domain_id: must be <= 230 (got " +
+                                   std::to_string(domain_id) + ")");
+  }
+  if (topic_prefix.empty())
+    return Status::InvalidArgument("topic_prefix: must not be empty");
+  for (char c : topic_prefix) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) {
+      return Status::InvalidArgument(
+          "topic_prefix: only letters, digits and '_' (got '" + topic_prefix +
+          "')");
+    }
+  }
+  if (!(qos.liveliness_lease_s > 0))
+    return Status::InvalidArgument("liveliness_lease_s: must be > 0");
+  return Status::Ok();
+}
+
+Status Participant::Open(const BusOptions& o, Participant* out) {
+  GAMATR_RETURN_IF_ERROR(o.Validate());
+  Participant p;
+  p.options_ = o;
+  const std::string cfg =
+      o.config == "loopback" ? std::string(LoopbackConfig()) : o.config;
+  {
+    std::lock_guard<std::mutex> lock(g_domains_mu);
+    auto it = g_domains.find(o.domain_id);
+    if (it != g_domains.end()) p.domain_ = it->second.lock();
+    if (!p.domain_ && !cfg.empty()) {
+      dds_entity_t d = dds_create_domain(o.domain_id, cfg.c_str());
+      if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET) {
+        return Status::Unavailable("bus: cannot create DDS domain " +
+                                   std::to_string(o.domain_id) +
+                                   " with the given config: " + DdsError(d));
+      }
+      if (d > 0) {
+        p.domain_ = std::make_shared<Entity>(d);
+        g_domains[o.domain_id] = p.domain_;
+      }
+    }
+  }
+  dds_entity_t pp = dds_create_participant(o.domain_id, nullptr, nullptr);
+  if (pp < 0) {
+    return Status::Unavailable("bus: cannot create participant on domain " +
+                               std::to_string(o.domain_id) + ": " +
+                               DdsError(pp));
+  }
+  p.participant_ = Entity(pp);
+  *out = std::move(p);
+  return Status::Ok();
+}
+
+std::string Participant::TopicName(const std::string& base) const {
+  return options_.topic_prefix + "_" + base;
+}
+
+Status Participant::GetTopic(const std::string& base, dds_entity_t* topic) {
+  for (auto& [name, t] : topics_) {
+    if (name == base) {
+      *topic = t->get();
+      return Status::Ok();
+    }
+  }
+  const TopicInfo* info = FindTopic(base);
+  if (!info) return Status::InvalidArgument("topic: unknown '" + base + "'");
+  dds_qos_t* q = MakeQos(info->qos, options_.qos);
+  dds_entity_t t =
+      dds_create_topic(participant_.get(), &gamatr_bus_Envelope_desc,
+                       TopicName(base).c_str(), q, nullptr);
+  dds_delete_qos(q);
+  if (t < 0) return Status::Unavailable("topic " + base + ": " + DdsError(t));
+  topics_.emplace_back(base, std::make_shared<Entity>(t));
+  *topic = t;
+  return Status::Ok();
+}
+
+Status RawWriter::Open(Participant& p, const std::string& base) {
+  dds_entity_t topic;
+  GAMATR_RETURN_IF_ERROR(p.GetTopic(base, &topic));
+  const TopicInfo* info = FindTopic(base);
+  dds_qos_t* q = MakeQos(info->qos, p.options().qos);
+  dds_entity_t w = dds_create_writer(p.handle(), topic, q, nullptr);
+  dds_delete_qos(q);
+  if (w < 0) return Status::Unavailable("writer " + base + ": " + DdsError(w));
+  writer_ = Entity(w);
+  topic_ = p.TopicName(base);
+  dds_set_status_mask(w, DDS_PUBLICATION_MATCHED_STATUS);
+  waitset_ = Entity(dds_create_waitset(p.handle()));
+  dds_waitset_attach(waitset_.get(), w, w);
+  return Status::Ok();
+}
+
+Status RawWriter::Write(const std::string& key, const std::string& schema,
+                        uint32_t version, const std::string& payload,
+                        double timeout_s) {
+  gamatr_bus_Envelope s;
+  s.key = const_cast<char*>(key.c_str());
+  s.schema = const_cast<char*>(schema.c_str());
+  s.version = version;
+  s.payload._maximum = static_cast<uint32_t>(payload.size());
+  s.payload._length = static_cast<uint32_t>(payload.size());
+  s.payload._buffer =
+      reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
+  s.payload._release = false;
+  const double deadline = timeout_s < 0 ? -1 : Now() + timeout_s;
+  int attempts = 0;
+  for (;;) {
+    dds_return_t rc = dds_write(writer_.get(), &s);
+    ++attempts;
+    if (rc == DDS_RETCODE_OK) return Status::Ok();
+    if (rc != DDS_RETCODE_TIMEOUT) {
+      return Status::Unavailable(topic_ + ": write failed: " + DdsError(rc));
+    }
+    // Back-pressure: the reliable writer's history is full of unacknowledged
+    // samples. Each attempt already blocked max_blocking_s; try again.
+    if (deadline >= 0 && Now() >= deadline) {
+      return Status::Timeout(
+          topic_ + ": write of " + std::to_string(payload.size()) +
+          " bytes not accepted within " + std::to_string(timeout_s) + " s (" +
+          std::to_string(attempts) + " attempts; readers lag)");
+    }
+  }
+}
+
+Status RawWriter::Dispose(const std::string& key) {
+  gamatr_bus_Envelope s;
+  std::memset(&s, 0, sizeof s);
+  s.key = const_cast<char*>(key.c_str());
+  s.schema = const_cast<char*>("");
+  dds_return_t rc = dds_dispose(writer_.get(), &s);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Unavailable(topic_ + ": dispose failed: " + DdsError(rc));
+  return Status::Ok();
+}
+
+int RawWriter::Matched() const {
+  dds_publication_matched_status_t st;
+  if (dds_get_publication_matched_status(writer_.get(), &st) != DDS_RETCODE_OK)
+    return 0;
+  return static_cast<int>(st.current_count);
+}
+
+bool RawWriter::WaitMatched(int n, double timeout_s) const {
+  const double deadline = Now() + timeout_s;
+  for (;;) {
+    if (Matched() >= n) return true;
+    double left = deadline - Now();
+    if (left <= 0) return false;
+    dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(left));
+  }
+}
+
+Status RawReader::Open(Participant& p, const std::string& base) {
+  dds_entity_t topic;
+  GAMATR_RETURN_IF_ERROR(p.GetTopic(base, &topic));
+  const TopicInfo* info = FindTopic(base);
+  dds_qos_t* q = MakeQos(info->qos, p.options().qos);
+  dds_entity_t r = dds_create_reader(p.handle(), topic, q, nullptr);
+  dds_delete_qos(q);
+  if (r < 0) return Status::Unavailable("reader " + base + ": " + DdsError(r));
+  reader_ = Entity(r);
+  topic_ = p.TopicName(base);
+  cond_ = Entity(dds_create_readcondition(r, DDS_ANY_STATE));
+  waitset_ = Entity(dds_create_waitset(p.handle()));
+  dds_return_t rc = dds_waitset_attach(waitset_.get(), cond_.get(), r);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Internal("reader " + base + ": waitset: " + DdsError(rc));
+  return Status::Ok();
+}
+
+Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
+                           double timeout_s) {
+  constexpr int kMax = 64;
+  bool waited = false, any = false;
+  for (;;) {
+    void* samples[kMax] = {nullptr};
+    dds_sample_info_t infos[kMax];
+    dds_return_t n = dds_take(reader_.get(), samples, infos, kMax, kMax);
+    if (n < 0)
+      return Status::Unavailable(topic_ + ": take failed: " + DdsError(n));
+    for (int i = 0; i < n; ++i) {
+      const auto* env = static_cast<const gamatr_bus_Envelope*>(samples[i]);
+      RawView v;
+      v.key = env->key ? env->key : "";
+      v.valid = infos[i].valid_data;
+      v.source_time_ns = infos[i].source_timestamp;
+      v.publication = infos[i].publication_handle;
+      switch (infos[i].instance_state) {
+        case DDS_IST_ALIVE:
+          v.state = InstanceState::kAlive;
+          break;
+        case DDS_IST_NOT_ALIVE_DISPOSED:
+          v.state = InstanceState::kDisposed;
+          break;
+        default:
+          v.state = InstanceState::kNoWriters;
+          break;
+      }
+      if (v.valid) {
+        v.schema = env->schema ? env->schema : "";
+        v.version = env->version;
+        v.payload = env->payload._buffer;
+        v.payload_size = env->payload._length;
+      }
+      visit(v);
+    }
+    if (n > 0) {
+      dds_return_loan(reader_.get(), samples, n);
+      any = true;
+    }
+    if (n == kMax) continue;  // more may be waiting
+    if (any || waited || timeout_s == 0) return Status::Ok();
+    dds_return_t w =
+        dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(timeout_s));
+    if (w < 0)
+      return Status::Unavailable(topic_ + ": wait failed: " + DdsError(w));
+    waited = true;
+  }
+}
+
+Status RawReader::Take(std::vector<RawSample>* out, double timeout_s) {
+  return TakeEach(
+      [&](const RawView& v) {
+        RawSample s;
+        s.key = v.key;
+        s.schema = v.schema;
+        s.version = v.version;
+        if (v.payload)
+          s.payload.assign(reinterpret_cast<const char*>(v.payload),
+                           v.payload_size);
+        s.valid = v.valid;
+        s.state = v.state;
+        s.source_time_ns = v.source_time_ns;
+        s.publication = v.publication;
+        out->push_back(std::move(s));
+      },
+      timeout_s);
+}
+
+int RawReader::Matched() const {
+  dds_subscription_matched_status_t st;
+  if (dds_get_subscription_matched_status(reader_.get(), &st) != DDS_RETCODE_OK)
+    return 0;
+  return static_cast<int>(st.current_count);
+}
+
+LivelinessInfo RawReader::Liveliness() const {
+  dds_liveliness_changed_status_t st;
+  LivelinessInfo li;
+  if (dds_get_liveliness_changed_status(reader_.get(), &st) == DDS_RETCODE_OK) {
+    li.alive = st.alive_count;
+    li.not_alive = st.not_alive_count;
+  }
+  return li;
+}
+
+void LogRejected(const std::string& topic, const std::string& why) {
+  static std::mutex mu;
+  static std::map<std::string, std::pair<double, uint64_t>>
+      last;  // time, suppressed
+  std::lock_guard<std::mutex> lock(mu);
+  auto& [t, suppressed] = last[topic];
+  double now = Now();
+  if (now - t >= 1.0) {
+    spdlog::warn("bus: {}: dropped a sample: {}{}", topic, why,
+                 suppressed ? " (+" + std::to_string(suppressed) +
+                                  " more since last report)"
+                            : "");
+    t = now;
+    suppressed = 0;
+  } else {
+    ++suppressed;
+  }
+}
+
+uint64_t WeightsChecksum(const google::protobuf::Message& m) {
+  const auto* w = dynamic_cast<const msg::PolicyWeights*>(&m);
+  XXH64_state_t* st = XXH64_createState();
+  XXH64_reset(st, 0);
+  if (w) {
+    for (const auto& t : w->tensors()) {
+      XXH64_update(st, t.name().data(), t.name().size());
+      for (int64_t d : t.shape()) XXH64_update(st, &d, sizeof d);
+      XXH64_update(st, t.data().data(), sizeof(float) * t.data().size());
+    }
+  }
+  uint64_t h = XXH64_digest(st);
+  XXH64_freeState(st);
+  return h;
+}
+
+namespace {
+
+Status CheckTrajectory(const msg::TrajectorySegment& s) {
+  const uint64_t steps = static_cast<uint64_t>(s.num_steps()) * s.num_envs();
+  auto bad = [](const std::string& f) {
+    return Status::InvalidArgument("trajectory." + f +
+                                   ": size inconsistent with the shape");
+  };
+  if (s.num_steps() == 0 || s.num_envs() == 0 || s.num_gus() == 0 ||
+      s.obs_dim() == 0) {
+    return Status::InvalidArgument("trajectory: empty shape");
+  }
+  if (s.num_steps() > 100000 || s.num_envs() > 100000 || s.num_gus() > 65535 ||
+      s.obs_dim() > 1000000) {
+    return Status::InvalidArgument("trajectory: implausible shape");
+  }
+  if (s.env_ids_size() != static_cast<int>(s.num_envs())) return bad("env_ids");
+  if (static_cast<uint64_t>(s.obs_size()) != steps * s.obs_dim())
+    return bad("obs");
+  if (static_cast<uint64_t>(s.vel_size()) != steps * 3) return bad("vel");
+  if (s.pairing().size() != steps * s.num_gus()) return bad("pairing");
+  if (s.allowed().size() != steps * s.num_gus()) return bad("allowed");
+  if (s.count_lo().size() != steps * 2) return bad("count_lo");
+  if (s.count_hi().size() != steps * 2) return bad("count_hi");
+  if (s.power().size() != steps) return bad("power");
+  if (s.bandwidth().size() != steps) return bad("bandwidth");
+  if (static_cast<uint64_t>(s.logp_size()) != steps) return bad("logp");
+  if (static_cast<uint64_t>(s.reward_size()) != steps) return bad("reward");
+  if (static_cast<uint64_t>(s.mean_rate_size()) != steps)
+    return bad("mean_rate");
+  if (s.done().size() != steps) return bad("done");
+  if (s.final() && static_cast<uint64_t>(s.final_obs_size()) !=
+                       static_cast<uint64_t>(s.num_envs()) * s.obs_dim()) {
+    return bad("final_obs");
+  }
+  return Status::Ok();
+}
+
+Status CheckWeights(const msg::PolicyWeights& w) {
+  for (const auto& t : w.tensors()) {
+    int64_t n = 1;
+    for (int64_t d : t.shape()) {
+      if (d < 0 || d > (1 << 26))
+        return Status::InvalidArgument("weights." + t.name() + ": bad shape");
+      n *= d;
+    }
+    if (n != t.data_size()) {
+      return Status::InvalidArgument("weights." + t.name() +
+                                     ": data size inconsistent with shape");
+    }
+  }
+  if (WeightsChecksum(w) != w.checksum()) {
+    return Status::InvalidArgument("weights: checksum mismatch");
+  }
+  return Status::Ok();
+}
+
+Status CheckPairing(const msg::PairingBroadcast& b) {
+  for (const auto& e : b.envs()) {
+    if (!std::isfinite(e.x()) || !std::isfinite(e.y()) ||
+        !std::isfinite(e.z())) {
+      return Status::InvalidArgument("pairing: position not finite");
+    }
+    for (int i = 1; i < e.gus_size(); ++i) {
+      if (e.gus(i) <= e.gus(i - 1))
+        return Status::InvalidArgument("pairing: GU indices not ascending");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckMessage(const google::protobuf::Message& m) {
+  if (const auto* t = dynamic_cast<const msg::TrajectorySegment*>(&m))
+    return CheckTrajectory(*t);
+  if (const auto* w = dynamic_cast<const msg::PolicyWeights*>(&m))
+    return CheckWeights(*w);
+  if (const auto* p = dynamic_cast<const msg::PairingBroadcast*>(&m))
+    return CheckPairing(*p);
+  if (const auto* x = dynamic_cast<const msg::Metric*>(&m)) {
+    if (x->name().empty()) return Status::InvalidArgument("metric: empty name");
+  }
+  return Status::Ok();
+}
+
+}  // namespace gamatr::bus

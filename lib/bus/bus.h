@@ -1,0 +1,288 @@
+// The message bus: RAII handles over Cyclone DDS's C API and typed publish /
+// subscribe of protobuf messages inside the keyed Envelope topic type.
+//
+//   Participant p;  GAMATR_RETURN_IF_ERROR(Participant::Open(opts, &p));
+//   Writer<msg::Metric> w;  w.Open(p, kMetricsTopic);
+//   w.Publish("learner/reward", metric);
+//   Reader<msg::Metric> r;  r.Open(p, kMetricsTopic);
+//   std::vector<Sample<msg::Metric>> got;  r.Take(&got, 1.0);
+//
+// A run is isolated by its DDS domain id and topic prefix. Receivers never
+// crash on bad input: a sample whose schema name or version is unknown,
+// whose bytes do not parse, or that fails its message's consistency check is
+// dropped, counted (rejected()) and logged at most once per second per
+// topic. Receiving waits on a WaitSet with a timeout; nothing sleep-polls.
+//
+// Thread safety: a Participant may be shared by threads; each Writer or
+// Reader must be used by one thread at a time.
+#ifndef GAMATR_BUS_BUS_H_
+#define GAMATR_BUS_BUS_H_
+
+#include <dds/dds.h>
+#include <google/protobuf/message.h>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bus/qos.h"
+#include "bus/topics.h"
+#include "common/status.h"
+
+namespace gamatr::bus {
+
+struct BusOptions {
+  uint32_t domain_id = 0;
+  // Cyclone configuration: XML text, "file://..." URI, "loopback" (the
+  // shipped loopback-only config, built in), or empty for the process
+  // environment (CYCLONEDDS_URI) / Cyclone defaults.
+  std::string config = "loopback";
+  std::string topic_prefix = "gamatr";  // letters, digits, '_'
+  QosOptions qos;
+  Status Validate() const;
+};
+
+// The built-in loopback-only configuration (deploy/cyclonedds-loopback.xml).
+const char* LoopbackConfig();
+
+// An owned DDS entity handle; deletes the entity (and its children).
+class Entity {
+ public:
+  Entity() = default;
+  explicit Entity(dds_entity_t e) : e_(e) {}
+  ~Entity() { Reset(); }
+  Entity(Entity&& o) noexcept : e_(o.e_) { o.e_ = 0; }
+  Entity& operator=(Entity&& o) noexcept {
+    if (this != &o) {
+      Reset();
+      e_ = o.e_;
+      o.e_ = 0;
+    }
+    return *this;
+  }
+  Entity(const Entity&) = delete;
+  Entity& operator=(const Entity&) = delete;
+  dds_entity_t get() const { return e_; }
+  explicit operator bool() const { return e_ > 0; }
+  void Reset();
+
+ private:
+  dds_entity_t e_ = 0;
+};
+
+// Formats a DDS return code.
+std::string DdsError(dds_return_t rc);
+
+class Participant {
+ public:
+  Participant() = default;
+  static Status Open(const BusOptions& options, Participant* out);
+  bool is_open() const { return static_cast<bool>(participant_); }
+  dds_entity_t handle() const { return participant_.get(); }
+  const BusOptions& options() const { return options_; }
+  std::string TopicName(const std::string& base) const;
+  // A topic of this participant (created once, shared by writers/readers).
+  Status GetTopic(const std::string& base, dds_entity_t* topic);
+
+ private:
+  BusOptions options_;
+  std::shared_ptr<Entity> domain_;  // set when this participant created it
+  Entity participant_;
+  std::vector<std::pair<std::string, std::shared_ptr<Entity>>> topics_;
+};
+
+// Per-topic counts of samples dropped on receipt.
+struct RejectCounts {
+  uint64_t bad_schema = 0;    // unknown schema name
+  uint64_t bad_version = 0;   // unknown schema version
+  uint64_t bad_bytes = 0;     // payload does not parse
+  uint64_t inconsistent = 0;  // parsed, but sizes / fields inconsistent
+  uint64_t total() const {
+    return bad_schema + bad_version + bad_bytes + inconsistent;
+  }
+};
+
+enum class InstanceState { kAlive, kDisposed, kNoWriters };
+
+// Untyped envelope writer / reader; the typed templates below wrap them.
+class RawWriter {
+ public:
+  Status Open(Participant& p, const std::string& topic);
+  // Writes, retrying while the reliable protocol applies back-pressure,
+  // until `timeout_s` (< 0: forever); Timeout status if it never went out.
+  Status Write(const std::string& key, const std::string& schema,
+               uint32_t version, const std::string& payload, double timeout_s);
+  // Disposes the instance of `key` (readers see kDisposed).
+  Status Dispose(const std::string& key);
+  // Matched readers now.
+  int Matched() const;
+  // Waits until at least n readers match or the timeout passes.
+  bool WaitMatched(int n, double timeout_s) const;
+  const std::string& topic() const { return topic_; }
+
+ private:
+  Entity writer_;
+  Entity waitset_;
+  std::string topic_;
+};
+
+struct RawSample {
+  std::string key;
+  std::string schema;
+  uint32_t version = 0;
+  std::string payload;
+  bool valid = false;  // false: an instance-state notification
+  InstanceState state = InstanceState::kAlive;
+  int64_t source_time_ns = 0;
+  uint64_t publication = 0;  // writer handle
+};
+
+struct LivelinessInfo {
+  uint32_t alive = 0;
+  uint32_t not_alive = 0;
+};
+
+// A received sample seen in place (valid during the visitor call only).
+struct RawView {
+  const char* key = "";
+  const char* schema = "";
+  uint32_t version = 0;
+  const uint8_t* payload = nullptr;
+  size_t payload_size = 0;
+  bool valid = false;
+  InstanceState state = InstanceState::kAlive;
+  int64_t source_time_ns = 0;
+  uint64_t publication = 0;
+};
+
+class RawReader {
+ public:
+  Status Open(Participant& p, const std::string& topic);
+  // Waits up to timeout_s for data, then calls `visit` for everything
+  // available, in place (no copy of the payload).
+  Status TakeEach(const std::function<void(const RawView&)>& visit,
+                  double timeout_s);
+  // The same, copying into RawSamples.
+  Status Take(std::vector<RawSample>* out, double timeout_s);
+  int Matched() const;
+  LivelinessInfo Liveliness() const;
+  const std::string& topic() const { return topic_; }
+
+ private:
+  Entity reader_;
+  Entity waitset_;
+  Entity cond_;
+  std::string topic_;
+};
+
+// Rate-limited warning for dropped samples (one line per topic per second).
+void LogRejected(const std::string& topic, const std::string& why);
+
+// Consistency checks of received messages; the default accepts.
+Status CheckMessage(const google::protobuf::Message& m);
+
+template <typename T>
+struct Sample {
+  std::string key;
+  bool valid = false;
+  InstanceState state = InstanceState::kAlive;
+  int64_t source_time_ns = 0;
+  uint64_t publication = 0;
+  T msg;
+};
+
+template <typename T>
+class Writer {
+ public:
+  Status Open(Participant& p, const std::string& topic) {
+    return raw_.Open(p, topic);
+  }
+  Status Publish(const std::string& key, const T& msg,
+                 double timeout_s = 10.0) {
+    buffer_.resize(msg.ByteSizeLong());
+    if (!msg.SerializeToArray(buffer_.data(),
+                              static_cast<int>(buffer_.size()))) {
+      return Status::Internal(raw_.topic() + ": cannot serialise " +
+                              T::descriptor()->full_name());
+    }
+    return raw_.Write(key, T::descriptor()->full_name(), kSchemaVersion,
+                      buffer_, timeout_s);
+  }
+  Status Dispose(const std::string& key) { return raw_.Dispose(key); }
+  int Matched() const { return raw_.Matched(); }
+  bool WaitMatched(int n, double timeout_s) const {
+    return raw_.WaitMatched(n, timeout_s);
+  }
+  RawWriter& raw() { return raw_; }
+
+ private:
+  RawWriter raw_;
+  std::string buffer_;  // reused serialisation buffer
+};
+
+template <typename T>
+class Reader {
+ public:
+  Status Open(Participant& p, const std::string& topic) {
+    return raw_.Open(p, topic);
+  }
+  // Appends the samples received within timeout_s (valid ones parsed,
+  // instance notifications with valid = false); rejects are counted.
+  Status Take(std::vector<Sample<T>>* out, double timeout_s) {
+    const std::string& schema = T::descriptor()->full_name();
+    return raw_.TakeEach(
+        [&](const RawView& r) {
+          Sample<T> s;
+          s.key = r.key;
+          s.valid = r.valid;
+          s.state = r.state;
+          s.source_time_ns = r.source_time_ns;
+          s.publication = r.publication;
+          if (r.valid) {
+            if (schema != r.schema) {
+              ++rejected_.bad_schema;
+              LogRejected(raw_.topic(),
+                          std::string("unknown schema '") + r.schema + "'");
+              return;
+            }
+            if (r.version != kSchemaVersion) {
+              ++rejected_.bad_version;
+              LogRejected(raw_.topic(),
+                          "schema version " + std::to_string(r.version));
+              return;
+            }
+            if (!s.msg.ParseFromArray(r.payload,
+                                      static_cast<int>(r.payload_size))) {
+              ++rejected_.bad_bytes;
+              LogRejected(raw_.topic(), "payload does not parse");
+              return;
+            }
+            Status c = CheckMessage(s.msg);
+            if (!c.ok()) {
+              ++rejected_.inconsistent;
+              LogRejected(raw_.topic(), c.message());
+              return;
+            }
+          }
+          out->push_back(std::move(s));
+        },
+        timeout_s);
+  }
+  const RejectCounts& rejected() const { return rejected_; }
+  int Matched() const { return raw_.Matched(); }
+  LivelinessInfo Liveliness() const { return raw_.Liveliness(); }
+
+ private:
+  RawReader raw_;
+  RejectCounts rejected_;
+};
+
+// XXH64 of a PolicyWeights' tensors (names, shapes, data bytes).
+uint64_t WeightsChecksum(const google::protobuf::Message& weights);
+
+}  // namespace gamatr::bus
+
+#endif  // GAMATR_BUS_BUS_H_

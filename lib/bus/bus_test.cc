@@ -1,0 +1,366 @@
+#include "bus/bus.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "gamatr.pb.h"
+
+extern char** environ;
+
+namespace gamatr::bus {
+namespace {
+
+// Every test gets its own domain and topic prefix, so concurrent test
+// processes never see each other.
+BusOptions TestOptions(const std::string& name, int salt = 0) {
+  BusOptions o;
+  o.domain_id = 1 + static_cast<uint32_t>((::getpid() * 7 + salt) % 200);
+  o.topic_prefix = "t" + std::to_string(::getpid()) + "_" + name;
+  return o;
+}
+
+double Now() {
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+template <typename T>
+std::vector<Sample<T>> TakeValid(Reader<T>& r, size_t want, double timeout_s) {
+  std::vector<Sample<T>> out, all;
+  const double deadline = Now() + timeout_s;
+  while (out.size() < want && Now() < deadline) {
+    all.clear();
+    EXPECT_TRUE(r.Take(&all, 0.2).ok());
+    for (auto& s : all)
+      if (s.valid) out.push_back(std::move(s));
+  }
+  return out;
+}
+
+TEST(BusTest, OptionsAreValidated) {
+  BusOptions o;
+  o.topic_prefix = "bad prefix";
+  Participant p;
+  Status s = Participant::Open(o, &p);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind("topic_prefix:", 0), 0u);
+  o = BusOptions();
+  o.domain_id = 999;
+  EXPECT_EQ(Participant::Open(o, &p).message().rfind("domain_id:", 0), 0u);
+  o = BusOptions();
+  Writer<msg::Metric> w;
+  ASSERT_TRUE(Participant::Open(TestOptions("opts"), &p).ok());
+  EXPECT_FALSE(w.Open(p, "no_such_topic").ok());
+}
+
+TEST(BusTest, RoundTripInOneProcess) {
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("rt"), &p).ok());
+  Writer<msg::Metric> w;
+  Reader<msg::Metric> r;
+  ASSERT_TRUE(w.Open(p, kMetricsTopic).ok());
+  ASSERT_TRUE(r.Open(p, kMetricsTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 10));
+  for (int i = 0; i < 10; ++i) {
+    msg::Metric m;
+    m.set_source("test");
+    m.set_name("reward");
+    m.set_step(i);
+    m.set_value(i * 1.5);
+    (*m.mutable_labels())["uav"] = "1";
+    ASSERT_TRUE(w.Publish("test/reward/" + std::to_string(i), m).ok());
+  }
+  auto got = TakeValid(r, 10, 10);
+  ASSERT_EQ(got.size(), 10u);
+  std::set<int64_t> steps;
+  for (auto& s : got) {
+    steps.insert(s.msg.step());
+    EXPECT_DOUBLE_EQ(s.msg.value(), s.msg.step() * 1.5);
+    EXPECT_EQ(s.msg.labels().at("uav"), "1");
+  }
+  EXPECT_EQ(steps.size(), 10u);
+  EXPECT_EQ(r.rejected().total(), 0u);
+}
+
+TEST(BusTest, TakeTimesOutWithoutData) {
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("timeout"), &p).ok());
+  Reader<msg::Metric> r;
+  ASSERT_TRUE(r.Open(p, kMetricsTopic).ok());
+  std::vector<Sample<msg::Metric>> got;
+  double t0 = Now();
+  ASSERT_TRUE(r.Take(&got, 0.3).ok());
+  double dt = Now() - t0;
+  EXPECT_TRUE(got.empty());
+  EXPECT_GE(dt, 0.25);
+  EXPECT_LT(dt, 2.0);
+}
+
+pid_t Spawn(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::vector<std::string> copy = args;
+  for (auto& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ),
+            0);
+  return pid;
+}
+
+std::vector<std::string> ToolArgs(const BusOptions& o,
+                                  std::vector<std::string> head) {
+  std::vector<std::string> a = {std::string(GAMATR_BIN_DIR) + "/gamatr-bus"};
+  a.insert(a.end(), head.begin(), head.end());
+  a.push_back("--domain");
+  a.push_back(std::to_string(o.domain_id));
+  a.push_back("--prefix");
+  a.push_back(o.topic_prefix);
+  return a;
+}
+
+TEST(BusTest, RoundTripAcrossTwoProcesses) {
+  BusOptions o = TestOptions("xproc");
+  pid_t pong = Spawn(ToolArgs(o, {"pong", "--timeout", "30"}));
+  Participant p;
+  ASSERT_TRUE(Participant::Open(o, &p).ok());
+  Writer<msg::Probe> w;
+  Reader<msg::Probe> r;
+  ASSERT_TRUE(w.Open(p, kPingTopic).ok());
+  ASSERT_TRUE(r.Open(p, kPongTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 20));
+  // The pong's writer may match after its reader: resend until answered.
+  bool answered = false;
+  for (int i = 0; i < 100 && !answered; ++i) {
+    msg::Probe probe;
+    probe.set_sequence(42);
+    probe.set_payload("hello across processes");
+    ASSERT_TRUE(w.Publish("ping", probe).ok());
+    std::vector<Sample<msg::Probe>> got;
+    ASSERT_TRUE(r.Take(&got, 0.2).ok());
+    for (auto& s : got) {
+      if (s.valid && s.msg.sequence() == 42) {
+        EXPECT_EQ(s.msg.payload(), "hello across processes");
+        answered = true;
+      }
+    }
+  }
+  EXPECT_TRUE(answered);
+  msg::Probe done;
+  done.set_sequence(UINT64_MAX);
+  ASSERT_TRUE(w.Publish("ping", done).ok());
+  int status = 0;
+  waitpid(pong, &status, 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+msg::PolicyWeights Weights(int64_t version, int agent, size_t floats) {
+  msg::PolicyWeights w;
+  w.set_run("test");
+  w.set_version(version);
+  w.set_agent(agent);
+  auto* t = w.add_tensors();
+  t->set_name("layer.weight");
+  t->add_shape(static_cast<int64_t>(floats));
+  for (size_t i = 0; i < floats; ++i)
+    t->add_data(static_cast<float>(i % 977) * 0.5f + version);
+  w.set_checksum(WeightsChecksum(w));
+  return w;
+}
+
+TEST(BusTest, LateJoinerGetsLatestWeightsAndControl) {
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("late"), &p).ok());
+  Writer<msg::PolicyWeights> ww;
+  Writer<msg::Control> cw;
+  ASSERT_TRUE(ww.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(cw.Open(p, kControlTopic).ok());
+  for (int v = 1; v <= 3; ++v) {
+    for (int agent = 0; agent < 2; ++agent) {
+      ASSERT_TRUE(
+          ww.Publish("test/" + std::to_string(agent), Weights(v, agent, 100))
+              .ok());
+    }
+    msg::Control c;
+    c.set_kind(msg::Control::START_ITERATION);
+    c.set_iteration(v);
+    ASSERT_TRUE(cw.Publish("test/start", c).ok());
+  }
+  // Readers created after the writes.
+  Participant late;
+  ASSERT_TRUE(Participant::Open(p.options(), &late).ok());
+  Reader<msg::PolicyWeights> wr;
+  Reader<msg::Control> cr;
+  ASSERT_TRUE(wr.Open(late, kWeightsTopic).ok());
+  ASSERT_TRUE(cr.Open(late, kControlTopic).ok());
+  auto w = TakeValid(wr, 2, 10);
+  auto c = TakeValid(cr, 1, 10);
+  ASSERT_EQ(w.size(), 2u);
+  for (auto& s : w) EXPECT_EQ(s.msg.version(), 3);  // only the latest per agent
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].msg.iteration(), 3);
+}
+
+TEST(BusTest, TwoMegabytePayloadArrivesIntact) {
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("big"), &p).ok());
+  Writer<msg::PolicyWeights> w;
+  Reader<msg::PolicyWeights> r;
+  ASSERT_TRUE(w.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(r.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 10));
+  msg::PolicyWeights big = Weights(7, 0, 512 * 1024);  // 2 MiB of floats
+  ASSERT_GT(big.ByteSizeLong(), 2u * 1024 * 1024);
+  ASSERT_TRUE(w.Publish("test/0", big).ok());
+  auto got = TakeValid(r, 1, 20);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].msg.checksum(), WeightsChecksum(got[0].msg));
+  EXPECT_EQ(got[0].msg.tensors(0).data_size(), 512 * 1024);
+  EXPECT_EQ(got[0].msg.SerializeAsString(), big.SerializeAsString());
+}
+
+TEST(BusTest, GarbageIsCountedAndIgnoredWhileValidSamplesFlow) {
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("garbage"), &p).ok());
+  RawWriter raw;
+  Writer<msg::PolicyWeights> good;
+  Reader<msg::PolicyWeights> r;
+  ASSERT_TRUE(raw.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(good.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(r.Open(p, kWeightsTopic).ok());
+  ASSERT_TRUE(raw.WaitMatched(1, 10));
+  ASSERT_TRUE(good.WaitMatched(1, 10));
+  const std::string schema = "gamatr.msg.PolicyWeights";
+  msg::PolicyWeights bad_sum = Weights(1, 0, 10);
+  bad_sum.set_checksum(bad_sum.checksum() + 1);
+  msg::PolicyWeights bad_shape = Weights(1, 0, 10);
+  bad_shape.mutable_tensors(0)->set_shape(0, 11);
+  bad_shape.set_checksum(WeightsChecksum(bad_shape));
+  int sent_good = 0;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(raw.Write("g/a" + std::to_string(i), schema, kSchemaVersion,
+                          "\xff\xff\xff garbage", 5)
+                    .ok());
+    ASSERT_TRUE(raw.Write("g/b" + std::to_string(i), "gamatr.msg.Nope",
+                          kSchemaVersion, "", 5)
+                    .ok());
+    ASSERT_TRUE(raw.Write("g/c" + std::to_string(i), schema, kSchemaVersion + 1,
+                          Weights(1, 0, 4).SerializeAsString(), 5)
+                    .ok());
+    ASSERT_TRUE(raw.Write("g/d" + std::to_string(i), schema, kSchemaVersion,
+                          bad_sum.SerializeAsString(), 5)
+                    .ok());
+    ASSERT_TRUE(raw.Write("g/e" + std::to_string(i), schema, kSchemaVersion,
+                          bad_shape.SerializeAsString(), 5)
+                    .ok());
+    ASSERT_TRUE(
+        good.Publish("ok/" + std::to_string(i), Weights(i, 0, 10)).ok());
+    ++sent_good;
+  }
+  auto got = TakeValid(r, sent_good, 10);
+  EXPECT_EQ(got.size(), static_cast<size_t>(sent_good));
+  // Drain whatever else is queued.
+  std::vector<Sample<msg::PolicyWeights>> rest;
+  ASSERT_TRUE(r.Take(&rest, 0.5).ok());
+  for (auto& s : rest) EXPECT_FALSE(s.valid) << s.key;
+  const RejectCounts& rc = r.rejected();
+  EXPECT_EQ(rc.bad_bytes, 5u);
+  EXPECT_EQ(rc.bad_schema, 5u);
+  EXPECT_EQ(rc.bad_version, 5u);
+  EXPECT_EQ(rc.inconsistent, 10u);
+}
+
+TEST(BusTest, DifferentDomainsSeeNothingOfEachOther) {
+  BusOptions a = TestOptions("iso", 0), b = TestOptions("iso", 1);
+  b.topic_prefix = a.topic_prefix;  // same names, other domain
+  ASSERT_NE(a.domain_id, b.domain_id);
+  Participant pa, pb;
+  ASSERT_TRUE(Participant::Open(a, &pa).ok());
+  ASSERT_TRUE(Participant::Open(b, &pb).ok());
+  Writer<msg::Metric> w;
+  Reader<msg::Metric> r_other, r_same;
+  ASSERT_TRUE(w.Open(pa, kMetricsTopic).ok());
+  ASSERT_TRUE(r_other.Open(pb, kMetricsTopic).ok());
+  ASSERT_TRUE(r_same.Open(pa, kMetricsTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 10));
+  msg::Metric m;
+  m.set_name("x");
+  for (int i = 0; i < 5; ++i)
+    ASSERT_TRUE(w.Publish("k" + std::to_string(i), m).ok());
+  EXPECT_EQ(TakeValid(r_same, 5, 10).size(), 5u);
+  EXPECT_TRUE(TakeValid(r_other, 1, 1.5).empty());
+  EXPECT_EQ(r_other.Matched(), 0);
+  EXPECT_EQ(w.Matched(), 1);
+}
+
+TEST(BusTest, KilledWriterIsReportedGoneWithinTheLease) {
+  BusOptions o = TestOptions("lease");
+  const double lease = 2.0;
+  pid_t child =
+      Spawn(ToolArgs(o, {"hello", "--role", "victim", "--lease", "2"}));
+  Participant p;
+  o.qos.liveliness_lease_s = lease;
+  ASSERT_TRUE(Participant::Open(o, &p).ok());
+  Reader<msg::Hello> r;
+  ASSERT_TRUE(r.Open(p, kHelloTopic).ok());
+  auto hello = TakeValid(r, 1, 20);
+  ASSERT_EQ(hello.size(), 1u);
+  const std::string key = hello[0].key;
+  EXPECT_EQ(hello[0].msg.role(), "victim");
+  EXPECT_EQ(r.Liveliness().alive, 1u);
+  ASSERT_EQ(::kill(child, SIGKILL), 0);
+  const double t0 = Now();
+  waitpid(child, nullptr, 0);
+  bool gone = false;
+  double t_gone = 0;
+  while (!gone && Now() - t0 < 15) {
+    std::vector<Sample<msg::Hello>> got;
+    ASSERT_TRUE(r.Take(&got, 0.1).ok());
+    for (auto& s : got) {
+      if (!s.valid && s.key == key && s.state != InstanceState::kAlive) {
+        gone = true;
+        t_gone = Now() - t0;
+      }
+    }
+  }
+  ASSERT_TRUE(gone);
+  std::printf("writer reported gone %.2f s after SIGKILL (lease %.1f s)\n",
+              t_gone, lease);
+  EXPECT_LE(t_gone, lease + 0.5);
+  EXPECT_EQ(r.Liveliness().alive, 0u);
+}
+
+TEST(BusTest, LoopbackDomainHoldsFortyProcesses) {
+  BusOptions o = TestOptions("forty");
+  constexpr int kProcs = 40;
+  std::vector<pid_t> kids;
+  for (int i = 0; i < kProcs; ++i) {
+    kids.push_back(
+        Spawn(ToolArgs(o, {"hello", "--role", "p" + std::to_string(i)})));
+  }
+  Participant p;
+  ASSERT_TRUE(Participant::Open(o, &p).ok());  // the 41st participant
+  Reader<msg::Hello> r;
+  ASSERT_TRUE(r.Open(p, kHelloTopic).ok());
+  std::set<std::string> roles;
+  const double deadline = Now() + 60;
+  while (roles.size() < kProcs && Now() < deadline) {
+    std::vector<Sample<msg::Hello>> got;
+    ASSERT_TRUE(r.Take(&got, 0.5).ok());
+    for (auto& s : got) {
+      if (s.valid) roles.insert(s.msg.role());
+    }
+  }
+  for (pid_t k : kids) ::kill(k, SIGTERM);
+  for (pid_t k : kids) waitpid(k, nullptr, 0);
+  EXPECT_EQ(roles.size(), static_cast<size_t>(kProcs));
+}
+
+}  // namespace
+}  // namespace gamatr::bus

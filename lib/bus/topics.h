@@ -1,0 +1,51 @@
+// The gamatr topics: names, QoS classes, schemas. QoS of every class is
+// built in one place (qos.cc) and documented there.
+// Thread safety: constants and pure functions.
+#ifndef GAMATR_BUS_TOPICS_H_
+#define GAMATR_BUS_TOPICS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gamatr::bus {
+
+// Version of the envelope payload schemas (proto/gamatr.proto); a reader
+// drops samples with another version.
+constexpr uint32_t kSchemaVersion = 1;
+
+enum class QosClass {
+  kPairing,     // reliable, keep-last deep enough for one step of every agent
+  kTrajectory,  // reliable, keep-all with bounded resources: writers block
+  kLatched,     // weights, control: reliable, transient-local, last per key
+  kMetrics,     // reliable, transient-local, short history per key
+  kHeartbeat,  // hello / heartbeat: reliable, transient-local, liveliness lease
+  kProbe,      // ping / pong / throughput: reliable, keep-last 1 / keep-all
+  kBulk,       // throughput test: reliable keep-all, large samples
+};
+
+struct TopicInfo {
+  const char* name;  // base name; the full DDS name is "<prefix>_<name>"
+  QosClass qos;
+  const char* schema;  // protobuf full name
+};
+
+// Every gamatr topic.
+const std::vector<TopicInfo>& AllTopics();
+// Looks up by base name; nullptr if unknown.
+const TopicInfo* FindTopic(const std::string& name);
+
+// Base names.
+constexpr const char* kPairingTopic = "pairing";
+constexpr const char* kTrajectoryTopic = "trajectory";
+constexpr const char* kWeightsTopic = "weights";
+constexpr const char* kControlTopic = "control";
+constexpr const char* kMetricsTopic = "metrics";
+constexpr const char* kHelloTopic = "hello";
+constexpr const char* kPingTopic = "ping";
+constexpr const char* kPongTopic = "pong";
+constexpr const char* kBulkTopic = "bulk";
+
+}  // namespace gamatr::bus
+
+#endif  // GAMATR_BUS_TOPICS_H_

@@ -1,0 +1,424 @@
+// gamatr-bus: the message bus from the command line.
+//   echo TOPIC          print live samples of a gamatr topic as text
+//   ping / pong         round-trip latency of 64 B and 64 KB payloads
+//   throughput          1 MB policy-weight messages, one writer and one
+//                       reader process (the reader is started by the writer)
+//   hello               publish heartbeats until killed (liveliness tests)
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bus/bus.h"
+#include "common/process.h"
+#include "gamatr.pb.h"
+
+using gamatr::Status;
+namespace bus = gamatr::bus;
+namespace msg = gamatr::msg;
+
+extern char** environ;
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+struct Failure {
+  std::string msg;
+};
+void Check(const Status& s) {
+  if (!s.ok()) throw Failure{s.message()};
+}
+
+struct CommonFlags {
+  uint32_t domain = 0;
+  std::string prefix = "gamatr";
+  std::string config = "loopback";
+  void Add(CLI::App* a) {
+    a->add_option("--domain", domain, "DDS domain id");
+    a->add_option("--prefix", prefix, "topic prefix of the run");
+    a->add_option("--config", config,
+                  "Cyclone config: loopback, XML text, file://PATH, or '' for "
+                  "CYCLONEDDS_URI");
+  }
+  bus::Participant Open() const {
+    bus::BusOptions o;
+    o.domain_id = domain;
+    o.topic_prefix = prefix;
+    o.config = config;
+    bus::Participant p;
+    Check(bus::Participant::Open(o, &p));
+    return p;
+  }
+  std::vector<std::string> Args() const {
+    return {"--domain", std::to_string(domain), "--prefix", prefix, "--config",
+            config};
+  }
+};
+
+std::string Abbrev(const google::protobuf::Message& m, size_t limit) {
+  std::string s = m.ShortDebugString();
+  if (s.size() > limit)
+    s = s.substr(0, limit) + "... (" + std::to_string(s.size()) + " chars)";
+  return s;
+}
+
+template <typename T>
+int EchoTyped(bus::Participant& p, const std::string& topic, int count,
+              double timeout) {
+  bus::Reader<T> r;
+  Check(r.Open(p, topic));
+  int seen = 0;
+  const int64_t deadline =
+      timeout > 0 ? NowNs() + static_cast<int64_t>(timeout * 1e9) : -1;
+  while (!g_stop && (count <= 0 || seen < count)) {
+    if (deadline > 0 && NowNs() > deadline) break;
+    std::vector<bus::Sample<T>> got;
+    Check(r.Take(&got, 0.5));
+    for (auto& s : got) {
+      if (!s.valid) {
+        std::printf("[%s] key=%s instance %s\n", topic.c_str(), s.key.c_str(),
+                    s.state == bus::InstanceState::kDisposed
+                        ? "disposed"
+                        : "has no writers");
+        continue;
+      }
+      std::printf("[%s] key=%s %s\n", topic.c_str(), s.key.c_str(),
+                  Abbrev(s.msg, 2000).c_str());
+      ++seen;
+    }
+    std::fflush(stdout);
+  }
+  const auto& rj = r.rejected();
+  std::fprintf(stderr, "echo: %d samples, %llu rejected\n", seen,
+               static_cast<unsigned long long>(rj.total()));
+  return 0;
+}
+
+int RunEcho(const CommonFlags& f, const std::string& topic, int count,
+            double timeout) {
+  const bus::TopicInfo* info = bus::FindTopic(topic);
+  if (!info) {
+    std::string known;
+    for (const auto& t : bus::AllTopics())
+      known += (known.empty() ? "" : ", ") + std::string(t.name);
+    throw Failure{"topic: unknown '" + topic + "' (known: " + known + ")"};
+  }
+  bus::Participant p = f.Open();
+  const std::string schema = info->schema;
+  if (schema == "gamatr.msg.PairingBroadcast")
+    return EchoTyped<msg::PairingBroadcast>(p, topic, count, timeout);
+  if (schema == "gamatr.msg.TrajectorySegment")
+    return EchoTyped<msg::TrajectorySegment>(p, topic, count, timeout);
+  if (schema == "gamatr.msg.PolicyWeights")
+    return EchoTyped<msg::PolicyWeights>(p, topic, count, timeout);
+  if (schema == "gamatr.msg.Control")
+    return EchoTyped<msg::Control>(p, topic, count, timeout);
+  if (schema == "gamatr.msg.Metric")
+    return EchoTyped<msg::Metric>(p, topic, count, timeout);
+  if (schema == "gamatr.msg.Hello")
+    return EchoTyped<msg::Hello>(p, topic, count, timeout);
+  return EchoTyped<msg::Probe>(p, topic, count, timeout);
+}
+
+// ---- ping / pong ------------------------------------------------------------
+
+int RunPong(const CommonFlags& f, double timeout) {
+  bus::Participant p = f.Open();
+  bus::Reader<msg::Probe> in;
+  bus::Writer<msg::Probe> out;
+  Check(in.Open(p, bus::kPingTopic));
+  Check(out.Open(p, bus::kPongTopic));
+  const int64_t deadline =
+      timeout > 0 ? NowNs() + static_cast<int64_t>(timeout * 1e9) : -1;
+  std::vector<bus::Sample<msg::Probe>> got;
+  while (!g_stop && (deadline < 0 || NowNs() < deadline)) {
+    got.clear();
+    Check(in.Take(&got, 0.5));
+    for (auto& s : got) {
+      if (!s.valid) continue;
+      if (s.msg.sequence() == UINT64_MAX) return 0;  // the pinger is done
+      Check(out.Publish("pong", s.msg));
+    }
+  }
+  return 0;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  size_t i = static_cast<size_t>(q * (v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
+            int warmup) {
+  bus::Participant p = f.Open();
+  bus::Writer<msg::Probe> out;
+  bus::Reader<msg::Probe> in;
+  Check(out.Open(p, bus::kPingTopic));
+  Check(in.Open(p, bus::kPongTopic));
+  if (!out.WaitMatched(1, 20.0) || in.Matched() < 1) {
+    // The pong's writer may match a little after its reader.
+    for (int i = 0; i < 200 && in.Matched() < 1; ++i) {
+      std::vector<bus::Sample<msg::Probe>> none;
+      Check(in.Take(&none, 0.05));
+    }
+    if (out.Matched() < 1 || in.Matched() < 1)
+      throw Failure{"ping: no pong process found on this domain/prefix"};
+  }
+  uint64_t seq = 0;
+  for (int size : sizes) {
+    msg::Probe probe;
+    probe.set_sequence(UINT64_MAX / 2);
+    probe.set_send_time_ns(INT64_MAX / 2);
+    // Pad the payload so the serialised probe is `size` bytes.
+    for (int pad = std::max(0, size); pad >= 0; --pad) {
+      probe.set_payload(std::string(pad, 'x'));
+      if (static_cast<int>(probe.ByteSizeLong()) <= size) break;
+    }
+    std::vector<double> rtts;
+    for (int i = 0; i < warmup + count && !g_stop; ++i) {
+      probe.set_sequence(++seq);
+      int64_t t0 = NowNs();
+      probe.set_send_time_ns(t0);
+      Check(out.Publish("ping", probe));
+      bool back = false;
+      while (!back) {
+        std::vector<bus::Sample<msg::Probe>> got;
+        Check(in.Take(&got, 5.0));
+        if (got.empty()) throw Failure{"ping: no reply within 5 s"};
+        for (auto& s : got) back |= s.valid && s.msg.sequence() == seq;
+      }
+      if (i >= warmup) rtts.push_back((NowNs() - t0) / 1e3);
+    }
+    std::printf("payload_bytes: %zu\n", probe.ByteSizeLong());
+    std::printf("samples: %zu\n", rtts.size());
+    std::printf("rtt_median_us: %.1f\n", Percentile(rtts, 0.5));
+    std::printf("rtt_p99_us: %.1f\n", Percentile(rtts, 0.99));
+    std::fflush(stdout);
+  }
+  msg::Probe done;
+  done.set_sequence(UINT64_MAX);
+  Check(out.Publish("ping", done));
+  return 0;
+}
+
+// ---- throughput
+// ---------------------------------------------------------------
+
+msg::PolicyWeights MakeWeights(size_t bytes, int64_t version) {
+  msg::PolicyWeights w;
+  w.set_run("throughput");
+  w.set_version(version);
+  auto* t = w.add_tensors();
+  t->set_name("blob");
+  const int64_t n = static_cast<int64_t>(bytes / sizeof(float));
+  t->add_shape(n);
+  t->mutable_data()->Resize(static_cast<int>(n), 0.0f);
+  for (int64_t i = 0; i < n; ++i)
+    t->set_data(static_cast<int>(i),
+                static_cast<float>((i * 7 + version) % 1000));
+  w.set_checksum(bus::WeightsChecksum(w));
+  return w;
+}
+
+int RunThroughputReader(const CommonFlags& f, int count) {
+  bus::Participant p = f.Open();
+  bus::Reader<msg::PolicyWeights> in;
+  bus::Writer<msg::Probe> report;
+  Check(in.Open(p, bus::kBulkTopic));
+  Check(report.Open(p, bus::kPongTopic));
+  int got_n = 0;
+  uint64_t bytes = 0;
+  int64_t first = 0, last = 0;
+  const int64_t deadline = NowNs() + static_cast<int64_t>(120e9);
+  while (got_n < count && NowNs() < deadline && !g_stop) {
+    std::vector<bus::Sample<msg::PolicyWeights>> got;
+    Check(in.Take(&got, 1.0));
+    for (auto& s : got) {
+      if (!s.valid) continue;
+      if (got_n == 0) first = NowNs();
+      ++got_n;
+      bytes += s.msg.ByteSizeLong();
+      last = NowNs();
+    }
+  }
+  msg::Probe r;
+  r.set_sequence(static_cast<uint64_t>(got_n));
+  r.set_send_time_ns(last - first);
+  r.set_payload(std::to_string(bytes) + " " +
+                std::to_string(in.rejected().total()));
+  report.WaitMatched(1, 10.0);
+  Check(report.Publish("report", r));
+  std::this_thread::sleep_for(
+      std::chrono::milliseconds(500));  // let it flush before exit
+  return 0;
+}
+
+int RunThroughput(const CommonFlags& f, const std::string& self, int count,
+                  size_t bytes) {
+  std::vector<std::string> args = {self, "throughput", "--reader", "--count",
+                                   std::to_string(count)};
+  for (auto& a : f.Args()) args.push_back(a);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t child;
+  if (posix_spawn(&child, self.c_str(), nullptr, nullptr, argv.data(),
+                  environ) != 0) {
+    throw Failure{"throughput: cannot start the reader process"};
+  }
+  bus::Participant p = f.Open();
+  bus::Writer<msg::PolicyWeights> out;
+  bus::Reader<msg::Probe> report;
+  Check(out.Open(p, bus::kBulkTopic));
+  Check(report.Open(p, bus::kPongTopic));
+  if (!out.WaitMatched(1, 30.0))
+    throw Failure{"throughput: reader process did not appear"};
+  std::vector<msg::PolicyWeights> msgs;
+  for (int v = 0; v < 4; ++v) msgs.push_back(MakeWeights(bytes, v));
+  int64_t t0 = NowNs();
+  for (int i = 0; i < count; ++i) Check(out.Publish("w", msgs[i % 4], 60.0));
+  int64_t t_written = NowNs();
+  std::vector<bus::Sample<msg::Probe>> got;
+  while (got.empty()) {
+    Check(report.Take(&got, 60.0));
+    if (got.empty()) throw Failure{"throughput: no report from the reader"};
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  const msg::Probe& r = got.front().msg;
+  unsigned long long rbytes = 0, rejected = 0;
+  std::sscanf(r.payload().c_str(), "%llu %llu", &rbytes, &rejected);
+  double reader_s = r.send_time_ns() / 1e9;
+  double writer_s = (t_written - t0) / 1e9;
+  std::printf("messages: %llu of %d received, %llu rejected\n",
+              static_cast<unsigned long long>(r.sequence()), count, rejected);
+  std::printf("message_bytes: %zu\n", msgs[0].ByteSizeLong());
+  std::printf("writer_seconds: %.3f\n", writer_s);
+  // Rate over the reader's span from first to last sample, and n-1 gaps.
+  double n = static_cast<double>(r.sequence());
+  double msgs_per_s = reader_s > 0 ? (n - 1) / reader_s : 0;
+  std::printf("messages_per_s: %.1f\n", msgs_per_s);
+  std::printf("MB_per_s: %.1f\n", msgs_per_s * msgs[0].ByteSizeLong() / 1e6);
+  return r.sequence() == static_cast<uint64_t>(count) ? 0 : 1;
+}
+
+// ---- hello
+// --------------------------------------------------------------------
+
+int RunHello(const CommonFlags& f, const std::string& role, double lease) {
+  bus::BusOptions o;
+  o.domain_id = f.domain;
+  o.topic_prefix = f.prefix;
+  o.config = f.config;
+  o.qos.liveliness_lease_s = lease;
+  bus::Participant p;
+  Check(bus::Participant::Open(o, &p));
+  bus::Writer<msg::Hello> w;
+  Check(w.Open(p, bus::kHelloTopic));
+  msg::Hello h;
+  h.set_role(role);
+  h.set_instance(role + "-" + std::to_string(::getpid()));
+  h.set_pid(::getpid());
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  h.set_host(host);
+  std::printf("hello: instance %s\n", h.instance().c_str());
+  std::fflush(stdout);
+  while (!g_stop) {
+    h.set_sequence(h.sequence() + 1);
+    Check(w.Publish(h.instance(), h));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  CLI::App app{"gamatr-bus: the gamatr message bus"};
+  app.require_subcommand(1);
+  CommonFlags common;
+
+  std::string topic;
+  int echo_count = 0;
+  double echo_timeout = 0;
+  CLI::App* echo = app.add_subcommand("echo", "print live samples of a topic");
+  echo->add_option("topic", topic,
+                   "pairing, trajectory, weights, control, metrics, hello, ...")
+      ->required();
+  echo->add_option("--count", echo_count, "stop after N samples");
+  echo->add_option("--timeout", echo_timeout, "stop after S seconds");
+  common.Add(echo);
+
+  CLI::App* pong = app.add_subcommand("pong", "echo ping probes back");
+  double pong_timeout = 0;
+  pong->add_option("--timeout", pong_timeout, "exit after S seconds");
+  common.Add(pong);
+
+  CLI::App* ping =
+      app.add_subcommand("ping", "round-trip latency against a pong process");
+  std::vector<int> sizes = {64, 65536};
+  int ping_count = 2000, warmup = 100;
+  ping->add_option("--sizes", sizes, "payload sizes in bytes");
+  ping->add_option("--count", ping_count, "round trips per size");
+  ping->add_option("--warmup", warmup, "round trips discarded first");
+  common.Add(ping);
+
+  CLI::App* tput = app.add_subcommand(
+      "throughput", "1 MB policy weights, writer -> reader process");
+  int tput_count = 500;
+  size_t tput_bytes = 1 << 20;
+  bool reader = false;
+  tput->add_option("--count", tput_count, "messages");
+  tput->add_option("--bytes", tput_bytes, "tensor bytes per message");
+  tput->add_flag("--reader", reader, "(internal) act as the reader process");
+  common.Add(tput);
+
+  CLI::App* hello =
+      app.add_subcommand("hello", "publish heartbeats until killed");
+  std::string role = "bus-tool";
+  double lease = 2.0;
+  hello->add_option("--role", role, "role name");
+  hello->add_option("--lease", lease, "liveliness lease in seconds");
+  common.Add(hello);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (*echo) return RunEcho(common, topic, echo_count, echo_timeout);
+    if (*pong) return RunPong(common, pong_timeout);
+    if (*ping) return RunPing(common, sizes, ping_count, warmup);
+    if (*tput) {
+      if (reader) return RunThroughputReader(common, tput_count);
+      return RunThroughput(common, "/proc/self/exe", tput_count, tput_bytes);
+    }
+    if (*hello) return RunHello(common, role, lease);
+  } catch (const Failure& f) {
+    std::fprintf(stderr, "gamatr-bus: error: %s\n", f.msg.c_str());
+    return 2;
+  }
+  return 0;
+}
