@@ -170,6 +170,8 @@ class RawReader {
   int Matched() const;
   LivelinessInfo Liveliness() const;
   const std::string& topic() const { return topic_; }
+  // The read condition (any sample state), to attach to other WaitSets.
+  dds_entity_t condition() const { return cond_.get(); }
 
  private:
   Entity reader_;

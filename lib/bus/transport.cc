@@ -1,0 +1,228 @@
+#include "bus/transport.h"
+
+#include <chrono>
+
+#include "gamatr.pb.h"
+
+namespace gamatr::bus {
+
+std::unique_ptr<google::protobuf::Message> NewMessageFor(const std::string& topic) {
+  const TopicInfo* info = FindTopic(topic);
+  if (!info) return nullptr;
+  const std::string s = info->schema;
+  if (s == "gamatr.msg.PairingBroadcast") return std::make_unique<msg::PairingBroadcast>();
+  if (s == "gamatr.msg.TrajectorySegment") return std::make_unique<msg::TrajectorySegment>();
+  if (s == "gamatr.msg.PolicyWeights") return std::make_unique<msg::PolicyWeights>();
+  if (s == "gamatr.msg.Control") return std::make_unique<msg::Control>();
+  if (s == "gamatr.msg.Metric") return std::make_unique<msg::Metric>();
+  if (s == "gamatr.msg.Hello") return std::make_unique<msg::Hello>();
+  if (s == "gamatr.msg.Probe") return std::make_unique<msg::Probe>();
+  return nullptr;
+}
+
+namespace {
+
+// Parses and checks one payload; counts and logs a rejection.
+std::unique_ptr<google::protobuf::Message> ParseChecked(const std::string& topic,
+                                                        const std::string& full_topic,
+                                                        const char* schema, uint32_t version,
+                                                        const void* data, size_t size,
+                                                        RejectCounts* rc) {
+  std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
+  if (m->GetDescriptor()->full_name() != schema) {
+    ++rc->bad_schema;
+    LogRejected(full_topic, std::string("unknown schema '") + schema + "'");
+    return nullptr;
+  }
+  if (version != kSchemaVersion) {
+    ++rc->bad_version;
+    LogRejected(full_topic, "schema version " + std::to_string(version));
+    return nullptr;
+  }
+  if (!m->ParseFromArray(data, static_cast<int>(size))) {
+    ++rc->bad_bytes;
+    LogRejected(full_topic, "payload does not parse");
+    return nullptr;
+  }
+  Status c = CheckMessage(*m);
+  if (!c.ok()) {
+    ++rc->inconsistent;
+    LogRejected(full_topic, c.message());
+    return nullptr;
+  }
+  return m;
+}
+
+}  // namespace
+
+Status DdsTransport::Open(const BusOptions& o, std::unique_ptr<DdsTransport>* out) {
+  std::unique_ptr<DdsTransport> t(new DdsTransport());
+  GAMATR_RETURN_IF_ERROR(Participant::Open(o, &t->participant_));
+  dds_entity_t ws = dds_create_waitset(t->participant_.handle());
+  if (ws < 0) return Status::Unavailable("transport: waitset: " + DdsError(ws));
+  t->waitset_ = Entity(ws);
+  *out = std::move(t);
+  return Status::Ok();
+}
+
+Status DdsTransport::Subscribe(const std::string& topic) {
+  if (readers_.count(topic)) return Status::Ok();
+  auto r = std::make_unique<RawReader>();
+  GAMATR_RETURN_IF_ERROR(r->Open(participant_, topic));
+  dds_return_t rc = dds_waitset_attach(waitset_.get(), r->condition(), 0);
+  if (rc != DDS_RETCODE_OK) return Status::Internal("transport: attach: " + DdsError(rc));
+  readers_[topic] = std::move(r);
+  rejected_[topic];
+  return Status::Ok();
+}
+
+Status DdsTransport::Advertise(const std::string& topic) {
+  if (writers_.count(topic)) return Status::Ok();
+  auto w = std::make_unique<RawWriter>();
+  GAMATR_RETURN_IF_ERROR(w->Open(participant_, topic));
+  writers_.emplace(topic, std::move(w));
+  return Status::Ok();
+}
+
+Status DdsTransport::Publish(const std::string& topic, const std::string& key,
+                             const google::protobuf::Message& m, double timeout_s) {
+  GAMATR_RETURN_IF_ERROR(Advertise(topic));
+  auto it = writers_.find(topic);
+  buffer_.resize(m.ByteSizeLong());
+  if (!m.SerializeToArray(buffer_.data(), static_cast<int>(buffer_.size()))) {
+    return Status::Internal(topic + ": cannot serialise");
+  }
+  return it->second->Write(key, m.GetDescriptor()->full_name(), kSchemaVersion, buffer_,
+                           timeout_s);
+}
+
+Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
+  const size_t before = out->size();
+  auto take_all = [&]() -> Status {
+    for (auto& [topic, reader] : readers_) {
+      RejectCounts& rc = rejected_[topic];
+      const std::string& full = reader->topic();
+      GAMATR_RETURN_IF_ERROR(reader->TakeEach(
+          [&](const RawView& v) {
+            Incoming in;
+            in.topic = topic;
+            in.key = v.key;
+            in.valid = v.valid;
+            in.state = v.state;
+            if (v.valid) {
+              in.msg = ParseChecked(topic, full, v.schema, v.version, v.payload, v.payload_size, &rc);
+              if (!in.msg) return;
+            }
+            out->push_back(std::move(in));
+          },
+          0));
+    }
+    return Status::Ok();
+  };
+  GAMATR_RETURN_IF_ERROR(take_all());
+  if (out->size() > before || timeout_s == 0 || readers_.empty()) return Status::Ok();
+  dds_duration_t d = timeout_s < 0 ? DDS_INFINITY : static_cast<dds_duration_t>(timeout_s * 1e9);
+  dds_return_t w = dds_waitset_wait(waitset_.get(), nullptr, 0, d);
+  if (w < 0) return Status::Unavailable("transport: wait: " + DdsError(w));
+  return take_all();
+}
+
+int DdsTransport::Matched(const std::string& topic) const {
+  auto it = writers_.find(topic);
+  return it == writers_.end() ? 0 : it->second->Matched();
+}
+
+// ---- in-process -----------------------------------------------------------
+
+namespace {
+bool Latched(const std::string& topic) {
+  const TopicInfo* info = FindTopic(topic);
+  return info && (info->qos == QosClass::kLatched || info->qos == QosClass::kMetrics ||
+                  info->qos == QosClass::kHeartbeat);
+}
+}  // namespace
+
+void LocalHub::Publish(const Item& item) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (Latched(item.topic)) latched_[item.topic][item.key] = item.bytes;
+  for (size_t i = 0; i < subs_.size(); ++i) {
+    for (const auto& t : subs_[i]) {
+      if (t == item.topic) queues_[i].push_back(item);
+    }
+  }
+  cv_.notify_all();
+}
+
+int LocalHub::Attach() {
+  std::lock_guard<std::mutex> lock(mu_);
+  queues_.emplace_back();
+  subs_.emplace_back();
+  return static_cast<int>(queues_.size()) - 1;
+}
+
+void LocalHub::Subscribe(int id, const std::string& topic) {
+  std::lock_guard<std::mutex> lock(mu_);
+  subs_[id].push_back(topic);
+  for (const auto& [key, bytes] : latched_[topic]) queues_[id].push_back({topic, key, bytes, true});
+  cv_.notify_all();
+}
+
+std::vector<LocalHub::Item> LocalHub::Drain(int id, double timeout_s) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (queues_[id].empty() && timeout_s != 0) {
+    auto pred = [&] { return !queues_[id].empty(); };
+    if (timeout_s < 0) {
+      cv_.wait(lock, pred);
+    } else {
+      cv_.wait_for(lock, std::chrono::duration<double>(timeout_s), pred);
+    }
+  }
+  std::vector<Item> out(queues_[id].begin(), queues_[id].end());
+  queues_[id].clear();
+  return out;
+}
+
+void LocalHub::Gone(const std::string& topic, const std::string& key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  latched_[topic].erase(key);
+  for (size_t i = 0; i < subs_.size(); ++i) {
+    for (const auto& t : subs_[i]) {
+      if (t == topic) queues_[i].push_back({topic, key, "", false});
+    }
+  }
+  cv_.notify_all();
+}
+
+Status LocalTransport::Subscribe(const std::string& topic) {
+  if (!FindTopic(topic)) return Status::InvalidArgument("topic: unknown '" + topic + "'");
+  hub_->Subscribe(id_, topic);
+  rejected_[topic];
+  return Status::Ok();
+}
+
+Status LocalTransport::Publish(const std::string& topic, const std::string& key,
+                               const google::protobuf::Message& m, double) {
+  if (!FindTopic(topic)) return Status::InvalidArgument("topic: unknown '" + topic + "'");
+  hub_->Publish({topic, key, m.SerializeAsString(), true});
+  return Status::Ok();
+}
+
+Status LocalTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
+  for (auto& item : hub_->Drain(id_, timeout_s)) {
+    Incoming in;
+    in.topic = item.topic;
+    in.key = item.key;
+    in.valid = item.valid;
+    in.state = item.valid ? InstanceState::kAlive : InstanceState::kNoWriters;
+    if (item.valid) {
+      const TopicInfo* info = FindTopic(item.topic);
+      in.msg = ParseChecked(item.topic, item.topic, info->schema, kSchemaVersion, item.bytes.data(),
+                            item.bytes.size(), &rejected_[item.topic]);
+      if (!in.msg) continue;
+    }
+    out->push_back(std::move(in));
+  }
+  return Status::Ok();
+}
+
+}  // namespace gamatr::bus

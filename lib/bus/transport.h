@@ -1,0 +1,120 @@
+// Transport: the seam between the runtime logic (sim, learner, monitor)
+// and the bus. Messages are protobufs published on named gamatr topics with
+// a key; Receive waits on every subscribed topic at once and returns parsed
+// messages (samples that fail to parse or check are dropped and counted per
+// topic). DdsTransport runs over Cyclone DDS; LocalHub / LocalTransport
+// connect transports inside one process for tests.
+// Thread safety: one thread per Transport; LocalHub is thread-safe.
+#ifndef GAMATR_BUS_TRANSPORT_H_
+#define GAMATR_BUS_TRANSPORT_H_
+
+#include <google/protobuf/message.h>
+
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "bus/bus.h"
+#include "common/status.h"
+
+namespace gamatr::bus {
+
+struct Incoming {
+  std::string topic;
+  std::string key;
+  bool valid = true;  // false: an instance went away (key set, no message)
+  InstanceState state = InstanceState::kAlive;
+  std::unique_ptr<google::protobuf::Message> msg;  // set when valid
+};
+
+class Transport {
+ public:
+  virtual ~Transport() = default;
+  virtual Status Subscribe(const std::string& topic) = 0;
+  // Creates the writer of a topic now, so readers match before the first
+  // publish (samples of volatile topics reach only matched readers).
+  virtual Status Advertise(const std::string& topic) = 0;
+  virtual Status Publish(const std::string& topic, const std::string& key,
+                         const google::protobuf::Message& m, double timeout_s = 30.0) = 0;
+  // Waits up to timeout_s until any subscribed topic has data; appends all.
+  virtual Status Receive(std::vector<Incoming>* out, double timeout_s) = 0;
+  // Rejected samples per topic so far.
+  virtual std::map<std::string, RejectCounts> Rejected() const = 0;
+  // Readers matched on a published topic (0 if unknown).
+  virtual int Matched(const std::string& topic) const = 0;
+};
+
+// A new, empty message of the schema carried on `topic` (nullptr if none).
+std::unique_ptr<google::protobuf::Message> NewMessageFor(const std::string& topic);
+
+class DdsTransport : public Transport {
+ public:
+  static Status Open(const BusOptions& options, std::unique_ptr<DdsTransport>* out);
+  Status Subscribe(const std::string& topic) override;
+  Status Advertise(const std::string& topic) override;
+  Status Publish(const std::string& topic, const std::string& key,
+                 const google::protobuf::Message& m, double timeout_s) override;
+  Status Receive(std::vector<Incoming>* out, double timeout_s) override;
+  std::map<std::string, RejectCounts> Rejected() const override { return rejected_; }
+  int Matched(const std::string& topic) const override;
+  Participant& participant() { return participant_; }
+
+ private:
+  Participant participant_;
+  Entity waitset_;
+  std::map<std::string, std::unique_ptr<RawWriter>> writers_;
+  std::map<std::string, std::unique_ptr<RawReader>> readers_;
+  std::map<std::string, RejectCounts> rejected_;
+  std::string buffer_;
+};
+
+// In-process fan-out of published messages to every LocalTransport that
+// subscribed to the topic. Latched topics (weights, control, metrics, hello)
+// keep the last message per key for late subscribers, like the DDS QoS.
+class LocalHub {
+ public:
+  struct Item {
+    std::string topic, key, bytes;
+    bool valid = true;
+  };
+  void Publish(const Item& item);
+  // Registers a subscriber queue; returns its id.
+  int Attach();
+  void Subscribe(int id, const std::string& topic);
+  // Blocks until the queue of `id` is non-empty or the timeout passes.
+  std::vector<Item> Drain(int id, double timeout_s);
+  // Delivers an instance-gone notification for `key` on `topic`.
+  void Gone(const std::string& topic, const std::string& key);
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<std::deque<Item>> queues_;
+  std::vector<std::vector<std::string>> subs_;
+  std::map<std::string, std::map<std::string, std::string>> latched_;
+};
+
+class LocalTransport : public Transport {
+ public:
+  explicit LocalTransport(LocalHub* hub) : hub_(hub), id_(hub->Attach()) {}
+  Status Subscribe(const std::string& topic) override;
+  Status Advertise(const std::string&) override { return Status::Ok(); }
+  Status Publish(const std::string& topic, const std::string& key,
+                 const google::protobuf::Message& m, double timeout_s) override;
+  Status Receive(std::vector<Incoming>* out, double timeout_s) override;
+  std::map<std::string, RejectCounts> Rejected() const override { return rejected_; }
+  int Matched(const std::string&) const override { return 1 << 20; }
+
+ private:
+  LocalHub* hub_;
+  int id_;
+  std::map<std::string, RejectCounts> rejected_;
+};
+
+}  // namespace gamatr::bus
+
+#endif  // GAMATR_BUS_TRANSPORT_H_

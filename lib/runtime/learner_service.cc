@@ -1,0 +1,344 @@
+#include "runtime/learner_service.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "env/env.h"
+
+namespace gamatr::runtime {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+uint64_t RandomId() {
+  std::random_device rd;
+  uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
+  return r == 0 ? 1 : r;
+}
+
+int EnvsOf(const msg::Hello& h) {
+  for (const auto& c : h.capabilities()) {
+    if (c.rfind("envs=", 0) == 0) return std::atoi(c.c_str() + 5);
+  }
+  return 0;
+}
+
+// Writes the first batch's observations and rewards as raw floats.
+Status DumpBatch(const rl::RolloutBatch& b, const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::IoError(path + ": cannot write");
+  int32_t shape[5] = {b.T, b.E, b.M, b.N, b.D};
+  out.write(reinterpret_cast<const char*>(shape), sizeof shape);
+  out.write(reinterpret_cast<const char*>(b.obs.data()), sizeof(float) * b.obs.size());
+  out.write(reinterpret_cast<const char*>(b.reward.data()), sizeof(float) * b.reward.size());
+  return out ? Status::Ok() : Status::IoError(path + ": write failed");
+}
+
+}  // namespace
+
+Status LearnerServiceOptions::Validate() const {
+  GAMATR_RETURN_IF_ERROR(train.Validate());
+  if (iterations < 0) return Status::InvalidArgument("iterations: must be >= 0");
+  if (checkpoint_every < 1) return Status::InvalidArgument("checkpoint_every: must be >= 1");
+  if (!(iteration_timeout_s > 0)) return Status::InvalidArgument("iteration_timeout: must be > 0");
+  env::EnvParams p;
+  return env::MakeParams(run.scenario, run.env, &p);
+}
+
+bool LearnerService::Group::Complete() const {
+  for (const auto& s : slots) if (s.empty()) return false;
+  return true;
+}
+
+LearnerService::LearnerService(const LearnerServiceOptions& o, bus::Transport* t)
+    : opt_(o), t_(t) {
+  char host[128] = {0};
+  gethostname(host, sizeof host - 1);
+  instance_ = std::string("learner-") + host + "-" + std::to_string(::getpid()) + "-" +
+              std::to_string(RandomId() % 100000);
+}
+
+Status LearnerService::Init() {
+  GAMATR_RETURN_IF_ERROR(opt_.Validate());
+  GAMATR_RETURN_IF_ERROR(env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
+  opt_.run.actor_hidden = opt_.train.actor_hidden;
+  GAMATR_RETURN_IF_ERROR(rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
+  if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
+    GAMATR_RETURN_IF_ERROR(learner_->Load(opt_.checkpoint));
+    spdlog::info("learner: resumed from {} at iteration {}, policy version {}", opt_.checkpoint,
+                 learner_->iteration(), learner_->version());
+  }
+  for (const char* topic : {bus::kHelloTopic, bus::kTrajectoryTopic}) {
+    GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
+  }
+  GAMATR_RETURN_IF_ERROR(PublishWeights());
+  return PublishAssign();
+}
+
+Status LearnerService::PublishWeights() {
+  for (int m = 0; m < learner_->num_agents(); ++m) {
+    msg::PolicyWeights w = ToWeightsMessage(learner_->ActorParameters(m), opt_.run.run,
+                                            learner_->version(), m);
+    GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kWeightsTopic, opt_.run.run + "/" + std::to_string(m), w));
+  }
+  return Status::Ok();
+}
+
+Status LearnerService::PublishAssign() {
+  msg::Control c;
+  c.set_run(opt_.run.run);
+  c.set_kind(msg::Control::ASSIGN);
+  c.set_learner(instance_);
+  c.set_policy_version(learner_->version());
+  c.set_iteration(learner_->iteration());
+  PutRunConfig(opt_.run, &c);
+  for (const auto& [w, g] : groups_) {
+    for (size_t a = 0; a < g.slots.size(); ++a) {
+      if (g.slots[a].empty()) continue;
+      auto* s = c.add_slots();
+      s->set_instance(g.slots[a]);
+      s->set_worker(static_cast<uint32_t>(w));
+      s->set_agent(static_cast<uint32_t>(a));
+    }
+  }
+  assign_dirty_ = false;
+  return t_->Publish(bus::kControlTopic, opt_.run.run + "/assign", c);
+}
+
+Status LearnerService::PublishMetric(const std::string& name, double value,
+                                     std::map<std::string, std::string> labels) {
+  msg::Metric m;
+  m.set_source("learner");
+  m.set_name(name);
+  m.set_step(learner_->iteration());
+  m.set_wall_time(WallNow());
+  m.set_value(value);
+  labels["run"] = opt_.run.run;
+  labels["algo"] = opt_.train.algo;
+  labels["scenario"] = opt_.run.scenario;
+  std::string key = "learner/" + name;
+  for (const auto& [k, v] : labels) {
+    (*m.mutable_labels())[k] = v;
+    if (k != "run" && k != "algo" && k != "scenario") key += "/" + v;
+  }
+  return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
+}
+
+void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
+  if (!h) {  // liveliness lost or disposed
+    auto it = sims_.find(key);
+    if (it == sims_.end()) return;
+    const SimInfo info = it->second;
+    sims_.erase(it);
+    spdlog::warn("learner: sim {} is gone", key);
+    if (info.worker >= 0) {
+      groups_[info.worker].slots[info.agent].clear();
+      assign_dirty_ = true;
+      if (active_.count(info.worker) && !broken_.count(info.worker)) {
+        broken_.insert(info.worker);
+        ++stats_.discarded_groups;
+        spdlog::warn("learner: worker {} broke; its data of this iteration is discarded",
+                     info.worker);
+      }
+    }
+    return;
+  }
+  if (h->role() != "sim") return;
+  if (sims_.count(key)) return;  // a heartbeat of a known sim
+  SimInfo info;
+  info.K = EnvsOf(*h);
+  if (info.K < 1) {
+    spdlog::warn("learner: sim {} announced no env count; ignored", key);
+    return;
+  }
+  // The vacant place of a group with the same K, else a new group.
+  const int M = params_.M;
+  for (auto& [w, g] : groups_) {
+    if (g.K != info.K) continue;
+    for (int a = 0; a < M; ++a) {
+      if (g.slots[a].empty()) {
+        g.slots[a] = key;
+        info.worker = w;
+        info.agent = a;
+        break;
+      }
+    }
+    if (info.worker >= 0) break;
+  }
+  if (info.worker < 0) {
+    int w = groups_.empty() ? 0 : groups_.rbegin()->first + 1;
+    Group g;
+    g.K = info.K;
+    g.slots.assign(M, "");
+    g.slots[0] = key;
+    groups_[w] = g;
+    info.worker = w;
+    info.agent = 0;
+  }
+  sims_[key] = info;
+  assign_dirty_ = true;
+  spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key, info.worker, info.agent, info.K);
+}
+
+void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
+  if (!running_ || s.start_id() != start_id_ || s.run() != opt_.run.run) {
+    ++stats_.foreign_segments;
+    return;
+  }
+  if (s.policy_version() != learner_->version()) {
+    ++stats_.stale_segments;
+    return;
+  }
+  auto it = active_.find(static_cast<int>(s.worker()));
+  if (it == active_.end() || broken_.count(it->first)) return;
+  Status st = it->second->Add(s);
+  if (!st.ok()) {
+    ++stats_.bad_segments;
+    spdlog::warn("learner: segment of worker {} agent {} rejected: {}", s.worker(), s.agent(),
+                 st.message());
+  }
+}
+
+Status LearnerService::MaybeStart() {
+  if (running_) return Status::Ok();
+  std::vector<int> ready;
+  for (const auto& [w, g] : groups_) if (g.Complete()) ready.push_back(w);
+  if (ready.empty()) return Status::Ok();
+  running_ = true;
+  start_id_ = RandomId();
+  start_time_ = Now();
+  last_progress_ = start_time_;
+  active_.clear();
+  broken_.clear();
+  const int D = env::ObservationDim(params_.M, params_.N);
+  msg::Control c;
+  c.set_run(opt_.run.run);
+  c.set_kind(msg::Control::START_ITERATION);
+  c.set_learner(instance_);
+  c.set_iteration(learner_->iteration());
+  c.set_policy_version(learner_->version());
+  c.set_start_id(start_id_);
+  c.set_seed(opt_.run.seed);
+  for (int w : ready) {
+    c.add_workers(static_cast<uint32_t>(w));
+    active_[w] = std::make_unique<GroupAssembly>(params_.T_max, groups_[w].K, params_.M, params_.N,
+                                                 D, learner_->version());
+  }
+  spdlog::info("learner: iteration {} (policy version {}) on {} worker(s)", learner_->iteration(),
+               learner_->version(), ready.size());
+  return t_->Publish(bus::kControlTopic, opt_.run.run + "/start", c);
+}
+
+Status LearnerService::SaveCheckpoint() {
+  if (opt_.checkpoint.empty()) return Status::Ok();
+  return learner_->Save(opt_.checkpoint);
+}
+
+Status LearnerService::Finish() {
+  if (!running_) return Status::Ok();
+  bool all_done = true, any_data = false;
+  for (const auto& [w, a] : active_) {
+    if (broken_.count(w)) continue;
+    if (!a->Complete()) all_done = false;
+    else any_data = true;
+  }
+  if (!all_done) {
+    if (Now() - last_progress_ > opt_.iteration_timeout_s) {
+      for (const auto& [w, a] : active_) {
+        if (!broken_.count(w) && !a->Complete()) {
+          broken_.insert(w);
+          ++stats_.discarded_groups;
+          spdlog::warn("learner: worker {} sent nothing for {} s; dropped from this iteration", w,
+                       opt_.iteration_timeout_s);
+        }
+      }
+    }
+    return Status::Ok();
+  }
+  running_ = false;
+  if (!any_data) {
+    ++stats_.restarts;
+    spdlog::warn("learner: every started group broke; iteration {} starts again",
+                 learner_->iteration());
+    return Status::Ok();
+  }
+  rl::RolloutBatch batch;
+  int groups = 0;
+  for (const auto& [w, a] : active_) {
+    if (broken_.count(w)) continue;
+    GAMATR_RETURN_IF_ERROR(batch.Append(a->batch()));
+    ++groups;
+  }
+  active_.clear();
+  if (!opt_.dump_first_batch.empty() && !dumped_) {
+    GAMATR_RETURN_IF_ERROR(DumpBatch(batch, opt_.dump_first_batch));
+    dumped_ = true;
+  }
+  const double collect_end = Now();
+  rl::UpdateStats us;
+  GAMATR_RETURN_IF_ERROR(learner_->Update(batch, &us));
+  ++stats_.iterations_done;
+  if (learner_->iteration() % opt_.checkpoint_every == 0) GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  GAMATR_RETURN_IF_ERROR(PublishWeights());
+  IterationReport r;
+  r.iteration = learner_->iteration();
+  r.version = learner_->version();
+  r.groups = groups;
+  r.sims = static_cast<int>(sims_.size());
+  r.seconds = Now() - start_time_;
+  r.samples_per_s = static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
+  r.mean_episode_reward = batch.MeanEpisodeReward();
+  for (int m = 0; m < params_.M; ++m) {
+    GAMATR_RETURN_IF_ERROR(PublishMetric("mean_episode_reward", r.mean_episode_reward[m],
+                                         {{"uav", std::to_string(m + 1)}}));
+  }
+  GAMATR_RETURN_IF_ERROR(PublishMetric("samples_per_s", r.samples_per_s));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("policy_version", static_cast<double>(r.version)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("iterations", static_cast<double>(r.iteration)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("connected_sims", r.sims));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("update_seconds", Now() - collect_end));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("critic_loss", us.critic_loss));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("discarded_groups", static_cast<double>(stats_.discarded_groups)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("stale_segments", static_cast<double>(stats_.stale_segments)));
+  for (const auto& [topic, rc] : t_->Rejected()) {
+    GAMATR_RETURN_IF_ERROR(PublishMetric("rejected_messages", static_cast<double>(rc.total()),
+                                         {{"topic", topic}}));
+  }
+  if (on_iter_) on_iter_(r);
+  return Status::Ok();
+}
+
+Status LearnerService::Run(const std::atomic<bool>& stop) {
+  GAMATR_RETURN_IF_ERROR(Init());
+  while (!stop && learner_->iteration() < opt_.iterations) {
+    std::vector<bus::Incoming> in;
+    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
+    for (auto& m : in) {
+      if (m.topic == bus::kHelloTopic) {
+        OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get()) : nullptr);
+      } else if (m.topic == bus::kTrajectoryTopic && m.valid) {
+        last_progress_ = Now();
+        OnSegment(static_cast<const msg::TrajectorySegment&>(*m.msg));
+      }
+    }
+    if (assign_dirty_) GAMATR_RETURN_IF_ERROR(PublishAssign());
+    GAMATR_RETURN_IF_ERROR(Finish());
+    GAMATR_RETURN_IF_ERROR(MaybeStart());
+  }
+  GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  return Status::Ok();
+}
+
+}  // namespace gamatr::runtime

@@ -1,0 +1,119 @@
+// LearnerService: the central learner of the distributed runtime.
+//
+// It places every sim that says Hello into a slot of a worker group (groups
+// of M sims with the same K; a new group, or the vacant place of a broken
+// one), publishes the run config and the slot table (ASSIGN, latched), the
+// current policy weights (latched, per agent), and a START_ITERATION for
+// all complete groups. It assembles each group's trajectory chunks of that
+// start; when every started group has delivered or broken, it runs the
+// learner core's update on the union, publishes the next weights and starts
+// the next iteration. A sim whose liveliness is lost breaks its group: that
+// group's partial data is discarded and counted, the others go on. Chunks of
+// another start or of a stale policy version are rejected and counted.
+// With a checkpoint path it resumes from the checkpoint at start, writes one
+// every `checkpoint_every` iterations and at shutdown.
+// Thread safety: Run is called from one thread; `stop` may be set anywhere.
+#ifndef GAMATR_RUNTIME_LEARNER_SERVICE_H_
+#define GAMATR_RUNTIME_LEARNER_SERVICE_H_
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bus/transport.h"
+#include "rl/learner.h"
+#include "runtime/assembly.h"
+#include "runtime/weights.h"
+
+namespace gamatr::runtime {
+
+struct LearnerServiceOptions {
+  RunConfig run;
+  rl::TrainOptions train;
+  int iterations = 10;            // stop after this many (total, incl. resumed)
+  std::string checkpoint;         // path; empty: no checkpoints
+  int checkpoint_every = 1;
+  std::string dump_first_batch;   // write the first collected batch here
+  double iteration_timeout_s = 30;  // a started group silent this long is dropped
+  Status Validate() const;
+};
+
+struct LearnerServiceStats {
+  int64_t iterations_done = 0;
+  int64_t discarded_groups = 0;    // partial data thrown away (group broke)
+  int64_t stale_segments = 0;      // chunks of an old policy version
+  int64_t foreign_segments = 0;    // chunks of another start
+  int64_t bad_segments = 0;        // chunks that did not fit their group
+  int64_t restarts = 0;            // iterations started again (all groups broke)
+};
+
+// One progress report per iteration.
+struct IterationReport {
+  int64_t iteration = 0;           // completed iterations
+  int64_t version = 0;             // policy version now published
+  int groups = 0;                  // groups whose data went into the update
+  int sims = 0;                    // connected sims
+  double samples_per_s = 0;        // UAV-steps per second of wall time
+  double seconds = 0;              // wall time of the iteration
+  std::vector<double> mean_episode_reward;  // per UAV
+};
+
+class LearnerService {
+ public:
+  LearnerService(const LearnerServiceOptions& options, bus::Transport* transport);
+  Status Run(const std::atomic<bool>& stop);
+  const LearnerServiceStats& stats() const { return stats_; }
+  void set_on_iteration(std::function<void(const IterationReport&)> f) { on_iter_ = std::move(f); }
+  const std::string& instance() const { return instance_; }
+
+ private:
+  struct SimInfo {
+    int K = 0;
+    int worker = -1;
+    int agent = -1;
+  };
+  struct Group {
+    int K = 0;
+    std::vector<std::string> slots;  // instance per agent, "" if vacant
+    bool Complete() const;
+  };
+
+  Status Init();
+  Status PublishAssign();
+  Status PublishWeights();
+  Status PublishMetric(const std::string& name, double value,
+                       std::map<std::string, std::string> labels = {});
+  Status MaybeStart();
+  Status Finish();
+  void OnHello(const std::string& key, const msg::Hello* h);
+  void OnSegment(const msg::TrajectorySegment& s);
+  Status SaveCheckpoint();
+
+  LearnerServiceOptions opt_;
+  bus::Transport* t_;
+  std::string instance_;
+  env::EnvParams params_;
+  std::unique_ptr<rl::Learner> learner_;
+  LearnerServiceStats stats_;
+  std::function<void(const IterationReport&)> on_iter_;
+
+  std::map<std::string, SimInfo> sims_;
+  std::map<int, Group> groups_;  // by worker id
+  bool assign_dirty_ = true;
+
+  bool running_ = false;
+  uint64_t start_id_ = 0;
+  double start_time_ = 0;
+  double last_progress_ = 0;
+  std::map<int, std::unique_ptr<GroupAssembly>> active_;  // started groups
+  std::set<int> broken_;
+  bool dumped_ = false;
+};
+
+}  // namespace gamatr::runtime
+
+#endif  // GAMATR_RUNTIME_LEARNER_SERVICE_H_

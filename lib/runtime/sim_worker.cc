@@ -1,0 +1,478 @@
+#include "runtime/sim_worker.h"
+
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <random>
+
+#include "rl/policy.h"
+
+namespace gamatr::runtime {
+
+namespace {
+
+double Now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string MakeInstance() {
+  char host[128] = {0};
+  gethostname(host, sizeof host - 1);
+  std::random_device rd;
+  uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(r));
+  return std::string("sim-") + host + "-" + std::to_string(::getpid()) + "-" + std::string(buf, 8);
+}
+
+void PutInt16(std::string* s, int v) {
+  s->push_back(static_cast<char>(v & 0xFF));
+  s->push_back(static_cast<char>((v >> 8) & 0xFF));
+}
+
+}  // namespace
+
+Status SimOptions::Validate() const {
+  if (num_envs < 1 || num_envs > 65536) return Status::InvalidArgument("envs: must be in [1, 65536]");
+  if (!(peer_timeout_s > 0)) return Status::InvalidArgument("peer_timeout: must be > 0");
+  if (chunk_steps < 1) return Status::InvalidArgument("chunk_steps: must be >= 1");
+  if (threads < 1) return Status::InvalidArgument("threads: must be >= 1");
+  return Status::Ok();
+}
+
+SimWorker::SimWorker(const SimOptions& o, bus::Transport* t) : opt_(o), t_(t) {
+  if (opt_.instance.empty()) opt_.instance = MakeInstance();
+}
+
+Status SimWorker::PublishHello() {
+  msg::Hello h;
+  h.set_role("sim");
+  h.set_instance(opt_.instance);
+  h.set_pid(::getpid());
+  char host[128] = {0};
+  gethostname(host, sizeof host - 1);
+  h.set_host(host);
+  h.add_capabilities("envs=" + std::to_string(opt_.num_envs));
+  h.set_sequence(++hello_seq_);
+  h.set_start_time(WallNow());
+  last_hello_ = Now();
+  return t_->Publish(bus::kHelloTopic, opt_.instance, h);
+}
+
+Status SimWorker::Run(const std::atomic<bool>& stop) {
+  GAMATR_RETURN_IF_ERROR(opt_.Validate());
+  for (const char* topic : {bus::kControlTopic, bus::kWeightsTopic, bus::kPairingTopic}) {
+    GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
+  }
+  for (const char* topic : {bus::kPairingTopic, bus::kTrajectoryTopic, bus::kMetricsTopic}) {
+    GAMATR_RETURN_IF_ERROR(t_->Advertise(topic));
+  }
+  GAMATR_RETURN_IF_ERROR(PublishHello());
+  spdlog::info("sim {}: waiting for a slot (K={})", opt_.instance, opt_.num_envs);
+  while (!stop) {
+    std::vector<bus::Incoming> in;
+    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
+    for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+    if (Now() - last_hello_ > opt_.hello_every_s) GAMATR_RETURN_IF_ERROR(PublishHello());
+    if (!have_start_ || !assigned_) continue;
+    if (start_.start_id() == done_start_) continue;
+    if (!WeightsFor(start_.policy_version())) continue;  // not yet arrived
+    msg::Control start = start_;
+    Status s = RunEpisode(start, stop);
+    done_start_ = start.start_id();
+    cur_start_ = 0;
+    inbox_ = nullptr;
+    inboxes_.erase(start.start_id());
+    if (!s.ok()) {
+      ++stats_.aborted;
+      spdlog::warn("sim {}: episode of iteration {} abandoned: {}", opt_.instance,
+                   start.iteration(), s.message());
+    }
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::Handle(bus::Incoming& in) {
+  if (!in.valid) return Status::Ok();
+  if (in.topic == bus::kControlTopic) {
+    const auto& c = static_cast<const msg::Control&>(*in.msg);
+    if (c.kind() == msg::Control::ASSIGN) return Configure(c);
+    if (c.kind() == msg::Control::START_ITERATION && assigned_ && c.learner() == learner_) {
+      for (uint32_t w : c.workers()) {
+        if (w == worker_) {
+          start_ = c;
+          have_start_ = true;
+        }
+      }
+    }
+    if (c.kind() == msg::Control::STOP) {
+      assigned_ = false;
+      have_start_ = false;
+    }
+  } else if (in.topic == bus::kWeightsTopic) {
+    auto& w = static_cast<msg::PolicyWeights&>(*in.msg);
+    auto& by_version = weights_[w.agent()];
+    by_version[w.version()] = std::move(w);
+    while (by_version.size() > 2) by_version.erase(by_version.begin());
+  } else if (in.topic == bus::kPairingTopic) {
+    const auto& b = static_cast<const msg::PairingBroadcast&>(*in.msg);
+    if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run || b.start_id() == 0) {
+      return Status::Ok();
+    }
+    if (!inboxes_.count(b.start_id())) {
+      inbox_order_.push_back(b.start_id());
+      if (inbox_order_.size() > 4) {
+        if (inbox_order_.front() != cur_start_) inboxes_.erase(inbox_order_.front());
+        inbox_order_.erase(inbox_order_.begin());
+      }
+    }
+    auto& slot = inboxes_[b.start_id()][{static_cast<int>(b.step()), static_cast<int>(b.agent())}];
+    for (const auto& e : b.envs()) slot[e.env_id()] = e;
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::Configure(const msg::Control& c) {
+  for (const auto& slot : c.slots()) {
+    if (slot.instance() != opt_.instance) continue;
+    RunConfig cfg;
+    env::EnvParams params;
+    Status s = GetRunConfig(c, &cfg, &params);
+    if (!s.ok()) {
+      spdlog::error("sim {}: bad run config from the learner: {}", opt_.instance, s.message());
+      return Status::Ok();  // keep running; a later assignment may be good
+    }
+    const bool same = assigned_ && learner_ == c.learner() && worker_ == slot.worker() &&
+                      agent_ == slot.agent() && cfg.run == cfg_.run;
+    if (same) return Status::Ok();
+    learner_ = c.learner();
+    worker_ = slot.worker();
+    agent_ = slot.agent();
+    cfg_ = cfg;
+    params_ = params;
+    env::BatchEnv::Options eo;
+    eo.params = params;
+    eo.seed = cfg.seed;
+    eo.num_envs = opt_.num_envs;
+    eo.first_env_id = worker_ << 16;
+    GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(eo, &env_));
+    rl::ActorOptions ao;
+    ao.obs_dim = env_->layout().dim;
+    ao.num_gus = params.N;
+    ao.hidden = {cfg.actor_hidden, cfg.actor_hidden};
+    actor_ = rl::Actor(ao);
+    have_start_ = false;
+    assigned_ = true;
+    stats_.last_applied_version = -1;
+    spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})", opt_.instance, worker_,
+                 agent_, params.M, params.N, opt_.num_envs);
+    // Re-subscribing replays the latched weights for the new slot.
+    return Status::Ok();
+  }
+  if (assigned_ && c.learner() != learner_) {
+    // A new learner that has not placed us (yet): drop the old slot.
+    assigned_ = false;
+    have_start_ = false;
+  }
+  return Status::Ok();
+}
+
+const msg::PolicyWeights* SimWorker::WeightsFor(int64_t version) const {
+  auto a = weights_.find(agent_);
+  if (a == weights_.end()) return nullptr;
+  auto v = a->second.find(version);
+  if (v == a->second.end() || v->second.run() != cfg_.run) return nullptr;
+  return &v->second;
+}
+
+void SimWorker::ApplyDue(int t) {
+  env::BatchEnv& env = *env_;
+  for (int e = 0; e < env.num_envs(); ++e) {
+    for (;;) {
+      int next = env.NextAgent(e);
+      if (next < 0 || next == static_cast<int>(agent_)) break;
+      auto it = inbox_->find({t, next});
+      if (it == inbox_->end()) break;
+      auto pe = it->second.find(env.env_id(e));
+      if (pe == it->second.end()) break;
+      std::vector<uint8_t> pairing(params_.N, 0);
+      bool ok = true;
+      for (uint32_t g : pe->second.gus()) {
+        if (g >= static_cast<uint32_t>(params_.N)) ok = false;
+        else pairing[g] = 1;
+      }
+      double pos[3] = {pe->second.x(), pe->second.y(), pe->second.z()};
+      Status s = ok ? env.ApplyBroadcast(e, next, pairing.data(), pos)
+                    : Status::InvalidArgument("GU index out of range");
+      if (!s.ok()) {
+        spdlog::warn("sim {}: bad broadcast from agent {} dropped: {}", opt_.instance, next,
+                     s.message());
+        it->second.erase(pe);
+        break;
+      }
+    }
+  }
+}
+
+Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>& stop) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), M = params_.M, N = params_.N, D = env.layout().dim;
+  const int T = params_.T_max;
+  const int me = static_cast<int>(agent_);
+  GAMATR_RETURN_IF_ERROR(ApplyWeights(*WeightsFor(start.policy_version()), actor_));
+  stats_.last_applied_version = start.policy_version();
+  cur_start_ = start.start_id();
+  inbox_ = &inboxes_[cur_start_];  // broadcasts that came before the START too
+  const uint32_t episode = static_cast<uint32_t>(start.iteration());
+  for (int e = 0; e < K; ++e) env.Reset(e, episode);
+  // Pairing broadcasts are volatile: every sim of the group (this one's
+  // own reader included) must have matched before the first is sent.
+  {
+    const double deadline = Now() + opt_.peer_timeout_s;
+    while (t_->Matched(bus::kPairingTopic) < M) {
+      if (stop) return Status::Unavailable("stopping");
+      if (Now() > deadline) return Status::Timeout("the group's pairing readers did not match");
+      std::vector<bus::Incoming> in;
+      GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.05));
+      for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+    }
+  }
+  const double t_begin = Now();
+
+  // Per-step records of this agent, flushed in chunks.
+  const int C = opt_.chunk_steps;
+  std::vector<float> obs(static_cast<size_t>(C) * K * D), vel(static_cast<size_t>(C) * K * 3);
+  std::vector<uint8_t> pairing(static_cast<size_t>(C) * K * N), allowed(static_cast<size_t>(C) * K * N);
+  std::vector<int> lo(static_cast<size_t>(C) * K), hi(static_cast<size_t>(C) * K);
+  std::vector<int8_t> power(static_cast<size_t>(C) * K), bw(static_cast<size_t>(C) * K);
+  std::vector<float> logp(static_cast<size_t>(C) * K), reward(static_cast<size_t>(C) * K),
+      rate(static_cast<size_t>(C) * K);
+  std::vector<double> ep_reward(K, 0.0), ep_rate(K, 0.0), ep_std(K, 0.0), ep_served(K, 0.0);
+  std::vector<env::AgentAction> act(K);
+  int chunk_begin = 0;
+
+  auto pump = [&](double timeout) -> Status {
+    std::vector<bus::Incoming> in;
+    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
+    for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+    if (!assigned_ || cur_start_ != start.start_id()) {
+      return Status::Unavailable("reassigned during the episode");
+    }
+    if (have_start_ && start_.start_id() != start.start_id()) {
+      return Status::Unavailable("a new iteration started");
+    }
+    return Status::Ok();
+  };
+  // Waits until `ready()` holds, applying broadcasts as they come.
+  auto wait_until = [&](int t, const std::function<bool()>& ready) -> Status {
+    const double deadline = Now() + opt_.peer_timeout_s;
+    for (;;) {
+      ApplyDue(t);
+      if (ready()) return Status::Ok();
+      if (stop) return Status::Unavailable("stopping");
+      if (Now() > deadline) {
+        return Status::Timeout("no broadcast from the group for " +
+                               std::to_string(opt_.peer_timeout_s) + " s at step " + std::to_string(t));
+      }
+      GAMATR_RETURN_IF_ERROR(pump(0.05));
+    }
+  };
+
+  auto flush = [&](int t_end, bool final) -> Status {
+    const int n = t_end - chunk_begin;
+    msg::TrajectorySegment s;
+    s.set_run(cfg_.run);
+    s.set_worker(worker_);
+    s.set_agent(agent_);
+    s.set_policy_version(start.policy_version());
+    s.set_iteration(start.iteration());
+    s.set_episode(episode);
+    s.set_step_begin(static_cast<uint32_t>(chunk_begin));
+    s.set_num_steps(static_cast<uint32_t>(n));
+    s.set_num_envs(static_cast<uint32_t>(K));
+    s.set_num_gus(static_cast<uint32_t>(N));
+    s.set_obs_dim(static_cast<uint32_t>(D));
+    s.set_start_id(start.start_id());
+    for (int e = 0; e < K; ++e) s.add_env_ids(env.env_id(e));
+    const size_t steps = static_cast<size_t>(n) * K;
+    s.mutable_obs()->Add(obs.data(), obs.data() + steps * D);
+    s.mutable_vel()->Add(vel.data(), vel.data() + steps * 3);
+    s.set_pairing(std::string(pairing.begin(), pairing.begin() + steps * N));
+    s.set_allowed(std::string(allowed.begin(), allowed.begin() + steps * N));
+    std::string clo, chi;
+    for (size_t i = 0; i < steps; ++i) {
+      PutInt16(&clo, lo[i]);
+      PutInt16(&chi, hi[i]);
+    }
+    s.set_count_lo(clo);
+    s.set_count_hi(chi);
+    s.set_power(std::string(power.begin(), power.begin() + steps));
+    s.set_bandwidth(std::string(bw.begin(), bw.begin() + steps));
+    s.mutable_logp()->Add(logp.data(), logp.data() + steps);
+    s.mutable_reward()->Add(reward.data(), reward.data() + steps);
+    s.mutable_mean_rate()->Add(rate.data(), rate.data() + steps);
+    std::string done(steps, 0);
+    if (final) {
+      for (int e = 0; e < K; ++e) done[static_cast<size_t>(n - 1) * K + e] = 1;
+      s.set_final(true);
+      s.set_time_limit(true);
+      std::vector<float> fo(static_cast<size_t>(K) * D);
+      for (int e = 0; e < K; ++e) env.Observe(e, me, &fo[static_cast<size_t>(e) * D]);
+      s.mutable_final_obs()->Add(fo.begin(), fo.end());
+    }
+    s.set_done(done);
+    chunk_begin = t_end;
+    const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+    return t_->Publish(bus::kTrajectoryTopic, key, s, 60.0);
+  };
+
+  std::vector<int> envs;
+  std::vector<float> o;
+  std::vector<uint8_t> al;
+  std::vector<int> l, h, steps;
+  std::vector<uint32_t> ids, eps;
+  rl::ActResult res;
+  for (int t = 0; t < T; ++t) {
+    const int row = t - chunk_begin;
+    for (int k = 0; k < M; ++k) {
+      envs.clear();
+      for (int e = 0; e < K; ++e) if (env.Order(e)[k] == me) envs.push_back(e);
+      if (envs.empty()) continue;
+      GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
+        for (int e : envs) if (env.NextAgent(e) != me) return false;
+        return true;
+      }));
+      const int n = static_cast<int>(envs.size());
+      o.resize(static_cast<size_t>(n) * D);
+      al.resize(static_cast<size_t>(n) * N);
+      l.resize(n); h.resize(n); steps.resize(n); ids.resize(n); eps.resize(n);
+      for (int i = 0; i < n; ++i) {
+        const int e = envs[i];
+        env::PairingMask mask;
+        mask.allowed = &al[static_cast<size_t>(i) * N];
+        GAMATR_RETURN_IF_ERROR(env.Mask(e, me, &mask));
+        l[i] = mask.min_count;
+        h[i] = mask.max_count;
+        env.Observe(e, me, &o[static_cast<size_t>(i) * D]);
+        ids[i] = env.env_id(e);
+        eps[i] = env.episode(e);
+        steps[i] = env.step(e);
+      }
+      rl::ActRequest req;
+      req.K = n;
+      req.agent = me;
+      req.seed = cfg_.seed;
+      req.obs = o.data();
+      req.allowed = al.data();
+      req.count_lo = l.data();
+      req.count_hi = h.data();
+      req.env_ids = ids.data();
+      req.episodes = eps.data();
+      req.steps = steps.data();
+      rl::Act(actor_, req, &res);
+      msg::PairingBroadcast b;
+      b.set_run(cfg_.run);
+      b.set_worker(worker_);
+      b.set_episode(episode);
+      b.set_step(static_cast<uint32_t>(t));
+      b.set_agent(agent_);
+      b.set_policy_version(start.policy_version());
+      b.set_start_id(start.start_id());
+      b.set_round(static_cast<uint32_t>(k));
+      for (int i = 0; i < n; ++i) {
+        const int e = envs[i];
+        const size_t r = static_cast<size_t>(row) * K + e;
+        const uint8_t* pr = &res.pairing[static_cast<size_t>(i) * N];
+        std::memcpy(&obs[r * D], &o[static_cast<size_t>(i) * D], sizeof(float) * D);
+        std::memcpy(&allowed[r * N], &al[static_cast<size_t>(i) * N], N);
+        std::memcpy(&pairing[r * N], pr, N);
+        std::memcpy(&vel[r * 3], &res.vel[3 * i], sizeof(float) * 3);
+        lo[r] = l[i];
+        hi[r] = h[i];
+        power[r] = res.power[i];
+        bw[r] = res.bandwidth[i];
+        logp[r] = res.logp[i];
+        GAMATR_RETURN_IF_ERROR(env.SubmitPairing(e, me, pr));
+        act[e].agent = me;
+        for (int j = 0; j < 3; ++j) act[e].velocity[j] = res.vel[3 * i + j];
+        act[e].power_option = res.power[i] + 1;
+        act[e].bandwidth_option = res.bandwidth[i] + 1;
+        auto* ep = b.add_envs();
+        ep->set_env_id(env.env_id(e));
+        ep->set_order_pos(static_cast<uint32_t>(k));
+        for (int g = 0; g < N; ++g) if (pr[g]) ep->add_gus(static_cast<uint32_t>(g));
+        const double* pos = env.UavPos(e, me);
+        ep->set_x(pos[0]);
+        ep->set_y(pos[1]);
+        ep->set_z(pos[2]);
+      }
+      const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+      GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kPairingTopic, key, b, opt_.peer_timeout_s));
+    }
+    GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
+      for (int e = 0; e < K; ++e) if (env.NextAgent(e) != -1) return false;
+      return true;
+    }));
+    inbox_->erase(inbox_->begin(), inbox_->lower_bound({t + 1, 0}));
+    for (int e = 0; e < K; ++e) {
+      GAMATR_RETURN_IF_ERROR(env.Advance(e, &act[e], 1));
+      const env::AgentStep& r = env.LastStep(e, me);
+      const size_t idx = static_cast<size_t>(row) * K + e;
+      reward[idx] = static_cast<float>(r.reward);
+      rate[idx] = static_cast<float>(r.mean_mbps);
+      ep_reward[e] += r.reward;
+      ep_rate[e] += r.mean_mbps;
+      ep_std[e] += r.std_mbps;
+      ep_served[e] += r.num_paired;
+    }
+    stats_.env_steps += K;
+    if (t + 1 == T) {
+      GAMATR_RETURN_IF_ERROR(flush(t + 1, true));
+    } else if (t + 1 - chunk_begin == C) {
+      GAMATR_RETURN_IF_ERROR(flush(t + 1, false));
+    }
+  }
+  cur_start_ = 0;
+  inboxes_.erase(start.start_id());
+  inbox_ = nullptr;
+  ++stats_.episodes;
+  const double secs = Now() - t_begin;
+  // Per-episode metrics of every env, then the rollout speed.
+  const std::string source = "sim/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+  auto metric = [&](const std::string& name, double value, int e) -> Status {
+    msg::Metric m;
+    m.set_source(source);
+    m.set_name(name);
+    m.set_step(start.iteration());
+    m.set_wall_time(WallNow());
+    m.set_value(value);
+    auto& lb = *m.mutable_labels();
+    lb["run"] = cfg_.run;
+    lb["worker"] = std::to_string(worker_);
+    lb["uav"] = std::to_string(agent_ + 1);
+    lb["policy_version"] = std::to_string(start.policy_version());
+    std::string key = source + "/" + name;
+    if (e >= 0) {
+      lb["env"] = std::to_string(env.env_id(e));
+      key += "/" + std::to_string(e);
+    }
+    return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
+  };
+  for (int e = 0; e < K; ++e) {
+    GAMATR_RETURN_IF_ERROR(metric("episode_reward", ep_reward[e], e));
+    GAMATR_RETURN_IF_ERROR(metric("mean_rate_mbps", ep_rate[e] / T, e));
+    GAMATR_RETURN_IF_ERROR(metric("fairness_std_mbps", ep_std[e] / T, e));
+    GAMATR_RETURN_IF_ERROR(metric("gus_served", ep_served[e] / T, e));
+  }
+  GAMATR_RETURN_IF_ERROR(metric("rollout_env_steps_per_s", K * T / secs, -1));
+  return Status::Ok();
+}
+
+}  // namespace gamatr::runtime

@@ -1,0 +1,99 @@
+// SimWorker: one UAV-BS agent of one rollout worker (SPEC section 4).
+//
+// It starts knowing only its transport: it announces itself (Hello), takes
+// the slot (worker group, agent) and run config the learner assigns on the
+// control topic, and for every START_ITERATION of its group runs one episode
+// in each of its K envs in lockstep with the other M - 1 sims of the group:
+// per step and pairing round it waits for the broadcasts of the agents
+// before it, acts (LibTorch, batched over the envs where it is at that
+// position), broadcasts its pairings and position, and when all M are in
+// advances its UAV and computes its reward. GU motion and all randomness are
+// counter-based, so the group agrees on the world without a world process.
+// It sends its trajectory in chunks tagged with the policy version, and
+// per-episode metrics. New weights are taken only at iteration starts.
+// If a peer stops answering the episode is abandoned (the learner discards
+// the group's data) and the sim waits for the next start.
+// Thread safety: Run is called from one thread; `stop` may be set anywhere.
+#ifndef GAMATR_RUNTIME_SIM_WORKER_H_
+#define GAMATR_RUNTIME_SIM_WORKER_H_
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "bus/transport.h"
+#include "env/env.h"
+#include "gamatr.pb.h"
+#include "rl/actor.h"
+#include "runtime/weights.h"
+
+namespace gamatr::runtime {
+
+struct SimOptions {
+  int num_envs = 16;            // K
+  std::string instance;         // unique id; generated if empty
+  double peer_timeout_s = 15;   // a step waits this long for the group
+  double hello_every_s = 2.0;   // heartbeat period (liveliness is automatic)
+  int chunk_steps = 100;        // trajectory chunk length
+  int threads = 1;              // torch intra-op threads
+  Status Validate() const;
+};
+
+struct SimStats {
+  int64_t episodes = 0;
+  int64_t aborted = 0;
+  int64_t env_steps = 0;
+  int64_t last_applied_version = -1;
+};
+
+class SimWorker {
+ public:
+  SimWorker(const SimOptions& options, bus::Transport* transport);
+  Status Run(const std::atomic<bool>& stop);
+  const SimStats& stats() const { return stats_; }
+  const std::string& instance() const { return opt_.instance; }
+
+ private:
+  Status Handle(bus::Incoming& in);
+  Status Configure(const msg::Control& assign);
+  Status RunEpisode(const msg::Control& start, const std::atomic<bool>& stop);
+  Status PublishHello();
+  // Applies the buffered broadcasts of step t that are due, in order.
+  void ApplyDue(int t);
+
+  SimOptions opt_;
+  bus::Transport* t_;
+  SimStats stats_;
+  uint64_t hello_seq_ = 0;
+  double last_hello_ = 0;
+
+  // Assignment and run config.
+  bool assigned_ = false;
+  std::string learner_;
+  uint32_t worker_ = 0, agent_ = 0;
+  RunConfig cfg_;
+  env::EnvParams params_;
+  std::unique_ptr<env::BatchEnv> env_;
+  rl::Actor actor_{nullptr};
+
+  // Latest weights by agent and version (any agent: the slot may change).
+  std::map<uint32_t, std::map<int64_t, msg::PolicyWeights>> weights_;
+  const msg::PolicyWeights* WeightsFor(int64_t version) const;
+  bool have_start_ = false;
+  msg::Control start_;
+  uint64_t done_start_ = 0;  // start_id of the last episode run
+
+  // Broadcasts by start id, then (step, agent) -> env id -> pairing. Peers
+  // may begin a start before this sim has seen its START, so broadcasts of
+  // unknown starts are kept too (the newest few).
+  using Inbox = std::map<std::pair<int, int>, std::map<uint32_t, msg::EnvPairing>>;
+  uint64_t cur_start_ = 0;
+  std::map<uint64_t, Inbox> inboxes_;
+  std::vector<uint64_t> inbox_order_;  // arrival order of start ids
+  Inbox* inbox_ = nullptr;             // of cur_start_
+};
+
+}  // namespace gamatr::runtime
+
+#endif  // GAMATR_RUNTIME_SIM_WORKER_H_

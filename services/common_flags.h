@@ -1,0 +1,42 @@
+// Flags every service shares: how to reach the bus of a run.
+#ifndef GAMATR_SERVICES_COMMON_FLAGS_H_
+#define GAMATR_SERVICES_COMMON_FLAGS_H_
+
+#include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <string>
+
+#include "bus/bus.h"
+
+namespace gamatr::services {
+
+struct BusFlags {
+  uint32_t domain = 0;
+  std::string prefix = "gamatr";
+  std::string dds_config = "loopback";
+  double lease_s = 2.0;
+
+  void Add(CLI::App* app) {
+    app->add_option("--domain", domain, "DDS domain id of the run (env GAMATR_DOMAIN)");
+    app->add_option("--prefix", prefix, "topic prefix of the run (env GAMATR_PREFIX)");
+    app->add_option("--dds-config", dds_config,
+                    "Cyclone config: loopback, file://PATH, XML, or '' for CYCLONEDDS_URI "
+                    "(env GAMATR_DDS_CONFIG)");
+    app->add_option("--lease", lease_s, "liveliness lease, seconds");
+    if (const char* v = std::getenv("GAMATR_DOMAIN")) domain = static_cast<uint32_t>(std::atoi(v));
+    if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
+    if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) dds_config = v;
+  }
+  bus::BusOptions Options() const {
+    bus::BusOptions o;
+    o.domain_id = domain;
+    o.topic_prefix = prefix;
+    o.config = dds_config;
+    o.qos.liveliness_lease_s = lease_s;
+    return o;
+  }
+};
+
+}  // namespace gamatr::services
+
+#endif  // GAMATR_SERVICES_COMMON_FLAGS_H_

@@ -1,0 +1,100 @@
+// gamatr-learner: the central learner (runtime::LearnerService over DDS).
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+
+#include "common/process.h"
+#include "config/config.h"
+#include "runtime/learner_service.h"
+#include "services/common_flags.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  CLI::App app{"gamatr-learner: the central learner of a gamatr run"};
+  gamatr::services::BusFlags bus_flags;
+  bus_flags.Add(&app);
+  std::string scenario, algo, config_path, run = "gamatr";
+  std::vector<std::string> sets;
+  uint64_t seed = 1;
+  gamatr::runtime::LearnerServiceOptions opt;
+  app.add_option("--scenario", scenario, "preset (default paper-2x8)");
+  app.add_option("--algo", algo, "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
+  app.add_option("--iterations", opt.iterations, "stop after this many iterations");
+  app.add_option("--seed", seed, "run seed");
+  app.add_option("--run", run, "run name");
+  app.add_option("--config", config_path, "YAML config file (sections env, train)");
+  app.add_option("--set", sets, "override: KEY=VALUE (env) or train.KEY=VALUE");
+  app.add_option("--checkpoint", opt.checkpoint, "checkpoint file (resumed from if present)");
+  app.add_option("--checkpoint-every", opt.checkpoint_every, "iterations between checkpoints");
+  app.add_option("--dump-first-batch", opt.dump_first_batch, "write the first batch's obs and rewards");
+  app.add_option("--iteration-timeout", opt.iteration_timeout_s, "drop a silent group after S seconds");
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    gamatr::config::Config cfg;
+    gamatr::Status s;
+    if (!config_path.empty()) s = gamatr::config::LoadConfigFile(config_path, &cfg);
+    for (const auto& f : sets) {
+      if (s.ok()) s = gamatr::config::ApplySetFlag(f, &cfg);
+    }
+    opt.run.run = run;
+    opt.run.seed = seed;
+    opt.run.scenario = !scenario.empty() ? scenario
+                       : cfg.top.count("scenario") ? cfg.top["scenario"] : "paper-2x8";
+    if (app.count("--seed") == 0 && cfg.top.count("seed")) opt.run.seed = std::stoull(cfg.top["seed"]);
+    opt.run.env = cfg.sections["env"];
+    if (s.ok()) s = gamatr::rl::ApplyTrainOverrides(cfg.sections["train"], &opt.train);
+    if (!algo.empty()) opt.train.algo = algo;
+    if (s.ok()) s = opt.Validate();
+    if (!s.ok()) {
+      std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
+      return 2;
+    }
+    torch::set_num_threads(opt.train.threads);
+    std::unique_ptr<gamatr::bus::DdsTransport> transport;
+    s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
+    if (!s.ok()) {
+      std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
+      return 1;
+    }
+    gamatr::runtime::LearnerService service(opt, transport.get());
+    const auto t0 = std::chrono::steady_clock::now();
+    int64_t first_iter = -1;
+    service.set_on_iteration([&](const gamatr::runtime::IterationReport& r) {
+      if (first_iter < 0) first_iter = r.iteration - 1;
+      double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      double per_iter = elapsed / static_cast<double>(r.iteration - first_iter);
+      double eta = per_iter * static_cast<double>(opt.iterations - r.iteration);
+      std::printf("iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  reward",
+                  static_cast<long long>(r.iteration), opt.iterations,
+                  static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s);
+      for (double x : r.mean_episode_reward) std::printf(" %.1f", x);
+      std::printf("  ETA %.0fs\n", eta);
+      std::fflush(stdout);
+    });
+    s = service.Run(g_stop);
+    const auto& st = service.stats();
+    std::printf("learner: %lld iterations, %lld discarded groups, %lld stale segments, %lld restarts\n",
+                static_cast<long long>(st.iterations_done), static_cast<long long>(st.discarded_groups),
+                static_cast<long long>(st.stale_segments), static_cast<long long>(st.restarts));
+    if (!opt.checkpoint.empty()) std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
+    if (!s.ok()) {
+      std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
+      return 1;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gamatr-learner: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

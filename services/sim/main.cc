@@ -1,0 +1,58 @@
+// gamatr-sim: one UAV-BS agent of a rollout worker (runtime::SimWorker over
+// DDS). Start any number; the learner groups them into workers.
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <atomic>
+#include <csignal>
+
+#include "common/process.h"
+#include "runtime/sim_worker.h"
+#include "services/common_flags.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  CLI::App app{"gamatr-sim: one UAV-BS agent of a rollout worker"};
+  gamatr::services::BusFlags bus_flags;
+  bus_flags.Add(&app);
+  gamatr::runtime::SimOptions opt;
+  app.add_option("--envs", opt.num_envs, "environments stepped together (K)");
+  app.add_option("--instance", opt.instance, "instance id (default: host-pid-random)");
+  app.add_option("--peer-timeout", opt.peer_timeout_s, "seconds to wait for the group per step");
+  app.add_option("--chunk-steps", opt.chunk_steps, "trajectory chunk length");
+  app.add_option("--threads", opt.threads, "torch intra-op threads");
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  try {
+    gamatr::Status s = opt.Validate();
+    if (!s.ok()) {
+      spdlog::error("gamatr-sim: {}", s.message());
+      return 2;
+    }
+    torch::set_num_threads(opt.threads);
+    std::unique_ptr<gamatr::bus::DdsTransport> transport;
+    s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
+    if (!s.ok()) {
+      spdlog::error("gamatr-sim: {}", s.message());
+      return 1;
+    }
+    gamatr::runtime::SimWorker sim(opt, transport.get());
+    s = sim.Run(g_stop);
+    spdlog::info("gamatr-sim {}: {} episodes, {} abandoned, {} env-steps", sim.instance(),
+                 sim.stats().episodes, sim.stats().aborted, sim.stats().env_steps);
+    if (!s.ok()) {
+      spdlog::error("gamatr-sim: {}", s.message());
+      return 1;
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("gamatr-sim: {}", e.what());
+    return 1;
+  }
+  return 0;
+}
