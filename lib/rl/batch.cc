@@ -1,6 +1,7 @@
 #include "rl/batch.h"
 
 #include <cmath>
+#include <fstream>
 #include <string>
 
 namespace gamatr::rl {
@@ -138,6 +139,16 @@ std::vector<double> RolloutBatch::MeanEpisodeReward() const {
       for (int m = 0; m < M; ++m) out[m] += reward[StepIndex(t, e, m)];
   for (double& v : out) v /= E;
   return out;
+}
+
+Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return Status::IoError(path + ": cannot write");
+  const int32_t shape[5] = {b.T, b.E, b.M, b.N, b.D};
+  out.write(reinterpret_cast<const char*>(shape), sizeof shape);
+  out.write(reinterpret_cast<const char*>(b.obs.data()), sizeof(float) * b.obs.size());
+  out.write(reinterpret_cast<const char*>(b.reward.data()), sizeof(float) * b.reward.size());
+  return out ? Status::Ok() : Status::IoError(path + ": write failed");
 }
 
 }  // namespace gamatr::rl

@@ -9,6 +9,7 @@
 #define GAMATR_RL_BATCH_H_
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "common/status.h"
@@ -43,6 +44,10 @@ struct RolloutBatch {
   // Sum of rewards per agent, averaged over the E episodes.
   std::vector<double> MeanEpisodeReward() const;
 };
+
+// Writes the shape (5 int32: T, E, M, N, D), the observations and the
+// rewards of a batch as raw little-endian arrays, for bit-exact comparisons.
+Status WriteBatchDump(const RolloutBatch& b, const std::string& path);
 
 }  // namespace gamatr::rl
 

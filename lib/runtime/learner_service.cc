@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <random>
 
 #include "env/env.h"
@@ -35,17 +34,6 @@ int EnvsOf(const msg::Hello& h) {
   return 0;
 }
 
-// Writes the first batch's observations and rewards as raw floats.
-Status DumpBatch(const rl::RolloutBatch& b, const std::string& path) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return Status::IoError(path + ": cannot write");
-  int32_t shape[5] = {b.T, b.E, b.M, b.N, b.D};
-  out.write(reinterpret_cast<const char*>(shape), sizeof shape);
-  out.write(reinterpret_cast<const char*>(b.obs.data()), sizeof(float) * b.obs.size());
-  out.write(reinterpret_cast<const char*>(b.reward.data()), sizeof(float) * b.reward.size());
-  return out ? Status::Ok() : Status::IoError(path + ": write failed");
-}
-
 }  // namespace
 
 Status LearnerServiceOptions::Validate() const {
@@ -53,6 +41,7 @@ Status LearnerServiceOptions::Validate() const {
   if (iterations < 0) return Status::InvalidArgument("iterations: must be >= 0");
   if (checkpoint_every < 1) return Status::InvalidArgument("checkpoint_every: must be >= 1");
   if (!(iteration_timeout_s > 0)) return Status::InvalidArgument("iteration_timeout: must be > 0");
+  if (min_workers < 1) return Status::InvalidArgument("min_workers: must be >= 1");
   env::EnvParams p;
   return env::MakeParams(run.scenario, run.env, &p);
 }
@@ -216,6 +205,8 @@ Status LearnerService::MaybeStart() {
   std::vector<int> ready;
   for (const auto& [w, g] : groups_) if (g.Complete()) ready.push_back(w);
   if (ready.empty()) return Status::Ok();
+  if (!started_once_ && static_cast<int>(ready.size()) < opt_.min_workers) return Status::Ok();
+  started_once_ = true;
   running_ = true;
   start_id_ = RandomId();
   start_time_ = Now();
@@ -283,7 +274,7 @@ Status LearnerService::Finish() {
   }
   active_.clear();
   if (!opt_.dump_first_batch.empty() && !dumped_) {
-    GAMATR_RETURN_IF_ERROR(DumpBatch(batch, opt_.dump_first_batch));
+    GAMATR_RETURN_IF_ERROR(rl::WriteBatchDump(batch, opt_.dump_first_batch));
     dumped_ = true;
   }
   const double collect_end = Now();
@@ -335,7 +326,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     }
     if (assign_dirty_) GAMATR_RETURN_IF_ERROR(PublishAssign());
     GAMATR_RETURN_IF_ERROR(Finish());
-    GAMATR_RETURN_IF_ERROR(MaybeStart());
+    if (learner_->iteration() < opt_.iterations) GAMATR_RETURN_IF_ERROR(MaybeStart());
   }
   GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
   return Status::Ok();

@@ -39,6 +39,7 @@ struct LearnerServiceOptions {
   int checkpoint_every = 1;
   std::string dump_first_batch;   // write the first collected batch here
   double iteration_timeout_s = 30;  // a started group silent this long is dropped
+  int min_workers = 1;            // complete groups needed before the first start
   Status Validate() const;
 };
 
@@ -106,6 +107,7 @@ class LearnerService {
   bool assign_dirty_ = true;
 
   bool running_ = false;
+  bool started_once_ = false;
   uint64_t start_id_ = 0;
   double start_time_ = 0;
   double last_progress_ = 0;

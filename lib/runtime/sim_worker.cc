@@ -228,6 +228,9 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
   const int me = static_cast<int>(agent_);
   GAMATR_RETURN_IF_ERROR(ApplyWeights(*WeightsFor(start.policy_version()), actor_));
   stats_.last_applied_version = start.policy_version();
+  if (stats_.applied_versions.empty() || stats_.applied_versions.back() != start.policy_version()) {
+    stats_.applied_versions.push_back(start.policy_version());
+  }
   cur_start_ = start.start_id();
   inbox_ = &inboxes_[cur_start_];  // broadcasts that came before the START too
   const uint32_t episode = static_cast<uint32_t>(start.iteration());

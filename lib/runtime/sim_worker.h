@@ -21,6 +21,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bus/transport.h"
 #include "env/env.h"
@@ -45,6 +46,7 @@ struct SimStats {
   int64_t aborted = 0;
   int64_t env_steps = 0;
   int64_t last_applied_version = -1;
+  std::vector<int64_t> applied_versions;  // in order, one per episode run
 };
 
 class SimWorker {

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 
 #include "common/process.h"
 #include "config/config.h"
@@ -37,6 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-every", opt.checkpoint_every, "iterations between checkpoints");
   app.add_option("--dump-first-batch", opt.dump_first_batch, "write the first batch's obs and rewards");
   app.add_option("--iteration-timeout", opt.iteration_timeout_s, "drop a silent group after S seconds");
+  app.add_option("--min-workers", opt.min_workers, "complete worker groups to wait for before starting");
+  std::string csv_path;
+  app.add_option("--csv", csv_path, "append one row per iteration to this CSV");
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -68,9 +72,35 @@ int main(int argc, char** argv) {
       return 1;
     }
     gamatr::runtime::LearnerService service(opt, transport.get());
+    bool csv_header_pending = false;
     const auto t0 = std::chrono::steady_clock::now();
     int64_t first_iter = -1;
+    std::FILE* csv = nullptr;
+    if (!csv_path.empty()) {
+      bool fresh = !std::filesystem::exists(csv_path);
+      csv = std::fopen(csv_path.c_str(), "a");
+      if (!csv) {
+        std::fprintf(stderr, "gamatr-learner: error: %s: cannot open for writing\n", csv_path.c_str());
+        return 1;
+      }
+      if (fresh) {
+        std::fprintf(csv, "iteration,version,groups,sims,samples_per_s,seconds");
+        csv_header_pending = true;  // the per-UAV columns follow with the first row
+      }
+    }
     service.set_on_iteration([&](const gamatr::runtime::IterationReport& r) {
+      if (csv) {
+        if (csv_header_pending) {
+          for (size_t m = 0; m < r.mean_episode_reward.size(); ++m) std::fprintf(csv, ",reward_uav%zu", m + 1);
+          std::fprintf(csv, "\n");
+          csv_header_pending = false;
+        }
+        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f", static_cast<long long>(r.iteration),
+                     static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s, r.seconds);
+        for (double x : r.mean_episode_reward) std::fprintf(csv, ",%.3f", x);
+        std::fprintf(csv, "\n");
+        std::fflush(csv);
+      }
       if (first_iter < 0) first_iter = r.iteration - 1;
       double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       double per_iter = elapsed / static_cast<double>(r.iteration - first_iter);
@@ -88,6 +118,7 @@ int main(int argc, char** argv) {
                 static_cast<long long>(st.iterations_done), static_cast<long long>(st.discarded_groups),
                 static_cast<long long>(st.stale_segments), static_cast<long long>(st.restarts));
     if (!opt.checkpoint.empty()) std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
+    if (csv) std::fclose(csv);
     if (!s.ok()) {
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
       return 1;

@@ -44,8 +44,11 @@ int main(int argc, char** argv) {
     }
     gamatr::runtime::SimWorker sim(opt, transport.get());
     s = sim.Run(g_stop);
-    spdlog::info("gamatr-sim {}: {} episodes, {} abandoned, {} env-steps", sim.instance(),
-                 sim.stats().episodes, sim.stats().aborted, sim.stats().env_steps);
+    std::string versions;
+    for (int64_t v : sim.stats().applied_versions) versions += " " + std::to_string(v);
+    spdlog::info("gamatr-sim {}: {} episodes, {} abandoned, {} env-steps; applied versions:{}",
+                 sim.instance(), sim.stats().episodes, sim.stats().aborted, sim.stats().env_steps,
+                 versions);
     if (!s.ok()) {
       spdlog::error("gamatr-sim: {}", s.message());
       return 1;

@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-every", ckpt_every,
                  "also write the checkpoint every N iterations");
   app.add_option("--resume", resume_path, "continue from this checkpoint");
+  std::string dump_path;
+  app.add_option("--dump-first-batch", dump_path, "write the first batch's obs and rewards");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -118,6 +120,9 @@ int main(int argc, char** argv) {
       rl::RolloutBatch batch;
       Check(source->Collect(learner->iteration(), learner->version(), &batch),
             1);
+      if (!dump_path.empty() && it == start_iter) {
+        Check(rl::WriteBatchDump(batch, dump_path), 1);
+      }
       auto t1 = std::chrono::steady_clock::now();
       rl::UpdateStats st;
       Check(learner->Update(batch, &st), 1);
