@@ -1,12 +1,10 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and runs it.
-# Until the distributed services land this is an in-process rollout of the
-# paper-2x8 scenario with the built-in policies (the floor for learners).
+# The main job: installs what is missing, builds, and trains ga-matr on
+# paper-2x8 over DDS with every service a separate process on localhost
+# (deploy/gamatr-launch: one learner, 2 workers x 2 sims). Arguments are
+# passed to the launcher (e.g. --iterations 100 --workers 4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
-for policy in random nearest; do
-  build/bin/gamatr-env rollout --scenario paper-2x8 --policy "$policy" \
-    --episodes "${GAMATR_EPISODES:-10}" --seed "${GAMATR_SEED:-1}" "$@"
-done
+exec deploy/gamatr-launch --algo ga-matr --scenario paper-2x8 "$@"

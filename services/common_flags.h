@@ -17,13 +17,17 @@ struct BusFlags {
   double lease_s = 2.0;
 
   void Add(CLI::App* app) {
-    app->add_option("--domain", domain, "DDS domain id of the run (env GAMATR_DOMAIN)");
-    app->add_option("--prefix", prefix, "topic prefix of the run (env GAMATR_PREFIX)");
-    app->add_option("--dds-config", dds_config,
-                    "Cyclone config: loopback, file://PATH, XML, or '' for CYCLONEDDS_URI "
-                    "(env GAMATR_DDS_CONFIG)");
+    app->add_option("--domain", domain,
+                    "DDS domain id of the run (env GAMATR_DOMAIN)");
+    app->add_option("--prefix", prefix,
+                    "topic prefix of the run (env GAMATR_PREFIX)");
+    app->add_option(
+        "--dds-config", dds_config,
+        "Cyclone config: loopback, file://PATH, XML, or '' for CYCLONEDDS_URI "
+        "(env GAMATR_DDS_CONFIG)");
     app->add_option("--lease", lease_s, "liveliness lease, seconds");
-    if (const char* v = std::getenv("GAMATR_DOMAIN")) domain = static_cast<uint32_t>(std::atoi(v));
+    if (const char* v = std::getenv("GAMATR_DOMAIN"))
+      domain = static_cast<uint32_t>(std::atoi(v));
     if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) dds_config = v;
   }

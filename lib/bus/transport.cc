@@ -6,13 +6,17 @@
 
 namespace gamatr::bus {
 
-std::unique_ptr<google::protobuf::Message> NewMessageFor(const std::string& topic) {
+std::unique_ptr<google::protobuf::Message> NewMessageFor(
+    const std::string& topic) {
   const TopicInfo* info = FindTopic(topic);
   if (!info) return nullptr;
   const std::string s = info->schema;
-  if (s == "gamatr.msg.PairingBroadcast") return std::make_unique<msg::PairingBroadcast>();
-  if (s == "gamatr.msg.TrajectorySegment") return std::make_unique<msg::TrajectorySegment>();
-  if (s == "gamatr.msg.PolicyWeights") return std::make_unique<msg::PolicyWeights>();
+  if (s == "gamatr.msg.PairingBroadcast")
+    return std::make_unique<msg::PairingBroadcast>();
+  if (s == "gamatr.msg.TrajectorySegment")
+    return std::make_unique<msg::TrajectorySegment>();
+  if (s == "gamatr.msg.PolicyWeights")
+    return std::make_unique<msg::PolicyWeights>();
   if (s == "gamatr.msg.Control") return std::make_unique<msg::Control>();
   if (s == "gamatr.msg.Metric") return std::make_unique<msg::Metric>();
   if (s == "gamatr.msg.Hello") return std::make_unique<msg::Hello>();
@@ -23,11 +27,9 @@ std::unique_ptr<google::protobuf::Message> NewMessageFor(const std::string& topi
 namespace {
 
 // Parses and checks one payload; counts and logs a rejection.
-std::unique_ptr<google::protobuf::Message> ParseChecked(const std::string& topic,
-                                                        const std::string& full_topic,
-                                                        const char* schema, uint32_t version,
-                                                        const void* data, size_t size,
-                                                        RejectCounts* rc) {
+std::unique_ptr<google::protobuf::Message> ParseChecked(
+    const std::string& topic, const std::string& full_topic, const char* schema,
+    uint32_t version, const void* data, size_t size, RejectCounts* rc) {
   std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
   if (m->GetDescriptor()->full_name() != schema) {
     ++rc->bad_schema;
@@ -55,7 +57,8 @@ std::unique_ptr<google::protobuf::Message> ParseChecked(const std::string& topic
 
 }  // namespace
 
-Status DdsTransport::Open(const BusOptions& o, std::unique_ptr<DdsTransport>* out) {
+Status DdsTransport::Open(const BusOptions& o,
+                          std::unique_ptr<DdsTransport>* out) {
   std::unique_ptr<DdsTransport> t(new DdsTransport());
   GAMATR_RETURN_IF_ERROR(Participant::Open(o, &t->participant_));
   dds_entity_t ws = dds_create_waitset(t->participant_.handle());
@@ -70,7 +73,8 @@ Status DdsTransport::Subscribe(const std::string& topic) {
   auto r = std::make_unique<RawReader>();
   GAMATR_RETURN_IF_ERROR(r->Open(participant_, topic));
   dds_return_t rc = dds_waitset_attach(waitset_.get(), r->condition(), 0);
-  if (rc != DDS_RETCODE_OK) return Status::Internal("transport: attach: " + DdsError(rc));
+  if (rc != DDS_RETCODE_OK)
+    return Status::Internal("transport: attach: " + DdsError(rc));
   readers_[topic] = std::move(r);
   rejected_[topic];
   return Status::Ok();
@@ -85,15 +89,16 @@ Status DdsTransport::Advertise(const std::string& topic) {
 }
 
 Status DdsTransport::Publish(const std::string& topic, const std::string& key,
-                             const google::protobuf::Message& m, double timeout_s) {
+                             const google::protobuf::Message& m,
+                             double timeout_s) {
   GAMATR_RETURN_IF_ERROR(Advertise(topic));
   auto it = writers_.find(topic);
   buffer_.resize(m.ByteSizeLong());
   if (!m.SerializeToArray(buffer_.data(), static_cast<int>(buffer_.size()))) {
     return Status::Internal(topic + ": cannot serialise");
   }
-  return it->second->Write(key, m.GetDescriptor()->full_name(), kSchemaVersion, buffer_,
-                           timeout_s);
+  return it->second->Write(key, m.GetDescriptor()->full_name(), kSchemaVersion,
+                           buffer_, timeout_s);
 }
 
 Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
@@ -110,7 +115,8 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
             in.valid = v.valid;
             in.state = v.state;
             if (v.valid) {
-              in.msg = ParseChecked(topic, full, v.schema, v.version, v.payload, v.payload_size, &rc);
+              in.msg = ParseChecked(topic, full, v.schema, v.version, v.payload,
+                                    v.payload_size, &rc);
               if (!in.msg) return;
             }
             out->push_back(std::move(in));
@@ -120,8 +126,11 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
     return Status::Ok();
   };
   GAMATR_RETURN_IF_ERROR(take_all());
-  if (out->size() > before || timeout_s == 0 || readers_.empty()) return Status::Ok();
-  dds_duration_t d = timeout_s < 0 ? DDS_INFINITY : static_cast<dds_duration_t>(timeout_s * 1e9);
+  if (out->size() > before || timeout_s == 0 || readers_.empty())
+    return Status::Ok();
+  dds_duration_t d = timeout_s < 0
+                         ? DDS_INFINITY
+                         : static_cast<dds_duration_t>(timeout_s * 1e9);
   dds_return_t w = dds_waitset_wait(waitset_.get(), nullptr, 0, d);
   if (w < 0) return Status::Unavailable("transport: wait: " + DdsError(w));
   return take_all();
@@ -137,8 +146,9 @@ int DdsTransport::Matched(const std::string& topic) const {
 namespace {
 bool Latched(const std::string& topic) {
   const TopicInfo* info = FindTopic(topic);
-  return info && (info->qos == QosClass::kLatched || info->qos == QosClass::kMetrics ||
-                  info->qos == QosClass::kHeartbeat);
+  return info &&
+         (info->qos == QosClass::kLatched || info->qos == QosClass::kMetrics ||
+          info->qos == QosClass::kHeartbeat);
 }
 }  // namespace
 
@@ -163,7 +173,8 @@ int LocalHub::Attach() {
 void LocalHub::Subscribe(int id, const std::string& topic) {
   std::lock_guard<std::mutex> lock(mu_);
   subs_[id].push_back(topic);
-  for (const auto& [key, bytes] : latched_[topic]) queues_[id].push_back({topic, key, bytes, true});
+  for (const auto& [key, bytes] : latched_[topic])
+    queues_[id].push_back({topic, key, bytes, true});
   cv_.notify_all();
 }
 
@@ -194,7 +205,8 @@ void LocalHub::Gone(const std::string& topic, const std::string& key) {
 }
 
 Status LocalTransport::Subscribe(const std::string& topic) {
-  if (!FindTopic(topic)) return Status::InvalidArgument("topic: unknown '" + topic + "'");
+  if (!FindTopic(topic))
+    return Status::InvalidArgument("topic: unknown '" + topic + "'");
   hub_->Subscribe(id_, topic);
   rejected_[topic];
   return Status::Ok();
@@ -202,7 +214,8 @@ Status LocalTransport::Subscribe(const std::string& topic) {
 
 Status LocalTransport::Publish(const std::string& topic, const std::string& key,
                                const google::protobuf::Message& m, double) {
-  if (!FindTopic(topic)) return Status::InvalidArgument("topic: unknown '" + topic + "'");
+  if (!FindTopic(topic))
+    return Status::InvalidArgument("topic: unknown '" + topic + "'");
   hub_->Publish({topic, key, m.SerializeAsString(), true});
   return Status::Ok();
 }
@@ -216,7 +229,8 @@ Status LocalTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
     in.state = item.valid ? InstanceState::kAlive : InstanceState::kNoWriters;
     if (item.valid) {
       const TopicInfo* info = FindTopic(item.topic);
-      in.msg = ParseChecked(item.topic, item.topic, info->schema, kSchemaVersion, item.bytes.data(),
+      in.msg = ParseChecked(item.topic, item.topic, info->schema,
+                            kSchemaVersion, item.bytes.data(),
                             item.bytes.size(), &rejected_[item.topic]);
       if (!in.msg) continue;
     }

@@ -39,7 +39,8 @@ class Transport {
   // publish (samples of volatile topics reach only matched readers).
   virtual Status Advertise(const std::string& topic) = 0;
   virtual Status Publish(const std::string& topic, const std::string& key,
-                         const google::protobuf::Message& m, double timeout_s = 30.0) = 0;
+                         const google::protobuf::Message& m,
+                         double timeout_s = 30.0) = 0;
   // Waits up to timeout_s until any subscribed topic has data; appends all.
   virtual Status Receive(std::vector<Incoming>* out, double timeout_s) = 0;
   // Rejected samples per topic so far.
@@ -49,17 +50,21 @@ class Transport {
 };
 
 // A new, empty message of the schema carried on `topic` (nullptr if none).
-std::unique_ptr<google::protobuf::Message> NewMessageFor(const std::string& topic);
+std::unique_ptr<google::protobuf::Message> NewMessageFor(
+    const std::string& topic);
 
 class DdsTransport : public Transport {
  public:
-  static Status Open(const BusOptions& options, std::unique_ptr<DdsTransport>* out);
+  static Status Open(const BusOptions& options,
+                     std::unique_ptr<DdsTransport>* out);
   Status Subscribe(const std::string& topic) override;
   Status Advertise(const std::string& topic) override;
   Status Publish(const std::string& topic, const std::string& key,
                  const google::protobuf::Message& m, double timeout_s) override;
   Status Receive(std::vector<Incoming>* out, double timeout_s) override;
-  std::map<std::string, RejectCounts> Rejected() const override { return rejected_; }
+  std::map<std::string, RejectCounts> Rejected() const override {
+    return rejected_;
+  }
   int Matched(const std::string& topic) const override;
   Participant& participant() { return participant_; }
 
@@ -106,7 +111,9 @@ class LocalTransport : public Transport {
   Status Publish(const std::string& topic, const std::string& key,
                  const google::protobuf::Message& m, double timeout_s) override;
   Status Receive(std::vector<Incoming>* out, double timeout_s) override;
-  std::map<std::string, RejectCounts> Rejected() const override { return rejected_; }
+  std::map<std::string, RejectCounts> Rejected() const override {
+    return rejected_;
+  }
   int Matched(const std::string&) const override { return 1 << 20; }
 
  private:

@@ -146,8 +146,10 @@ Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
   if (!out) return Status::IoError(path + ": cannot write");
   const int32_t shape[5] = {b.T, b.E, b.M, b.N, b.D};
   out.write(reinterpret_cast<const char*>(shape), sizeof shape);
-  out.write(reinterpret_cast<const char*>(b.obs.data()), sizeof(float) * b.obs.size());
-  out.write(reinterpret_cast<const char*>(b.reward.data()), sizeof(float) * b.reward.size());
+  out.write(reinterpret_cast<const char*>(b.obs.data()),
+            sizeof(float) * b.obs.size());
+  out.write(reinterpret_cast<const char*>(b.reward.data()),
+            sizeof(float) * b.reward.size());
   return out ? Status::Ok() : Status::IoError(path + ": write failed");
 }
 

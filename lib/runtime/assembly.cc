@@ -5,7 +5,8 @@
 
 namespace gamatr::runtime {
 
-GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D, int64_t version) {
+GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D,
+                             int64_t version) {
   batch_.Resize(T, K, M, N, D);
   batch_.policy_version = version;
   have_.assign(M, std::vector<uint8_t>(T, 0));
@@ -15,19 +16,26 @@ GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D, int64_t version)
 Status GroupAssembly::Add(const msg::TrajectorySegment& s) {
   rl::RolloutBatch& b = batch_;
   const int m = static_cast<int>(s.agent());
-  const int t0 = static_cast<int>(s.step_begin()), n = static_cast<int>(s.num_steps());
-  if (m < 0 || m >= b.M) return Status::InvalidArgument("segment: agent out of range");
-  if (static_cast<int>(s.num_envs()) != b.E || static_cast<int>(s.num_gus()) != b.N ||
+  const int t0 = static_cast<int>(s.step_begin()),
+            n = static_cast<int>(s.num_steps());
+  if (m < 0 || m >= b.M)
+    return Status::InvalidArgument("segment: agent out of range");
+  if (static_cast<int>(s.num_envs()) != b.E ||
+      static_cast<int>(s.num_gus()) != b.N ||
       static_cast<int>(s.obs_dim()) != b.D) {
-    return Status::InvalidArgument("segment: shape (K, N, D) differs from the group's");
+    return Status::InvalidArgument(
+        "segment: shape (K, N, D) differs from the group's");
   }
-  if (t0 < 0 || n < 1 || t0 + n > b.T) return Status::InvalidArgument("segment: steps out of range");
+  if (t0 < 0 || n < 1 || t0 + n > b.T)
+    return Status::InvalidArgument("segment: steps out of range");
   if (s.policy_version() != b.policy_version) {
     return Status::FailedPrecondition("segment: stale policy version " +
                                       std::to_string(s.policy_version()));
   }
   for (int t = t0; t < t0 + n; ++t) {
-    if (have_[m][t]) return Status::InvalidArgument("segment: step " + std::to_string(t) + " twice");
+    if (have_[m][t])
+      return Status::InvalidArgument("segment: step " + std::to_string(t) +
+                                     " twice");
   }
   const int K = b.E, N = b.N, D = b.D;
   for (int i = 0; i < n; ++i) {
@@ -55,7 +63,9 @@ Status GroupAssembly::Add(const msg::TrajectorySegment& s) {
   }
   if (s.final()) {
     for (int e = 0; e < K; ++e) {
-      std::memcpy(&b.obs[b.StepIndex(b.T, e, m) * D], s.final_obs().data() + static_cast<size_t>(e) * D, sizeof(float) * D);
+      std::memcpy(&b.obs[b.StepIndex(b.T, e, m) * D],
+                  s.final_obs().data() + static_cast<size_t>(e) * D,
+                  sizeof(float) * D);
     }
     have_final_[m] = 1;
   }
@@ -65,7 +75,8 @@ Status GroupAssembly::Add(const msg::TrajectorySegment& s) {
 bool GroupAssembly::Complete() const {
   for (size_t m = 0; m < have_.size(); ++m) {
     if (!have_final_[m]) return false;
-    for (uint8_t h : have_[m]) if (!h) return false;
+    for (uint8_t h : have_[m])
+      if (!h) return false;
   }
   return true;
 }

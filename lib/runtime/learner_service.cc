@@ -14,11 +14,13 @@ namespace gamatr::runtime {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 double WallNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration<double>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 uint64_t RandomId() {
@@ -38,36 +40,45 @@ int EnvsOf(const msg::Hello& h) {
 
 Status LearnerServiceOptions::Validate() const {
   GAMATR_RETURN_IF_ERROR(train.Validate());
-  if (iterations < 0) return Status::InvalidArgument("iterations: must be >= 0");
-  if (checkpoint_every < 1) return Status::InvalidArgument("checkpoint_every: must be >= 1");
-  if (!(iteration_timeout_s > 0)) return Status::InvalidArgument("iteration_timeout: must be > 0");
-  if (min_workers < 1) return Status::InvalidArgument("min_workers: must be >= 1");
+  if (iterations < 0)
+    return Status::InvalidArgument("iterations: must be >= 0");
+  if (checkpoint_every < 1)
+    return Status::InvalidArgument("checkpoint_every: must be >= 1");
+  if (!(iteration_timeout_s > 0))
+    return Status::InvalidArgument("iteration_timeout: must be > 0");
+  if (min_workers < 1)
+    return Status::InvalidArgument("min_workers: must be >= 1");
   env::EnvParams p;
   return env::MakeParams(run.scenario, run.env, &p);
 }
 
 bool LearnerService::Group::Complete() const {
-  for (const auto& s : slots) if (s.empty()) return false;
+  for (const auto& s : slots)
+    if (s.empty()) return false;
   return true;
 }
 
-LearnerService::LearnerService(const LearnerServiceOptions& o, bus::Transport* t)
+LearnerService::LearnerService(const LearnerServiceOptions& o,
+                               bus::Transport* t)
     : opt_(o), t_(t) {
   char host[128] = {0};
   gethostname(host, sizeof host - 1);
-  instance_ = std::string("learner-") + host + "-" + std::to_string(::getpid()) + "-" +
+  instance_ = std::string("learner-") + host + "-" +
+              std::to_string(::getpid()) + "-" +
               std::to_string(RandomId() % 100000);
 }
 
 Status LearnerService::Init() {
   GAMATR_RETURN_IF_ERROR(opt_.Validate());
-  GAMATR_RETURN_IF_ERROR(env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
+  GAMATR_RETURN_IF_ERROR(
+      env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
   opt_.run.actor_hidden = opt_.train.actor_hidden;
-  GAMATR_RETURN_IF_ERROR(rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
+  GAMATR_RETURN_IF_ERROR(
+      rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
     GAMATR_RETURN_IF_ERROR(learner_->Load(opt_.checkpoint));
-    spdlog::info("learner: resumed from {} at iteration {}, policy version {}", opt_.checkpoint,
-                 learner_->iteration(), learner_->version());
+    spdlog::info("learner: resumed from {} at iteration {}, policy version {}",
+                 opt_.checkpoint, learner_->iteration(), learner_->version());
   }
   for (const char* topic : {bus::kHelloTopic, bus::kTrajectoryTopic}) {
     GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
@@ -78,9 +89,10 @@ Status LearnerService::Init() {
 
 Status LearnerService::PublishWeights() {
   for (int m = 0; m < learner_->num_agents(); ++m) {
-    msg::PolicyWeights w = ToWeightsMessage(learner_->ActorParameters(m), opt_.run.run,
-                                            learner_->version(), m);
-    GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kWeightsTopic, opt_.run.run + "/" + std::to_string(m), w));
+    msg::PolicyWeights w = ToWeightsMessage(
+        learner_->ActorParameters(m), opt_.run.run, learner_->version(), m);
+    GAMATR_RETURN_IF_ERROR(t_->Publish(
+        bus::kWeightsTopic, opt_.run.run + "/" + std::to_string(m), w));
   }
   return Status::Ok();
 }
@@ -106,8 +118,9 @@ Status LearnerService::PublishAssign() {
   return t_->Publish(bus::kControlTopic, opt_.run.run + "/assign", c);
 }
 
-Status LearnerService::PublishMetric(const std::string& name, double value,
-                                     std::map<std::string, std::string> labels) {
+Status LearnerService::PublishMetric(
+    const std::string& name, double value,
+    std::map<std::string, std::string> labels) {
   msg::Metric m;
   m.set_source("learner");
   m.set_name(name);
@@ -138,8 +151,9 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
       if (active_.count(info.worker) && !broken_.count(info.worker)) {
         broken_.insert(info.worker);
         ++stats_.discarded_groups;
-        spdlog::warn("learner: worker {} broke; its data of this iteration is discarded",
-                     info.worker);
+        spdlog::warn(
+            "learner: worker {} broke; its data of this iteration is discarded",
+            info.worker);
       }
     }
     return;
@@ -178,7 +192,8 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
   }
   sims_[key] = info;
   assign_dirty_ = true;
-  spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key, info.worker, info.agent, info.K);
+  spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key, info.worker,
+               info.agent, info.K);
 }
 
 void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
@@ -195,17 +210,19 @@ void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
   Status st = it->second->Add(s);
   if (!st.ok()) {
     ++stats_.bad_segments;
-    spdlog::warn("learner: segment of worker {} agent {} rejected: {}", s.worker(), s.agent(),
-                 st.message());
+    spdlog::warn("learner: segment of worker {} agent {} rejected: {}",
+                 s.worker(), s.agent(), st.message());
   }
 }
 
 Status LearnerService::MaybeStart() {
   if (running_) return Status::Ok();
   std::vector<int> ready;
-  for (const auto& [w, g] : groups_) if (g.Complete()) ready.push_back(w);
+  for (const auto& [w, g] : groups_)
+    if (g.Complete()) ready.push_back(w);
   if (ready.empty()) return Status::Ok();
-  if (!started_once_ && static_cast<int>(ready.size()) < opt_.min_workers) return Status::Ok();
+  if (!started_once_ && static_cast<int>(ready.size()) < opt_.min_workers)
+    return Status::Ok();
   started_once_ = true;
   running_ = true;
   start_id_ = RandomId();
@@ -224,11 +241,12 @@ Status LearnerService::MaybeStart() {
   c.set_seed(opt_.run.seed);
   for (int w : ready) {
     c.add_workers(static_cast<uint32_t>(w));
-    active_[w] = std::make_unique<GroupAssembly>(params_.T_max, groups_[w].K, params_.M, params_.N,
-                                                 D, learner_->version());
+    active_[w] =
+        std::make_unique<GroupAssembly>(params_.T_max, groups_[w].K, params_.M,
+                                        params_.N, D, learner_->version());
   }
-  spdlog::info("learner: iteration {} (policy version {}) on {} worker(s)", learner_->iteration(),
-               learner_->version(), ready.size());
+  spdlog::info("learner: iteration {} (policy version {}) on {} worker(s)",
+               learner_->iteration(), learner_->version(), ready.size());
   return t_->Publish(bus::kControlTopic, opt_.run.run + "/start", c);
 }
 
@@ -242,8 +260,10 @@ Status LearnerService::Finish() {
   bool all_done = true, any_data = false;
   for (const auto& [w, a] : active_) {
     if (broken_.count(w)) continue;
-    if (!a->Complete()) all_done = false;
-    else any_data = true;
+    if (!a->Complete())
+      all_done = false;
+    else
+      any_data = true;
   }
   if (!all_done) {
     if (Now() - last_progress_ > opt_.iteration_timeout_s) {
@@ -251,8 +271,10 @@ Status LearnerService::Finish() {
         if (!broken_.count(w) && !a->Complete()) {
           broken_.insert(w);
           ++stats_.discarded_groups;
-          spdlog::warn("learner: worker {} sent nothing for {} s; dropped from this iteration", w,
-                       opt_.iteration_timeout_s);
+          spdlog::warn(
+              "learner: worker {} sent nothing for {} s; dropped from this "
+              "iteration",
+              w, opt_.iteration_timeout_s);
         }
       }
     }
@@ -261,8 +283,9 @@ Status LearnerService::Finish() {
   running_ = false;
   if (!any_data) {
     ++stats_.restarts;
-    spdlog::warn("learner: every started group broke; iteration {} starts again",
-                 learner_->iteration());
+    spdlog::warn(
+        "learner: every started group broke; iteration {} starts again",
+        learner_->iteration());
     return Status::Ok();
   }
   rl::RolloutBatch batch;
@@ -281,7 +304,8 @@ Status LearnerService::Finish() {
   rl::UpdateStats us;
   GAMATR_RETURN_IF_ERROR(learner_->Update(batch, &us));
   ++stats_.iterations_done;
-  if (learner_->iteration() % opt_.checkpoint_every == 0) GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  if (learner_->iteration() % opt_.checkpoint_every == 0)
+    GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
   GAMATR_RETURN_IF_ERROR(PublishWeights());
   IterationReport r;
   r.iteration = learner_->iteration();
@@ -289,22 +313,29 @@ Status LearnerService::Finish() {
   r.groups = groups;
   r.sims = static_cast<int>(sims_.size());
   r.seconds = Now() - start_time_;
-  r.samples_per_s = static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
+  r.samples_per_s =
+      static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
   r.mean_episode_reward = batch.MeanEpisodeReward();
   for (int m = 0; m < params_.M; ++m) {
-    GAMATR_RETURN_IF_ERROR(PublishMetric("mean_episode_reward", r.mean_episode_reward[m],
+    GAMATR_RETURN_IF_ERROR(PublishMetric("mean_episode_reward",
+                                         r.mean_episode_reward[m],
                                          {{"uav", std::to_string(m + 1)}}));
   }
   GAMATR_RETURN_IF_ERROR(PublishMetric("samples_per_s", r.samples_per_s));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("policy_version", static_cast<double>(r.version)));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("iterations", static_cast<double>(r.iteration)));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric("policy_version", static_cast<double>(r.version)));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric("iterations", static_cast<double>(r.iteration)));
   GAMATR_RETURN_IF_ERROR(PublishMetric("connected_sims", r.sims));
   GAMATR_RETURN_IF_ERROR(PublishMetric("update_seconds", Now() - collect_end));
   GAMATR_RETURN_IF_ERROR(PublishMetric("critic_loss", us.critic_loss));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("discarded_groups", static_cast<double>(stats_.discarded_groups)));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("stale_segments", static_cast<double>(stats_.stale_segments)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(
+      "discarded_groups", static_cast<double>(stats_.discarded_groups)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(
+      "stale_segments", static_cast<double>(stats_.stale_segments)));
   for (const auto& [topic, rc] : t_->Rejected()) {
-    GAMATR_RETURN_IF_ERROR(PublishMetric("rejected_messages", static_cast<double>(rc.total()),
+    GAMATR_RETURN_IF_ERROR(PublishMetric("rejected_messages",
+                                         static_cast<double>(rc.total()),
                                          {{"topic", topic}}));
   }
   if (on_iter_) on_iter_(r);
@@ -318,7 +349,8 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
     for (auto& m : in) {
       if (m.topic == bus::kHelloTopic) {
-        OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get()) : nullptr);
+        OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get())
+                               : nullptr);
       } else if (m.topic == bus::kTrajectoryTopic && m.valid) {
         last_progress_ = Now();
         OnSegment(static_cast<const msg::TrajectorySegment&>(*m.msg));
@@ -326,7 +358,8 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     }
     if (assign_dirty_) GAMATR_RETURN_IF_ERROR(PublishAssign());
     GAMATR_RETURN_IF_ERROR(Finish());
-    if (learner_->iteration() < opt_.iterations) GAMATR_RETURN_IF_ERROR(MaybeStart());
+    if (learner_->iteration() < opt_.iterations)
+      GAMATR_RETURN_IF_ERROR(MaybeStart());
   }
   GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
   return Status::Ok();

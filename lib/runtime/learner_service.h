@@ -34,41 +34,45 @@ namespace gamatr::runtime {
 struct LearnerServiceOptions {
   RunConfig run;
   rl::TrainOptions train;
-  int iterations = 10;            // stop after this many (total, incl. resumed)
-  std::string checkpoint;         // path; empty: no checkpoints
+  int iterations = 10;     // stop after this many (total, incl. resumed)
+  std::string checkpoint;  // path; empty: no checkpoints
   int checkpoint_every = 1;
-  std::string dump_first_batch;   // write the first collected batch here
-  double iteration_timeout_s = 30;  // a started group silent this long is dropped
-  int min_workers = 1;            // complete groups needed before the first start
+  std::string dump_first_batch;  // write the first collected batch here
+  double iteration_timeout_s =
+      30;               // a started group silent this long is dropped
+  int min_workers = 1;  // complete groups needed before the first start
   Status Validate() const;
 };
 
 struct LearnerServiceStats {
   int64_t iterations_done = 0;
-  int64_t discarded_groups = 0;    // partial data thrown away (group broke)
-  int64_t stale_segments = 0;      // chunks of an old policy version
-  int64_t foreign_segments = 0;    // chunks of another start
-  int64_t bad_segments = 0;        // chunks that did not fit their group
-  int64_t restarts = 0;            // iterations started again (all groups broke)
+  int64_t discarded_groups = 0;  // partial data thrown away (group broke)
+  int64_t stale_segments = 0;    // chunks of an old policy version
+  int64_t foreign_segments = 0;  // chunks of another start
+  int64_t bad_segments = 0;      // chunks that did not fit their group
+  int64_t restarts = 0;          // iterations started again (all groups broke)
 };
 
 // One progress report per iteration.
 struct IterationReport {
-  int64_t iteration = 0;           // completed iterations
-  int64_t version = 0;             // policy version now published
-  int groups = 0;                  // groups whose data went into the update
-  int sims = 0;                    // connected sims
-  double samples_per_s = 0;        // UAV-steps per second of wall time
-  double seconds = 0;              // wall time of the iteration
+  int64_t iteration = 0;     // completed iterations
+  int64_t version = 0;       // policy version now published
+  int groups = 0;            // groups whose data went into the update
+  int sims = 0;              // connected sims
+  double samples_per_s = 0;  // UAV-steps per second of wall time
+  double seconds = 0;        // wall time of the iteration
   std::vector<double> mean_episode_reward;  // per UAV
 };
 
 class LearnerService {
  public:
-  LearnerService(const LearnerServiceOptions& options, bus::Transport* transport);
+  LearnerService(const LearnerServiceOptions& options,
+                 bus::Transport* transport);
   Status Run(const std::atomic<bool>& stop);
   const LearnerServiceStats& stats() const { return stats_; }
-  void set_on_iteration(std::function<void(const IterationReport&)> f) { on_iter_ = std::move(f); }
+  void set_on_iteration(std::function<void(const IterationReport&)> f) {
+    on_iter_ = std::move(f);
+  }
   const std::string& instance() const { return instance_; }
 
  private:

@@ -14,11 +14,13 @@ namespace gamatr::runtime {
 namespace {
 
 double Now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+  return std::chrono::duration<double>(
+             std::chrono::steady_clock::now().time_since_epoch())
       .count();
 }
 double WallNow() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration<double>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -29,7 +31,8 @@ std::string MakeInstance() {
   uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
   char buf[64];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(r));
-  return std::string("sim-") + host + "-" + std::to_string(::getpid()) + "-" + std::string(buf, 8);
+  return std::string("sim-") + host + "-" + std::to_string(::getpid()) + "-" +
+         std::string(buf, 8);
 }
 
 void PutInt16(std::string* s, int v) {
@@ -40,9 +43,12 @@ void PutInt16(std::string* s, int v) {
 }  // namespace
 
 Status SimOptions::Validate() const {
-  if (num_envs < 1 || num_envs > 65536) return Status::InvalidArgument("envs: must be in [1, 65536]");
-  if (!(peer_timeout_s > 0)) return Status::InvalidArgument("peer_timeout: must be > 0");
-  if (chunk_steps < 1) return Status::InvalidArgument("chunk_steps: must be >= 1");
+  if (num_envs < 1 || num_envs > 65536)
+    return Status::InvalidArgument("envs: must be in [1, 65536]");
+  if (!(peer_timeout_s > 0))
+    return Status::InvalidArgument("peer_timeout: must be > 0");
+  if (chunk_steps < 1)
+    return Status::InvalidArgument("chunk_steps: must be >= 1");
   if (threads < 1) return Status::InvalidArgument("threads: must be >= 1");
   return Status::Ok();
 }
@@ -68,19 +74,23 @@ Status SimWorker::PublishHello() {
 
 Status SimWorker::Run(const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(opt_.Validate());
-  for (const char* topic : {bus::kControlTopic, bus::kWeightsTopic, bus::kPairingTopic}) {
+  for (const char* topic :
+       {bus::kControlTopic, bus::kWeightsTopic, bus::kPairingTopic}) {
     GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
   }
-  for (const char* topic : {bus::kPairingTopic, bus::kTrajectoryTopic, bus::kMetricsTopic}) {
+  for (const char* topic :
+       {bus::kPairingTopic, bus::kTrajectoryTopic, bus::kMetricsTopic}) {
     GAMATR_RETURN_IF_ERROR(t_->Advertise(topic));
   }
   GAMATR_RETURN_IF_ERROR(PublishHello());
-  spdlog::info("sim {}: waiting for a slot (K={})", opt_.instance, opt_.num_envs);
+  spdlog::info("sim {}: waiting for a slot (K={})", opt_.instance,
+               opt_.num_envs);
   while (!stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
     for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
-    if (Now() - last_hello_ > opt_.hello_every_s) GAMATR_RETURN_IF_ERROR(PublishHello());
+    if (Now() - last_hello_ > opt_.hello_every_s)
+      GAMATR_RETURN_IF_ERROR(PublishHello());
     if (!have_start_ || !assigned_) continue;
     if (start_.start_id() == done_start_) continue;
     if (!WeightsFor(start_.policy_version())) continue;  // not yet arrived
@@ -92,8 +102,8 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     inboxes_.erase(start.start_id());
     if (!s.ok()) {
       ++stats_.aborted;
-      spdlog::warn("sim {}: episode of iteration {} abandoned: {}", opt_.instance,
-                   start.iteration(), s.message());
+      spdlog::warn("sim {}: episode of iteration {} abandoned: {}",
+                   opt_.instance, start.iteration(), s.message());
     }
   }
   return Status::Ok();
@@ -104,7 +114,8 @@ Status SimWorker::Handle(bus::Incoming& in) {
   if (in.topic == bus::kControlTopic) {
     const auto& c = static_cast<const msg::Control&>(*in.msg);
     if (c.kind() == msg::Control::ASSIGN) return Configure(c);
-    if (c.kind() == msg::Control::START_ITERATION && assigned_ && c.learner() == learner_) {
+    if (c.kind() == msg::Control::START_ITERATION && assigned_ &&
+        c.learner() == learner_) {
       for (uint32_t w : c.workers()) {
         if (w == worker_) {
           start_ = c;
@@ -123,17 +134,20 @@ Status SimWorker::Handle(bus::Incoming& in) {
     while (by_version.size() > 2) by_version.erase(by_version.begin());
   } else if (in.topic == bus::kPairingTopic) {
     const auto& b = static_cast<const msg::PairingBroadcast&>(*in.msg);
-    if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run || b.start_id() == 0) {
+    if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run ||
+        b.start_id() == 0) {
       return Status::Ok();
     }
     if (!inboxes_.count(b.start_id())) {
       inbox_order_.push_back(b.start_id());
       if (inbox_order_.size() > 4) {
-        if (inbox_order_.front() != cur_start_) inboxes_.erase(inbox_order_.front());
+        if (inbox_order_.front() != cur_start_)
+          inboxes_.erase(inbox_order_.front());
         inbox_order_.erase(inbox_order_.begin());
       }
     }
-    auto& slot = inboxes_[b.start_id()][{static_cast<int>(b.step()), static_cast<int>(b.agent())}];
+    auto& slot = inboxes_[b.start_id()][{static_cast<int>(b.step()),
+                                         static_cast<int>(b.agent())}];
     for (const auto& e : b.envs()) slot[e.env_id()] = e;
   }
   return Status::Ok();
@@ -146,11 +160,13 @@ Status SimWorker::Configure(const msg::Control& c) {
     env::EnvParams params;
     Status s = GetRunConfig(c, &cfg, &params);
     if (!s.ok()) {
-      spdlog::error("sim {}: bad run config from the learner: {}", opt_.instance, s.message());
+      spdlog::error("sim {}: bad run config from the learner: {}",
+                    opt_.instance, s.message());
       return Status::Ok();  // keep running; a later assignment may be good
     }
-    const bool same = assigned_ && learner_ == c.learner() && worker_ == slot.worker() &&
-                      agent_ == slot.agent() && cfg.run == cfg_.run;
+    const bool same = assigned_ && learner_ == c.learner() &&
+                      worker_ == slot.worker() && agent_ == slot.agent() &&
+                      cfg.run == cfg_.run;
     if (same) return Status::Ok();
     learner_ = c.learner();
     worker_ = slot.worker();
@@ -171,8 +187,9 @@ Status SimWorker::Configure(const msg::Control& c) {
     have_start_ = false;
     assigned_ = true;
     stats_.last_applied_version = -1;
-    spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})", opt_.instance, worker_,
-                 agent_, params.M, params.N, opt_.num_envs);
+    spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})",
+                 opt_.instance, worker_, agent_, params.M, params.N,
+                 opt_.num_envs);
     // Re-subscribing replays the latched weights for the new slot.
     return Status::Ok();
   }
@@ -205,15 +222,17 @@ void SimWorker::ApplyDue(int t) {
       std::vector<uint8_t> pairing(params_.N, 0);
       bool ok = true;
       for (uint32_t g : pe->second.gus()) {
-        if (g >= static_cast<uint32_t>(params_.N)) ok = false;
-        else pairing[g] = 1;
+        if (g >= static_cast<uint32_t>(params_.N))
+          ok = false;
+        else
+          pairing[g] = 1;
       }
       double pos[3] = {pe->second.x(), pe->second.y(), pe->second.z()};
       Status s = ok ? env.ApplyBroadcast(e, next, pairing.data(), pos)
                     : Status::InvalidArgument("GU index out of range");
       if (!s.ok()) {
-        spdlog::warn("sim {}: bad broadcast from agent {} dropped: {}", opt_.instance, next,
-                     s.message());
+        spdlog::warn("sim {}: bad broadcast from agent {} dropped: {}",
+                     opt_.instance, next, s.message());
         it->second.erase(pe);
         break;
       }
@@ -221,14 +240,18 @@ void SimWorker::ApplyDue(int t) {
   }
 }
 
-Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>& stop) {
+Status SimWorker::RunEpisode(const msg::Control& start,
+                             const std::atomic<bool>& stop) {
   env::BatchEnv& env = *env_;
-  const int K = env.num_envs(), M = params_.M, N = params_.N, D = env.layout().dim;
+  const int K = env.num_envs(), M = params_.M, N = params_.N,
+            D = env.layout().dim;
   const int T = params_.T_max;
   const int me = static_cast<int>(agent_);
-  GAMATR_RETURN_IF_ERROR(ApplyWeights(*WeightsFor(start.policy_version()), actor_));
+  GAMATR_RETURN_IF_ERROR(
+      ApplyWeights(*WeightsFor(start.policy_version()), actor_));
   stats_.last_applied_version = start.policy_version();
-  if (stats_.applied_versions.empty() || stats_.applied_versions.back() != start.policy_version()) {
+  if (stats_.applied_versions.empty() ||
+      stats_.applied_versions.back() != start.policy_version()) {
     stats_.applied_versions.push_back(start.policy_version());
   }
   cur_start_ = start.start_id();
@@ -241,7 +264,8 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
     const double deadline = Now() + opt_.peer_timeout_s;
     while (t_->Matched(bus::kPairingTopic) < M) {
       if (stop) return Status::Unavailable("stopping");
-      if (Now() > deadline) return Status::Timeout("the group's pairing readers did not match");
+      if (Now() > deadline)
+        return Status::Timeout("the group's pairing readers did not match");
       std::vector<bus::Incoming> in;
       GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.05));
       for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
@@ -251,13 +275,18 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
 
   // Per-step records of this agent, flushed in chunks.
   const int C = opt_.chunk_steps;
-  std::vector<float> obs(static_cast<size_t>(C) * K * D), vel(static_cast<size_t>(C) * K * 3);
-  std::vector<uint8_t> pairing(static_cast<size_t>(C) * K * N), allowed(static_cast<size_t>(C) * K * N);
-  std::vector<int> lo(static_cast<size_t>(C) * K), hi(static_cast<size_t>(C) * K);
-  std::vector<int8_t> power(static_cast<size_t>(C) * K), bw(static_cast<size_t>(C) * K);
-  std::vector<float> logp(static_cast<size_t>(C) * K), reward(static_cast<size_t>(C) * K),
-      rate(static_cast<size_t>(C) * K);
-  std::vector<double> ep_reward(K, 0.0), ep_rate(K, 0.0), ep_std(K, 0.0), ep_served(K, 0.0);
+  std::vector<float> obs(static_cast<size_t>(C) * K * D),
+      vel(static_cast<size_t>(C) * K * 3);
+  std::vector<uint8_t> pairing(static_cast<size_t>(C) * K * N),
+      allowed(static_cast<size_t>(C) * K * N);
+  std::vector<int> lo(static_cast<size_t>(C) * K),
+      hi(static_cast<size_t>(C) * K);
+  std::vector<int8_t> power(static_cast<size_t>(C) * K),
+      bw(static_cast<size_t>(C) * K);
+  std::vector<float> logp(static_cast<size_t>(C) * K),
+      reward(static_cast<size_t>(C) * K), rate(static_cast<size_t>(C) * K);
+  std::vector<double> ep_reward(K, 0.0), ep_rate(K, 0.0), ep_std(K, 0.0),
+      ep_served(K, 0.0);
   std::vector<env::AgentAction> act(K);
   int chunk_begin = 0;
 
@@ -282,7 +311,8 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
       if (stop) return Status::Unavailable("stopping");
       if (Now() > deadline) {
         return Status::Timeout("no broadcast from the group for " +
-                               std::to_string(opt_.peer_timeout_s) + " s at step " + std::to_string(t));
+                               std::to_string(opt_.peer_timeout_s) +
+                               " s at step " + std::to_string(t));
       }
       GAMATR_RETURN_IF_ERROR(pump(0.05));
     }
@@ -327,12 +357,14 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
       s.set_final(true);
       s.set_time_limit(true);
       std::vector<float> fo(static_cast<size_t>(K) * D);
-      for (int e = 0; e < K; ++e) env.Observe(e, me, &fo[static_cast<size_t>(e) * D]);
+      for (int e = 0; e < K; ++e)
+        env.Observe(e, me, &fo[static_cast<size_t>(e) * D]);
       s.mutable_final_obs()->Add(fo.begin(), fo.end());
     }
     s.set_done(done);
     chunk_begin = t_end;
-    const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+    const std::string key =
+        cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
     return t_->Publish(bus::kTrajectoryTopic, key, s, 60.0);
   };
 
@@ -346,16 +378,22 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
     const int row = t - chunk_begin;
     for (int k = 0; k < M; ++k) {
       envs.clear();
-      for (int e = 0; e < K; ++e) if (env.Order(e)[k] == me) envs.push_back(e);
+      for (int e = 0; e < K; ++e)
+        if (env.Order(e)[k] == me) envs.push_back(e);
       if (envs.empty()) continue;
       GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
-        for (int e : envs) if (env.NextAgent(e) != me) return false;
+        for (int e : envs)
+          if (env.NextAgent(e) != me) return false;
         return true;
       }));
       const int n = static_cast<int>(envs.size());
       o.resize(static_cast<size_t>(n) * D);
       al.resize(static_cast<size_t>(n) * N);
-      l.resize(n); h.resize(n); steps.resize(n); ids.resize(n); eps.resize(n);
+      l.resize(n);
+      h.resize(n);
+      steps.resize(n);
+      ids.resize(n);
+      eps.resize(n);
       for (int i = 0; i < n; ++i) {
         const int e = envs[i];
         env::PairingMask mask;
@@ -393,7 +431,8 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
         const int e = envs[i];
         const size_t r = static_cast<size_t>(row) * K + e;
         const uint8_t* pr = &res.pairing[static_cast<size_t>(i) * N];
-        std::memcpy(&obs[r * D], &o[static_cast<size_t>(i) * D], sizeof(float) * D);
+        std::memcpy(&obs[r * D], &o[static_cast<size_t>(i) * D],
+                    sizeof(float) * D);
         std::memcpy(&allowed[r * N], &al[static_cast<size_t>(i) * N], N);
         std::memcpy(&pairing[r * N], pr, N);
         std::memcpy(&vel[r * 3], &res.vel[3 * i], sizeof(float) * 3);
@@ -410,17 +449,21 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
         auto* ep = b.add_envs();
         ep->set_env_id(env.env_id(e));
         ep->set_order_pos(static_cast<uint32_t>(k));
-        for (int g = 0; g < N; ++g) if (pr[g]) ep->add_gus(static_cast<uint32_t>(g));
+        for (int g = 0; g < N; ++g)
+          if (pr[g]) ep->add_gus(static_cast<uint32_t>(g));
         const double* pos = env.UavPos(e, me);
         ep->set_x(pos[0]);
         ep->set_y(pos[1]);
         ep->set_z(pos[2]);
       }
-      const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
-      GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kPairingTopic, key, b, opt_.peer_timeout_s));
+      const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" +
+                              std::to_string(agent_);
+      GAMATR_RETURN_IF_ERROR(
+          t_->Publish(bus::kPairingTopic, key, b, opt_.peer_timeout_s));
     }
     GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
-      for (int e = 0; e < K; ++e) if (env.NextAgent(e) != -1) return false;
+      for (int e = 0; e < K; ++e)
+        if (env.NextAgent(e) != -1) return false;
       return true;
     }));
     inbox_->erase(inbox_->begin(), inbox_->lower_bound({t + 1, 0}));
@@ -448,7 +491,8 @@ Status SimWorker::RunEpisode(const msg::Control& start, const std::atomic<bool>&
   ++stats_.episodes;
   const double secs = Now() - t_begin;
   // Per-episode metrics of every env, then the rollout speed.
-  const std::string source = "sim/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+  const std::string source =
+      "sim/" + std::to_string(worker_) + "/" + std::to_string(agent_);
   auto metric = [&](const std::string& name, double value, int e) -> Status {
     msg::Metric m;
     m.set_source(source);

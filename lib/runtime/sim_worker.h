@@ -32,12 +32,12 @@
 namespace gamatr::runtime {
 
 struct SimOptions {
-  int num_envs = 16;            // K
-  std::string instance;         // unique id; generated if empty
-  double peer_timeout_s = 15;   // a step waits this long for the group
-  double hello_every_s = 2.0;   // heartbeat period (liveliness is automatic)
-  int chunk_steps = 100;        // trajectory chunk length
-  int threads = 1;              // torch intra-op threads
+  int num_envs = 16;           // K
+  std::string instance;        // unique id; generated if empty
+  double peer_timeout_s = 15;  // a step waits this long for the group
+  double hello_every_s = 2.0;  // heartbeat period (liveliness is automatic)
+  int chunk_steps = 100;       // trajectory chunk length
+  int threads = 1;             // torch intra-op threads
   Status Validate() const;
 };
 
@@ -89,7 +89,8 @@ class SimWorker {
   // Broadcasts by start id, then (step, agent) -> env id -> pairing. Peers
   // may begin a start before this sim has seen its START, so broadcasts of
   // unknown starts are kept too (the newest few).
-  using Inbox = std::map<std::pair<int, int>, std::map<uint32_t, msg::EnvPairing>>;
+  using Inbox =
+      std::map<std::pair<int, int>, std::map<uint32_t, msg::EnvPairing>>;
   uint64_t cur_start_ = 0;
   std::map<uint64_t, Inbox> inboxes_;
   std::vector<uint64_t> inbox_order_;  // arrival order of start ids

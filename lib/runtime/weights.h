@@ -18,8 +18,8 @@
 namespace gamatr::runtime {
 
 msg::PolicyWeights ToWeightsMessage(
-    const std::vector<std::pair<std::string, torch::Tensor>>& params, const std::string& run,
-    int64_t version, int agent);
+    const std::vector<std::pair<std::string, torch::Tensor>>& params,
+    const std::string& run, int64_t version, int agent);
 
 // Copies the message's tensors into the actor (names and shapes must match).
 Status ApplyWeights(const msg::PolicyWeights& w, rl::Actor& actor);
@@ -34,7 +34,8 @@ struct RunConfig {
 };
 void PutRunConfig(const RunConfig& c, msg::Control* m);
 // Reads and validates; fills the env parameters too.
-Status GetRunConfig(const msg::Control& m, RunConfig* c, env::EnvParams* params);
+Status GetRunConfig(const msg::Control& m, RunConfig* c,
+                    env::EnvParams* params);
 
 }  // namespace gamatr::runtime
 

@@ -28,17 +28,25 @@ int main(int argc, char** argv) {
   uint64_t seed = 1;
   gamatr::runtime::LearnerServiceOptions opt;
   app.add_option("--scenario", scenario, "preset (default paper-2x8)");
-  app.add_option("--algo", algo, "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
-  app.add_option("--iterations", opt.iterations, "stop after this many iterations");
+  app.add_option("--algo", algo,
+                 "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
+  app.add_option("--iterations", opt.iterations,
+                 "stop after this many iterations");
   app.add_option("--seed", seed, "run seed");
   app.add_option("--run", run, "run name");
-  app.add_option("--config", config_path, "YAML config file (sections env, train)");
+  app.add_option("--config", config_path,
+                 "YAML config file (sections env, train)");
   app.add_option("--set", sets, "override: KEY=VALUE (env) or train.KEY=VALUE");
-  app.add_option("--checkpoint", opt.checkpoint, "checkpoint file (resumed from if present)");
-  app.add_option("--checkpoint-every", opt.checkpoint_every, "iterations between checkpoints");
-  app.add_option("--dump-first-batch", opt.dump_first_batch, "write the first batch's obs and rewards");
-  app.add_option("--iteration-timeout", opt.iteration_timeout_s, "drop a silent group after S seconds");
-  app.add_option("--min-workers", opt.min_workers, "complete worker groups to wait for before starting");
+  app.add_option("--checkpoint", opt.checkpoint,
+                 "checkpoint file (resumed from if present)");
+  app.add_option("--checkpoint-every", opt.checkpoint_every,
+                 "iterations between checkpoints");
+  app.add_option("--dump-first-batch", opt.dump_first_batch,
+                 "write the first batch's obs and rewards");
+  app.add_option("--iteration-timeout", opt.iteration_timeout_s,
+                 "drop a silent group after S seconds");
+  app.add_option("--min-workers", opt.min_workers,
+                 "complete worker groups to wait for before starting");
   std::string csv_path;
   app.add_option("--csv", csv_path, "append one row per iteration to this CSV");
   CLI11_PARSE(app, argc, argv);
@@ -47,17 +55,21 @@ int main(int argc, char** argv) {
   try {
     gamatr::config::Config cfg;
     gamatr::Status s;
-    if (!config_path.empty()) s = gamatr::config::LoadConfigFile(config_path, &cfg);
+    if (!config_path.empty())
+      s = gamatr::config::LoadConfigFile(config_path, &cfg);
     for (const auto& f : sets) {
       if (s.ok()) s = gamatr::config::ApplySetFlag(f, &cfg);
     }
     opt.run.run = run;
     opt.run.seed = seed;
-    opt.run.scenario = !scenario.empty() ? scenario
-                       : cfg.top.count("scenario") ? cfg.top["scenario"] : "paper-2x8";
-    if (app.count("--seed") == 0 && cfg.top.count("seed")) opt.run.seed = std::stoull(cfg.top["seed"]);
+    opt.run.scenario = !scenario.empty()           ? scenario
+                       : cfg.top.count("scenario") ? cfg.top["scenario"]
+                                                   : "paper-2x8";
+    if (app.count("--seed") == 0 && cfg.top.count("seed"))
+      opt.run.seed = std::stoull(cfg.top["seed"]);
     opt.run.env = cfg.sections["env"];
-    if (s.ok()) s = gamatr::rl::ApplyTrainOverrides(cfg.sections["train"], &opt.train);
+    if (s.ok())
+      s = gamatr::rl::ApplyTrainOverrides(cfg.sections["train"], &opt.train);
     if (!algo.empty()) opt.train.algo = algo;
     if (s.ok()) s = opt.Validate();
     if (!s.ok()) {
@@ -80,44 +92,60 @@ int main(int argc, char** argv) {
       bool fresh = !std::filesystem::exists(csv_path);
       csv = std::fopen(csv_path.c_str(), "a");
       if (!csv) {
-        std::fprintf(stderr, "gamatr-learner: error: %s: cannot open for writing\n", csv_path.c_str());
+        std::fprintf(stderr,
+                     "gamatr-learner: error: %s: cannot open for writing\n",
+                     csv_path.c_str());
         return 1;
       }
       if (fresh) {
-        std::fprintf(csv, "iteration,version,groups,sims,samples_per_s,seconds");
-        csv_header_pending = true;  // the per-UAV columns follow with the first row
+        std::fprintf(csv,
+                     "iteration,version,groups,sims,samples_per_s,seconds");
+        csv_header_pending =
+            true;  // the per-UAV columns follow with the first row
       }
     }
     service.set_on_iteration([&](const gamatr::runtime::IterationReport& r) {
       if (csv) {
         if (csv_header_pending) {
-          for (size_t m = 0; m < r.mean_episode_reward.size(); ++m) std::fprintf(csv, ",reward_uav%zu", m + 1);
+          for (size_t m = 0; m < r.mean_episode_reward.size(); ++m)
+            std::fprintf(csv, ",reward_uav%zu", m + 1);
           std::fprintf(csv, "\n");
           csv_header_pending = false;
         }
-        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f", static_cast<long long>(r.iteration),
-                     static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s, r.seconds);
+        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f",
+                     static_cast<long long>(r.iteration),
+                     static_cast<long long>(r.version), r.groups, r.sims,
+                     r.samples_per_s, r.seconds);
         for (double x : r.mean_episode_reward) std::fprintf(csv, ",%.3f", x);
         std::fprintf(csv, "\n");
         std::fflush(csv);
       }
       if (first_iter < 0) first_iter = r.iteration - 1;
-      double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+              .count();
       double per_iter = elapsed / static_cast<double>(r.iteration - first_iter);
       double eta = per_iter * static_cast<double>(opt.iterations - r.iteration);
-      std::printf("iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  reward",
-                  static_cast<long long>(r.iteration), opt.iterations,
-                  static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s);
+      std::printf(
+          "iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  "
+          "reward",
+          static_cast<long long>(r.iteration), opt.iterations,
+          static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s);
       for (double x : r.mean_episode_reward) std::printf(" %.1f", x);
       std::printf("  ETA %.0fs\n", eta);
       std::fflush(stdout);
     });
     s = service.Run(g_stop);
     const auto& st = service.stats();
-    std::printf("learner: %lld iterations, %lld discarded groups, %lld stale segments, %lld restarts\n",
-                static_cast<long long>(st.iterations_done), static_cast<long long>(st.discarded_groups),
-                static_cast<long long>(st.stale_segments), static_cast<long long>(st.restarts));
-    if (!opt.checkpoint.empty()) std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
+    std::printf(
+        "learner: %lld iterations, %lld discarded groups, %lld stale segments, "
+        "%lld restarts\n",
+        static_cast<long long>(st.iterations_done),
+        static_cast<long long>(st.discarded_groups),
+        static_cast<long long>(st.stale_segments),
+        static_cast<long long>(st.restarts));
+    if (!opt.checkpoint.empty())
+      std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
     if (csv) std::fclose(csv);
     if (!s.ok()) {
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());

@@ -22,8 +22,10 @@ int main(int argc, char** argv) {
   bus_flags.Add(&app);
   gamatr::runtime::SimOptions opt;
   app.add_option("--envs", opt.num_envs, "environments stepped together (K)");
-  app.add_option("--instance", opt.instance, "instance id (default: host-pid-random)");
-  app.add_option("--peer-timeout", opt.peer_timeout_s, "seconds to wait for the group per step");
+  app.add_option("--instance", opt.instance,
+                 "instance id (default: host-pid-random)");
+  app.add_option("--peer-timeout", opt.peer_timeout_s,
+                 "seconds to wait for the group per step");
   app.add_option("--chunk-steps", opt.chunk_steps, "trajectory chunk length");
   app.add_option("--threads", opt.threads, "torch intra-op threads");
   CLI11_PARSE(app, argc, argv);
@@ -45,10 +47,13 @@ int main(int argc, char** argv) {
     gamatr::runtime::SimWorker sim(opt, transport.get());
     s = sim.Run(g_stop);
     std::string versions;
-    for (int64_t v : sim.stats().applied_versions) versions += " " + std::to_string(v);
-    spdlog::info("gamatr-sim {}: {} episodes, {} abandoned, {} env-steps; applied versions:{}",
-                 sim.instance(), sim.stats().episodes, sim.stats().aborted, sim.stats().env_steps,
-                 versions);
+    for (int64_t v : sim.stats().applied_versions)
+      versions += " " + std::to_string(v);
+    spdlog::info(
+        "gamatr-sim {}: {} episodes, {} abandoned, {} env-steps; applied "
+        "versions:{}",
+        sim.instance(), sim.stats().episodes, sim.stats().aborted,
+        sim.stats().env_steps, versions);
     if (!s.ok()) {
       spdlog::error("gamatr-sim: {}", s.message());
       return 1;

@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
                  "also write the checkpoint every N iterations");
   app.add_option("--resume", resume_path, "continue from this checkpoint");
   std::string dump_path;
-  app.add_option("--dump-first-batch", dump_path, "write the first batch's obs and rewards");
+  app.add_option("--dump-first-batch", dump_path,
+                 "write the first batch's obs and rewards");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# Integration tests of the distributed runtime: real gamatr-learner and
+# gamatr-sim processes on localhost, each test on its own DDS domain and
+# topic prefix.   runtime_test.sh one_worker|join|kill_sim|kill_learner|bit_exact
+set -u
+BIN="${GAMATR_BIN:?}"
+test_name=${1:?test name}
+work=$(mktemp -d "/tmp/gamatr-rt-$test_name-XXXX")
+hash=$(echo "$test_name" | cksum | cut -d' ' -f1)
+export GAMATR_DOMAIN=$(( (($$ + hash) % 180) + 20 ))
+export GAMATR_PREFIX="rt$$_${test_name}"
+export GAMATR_DDS_CONFIG=loopback
+ENV_SETS=(--set T_max=40 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; wait 2>/dev/null; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; echo "--- logs in $work:"; for f in "$work"/*.log; do echo "== $f"; tail -n 15 "$f"; done; exit 1; }
+sim() {  # sim NAME [envs]
+  "$BIN/gamatr-sim" --envs "${2:-3}" > "$work/$1.log" 2>&1 &
+  pids+=($!); eval "pid_$1=$!"
+}
+learner() {  # learner LOGNAME ARGS...
+  local log=$1; shift
+  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-2x8 --seed 3 "${ENV_SETS[@]}" "$@" >> "$work/$log.log" 2>&1 &
+  pids+=($!); learner_pid=$!
+}
+wait_for() {  # wait_for SECONDS FILE PATTERN
+  local deadline=$((SECONDS + $1))
+  while ((SECONDS < deadline)); do grep -qE "$3" "$2" 2>/dev/null && return 0; sleep 0.2; done
+  return 1
+}
+wait_count() {  # wait_count SECONDS FILE PATTERN N: until PATTERN occurs N times
+  local deadline=$((SECONDS + $1))
+  while ((SECONDS < deadline)); do
+    (( $(grep -cE -- "$3" "$2" 2>/dev/null) >= $4 )) && return 0
+    sleep 0.2
+  done
+  return 1
+}
+wait_exit() {  # wait_exit PID SECONDS
+  local deadline=$((SECONDS + $2))
+  while ((SECONDS < deadline)); do kill -0 "$1" 2>/dev/null || { wait "$1"; return $?; }; sleep 0.2; done
+  return 124
+}
+
+case $test_name in
+one_worker)
+  # One worker, two iterations after version 0: versions 1 and 2 are
+  # published and every sim applied them.
+  learner learner --iterations 3
+  sim a; sim b
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  grep -q '^iter 1/3  version 1' "$work/learner.log" || fail "no version 1"
+  grep -q '^iter 2/3  version 2' "$work/learner.log" || fail "no version 2"
+  kill -TERM "$pid_a" "$pid_b"; wait "$pid_a" "$pid_b"
+  for s in a b; do
+    grep -q 'applied versions: 0 1 2$' "$work/$s.log" || fail "sim $s did not apply versions 0 1 2"
+  done
+  ;;
+join)
+  # A second worker joins during the run and contributes from the next
+  # iteration on.
+  learner learner --iterations 200
+  sim a; sim b
+  wait_for 60 "$work/learner.log" '^iter 2/' || fail "no iteration 2"
+  grep -E '^iter ' "$work/learner.log" | grep -qv 'groups 1 ' && fail "two groups before the join"
+  sim c; sim d
+  wait_for 60 "$work/learner.log" 'worker 1 agent 1' || fail "second worker not formed"
+  formed=$(grep -c '^iter ' "$work/learner.log")
+  wait_for 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' || fail "the second worker never contributed"
+  first2=$(grep -nE '^iter ' "$work/learner.log" | grep -m1 'groups 2 ' | sed -E 's/.*iter ([0-9]+)\/.*/\1/')
+  # The new group's first iteration is at most the one after it formed.
+  (( first2 <= formed + 2 )) || fail "second worker joined late (formed after iter $formed, first used in $first2)"
+  wait_count 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' 3 || fail "second worker stopped contributing"
+  ;;
+kill_sim)
+  # SIGKILL one sim: the learner goes on with the other worker; a
+  # replacement joins and fills the slot.
+  learner learner --iterations 40 --min-workers 2 --iteration-timeout 20
+  sim a; sim b; sim c; sim d
+  wait_for 60 "$work/learner.log" '^iter 2/40 .* groups 2 ' || fail "two workers never ran"
+  victim=$(grep -oE 'sim (sim-[^ ]+) -> worker 1 agent 0' "$work/learner.log" | head -1 | cut -d' ' -f2)
+  [[ -n $victim ]] || fail "no sim in worker 1"
+  vpid=$(echo "$victim" | cut -d- -f3)
+  kill -9 "$vpid"
+  wait_for 30 "$work/learner.log" "sim $victim is gone" || fail "loss of the sim not noticed"
+  n=$(grep -c '^iter ' "$work/learner.log")
+  wait_for 60 "$work/learner.log" "^iter $((n + 2))/40 .* groups 1 " || fail "learner did not go on with one worker"
+  before=$(grep -cE '^iter .* groups 2 ' "$work/learner.log")
+  sim e
+  wait_count 30 "$work/learner.log" '-> worker 1 agent 0' 2 || fail "vacant slot not refilled"
+  wait_count 90 "$work/learner.log" '^iter .* groups 2 ' $((before + 2)) || fail "replacement never contributed"
+  ;;
+kill_learner)
+  # SIGKILL the learner and start it again: it resumes at the checkpointed
+  # version; the sims carry on without a restart.
+  ck="$work/ck.pt"
+  learner learner1 --iterations 30 --checkpoint "$ck" --checkpoint-every 1
+  sim a; sim b
+  wait_for 90 "$work/learner1.log" '^iter 3/30' || fail "no iteration 3"
+  kill -9 "$learner_pid"; wait "$learner_pid" 2>/dev/null
+  v=$(grep '^iter ' "$work/learner1.log" | tail -1 | sed -E 's/^iter ([0-9]+).*/\1/')
+  learner learner2 --iterations $((v + 3)) --checkpoint "$ck"
+  wait_exit "$learner_pid" 120 || fail "restarted learner did not finish"
+  grep -qE "resumed from .* at iteration ($v|$((v - 1))), policy version ($v|$((v - 1)))" "$work/learner2.log" \
+    || fail "did not resume at the checkpointed version"
+  grep -q "^iter $((v + 3))/" "$work/learner2.log" || fail "restarted learner made no progress"
+  kill -0 "$pid_a" && kill -0 "$pid_b" || fail "a sim died"
+  [[ $(grep -c 'waiting for a slot' "$work/a.log") -eq 1 ]] || fail "sim restarted"
+  ;;
+bit_exact)
+  # Same seed, one worker: the first iteration's observations and rewards
+  # over DDS equal the in-process trainer's, bit for bit.
+  "$BIN/gamatr-train" --algo ga-matr --scenario paper-2x8 --seed 3 --envs 3 --iterations 1 \
+    "${ENV_SETS[@]}" --csv "$work/train.csv" --dump-first-batch "$work/inproc.bin" > "$work/train.log" 2>&1 \
+    || fail "gamatr-train failed"
+  learner learner --iterations 1 --dump-first-batch "$work/dds.bin"
+  sim a; sim b
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  [[ -s $work/dds.bin ]] || fail "no DDS batch dump"
+  cmp "$work/inproc.bin" "$work/dds.bin" || fail "DDS batch differs from the in-process batch"
+  echo "identical: $(stat -c %s "$work/dds.bin") bytes"
+  ;;
+*) echo "unknown test $test_name"; exit 2 ;;
+esac
+echo "PASS: $test_name"
+rm -rf "$work"
