@@ -17,7 +17,7 @@ BUILD_PKGS=(
   procps iproute2
 )
 RUNTIME_PKGS=(
-  libtorch1.13 libopenblas0-serial libcyclonedds0 libprotobuf32 libspdlog1.10 libfmt9
+  libtorch1.13 libopenblas0-serial libddsc0debian libprotobuf32 libspdlog1.10 libfmt9
   libyaml-cpp0.7 libsqlite3-0 libxxhash0 cyclonedds-tools procps
 )
 

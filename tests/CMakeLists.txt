@@ -13,3 +13,7 @@ foreach(t one_worker join kill_sim kill_learner bit_exact)
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime_test.sh ${t})
   set_tests_properties(runtime_${t} PROPERTIES LABELS "integration" TIMEOUT 300)
 endforeach()
+add_test(NAME compose_two_workers
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
+set_tests_properties(compose_two_workers PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)

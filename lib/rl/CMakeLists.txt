@@ -11,3 +11,4 @@ gamatr_test(rl_test
   SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
           learner_test.cc
   LIBS gamatr_rl)
+target_precompile_headers(rl_test REUSE_FROM gamatr_rl)

@@ -57,6 +57,9 @@ class Learner {
                        std::unique_ptr<Learner>* out);
 
   Status Update(const RolloutBatch& batch, UpdateStats* stats);
+  // Counts an iteration without changing the policy (the version stays):
+  // collection-only runs such as throughput benchmarks.
+  void SkipUpdate() { ++iteration_; }
 
   int num_agents() const { return M_; }
   Actor& actor(int m) { return actors_[m]; }

@@ -302,17 +302,23 @@ Status LearnerService::Finish() {
   }
   const double collect_end = Now();
   rl::UpdateStats us;
-  GAMATR_RETURN_IF_ERROR(learner_->Update(batch, &us));
+  if (opt_.no_update) {
+    learner_->SkipUpdate();
+  } else {
+    GAMATR_RETURN_IF_ERROR(learner_->Update(batch, &us));
+  }
   ++stats_.iterations_done;
   if (learner_->iteration() % opt_.checkpoint_every == 0)
     GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
-  GAMATR_RETURN_IF_ERROR(PublishWeights());
+  if (!opt_.no_update) GAMATR_RETURN_IF_ERROR(PublishWeights());
   IterationReport r;
   r.iteration = learner_->iteration();
   r.version = learner_->version();
   r.groups = groups;
   r.sims = static_cast<int>(sims_.size());
   r.seconds = Now() - start_time_;
+  r.collect_seconds = collect_end - start_time_;
+  r.env_steps = static_cast<int64_t>(batch.T) * batch.E;
   r.samples_per_s =
       static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
   r.mean_episode_reward = batch.MeanEpisodeReward();

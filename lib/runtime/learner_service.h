@@ -39,8 +39,9 @@ struct LearnerServiceOptions {
   int checkpoint_every = 1;
   std::string dump_first_batch;  // write the first collected batch here
   double iteration_timeout_s =
-      30;               // a started group silent this long is dropped
-  int min_workers = 1;  // complete groups needed before the first start
+      30;                  // a started group silent this long is dropped
+  int min_workers = 1;     // complete groups needed before the first start
+  bool no_update = false;  // collect only (benchmarks): the policy stays fixed
   Status Validate() const;
 };
 
@@ -55,12 +56,14 @@ struct LearnerServiceStats {
 
 // One progress report per iteration.
 struct IterationReport {
-  int64_t iteration = 0;     // completed iterations
-  int64_t version = 0;       // policy version now published
-  int groups = 0;            // groups whose data went into the update
-  int sims = 0;              // connected sims
-  double samples_per_s = 0;  // UAV-steps per second of wall time
-  double seconds = 0;        // wall time of the iteration
+  int64_t iteration = 0;       // completed iterations
+  int64_t version = 0;         // policy version now published
+  int groups = 0;              // groups whose data went into the update
+  int sims = 0;                // connected sims
+  double samples_per_s = 0;    // UAV-steps per second of wall time
+  double seconds = 0;          // wall time of the iteration
+  double collect_seconds = 0;  // from the start to the last chunk
+  int64_t env_steps = 0;       // T x envs of the batch
   std::vector<double> mean_episode_reward;  // per UAV
 };
 

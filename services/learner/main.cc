@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
                  "drop a silent group after S seconds");
   app.add_option("--min-workers", opt.min_workers,
                  "complete worker groups to wait for before starting");
+  app.add_flag("--no-update", opt.no_update,
+               "collect only; the policy stays fixed (benchmarks)");
   std::string csv_path;
   app.add_option("--csv", csv_path, "append one row per iteration to this CSV");
   CLI11_PARSE(app, argc, argv);
@@ -99,7 +101,8 @@ int main(int argc, char** argv) {
       }
       if (fresh) {
         std::fprintf(csv,
-                     "iteration,version,groups,sims,samples_per_s,seconds");
+                     "iteration,version,groups,sims,samples_per_s,seconds,"
+                     "collect_seconds,env_steps");
         csv_header_pending =
             true;  // the per-UAV columns follow with the first row
       }
@@ -112,10 +115,11 @@ int main(int argc, char** argv) {
           std::fprintf(csv, "\n");
           csv_header_pending = false;
         }
-        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f",
+        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f,%.4f,%lld",
                      static_cast<long long>(r.iteration),
                      static_cast<long long>(r.version), r.groups, r.sims,
-                     r.samples_per_s, r.seconds);
+                     r.samples_per_s, r.seconds, r.collect_seconds,
+                     static_cast<long long>(r.env_steps));
         for (double x : r.mean_episode_reward) std::fprintf(csv, ",%.3f", x);
         std::fprintf(csv, "\n");
         std::fflush(csv);

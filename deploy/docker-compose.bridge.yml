@@ -1,0 +1,39 @@
+# The gamatr process set on a compose bridge network: DDS discovery by
+# unicast to the services' names (deploy/cyclonedds-lan.xml), so it also
+# works where the network has no multicast.
+#   docker compose -f deploy/docker-compose.bridge.yml up --build --scale sim=4
+version: "3.7"
+x-gamatr: &gamatr
+  image: ${GAMATR_IMAGE:-gamatr:latest}
+  build:
+    context: ${GAMATR_CONTEXT:-..}
+    dockerfile: ${GAMATR_DOCKERFILE:-deploy/Dockerfile}
+    args:
+      BASE: ${BASE:-debian:bookworm}
+  environment:
+    GAMATR_DOMAIN: ${GAMATR_DOMAIN:-42}
+    GAMATR_PREFIX: ${GAMATR_PREFIX:-gamatr}
+    GAMATR_DDS_CONFIG: ""
+    CYCLONEDDS_URI: file:///opt/gamatr/deploy/cyclonedds-lan.xml
+    GAMATR_DDS_PEER0: learner
+    GAMATR_DDS_PEER1: sim
+    GAMATR_DDS_PEER2: learner
+  networks: [gamatr]
+
+services:
+  learner:
+    <<: *gamatr
+    command: >
+      gamatr-learner --algo ${GAMATR_ALGO:-ga-matr} --scenario ${GAMATR_SCENARIO:-paper-2x8}
+      --iterations ${GAMATR_ITERATIONS:-30} --seed ${GAMATR_SEED:-1}
+      --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-}
+    volumes:
+      - ${GAMATR_DATA:-./data}:/data
+    stop_grace_period: 60s
+  sim:
+    <<: *gamatr
+    command: gamatr-sim --envs ${GAMATR_ENVS:-4}
+    depends_on: [learner]
+
+networks:
+  gamatr: {}
