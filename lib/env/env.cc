@@ -14,6 +14,59 @@ constexpr double kTwoPi = 6.28318530717958647692;
 inline double Clip(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);
 }
+
+// sin and cos of 2 pi t for t in [0, 1), by quadrant reduction and Taylor
+// polynomials on [-pi/4, pi/4] (|error| < 1e-15): plain arithmetic, so the
+// same bits on every machine, and cheaper than the libm call.
+inline void SinCosTurns(double t, double* s, double* c) {
+  constexpr double kHalfPi = 1.57079632679489661923;
+  constexpr double kInvSqrt2 = 0.70710678118654752440;
+  double x = t * 4.0;
+  int q = static_cast<int>(x);
+  double f = (x - q - 0.5) * kHalfPi;  // in [-pi/4, pi/4)
+  double f2 = f * f;
+  double sp =
+      f *
+      (1 +
+       f2 * (-1.0 / 6 +
+             f2 * (1.0 / 120 +
+                   f2 * (-1.0 / 5040 +
+                         f2 * (1.0 / 362880 +
+                               f2 * (-1.0 / 39916800 +
+                                     f2 * (1.0 / 6227020800.0 +
+                                           f2 * (-1.0 / 1307674368000.0))))))));
+  double cp =
+      1 +
+      f2 * (-0.5 +
+            f2 * (1.0 / 24 +
+                  f2 * (-1.0 / 720 +
+                        f2 * (1.0 / 40320 +
+                              f2 * (-1.0 / 3628800 +
+                                    f2 * (1.0 / 479001600.0 +
+                                          f2 * (-1.0 / 87178291200.0 +
+                                                f2 * (1.0 /
+                                                      20922789888000.0))))))));
+  // Angle of the quadrant's middle, pi/4: rotate.
+  double s0 = (sp + cp) * kInvSqrt2, c0 = (cp - sp) * kInvSqrt2;
+  switch (q & 3) {
+    case 0:
+      *s = s0;
+      *c = c0;
+      break;
+    case 1:
+      *s = c0;
+      *c = -s0;
+      break;
+    case 2:
+      *s = -s0;
+      *c = -c0;
+      break;
+    default:
+      *s = -c0;
+      *c = s0;
+      break;
+  }
+}
 }  // namespace
 
 ObsLayout MakeObsLayout(int M, int N) {
@@ -326,23 +379,23 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
   c.env = env_id(e);
   c.episode = s.episode;
   c.step = static_cast<uint32_t>(s.step);
-  c.purpose = Purpose::kGuMove;
+  // One Philox call per GU: its speed and heading, and the U(0,1) draws of
+  // the allocation options 1 and 4 for the UAV it is paired with.
+  c.purpose = Purpose::kGuStep;
   double* su = u_p_.data();  // speed draws
   double* hu = u_b_.data();  // heading draws
-  UniformsOverEntities(seed_, c, N, su, hu);
+  Uniforms4OverEntities(seed_, c, N, su, hu, share_p_.data(), share_b_.data());
   const double dv = p_.v_gu_max - p_.v_gu_min;
   for (int n = 0; n < N; ++n) {
     double dist = (p_.v_gu_min + dv * su[n]) * T;
     double sn, cs;
-    ::sincos(kTwoPi * hu[n], &sn, &cs);
+    SinCosTurns(hu[n], &sn, &cs);
     s.gu_pos[2 * n] = Clip(s.gu_pos[2 * n] + dist * cs, -a, a);
     s.gu_pos[2 * n + 1] = Clip(s.gu_pos[2 * n + 1] + dist * sn, -a, a);
   }
 
   std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
   for (int m = 0; m < M; ++m) s.result[m] = AgentStep{};
-  c.purpose = Purpose::kShares;
-  bool have_shares = false;
   for (int i = 0; i < count; ++i) {
     const AgentAction& act = actions[i];
     const int m = act.agent;
@@ -352,10 +405,6 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
     const bool need_u = po == AllocOption::kRandom ||
                         po == AllocOption::kMixed ||
                         bo == AllocOption::kRandom || bo == AllocOption::kMixed;
-    if (need_u && !have_shares) {
-      UniformsOverEntities(seed_, c, N, share_p_.data(), share_b_.data());
-      have_shares = true;
-    }
     int cnt = 0;
     for (int n = 0; n < N; ++n) {
       if (!pair[n]) continue;

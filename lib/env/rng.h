@@ -26,6 +26,8 @@ enum class Purpose : uint8_t {
   kShares = 5,   // entity = GU; power and bandwidth U(0,1) draws
   kPolicy = 6,   // entity = agent; draws of the built-in policies
   kLearner = 7,  // entity = agent; draws of learned policies' sampling
+  kGuStep = 8,   // entity = GU; speed, heading, power share, bandwidth share
+                 // (four 32-bit uniforms of one call)
 };
 
 struct Counter {
@@ -88,6 +90,11 @@ inline Uniform2 Uniforms(uint64_t seed, const Counter& c) {
 // entities so the compiler can vectorise the rounds.
 void UniformsOverEntities(uint64_t seed, Counter c, int count, double* a,
                           double* b);
+
+// Four 32-bit-resolution U(0,1) draws per entity 0..count-1 of one counter
+// (c.entity ignored), from one Philox call each: out[k][i] for k < 4.
+void Uniforms4OverEntities(uint64_t seed, Counter c, int count, double* a,
+                           double* b, double* d, double* e);
 
 // A sequential stream of draws for one (seed, env, episode, step, purpose),
 // for callers that need many draws for one purpose (e.g. a random
