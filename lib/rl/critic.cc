@@ -200,8 +200,10 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
       gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [B, N, d]
   torch::Tensor h = torch::cat({u, g}, 1);
   torch::Tensor adj = Adjacency(obs);
-  h = gat1_(h, adj);
-  h = gat2_(h, adj);
+  // Residual GAT layers: a node keeps its own features beside the
+  // attention-weighted mix of its neighbours'.
+  h = h + gat1_(h, adj);
+  h = h + gat2_(h, adj);
   return h;  // [B, M + N, d]
 }
 

@@ -11,7 +11,8 @@
 //              GU; an edge per UAV-GU pairing of the last step and between
 //              every pair of UAVs; self-loops), two GAT layers
 //              e_ij = LeakyReLU(a^T [W h_i || W h_j]), softmax over the
-//              neighbours of i; value head on the UAV nodes
+//              neighbours of i, each layer with a residual connection
+//              (h + GAT(h)); value head on the UAV nodes
 //   ga         gat, then attention over the UAV nodes, then the value head
 // With `gru`, a GRU cell carries the node states (the hidden state for
 // local / mlp) across steps: the state starts at zero at t = 0 and wherever
