@@ -10,6 +10,7 @@ const std::vector<TopicInfo>& AllTopics() {
       {kControlTopic, QosClass::kLatched, "gamatr.msg.Control"},
       {kMetricsTopic, QosClass::kMetrics, "gamatr.msg.Metric"},
       {kHelloTopic, QosClass::kHeartbeat, "gamatr.msg.Hello"},
+      {kTraceTopic, QosClass::kLatched, "gamatr.msg.EpisodeTrace"},
       {kPingTopic, QosClass::kProbe, "gamatr.msg.Probe"},
       {kPongTopic, QosClass::kProbe, "gamatr.msg.Probe"},
       {kBulkTopic, QosClass::kBulk, "gamatr.msg.PolicyWeights"},

@@ -42,6 +42,7 @@ constexpr const char* kWeightsTopic = "weights";
 constexpr const char* kControlTopic = "control";
 constexpr const char* kMetricsTopic = "metrics";
 constexpr const char* kHelloTopic = "hello";
+constexpr const char* kTraceTopic = "trace";
 constexpr const char* kPingTopic = "ping";
 constexpr const char* kPongTopic = "pong";
 constexpr const char* kBulkTopic = "bulk";

@@ -289,6 +289,27 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       ep_served(K, 0.0);
   std::vector<env::AgentAction> act(K);
   int chunk_begin = 0;
+  msg::EpisodeTrace trace;  // env 0
+  trace.set_run(cfg_.run);
+  trace.set_worker(worker_);
+  trace.set_agent(agent_);
+  trace.set_iteration(start.iteration());
+  trace.set_env_id(env.env_id(0));
+  trace.set_num_gus(static_cast<uint32_t>(N));
+  auto record_trace = [&](bool first, bool last) {
+    const double* u = env.UavPos(0, me);
+    for (int i = 0; i < 3; ++i) trace.add_uav_xyz(static_cast<float>(u[i]));
+    for (int g = 0; g < N; ++g) {
+      trace.add_gu_xy(static_cast<float>(env.GuPos(0, g)[0]));
+      trace.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
+    }
+    const uint8_t* pr = env.LastPairing(0, me);
+    for (int g = 0; g < N; ++g) {
+      if (!pr[g]) continue;
+      if (first) trace.add_pairing_start(static_cast<uint32_t>(g));
+      if (last) trace.add_pairing_end(static_cast<uint32_t>(g));
+    }
+  };
 
   auto pump = [&](double timeout) -> Status {
     std::vector<bus::Incoming> in;
@@ -478,6 +499,7 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       ep_std[e] += r.std_mbps;
       ep_served[e] += r.num_paired;
     }
+    record_trace(t == 0, t + 1 == T);
     stats_.env_steps += K;
     if (t + 1 == T) {
       GAMATR_RETURN_IF_ERROR(flush(t + 1, true));
@@ -519,6 +541,10 @@ Status SimWorker::RunEpisode(const msg::Control& start,
     GAMATR_RETURN_IF_ERROR(metric("gus_served", ep_served[e] / T, e));
   }
   GAMATR_RETURN_IF_ERROR(metric("rollout_env_steps_per_s", K * T / secs, -1));
+  trace.set_episode_reward(ep_reward[0]);
+  GAMATR_RETURN_IF_ERROR(t_->Publish(
+      bus::kTraceTopic, cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_),
+      trace, 10.0));
   return Status::Ok();
 }
 

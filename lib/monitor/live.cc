@@ -1,0 +1,136 @@
+#include "monitor/live.h"
+
+#include <cstdio>
+#include <sstream>
+
+namespace gamatr::monitor {
+
+std::string EscapeLabel(const std::string& v) {
+  std::string out;
+  for (char c : v) {
+    if (c == '\\') out += "\\\\";
+    else if (c == '"') out += "\\\"";
+    else if (c == '\n') out += "\\n";
+    else out += c;
+  }
+  return out;
+}
+
+std::string SanitiseMetricName(const std::string& n) {
+  std::string out;
+  for (char c : n) {
+    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '_' || c == ':';
+    out += ok ? c : '_';
+  }
+  if (out.empty() || (out[0] >= '0' && out[0] <= '9')) out = "_" + out;
+  return out;
+}
+
+void LiveState::OnMetric(const msg::Metric& m) {
+  auto label = [&](const char* k) {
+    auto it = m.labels().find(k);
+    return it == m.labels().end() ? std::string() : it->second;
+  };
+  if (m.source() == "learner") {
+    run_ = label("run");
+    algo_ = label("algo");
+    scenario_ = label("scenario");
+    if (m.name() == "mean_episode_reward") {
+      uav_reward_[std::atoi(label("uav").c_str())] = m.value();
+    } else {
+      learner_[m.name()] = m.value();
+    }
+  } else if (m.source().rfind("sim/", 0) == 0) {
+    if (m.name() == "episode_reward") {
+      int uav = std::atoi(label("uav").c_str());
+      auto& [step, sum] = sim_reward_[uav];
+      if (m.step() > step || sim_reward_n_[uav] == 0) {
+        step = m.step();
+        sum = 0;
+        sim_reward_n_[uav] = 0;
+      }
+      if (m.step() == step) {
+        sum += m.value();
+        ++sim_reward_n_[uav];
+      }
+    } else if (m.name() == "rollout_env_steps_per_s") {
+      sim_speed_[m.source()] = m.value();
+    }
+  }
+}
+
+void LiveState::OnHello(const std::string& key, const msg::Hello* h) {
+  if (!h) {
+    sims_.erase(key);
+  } else if (h->role() == "sim") {
+    sims_.insert(key);
+  }
+}
+
+std::string LiveState::Prometheus() const {
+  std::ostringstream o;
+  o.precision(17);
+  const std::string base = "run=\"" + EscapeLabel(run_) + "\",algo=\"" + EscapeLabel(algo_) +
+                           "\",scenario=\"" + EscapeLabel(scenario_) + "\"";
+  o << "# HELP gamatr_mean_episode_reward Mean episode reward per UAV of the last iteration.\n"
+    << "# TYPE gamatr_mean_episode_reward gauge\n";
+  for (const auto& [uav, v] : uav_reward_) {
+    o << "gamatr_mean_episode_reward{" << base << ",uav=\"" << uav << "\"} " << v << "\n";
+  }
+  auto gauge = [&](const char* name, const char* help, const std::string& key) {
+    auto it = learner_.find(key);
+    if (it == learner_.end()) return;
+    o << "# HELP " << name << " " << help << "\n# TYPE " << name << " gauge\n"
+      << name << "{" << base << "} " << it->second << "\n";
+  };
+  gauge("gamatr_samples_per_second", "UAV-steps per second of the last iteration.", "samples_per_s");
+  gauge("gamatr_policy_version", "Version of the policy the learner publishes.", "policy_version");
+  gauge("gamatr_critic_loss", "Critic loss of the last update.", "critic_loss");
+  if (learner_.count("iterations")) {
+    o << "# HELP gamatr_iterations_total Training iterations completed.\n"
+      << "# TYPE gamatr_iterations_total counter\n"
+      << "gamatr_iterations_total{" << base << "} " << learner_.at("iterations") << "\n";
+  }
+  o << "# HELP gamatr_connected_sims Sims alive on the bus.\n# TYPE gamatr_connected_sims gauge\n"
+    << "gamatr_connected_sims " << sims_.size() << "\n";
+  o << "# HELP gamatr_sim_env_steps_per_second Rollout speed of each sim's last episode.\n"
+    << "# TYPE gamatr_sim_env_steps_per_second gauge\n";
+  for (const auto& [src, v] : sim_speed_) {
+    o << "gamatr_sim_env_steps_per_second{source=\"" << EscapeLabel(src) << "\"} " << v << "\n";
+  }
+  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt by this monitor, per topic.\n"
+    << "# TYPE gamatr_rejected_messages_total counter\n";
+  for (const auto& [topic, n] : rejected_) {
+    o << "gamatr_rejected_messages_total{topic=\"" << EscapeLabel(topic) << "\"} " << n << "\n";
+  }
+  return o.str();
+}
+
+std::string LiveState::Text() const {
+  std::ostringstream o;
+  char buf[256];
+  o << "gamatr  run " << (run_.empty() ? "?" : run_) << "  algo " << algo_ << "  scenario "
+    << scenario_ << "\n";
+  auto get = [&](const char* k) {
+    auto it = learner_.find(k);
+    return it == learner_.end() ? -1.0 : it->second;
+  };
+  std::snprintf(buf, sizeof buf, "iterations %.0f   policy version %.0f   samples/s %.0f   sims %zu\n",
+                get("iterations"), get("policy_version"), get("samples_per_s"), sims_.size());
+  o << buf << "\n  UAV   learner mean episode reward   latest sim episode reward (mean over envs)\n";
+  for (const auto& [uav, v] : uav_reward_) {
+    double sim = 0;
+    auto it = sim_reward_.find(uav);
+    auto n = sim_reward_n_.find(uav);
+    if (it != sim_reward_.end() && n != sim_reward_n_.end() && n->second > 0) sim = it->second.second / n->second;
+    std::snprintf(buf, sizeof buf, "  %3d   %28.1f   %28.1f\n", uav, v, sim);
+    o << buf;
+  }
+  uint64_t rej = 0;
+  for (const auto& [t, n] : rejected_) rej += n;
+  o << "\nrejected messages " << rej << "\n";
+  return o.str();
+}
+
+}  // namespace gamatr::monitor

@@ -1,0 +1,66 @@
+// Recorder: every metric, episode and trace of a run into SQLite (WAL).
+//
+// Tables (idempotent keys, so a restarted monitor that is served the same
+// transient-local history again inserts nothing twice):
+//   runs(run PK, algo, scenario, seed, config, start_time)
+//   metrics(run, source, name, step, labels, wall_time, value)
+//           PK (run, source, name, step, labels)
+//   episodes(run, worker, env, episode, agent, episode_reward, mean_rate,
+//            fairness_std, gus_served) PK (run, worker, env, episode, agent)
+//   traces(run, worker, agent, iteration, env, episode_reward, uav_xyz,
+//          gu_xy, pairing_start, pairing_end) PK (run, worker, agent):
+//          the last episode of each worker
+// Each message is one transaction; after SIGKILL the file is consistent.
+// Thread safety: one thread per Recorder.
+#ifndef GAMATR_MONITOR_RECORDER_H_
+#define GAMATR_MONITOR_RECORDER_H_
+
+#include <sqlite3.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "gamatr.pb.h"
+
+namespace gamatr::monitor {
+
+class Recorder {
+ public:
+  ~Recorder();
+  static Status Open(const std::string& path, Recorder* out);
+  Status RecordMetric(const msg::Metric& m);
+  Status RecordTrace(const msg::EpisodeTrace& t);
+  Status RecordRun(const std::string& run, const std::map<std::string, std::string>& config);
+
+  // Queries for the views and the report.
+  struct CurvePoint {
+    std::string run, algo;
+    int uav = 0;
+    int64_t step = 0;
+    double value = 0;
+  };
+  // Learner mean episode reward per UAV and iteration, all runs.
+  Status Curves(std::vector<CurvePoint>* out) const;
+  struct EpisodeRow {
+    std::string run, algo;
+    int uav = 0;
+    int64_t episode = 0;
+    double reward = 0;
+  };
+  Status Episodes(std::vector<EpisodeRow>* out) const;
+  Status Traces(std::vector<msg::EpisodeTrace>* out) const;
+  // Rows in a table (tests).
+  int64_t Count(const std::string& table) const;
+  Status IntegrityCheck() const;
+
+ private:
+  Status Exec(const std::string& sql) const;
+  sqlite3* db_ = nullptr;
+  std::map<std::string, std::string> algo_of_run_;
+};
+
+}  // namespace gamatr::monitor
+
+#endif  // GAMATR_MONITOR_RECORDER_H_

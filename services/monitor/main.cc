@@ -1,0 +1,156 @@
+// gamatr-monitor: records every metric of a run and serves live views.
+//   record  (default) metrics, episodes and traces into SQLite; HTTP on
+//           localhost: /metrics (Prometheus), / (dashboard), /api/...
+//   follow  a live terminal view, no database
+//   report  the paper's table and figures from a recorded database
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+
+#include "bus/transport.h"
+#include "common/process.h"
+#include "monitor/dashboard.h"
+#include "monitor/http.h"
+#include "monitor/live.h"
+#include "monitor/recorder.h"
+#include "monitor/views.h"
+#include "services/common_flags.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+namespace mon = gamatr::monitor;
+namespace bus = gamatr::bus;
+using gamatr::Status;
+
+int Fail(const Status& s, int code = 1) {
+  std::fprintf(stderr, "gamatr-monitor: error: %s\n", s.message().c_str());
+  return code;
+}
+
+Status Subscribe(bus::Transport* t) {
+  for (const char* topic : {bus::kMetricsTopic, bus::kHelloTopic, bus::kTraceTopic}) {
+    GAMATR_RETURN_IF_ERROR(t->Subscribe(topic));
+  }
+  return Status::Ok();
+}
+
+void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live, mon::Recorder* rec, bus::Transport* t) {
+  for (auto& m : in) {
+    if (m.topic == bus::kHelloTopic) {
+      live->OnHello(m.key, m.valid ? static_cast<const gamatr::msg::Hello*>(m.msg.get()) : nullptr);
+    } else if (m.topic == bus::kMetricsTopic && m.valid) {
+      const auto& metric = static_cast<const gamatr::msg::Metric&>(*m.msg);
+      live->OnMetric(metric);
+      if (rec) {
+        Status s = rec->RecordMetric(metric);
+        if (!s.ok()) spdlog::error("monitor: {}", s.message());
+      }
+    } else if (m.topic == bus::kTraceTopic && m.valid && rec) {
+      Status s = rec->RecordTrace(static_cast<const gamatr::msg::EpisodeTrace&>(*m.msg));
+      if (!s.ok()) spdlog::error("monitor: {}", s.message());
+    }
+  }
+  for (const auto& [topic, rc] : t->Rejected()) live->SetRejected(topic, rc.total());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  CLI::App app{"gamatr-monitor: records and shows a gamatr run"};
+  gamatr::services::BusFlags bus_flags;
+  std::string db = "gamatr-monitor.db", http_host = "127.0.0.1", out_dir = "report";
+  int http_port = 8080;
+  double refresh = 1.0;
+  CLI::App* record = app.add_subcommand("record", "record into SQLite and serve HTTP views (default)");
+  bus_flags.Add(record);
+  record->add_option("--db", db, "SQLite file (appended to)");
+  record->add_option("--http-port", http_port, "HTTP port on --http-host (0: any)");
+  record->add_option("--http-host", http_host, "HTTP listen address");
+  CLI::App* follow = app.add_subcommand("follow", "live terminal view");
+  bus_flags.Add(follow);
+  follow->add_option("--refresh", refresh, "seconds between redraws");
+  CLI::App* report = app.add_subcommand("report", "the paper's table and figures");
+  report->add_option("--db", db, "SQLite file")->required();
+  report->add_option("--out", out_dir, "output folder");
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+
+  if (*report) {
+    mon::Recorder rec;
+    Status s = mon::Recorder::Open(db, &rec);
+    if (s.ok()) s = mon::WriteReport(rec, out_dir);
+    if (!s.ok()) return Fail(s, 2);
+    std::printf("report: %s/table.md %s/table.csv %s/curves.png %s/boxplot.png %s/trajectory.png\n",
+                out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
+    return 0;
+  }
+  std::unique_ptr<bus::DdsTransport> t;
+  Status s = bus::DdsTransport::Open(bus_flags.Options(), &t);
+  if (s.ok()) s = Subscribe(t.get());
+  if (!s.ok()) return Fail(s);
+  mon::LiveState live;
+  if (*follow) {
+    auto last = std::chrono::steady_clock::now() - std::chrono::hours(1);
+    while (!g_stop) {
+      std::vector<bus::Incoming> in;
+      s = t->Receive(&in, 0.2);
+      if (!s.ok()) return Fail(s);
+      Feed(in, &live, nullptr, t.get());
+      auto now = std::chrono::steady_clock::now();
+      if (now - last >= std::chrono::duration<double>(refresh)) {
+        std::printf("\033[H\033[2J%s", live.Text().c_str());
+        std::fflush(stdout);
+        last = now;
+      }
+    }
+    return 0;
+  }
+  mon::Recorder rec;
+  s = mon::Recorder::Open(db, &rec);
+  if (!s.ok()) return Fail(s, 2);
+  mon::HttpServer http;
+  s = http.Listen(http_host, http_port, [&](const std::string& path) {
+    mon::HttpResponse r;
+    if (path == "/metrics") {
+      r.content_type = "text/plain; version=0.0.4; charset=utf-8";
+      r.body = live.Prometheus();
+    } else if (path == "/" || path == "/index.html") {
+      r.content_type = "text/html; charset=utf-8";
+      r.body = kDashboardHtml;
+    } else if (path == "/api/curves") {
+      r.content_type = "application/json";
+      r.body = mon::CurvesJson(rec);
+    } else if (path == "/api/box") {
+      r.content_type = "application/json";
+      r.body = mon::BoxJson(rec);
+    } else if (path == "/api/trace") {
+      r.content_type = "application/json";
+      r.body = mon::TraceJson(rec);
+    } else if (path == "/api/live") {
+      r.body = live.Text();
+    } else {
+      r.status = 404;
+      r.body = "not found\n";
+    }
+    return r;
+  });
+  if (!s.ok()) return Fail(s, 2);
+  std::printf("gamatr-monitor: recording into %s; dashboard http://%s:%d/ metrics http://%s:%d/metrics\n",
+              db.c_str(), http_host.c_str(), http.port(), http_host.c_str(), http.port());
+  std::fflush(stdout);
+  while (!g_stop) {
+    std::vector<bus::Incoming> in;
+    s = t->Receive(&in, 0.05);
+    if (!s.ok()) return Fail(s);
+    Feed(in, &live, &rec, t.get());
+    http.Poll(0.02);
+  }
+  return 0;
+}
