@@ -17,3 +17,10 @@ add_test(NAME compose_two_workers
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
 set_tests_properties(compose_two_workers PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)
+foreach(t sigkill dashboard)
+  add_test(NAME monitor_${t}
+           COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                   GAMATR_ARTIFACTS=${CMAKE_BINARY_DIR}/test-artifacts
+                   bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${t})
+  set_tests_properties(monitor_${t} PROPERTIES LABELS "monitor;integration" TIMEOUT 300)
+endforeach()

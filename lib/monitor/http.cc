@@ -27,7 +27,8 @@ Status HttpServer::Listen(const std::string& host, int port, Handler handler) {
     return Status::InvalidArgument("http_host: not an IPv4 address: " + host);
   }
   if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    return Status::Unavailable("http_port: cannot bind " + host + ":" + std::to_string(port) + ": " +
+    return Status::Unavailable("http_port: cannot bind " + host + ":" +
+                               std::to_string(port) + ": " +
                                std::strerror(errno));
   }
   ::listen(fd_, 64);
@@ -61,14 +62,18 @@ void HttpServer::Poll(double timeout_s) {
       r.body = "only GET\n";
     } else {
       size_t sp = req.find(' ', 4);
-      path = req.substr(4, sp == std::string::npos ? std::string::npos : sp - 4);
+      path =
+          req.substr(4, sp == std::string::npos ? std::string::npos : sp - 4);
       r = handler_(path);
     }
-    const char* reason = r.status == 200 ? "OK" : r.status == 404 ? "Not Found" : "Error";
-    std::string head = "HTTP/1.0 " + std::to_string(r.status) + " " + reason +
-                       "\r\nContent-Type: " + r.content_type +
-                       "\r\nContent-Length: " + std::to_string(r.body.size()) +
-                       "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
+    const char* reason = r.status == 200   ? "OK"
+                         : r.status == 404 ? "Not Found"
+                                           : "Error";
+    std::string head =
+        "HTTP/1.0 " + std::to_string(r.status) + " " + reason +
+        "\r\nContent-Type: " + r.content_type +
+        "\r\nContent-Length: " + std::to_string(r.body.size()) +
+        "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
     std::string out = head + r.body;
     size_t off = 0;
     while (off < out.size()) {

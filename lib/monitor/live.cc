@@ -8,10 +8,14 @@ namespace gamatr::monitor {
 std::string EscapeLabel(const std::string& v) {
   std::string out;
   for (char c : v) {
-    if (c == '\\') out += "\\\\";
-    else if (c == '"') out += "\\\"";
-    else if (c == '\n') out += "\\n";
-    else out += c;
+    if (c == '\\')
+      out += "\\\\";
+    else if (c == '"')
+      out += "\\\"";
+    else if (c == '\n')
+      out += "\\n";
+    else
+      out += c;
   }
   return out;
 }
@@ -19,8 +23,8 @@ std::string EscapeLabel(const std::string& v) {
 std::string SanitiseMetricName(const std::string& n) {
   std::string out;
   for (char c : n) {
-    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-              c == '_' || c == ':';
+    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+              (c >= '0' && c <= '9') || c == '_' || c == ':';
     out += ok ? c : '_';
   }
   if (out.empty() || (out[0] >= '0' && out[0] <= '9')) out = "_" + out;
@@ -71,12 +75,15 @@ void LiveState::OnHello(const std::string& key, const msg::Hello* h) {
 std::string LiveState::Prometheus() const {
   std::ostringstream o;
   o.precision(17);
-  const std::string base = "run=\"" + EscapeLabel(run_) + "\",algo=\"" + EscapeLabel(algo_) +
-                           "\",scenario=\"" + EscapeLabel(scenario_) + "\"";
-  o << "# HELP gamatr_mean_episode_reward Mean episode reward per UAV of the last iteration.\n"
+  const std::string base = "run=\"" + EscapeLabel(run_) + "\",algo=\"" +
+                           EscapeLabel(algo_) + "\",scenario=\"" +
+                           EscapeLabel(scenario_) + "\"";
+  o << "# HELP gamatr_mean_episode_reward Mean episode reward per UAV of the "
+       "last iteration.\n"
     << "# TYPE gamatr_mean_episode_reward gauge\n";
   for (const auto& [uav, v] : uav_reward_) {
-    o << "gamatr_mean_episode_reward{" << base << ",uav=\"" << uav << "\"} " << v << "\n";
+    o << "gamatr_mean_episode_reward{" << base << ",uav=\"" << uav << "\"} "
+      << v << "\n";
   }
   auto gauge = [&](const char* name, const char* help, const std::string& key) {
     auto it = learner_.find(key);
@@ -84,25 +91,33 @@ std::string LiveState::Prometheus() const {
     o << "# HELP " << name << " " << help << "\n# TYPE " << name << " gauge\n"
       << name << "{" << base << "} " << it->second << "\n";
   };
-  gauge("gamatr_samples_per_second", "UAV-steps per second of the last iteration.", "samples_per_s");
-  gauge("gamatr_policy_version", "Version of the policy the learner publishes.", "policy_version");
+  gauge("gamatr_samples_per_second",
+        "UAV-steps per second of the last iteration.", "samples_per_s");
+  gauge("gamatr_policy_version", "Version of the policy the learner publishes.",
+        "policy_version");
   gauge("gamatr_critic_loss", "Critic loss of the last update.", "critic_loss");
   if (learner_.count("iterations")) {
     o << "# HELP gamatr_iterations_total Training iterations completed.\n"
       << "# TYPE gamatr_iterations_total counter\n"
-      << "gamatr_iterations_total{" << base << "} " << learner_.at("iterations") << "\n";
+      << "gamatr_iterations_total{" << base << "} " << learner_.at("iterations")
+      << "\n";
   }
-  o << "# HELP gamatr_connected_sims Sims alive on the bus.\n# TYPE gamatr_connected_sims gauge\n"
+  o << "# HELP gamatr_connected_sims Sims alive on the bus.\n# TYPE "
+       "gamatr_connected_sims gauge\n"
     << "gamatr_connected_sims " << sims_.size() << "\n";
-  o << "# HELP gamatr_sim_env_steps_per_second Rollout speed of each sim's last episode.\n"
+  o << "# HELP gamatr_sim_env_steps_per_second Rollout speed of each sim's "
+       "last episode.\n"
     << "# TYPE gamatr_sim_env_steps_per_second gauge\n";
   for (const auto& [src, v] : sim_speed_) {
-    o << "gamatr_sim_env_steps_per_second{source=\"" << EscapeLabel(src) << "\"} " << v << "\n";
+    o << "gamatr_sim_env_steps_per_second{source=\"" << EscapeLabel(src)
+      << "\"} " << v << "\n";
   }
-  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt by this monitor, per topic.\n"
+  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt by "
+       "this monitor, per topic.\n"
     << "# TYPE gamatr_rejected_messages_total counter\n";
   for (const auto& [topic, n] : rejected_) {
-    o << "gamatr_rejected_messages_total{topic=\"" << EscapeLabel(topic) << "\"} " << n << "\n";
+    o << "gamatr_rejected_messages_total{topic=\"" << EscapeLabel(topic)
+      << "\"} " << n << "\n";
   }
   return o.str();
 }
@@ -110,20 +125,26 @@ std::string LiveState::Prometheus() const {
 std::string LiveState::Text() const {
   std::ostringstream o;
   char buf[256];
-  o << "gamatr  run " << (run_.empty() ? "?" : run_) << "  algo " << algo_ << "  scenario "
-    << scenario_ << "\n";
+  o << "gamatr  run " << (run_.empty() ? "?" : run_) << "  algo " << algo_
+    << "  scenario " << scenario_ << "\n";
   auto get = [&](const char* k) {
     auto it = learner_.find(k);
     return it == learner_.end() ? -1.0 : it->second;
   };
-  std::snprintf(buf, sizeof buf, "iterations %.0f   policy version %.0f   samples/s %.0f   sims %zu\n",
-                get("iterations"), get("policy_version"), get("samples_per_s"), sims_.size());
-  o << buf << "\n  UAV   learner mean episode reward   latest sim episode reward (mean over envs)\n";
+  std::snprintf(
+      buf, sizeof buf,
+      "iterations %.0f   policy version %.0f   samples/s %.0f   sims %zu\n",
+      get("iterations"), get("policy_version"), get("samples_per_s"),
+      sims_.size());
+  o << buf
+    << "\n  UAV   learner mean episode reward   latest sim episode reward "
+       "(mean over envs)\n";
   for (const auto& [uav, v] : uav_reward_) {
     double sim = 0;
     auto it = sim_reward_.find(uav);
     auto n = sim_reward_n_.find(uav);
-    if (it != sim_reward_.end() && n != sim_reward_n_.end() && n->second > 0) sim = it->second.second / n->second;
+    if (it != sim_reward_.end() && n != sim_reward_n_.end() && n->second > 0)
+      sim = it->second.second / n->second;
     std::snprintf(buf, sizeof buf, "  %3d   %28.1f   %28.1f\n", uav, v, sim);
     o << buf;
   }

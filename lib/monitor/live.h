@@ -16,7 +16,9 @@ class LiveState {
  public:
   void OnMetric(const msg::Metric& m);
   void OnHello(const std::string& key, const msg::Hello* hello);  // null: gone
-  void SetRejected(const std::string& topic, uint64_t n) { rejected_[topic] = n; }
+  void SetRejected(const std::string& topic, uint64_t n) {
+    rejected_[topic] = n;
+  }
 
   // Prometheus text format 0.0.4.
   std::string Prometheus() const;
@@ -24,11 +26,11 @@ class LiveState {
   std::string Text() const;
 
  private:
-  std::map<std::string, double> learner_;            // name -> latest value
-  std::map<int, double> uav_reward_;                  // uav -> learner's mean episode reward
+  std::map<std::string, double> learner_;  // name -> latest value
+  std::map<int, double> uav_reward_;  // uav -> learner's mean episode reward
   std::map<int, std::pair<int64_t, double>> sim_reward_;  // uav -> (step, sum)
   std::map<int, int> sim_reward_n_;
-  std::map<std::string, double> sim_speed_;           // source -> env-steps/s
+  std::map<std::string, double> sim_speed_;  // source -> env-steps/s
   std::set<std::string> sims_;
   std::map<std::string, uint64_t> rejected_;
   std::string run_, algo_, scenario_;

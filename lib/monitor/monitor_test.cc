@@ -1,0 +1,212 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "monitor/live.h"
+#include "monitor/recorder.h"
+#include "monitor/views.h"
+
+namespace gamatr::monitor {
+namespace {
+
+std::string TempDb(const std::string& name) {
+  std::string p =
+      "/tmp/gamatr_mon_" + std::to_string(::getpid()) + "_" + name + ".db";
+  std::filesystem::remove(p);
+  std::filesystem::remove(p + "-wal");
+  std::filesystem::remove(p + "-shm");
+  return p;
+}
+
+msg::Metric Learner(int64_t step, int uav, double v) {
+  msg::Metric m;
+  m.set_source("learner");
+  m.set_name("mean_episode_reward");
+  m.set_step(step);
+  m.set_value(v);
+  m.set_wall_time(1000 + step);
+  (*m.mutable_labels())["run"] = "r1";
+  (*m.mutable_labels())["algo"] = "ga-matr";
+  (*m.mutable_labels())["scenario"] = "paper-2x8";
+  (*m.mutable_labels())["uav"] = std::to_string(uav);
+  return m;
+}
+
+msg::Metric SimEpisode(int64_t step, int env, int uav, double v) {
+  msg::Metric m;
+  m.set_source("sim/0/" + std::to_string(uav - 1));
+  m.set_name("episode_reward");
+  m.set_step(step);
+  m.set_value(v);
+  (*m.mutable_labels())["run"] = "r1";
+  (*m.mutable_labels())["worker"] = "0";
+  (*m.mutable_labels())["env"] = std::to_string(env);
+  (*m.mutable_labels())["uav"] = std::to_string(uav);
+  return m;
+}
+
+TEST(MonitorTest, RecorderRoundTripOnARealFile) {
+  const std::string db = TempDb("rt");
+  {
+    Recorder r;
+    ASSERT_TRUE(Recorder::Open(db, &r).ok());
+    for (int s = 1; s <= 5; ++s)
+      for (int u = 1; u <= 2; ++u)
+        ASSERT_TRUE(r.RecordMetric(Learner(s, u, s * 10.0 + u)).ok());
+    for (int e = 0; e < 3; ++e)
+      ASSERT_TRUE(r.RecordMetric(SimEpisode(1, e, 1, 100 + e)).ok());
+    msg::EpisodeTrace t;
+    t.set_run("r1");
+    t.set_num_gus(1);
+    t.set_iteration(4);
+    for (float v : {1.f, 2.f, 30.f, 3.f, 4.f, 30.f}) t.add_uav_xyz(v);
+    for (float v : {5.f, 6.f, 7.f, 8.f}) t.add_gu_xy(v);
+    t.add_pairing_start(0);
+    ASSERT_TRUE(r.RecordTrace(t).ok());
+  }
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(db, &r).ok());
+  EXPECT_EQ(r.Count("metrics"), 13);
+  EXPECT_EQ(r.Count("episodes"), 3);
+  EXPECT_EQ(r.Count("runs"), 1);
+  EXPECT_EQ(r.Count("traces"), 1);
+  std::vector<Recorder::CurvePoint> c;
+  ASSERT_TRUE(r.Curves(&c).ok());
+  ASSERT_EQ(c.size(), 10u);
+  EXPECT_EQ(c[0].algo, "ga-matr");
+  EXPECT_EQ(c[0].uav, 1);
+  EXPECT_DOUBLE_EQ(c[4].value, 51.0);
+  std::vector<Recorder::EpisodeRow> e;
+  ASSERT_TRUE(r.Episodes(&e).ok());
+  ASSERT_EQ(e.size(), 3u);
+  EXPECT_DOUBLE_EQ(e[2].reward, 102.0);
+  std::string trace = TraceJson(r);
+  EXPECT_NE(trace.find("\"start_owner\":[0]"), std::string::npos) << trace;
+  EXPECT_TRUE(r.IntegrityCheck().ok());
+}
+
+TEST(MonitorTest, RestartedRecorderDoesNotDuplicate) {
+  const std::string db = TempDb("dup");
+  for (int pass = 0; pass < 3; ++pass) {  // three monitor lives, same history
+    Recorder r;
+    ASSERT_TRUE(Recorder::Open(db, &r).ok());
+    for (int s = 1; s <= 4; ++s)
+      ASSERT_TRUE(r.RecordMetric(Learner(s, 1, s)).ok());
+    ASSERT_TRUE(r.RecordMetric(SimEpisode(2, 0, 1, 7)).ok());
+    if (pass == 2) {
+      ASSERT_TRUE(r.RecordMetric(Learner(5, 1, 5)).ok());  // new data appends
+    }
+  }
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(db, &r).ok());
+  EXPECT_EQ(r.Count("metrics"), 6);
+  EXPECT_EQ(r.Count("episodes"), 1);
+}
+
+TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
+  LiveState s;
+  for (int u = 1; u <= 2; ++u) s.OnMetric(Learner(3, u, 12.5 * u));
+  msg::Metric m = Learner(3, 1, 4000);
+  m.set_name("samples_per_s");
+  (*m.mutable_labels())["run"] = "we\"ird\\run\nname";
+  s.OnMetric(m);
+  m.set_name("policy_version");
+  m.set_value(3);
+  s.OnMetric(m);
+  m.set_name("iterations");
+  s.OnMetric(m);
+  msg::Hello h;
+  h.set_role("sim");
+  s.OnHello("sim-a", &h);
+  s.OnHello("sim-b", &h);
+  s.OnHello("sim-a", nullptr);
+  s.SetRejected("metrics", 2);
+  const std::string text = s.Prometheus();
+  std::istringstream in(text);
+  std::string line;
+  const std::regex sample(
+      R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{([a-zA-Z_][a-zA-Z0-9_]*="([^"\\\n]|\\["\\n])*")(,[a-zA-Z_][a-zA-Z0-9_]*="([^"\\\n]|\\["\\n])*")*\})? [-+0-9.eE]+(inf|Inf|NaN)?$)");
+  const std::regex help(R"(^# HELP [a-zA-Z_:][a-zA-Z0-9_:]* .+$)");
+  const std::regex type(
+      R"(^# TYPE ([a-zA-Z_:][a-zA-Z0-9_:]*) (gauge|counter)$)");
+  std::set<std::string> typed;
+  int samples = 0;
+  while (std::getline(in, line)) {
+    std::smatch mt;
+    if (std::regex_match(line, mt, type)) {
+      EXPECT_TRUE(typed.insert(mt[1]).second) << "TYPE twice: " << line;
+      continue;
+    }
+    if (line.rfind("# HELP", 0) == 0) {
+      EXPECT_TRUE(std::regex_match(line, help)) << line;
+      continue;
+    }
+    ASSERT_TRUE(std::regex_match(line, mt, sample))
+        << "bad sample line: " << line;
+    std::string name = mt[1];
+    EXPECT_TRUE(typed.count(name)) << "sample before its TYPE: " << line;
+    ++samples;
+  }
+  EXPECT_GE(samples, 6);
+  EXPECT_NE(text.find("gamatr_mean_episode_reward{"), std::string::npos);
+  EXPECT_NE(text.find("uav=\"2\"} 25"), std::string::npos);
+  EXPECT_NE(text.find("run=\"we\\\"ird\\\\run\\nname\""), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("gamatr_connected_sims 1\n"), std::string::npos);
+  EXPECT_NE(text.find("gamatr_rejected_messages_total{topic=\"metrics\"} 2"),
+            std::string::npos);
+  EXPECT_EQ(SanitiseMetricName("9a-b.c"), "_9a_b_c");
+}
+
+TEST(MonitorTest, ReportWritesTableAndImages) {
+  const std::string db = TempDb("report");
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(db, &r).ok());
+  for (int s = 1; s <= 8; ++s)
+    for (int u = 1; u <= 2; ++u)
+      ASSERT_TRUE(r.RecordMetric(Learner(s, u, s * u)).ok());
+  for (int e = 0; e < 6; ++e)
+    ASSERT_TRUE(r.RecordMetric(SimEpisode(1, e, 1 + e % 2, 50 + e)).ok());
+  msg::EpisodeTrace t;
+  t.set_run("r1");
+  t.set_num_gus(2);
+  t.set_iteration(7);
+  for (int s = 0; s < 5; ++s) {
+    t.add_uav_xyz(10.f * s);
+    t.add_uav_xyz(-5.f * s);
+    t.add_uav_xyz(20.f);
+    t.add_gu_xy(1.f * s);
+    t.add_gu_xy(2.f);
+    t.add_gu_xy(-3.f);
+    t.add_gu_xy(4.f * s);
+  }
+  t.add_pairing_start(0);
+  t.add_pairing_end(1);
+  ASSERT_TRUE(r.RecordTrace(t).ok());
+  const std::string out =
+      "/tmp/gamatr_mon_report_" + std::to_string(::getpid());
+  Status s = WriteReport(r, out);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  for (const char* f : {"table.md", "table.csv"}) {
+    EXPECT_GT(std::filesystem::file_size(out + "/" + f), 30u) << f;
+  }
+  for (const char* f : {"curves.png", "boxplot.png", "trajectory.png"}) {
+    EXPECT_GT(std::filesystem::file_size(out + "/" + f), 2000u) << f;
+  }
+  std::ifstream md(out + "/table.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  // Mean of the last 5 iterations (4..8): UAV 1 = 6, UAV 2 = 12.
+  EXPECT_NE(ss.str().find("| r1 | ga-matr | 6.000 | 12.000 |"),
+            std::string::npos)
+      << ss.str();
+  std::filesystem::remove_all(out);
+}
+
+}  // namespace
+}  // namespace gamatr::monitor

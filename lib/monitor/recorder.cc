@@ -13,9 +13,11 @@ struct Stmt {
 
 std::string LabelsText(const msg::Metric& m) {
   // Sorted key=value pairs (protobuf maps are unordered).
-  std::map<std::string, std::string> sorted(m.labels().begin(), m.labels().end());
+  std::map<std::string, std::string> sorted(m.labels().begin(),
+                                            m.labels().end());
   std::string out;
-  for (const auto& [k, v] : sorted) out += (out.empty() ? "" : ",") + k + "=" + v;
+  for (const auto& [k, v] : sorted)
+    out += (out.empty() ? "" : ",") + k + "=" + v;
   return out;
 }
 
@@ -44,26 +46,37 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
   if (out->db_) sqlite3_close(out->db_);
   out->db_ = nullptr;
   if (sqlite3_open(path.c_str(), &out->db_) != SQLITE_OK) {
-    return Status::IoError(path + ": cannot open database: " + sqlite3_errmsg(out->db_));
+    return Status::IoError(
+        path + ": cannot open database: " + sqlite3_errmsg(out->db_));
   }
   sqlite3_busy_timeout(out->db_, 5000);
-  GAMATR_RETURN_IF_ERROR(out->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
+  GAMATR_RETURN_IF_ERROR(
+      out->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
   return out->Exec(
-      "CREATE TABLE IF NOT EXISTS runs(run TEXT PRIMARY KEY, algo TEXT, scenario TEXT, seed TEXT,"
+      "CREATE TABLE IF NOT EXISTS runs(run TEXT PRIMARY KEY, algo TEXT, "
+      "scenario TEXT, seed TEXT,"
       " config TEXT, start_time REAL);"
-      "CREATE TABLE IF NOT EXISTS metrics(run TEXT, source TEXT, name TEXT, step INTEGER,"
-      " labels TEXT, wall_time REAL, value REAL, PRIMARY KEY(run, source, name, step, labels));"
-      "CREATE TABLE IF NOT EXISTS episodes(run TEXT, worker INTEGER, env INTEGER, episode INTEGER,"
-      " agent INTEGER, episode_reward REAL, mean_rate REAL, fairness_std REAL, gus_served REAL,"
+      "CREATE TABLE IF NOT EXISTS metrics(run TEXT, source TEXT, name TEXT, "
+      "step INTEGER,"
+      " labels TEXT, wall_time REAL, value REAL, PRIMARY KEY(run, source, "
+      "name, step, labels));"
+      "CREATE TABLE IF NOT EXISTS episodes(run TEXT, worker INTEGER, env "
+      "INTEGER, episode INTEGER,"
+      " agent INTEGER, episode_reward REAL, mean_rate REAL, fairness_std REAL, "
+      "gus_served REAL,"
       " PRIMARY KEY(run, worker, env, episode, agent));"
-      "CREATE TABLE IF NOT EXISTS traces(run TEXT, worker INTEGER, agent INTEGER, iteration INTEGER,"
-      " env INTEGER, episode_reward REAL, trace BLOB, PRIMARY KEY(run, worker, agent));");
+      "CREATE TABLE IF NOT EXISTS traces(run TEXT, worker INTEGER, agent "
+      "INTEGER, iteration INTEGER,"
+      " env INTEGER, episode_reward REAL, trace BLOB, PRIMARY KEY(run, worker, "
+      "agent));");
 }
 
-Status Recorder::RecordRun(const std::string& run, const std::map<std::string, std::string>& cfg) {
+Status Recorder::RecordRun(const std::string& run,
+                           const std::map<std::string, std::string>& cfg) {
   Stmt st;
   sqlite3_prepare_v2(db_,
-                     "INSERT OR IGNORE INTO runs(run, algo, scenario, seed, config, start_time)"
+                     "INSERT OR IGNORE INTO runs(run, algo, scenario, seed, "
+                     "config, start_time)"
                      " VALUES(?, ?, ?, ?, ?, julianday('now'))",
                      -1, &st.s, nullptr);
   auto get = [&](const char* k) {
@@ -72,13 +85,15 @@ Status Recorder::RecordRun(const std::string& run, const std::map<std::string, s
   };
   std::string all;
   for (const auto& [k, v] : cfg) all += k + "=" + v + "\n";
-  std::string algo = get("algo"), scenario = get("scenario"), seed = get("seed");
+  std::string algo = get("algo"), scenario = get("scenario"),
+              seed = get("seed");
   sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 2, algo.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 3, scenario.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 4, seed.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 5, all.c_str(), -1, SQLITE_TRANSIENT);
-  if (sqlite3_step(st.s) != SQLITE_DONE) return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  if (sqlite3_step(st.s) != SQLITE_DONE)
+    return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
   return Status::Ok();
 }
 
@@ -88,7 +103,8 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
   {
     Stmt st;
     sqlite3_prepare_v2(db_,
-                       "INSERT OR IGNORE INTO metrics(run, source, name, step, labels, wall_time, value)"
+                       "INSERT OR IGNORE INTO metrics(run, source, name, step, "
+                       "labels, wall_time, value)"
                        " VALUES(?, ?, ?, ?, ?, ?, ?)",
                        -1, &st.s, nullptr);
     const std::string labels = LabelsText(m);
@@ -106,14 +122,23 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
   }
   // Per-episode metrics of the sims also fill the episodes table.
   static const std::map<std::string, int> kEpisodeColumn = {
-      {"episode_reward", 5}, {"mean_rate_mbps", 6}, {"fairness_std_mbps", 7}, {"gus_served", 8}};
+      {"episode_reward", 5},
+      {"mean_rate_mbps", 6},
+      {"fairness_std_mbps", 7},
+      {"gus_served", 8}};
   auto col = kEpisodeColumn.find(m.name());
-  if (col != kEpisodeColumn.end() && m.source().rfind("sim/", 0) == 0 && !Label(m, "env").empty()) {
-    static const char* kCols[] = {"", "", "", "", "", "episode_reward", "mean_rate", "fairness_std",
+  if (col != kEpisodeColumn.end() && m.source().rfind("sim/", 0) == 0 &&
+      !Label(m, "env").empty()) {
+    static const char* kCols[] = {"",          "",
+                                  "",          "",
+                                  "",          "episode_reward",
+                                  "mean_rate", "fairness_std",
                                   "gus_served"};
-    std::string sql = std::string("INSERT INTO episodes(run, worker, env, episode, agent, ") +
-                      kCols[col->second] + ") VALUES(?, ?, ?, ?, ?, ?) ON CONFLICT DO UPDATE SET " +
-                      kCols[col->second] + " = excluded." + kCols[col->second];
+    std::string sql =
+        std::string("INSERT INTO episodes(run, worker, env, episode, agent, ") +
+        kCols[col->second] +
+        ") VALUES(?, ?, ?, ?, ?, ?) ON CONFLICT DO UPDATE SET " +
+        kCols[col->second] + " = excluded." + kCols[col->second];
     Stmt st;
     sqlite3_prepare_v2(db_, sql.c_str(), -1, &st.s, nullptr);
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
@@ -129,21 +154,24 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
   }
   if (!run.empty() && m.source() == "learner" && !algo_of_run_.count(run)) {
     algo_of_run_[run] = Label(m, "algo");
-    GAMATR_RETURN_IF_ERROR(
-        RecordRun(run, {{"algo", Label(m, "algo")}, {"scenario", Label(m, "scenario")}}));
+    GAMATR_RETURN_IF_ERROR(RecordRun(
+        run, {{"algo", Label(m, "algo")}, {"scenario", Label(m, "scenario")}}));
   }
   return Exec("COMMIT");
 }
 
 Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
   Stmt st;
-  sqlite3_prepare_v2(db_,
-                     "INSERT INTO traces(run, worker, agent, iteration, env, episode_reward, trace)"
-                     " VALUES(?, ?, ?, ?, ?, ?, ?) ON CONFLICT(run, worker, agent) DO UPDATE SET"
-                     " iteration = excluded.iteration, env = excluded.env,"
-                     " episode_reward = excluded.episode_reward, trace = excluded.trace"
-                     " WHERE excluded.iteration >= traces.iteration",
-                     -1, &st.s, nullptr);
+  sqlite3_prepare_v2(
+      db_,
+      "INSERT INTO traces(run, worker, agent, iteration, env, episode_reward, "
+      "trace)"
+      " VALUES(?, ?, ?, ?, ?, ?, ?) ON CONFLICT(run, worker, agent) DO UPDATE "
+      "SET"
+      " iteration = excluded.iteration, env = excluded.env,"
+      " episode_reward = excluded.episode_reward, trace = excluded.trace"
+      " WHERE excluded.iteration >= traces.iteration",
+      -1, &st.s, nullptr);
   const std::string bytes = t.SerializeAsString();
   sqlite3_bind_text(st.s, 1, t.run().c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_int64(st.s, 2, t.worker());
@@ -151,24 +179,29 @@ Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
   sqlite3_bind_int64(st.s, 4, t.iteration());
   sqlite3_bind_int64(st.s, 5, t.env_id());
   sqlite3_bind_double(st.s, 6, t.episode_reward());
-  sqlite3_bind_blob(st.s, 7, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT);
-  if (sqlite3_step(st.s) != SQLITE_DONE) return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  sqlite3_bind_blob(st.s, 7, bytes.data(), static_cast<int>(bytes.size()),
+                    SQLITE_TRANSIENT);
+  if (sqlite3_step(st.s) != SQLITE_DONE)
+    return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
   return Status::Ok();
 }
 
 Status Recorder::Curves(std::vector<CurvePoint>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(db_,
-                     "SELECT m.run, IFNULL(r.algo, ''), m.labels, m.step, m.value FROM metrics m"
-                     " LEFT JOIN runs r ON r.run = m.run"
-                     " WHERE m.source = 'learner' AND m.name = 'mean_episode_reward'"
-                     " ORDER BY m.run, m.labels, m.step",
-                     -1, &st.s, nullptr);
+  sqlite3_prepare_v2(
+      db_,
+      "SELECT m.run, IFNULL(r.algo, ''), m.labels, m.step, m.value FROM "
+      "metrics m"
+      " LEFT JOIN runs r ON r.run = m.run"
+      " WHERE m.source = 'learner' AND m.name = 'mean_episode_reward'"
+      " ORDER BY m.run, m.labels, m.step",
+      -1, &st.s, nullptr);
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     CurvePoint p;
     p.run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
     p.algo = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 1));
-    std::string labels = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 2));
+    std::string labels =
+        reinterpret_cast<const char*>(sqlite3_column_text(st.s, 2));
     auto pos = labels.find("uav=");
     p.uav = pos == std::string::npos ? 0 : std::atoi(labels.c_str() + pos + 4);
     p.step = sqlite3_column_int64(st.s, 3);
@@ -180,11 +213,12 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
 
 Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(db_,
-                     "SELECT e.run, IFNULL(r.algo, ''), e.agent, e.episode, e.episode_reward"
-                     " FROM episodes e LEFT JOIN runs r ON r.run = e.run"
-                     " WHERE e.episode_reward IS NOT NULL ORDER BY e.run, e.agent, e.episode",
-                     -1, &st.s, nullptr);
+  sqlite3_prepare_v2(
+      db_,
+      "SELECT e.run, IFNULL(r.algo, ''), e.agent, e.episode, e.episode_reward"
+      " FROM episodes e LEFT JOIN runs r ON r.run = e.run"
+      " WHERE e.episode_reward IS NOT NULL ORDER BY e.run, e.agent, e.episode",
+      -1, &st.s, nullptr);
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     EpisodeRow r;
     r.run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
@@ -199,10 +233,13 @@ Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
 
 Status Recorder::Traces(std::vector<msg::EpisodeTrace>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(db_, "SELECT trace FROM traces ORDER BY run, worker, agent", -1, &st.s, nullptr);
+  sqlite3_prepare_v2(db_,
+                     "SELECT trace FROM traces ORDER BY run, worker, agent", -1,
+                     &st.s, nullptr);
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     msg::EpisodeTrace t;
-    if (t.ParseFromArray(sqlite3_column_blob(st.s, 0), sqlite3_column_bytes(st.s, 0))) {
+    if (t.ParseFromArray(sqlite3_column_blob(st.s, 0),
+                         sqlite3_column_bytes(st.s, 0))) {
       out->push_back(std::move(t));
     }
   }
@@ -212,14 +249,16 @@ Status Recorder::Traces(std::vector<msg::EpisodeTrace>* out) const {
 int64_t Recorder::Count(const std::string& table) const {
   Stmt st;
   std::string sql = "SELECT COUNT(*) FROM " + table;
-  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st.s, nullptr) != SQLITE_OK) return -1;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st.s, nullptr) != SQLITE_OK)
+    return -1;
   return sqlite3_step(st.s) == SQLITE_ROW ? sqlite3_column_int64(st.s, 0) : -1;
 }
 
 Status Recorder::IntegrityCheck() const {
   Stmt st;
   sqlite3_prepare_v2(db_, "PRAGMA integrity_check", -1, &st.s, nullptr);
-  if (sqlite3_step(st.s) != SQLITE_ROW) return Status::IoError("integrity_check: no result");
+  if (sqlite3_step(st.s) != SQLITE_ROW)
+    return Status::IoError("integrity_check: no result");
   std::string r = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
   return r == "ok" ? Status::Ok() : Status::IoError("integrity_check: " + r);
 }

@@ -32,7 +32,8 @@ class Recorder {
   static Status Open(const std::string& path, Recorder* out);
   Status RecordMetric(const msg::Metric& m);
   Status RecordTrace(const msg::EpisodeTrace& t);
-  Status RecordRun(const std::string& run, const std::map<std::string, std::string>& config);
+  Status RecordRun(const std::string& run,
+                   const std::map<std::string, std::string>& config);
 
   // Queries for the views and the report.
   struct CurvePoint {

@@ -16,10 +16,14 @@ std::string CurvesJson(const Recorder& r) {
   std::vector<Recorder::CurvePoint> pts;
   r.Curves(&pts);
   std::map<std::tuple<std::string, std::string, int>, json> by;
-  for (const auto& p : pts) by[{p.run, p.algo, p.uav}].push_back({p.step, p.value});
+  for (const auto& p : pts)
+    by[{p.run, p.algo, p.uav}].push_back({p.step, p.value});
   json out = json::array();
   for (auto& [k, v] : by) {
-    out.push_back({{"run", std::get<0>(k)}, {"algo", std::get<1>(k)}, {"uav", std::get<2>(k)}, {"points", v}});
+    out.push_back({{"run", std::get<0>(k)},
+                   {"algo", std::get<1>(k)},
+                   {"uav", std::get<2>(k)},
+                   {"points", v}});
   }
   return out.dump();
 }
@@ -31,7 +35,10 @@ std::string BoxJson(const Recorder& r) {
   for (const auto& e : rows) by[{e.run, e.algo, e.uav}].push_back(e.reward);
   json out = json::array();
   for (auto& [k, v] : by) {
-    out.push_back({{"run", std::get<0>(k)}, {"algo", std::get<1>(k)}, {"uav", std::get<2>(k)}, {"rewards", v}});
+    out.push_back({{"run", std::get<0>(k)},
+                   {"algo", std::get<1>(k)},
+                   {"uav", std::get<2>(k)},
+                   {"rewards", v}});
   }
   return out.dump();
 }
@@ -46,7 +53,8 @@ struct WorkerTrace {
 };
 
 // The latest iteration of every (run, worker) for which traces exist.
-std::vector<WorkerTrace> GroupTraces(const std::vector<msg::EpisodeTrace>& all) {
+std::vector<WorkerTrace> GroupTraces(
+    const std::vector<msg::EpisodeTrace>& all) {
   std::map<std::pair<std::string, uint32_t>, WorkerTrace> by;
   for (const auto& t : all) {
     auto& w = by[{t.run(), t.worker()}];
@@ -71,26 +79,38 @@ std::string TraceJson(const Recorder& r) {
   json out = json::array();
   for (const auto& w : GroupTraces(all)) {
     json uavs = json::array(), gus = json::array();
-    const int N = w.agents.empty() ? 0 : static_cast<int>(w.agents[0]->num_gus());
+    const int N =
+        w.agents.empty() ? 0 : static_cast<int>(w.agents[0]->num_gus());
     std::vector<int> start(N, -1), end(N, -1);
     for (const auto* t : w.agents) {
       json path = json::array();
-      for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3) path.push_back({t->uav_xyz(i), t->uav_xyz(i + 1)});
+      for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3)
+        path.push_back({t->uav_xyz(i), t->uav_xyz(i + 1)});
       uavs.push_back({{"agent", t->agent()}, {"path", path}});
-      for (uint32_t g : t->pairing_start()) if (g < static_cast<uint32_t>(N)) start[g] = static_cast<int>(t->agent());
-      for (uint32_t g : t->pairing_end()) if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
+      for (uint32_t g : t->pairing_start())
+        if (g < static_cast<uint32_t>(N))
+          start[g] = static_cast<int>(t->agent());
+      for (uint32_t g : t->pairing_end())
+        if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
     }
     if (!w.agents.empty()) {
       const auto* t = w.agents[0];
       const int T = N > 0 ? t->gu_xy_size() / (2 * N) : 0;
       for (int g = 0; g < N; ++g) {
         json path = json::array();
-        for (int s = 0; s < T; ++s) path.push_back({t->gu_xy((s * N + g) * 2), t->gu_xy((s * N + g) * 2 + 1)});
+        for (int s = 0; s < T; ++s)
+          path.push_back(
+              {t->gu_xy((s * N + g) * 2), t->gu_xy((s * N + g) * 2 + 1)});
         gus.push_back(path);
       }
     }
-    out.push_back({{"run", w.run}, {"worker", w.worker}, {"iteration", w.iteration}, {"uavs", uavs},
-                   {"gus", gus}, {"start_owner", start}, {"end_owner", end}});
+    out.push_back({{"run", w.run},
+                   {"worker", w.worker},
+                   {"iteration", w.iteration},
+                   {"uavs", uavs},
+                   {"gus", gus},
+                   {"start_owner", start},
+                   {"end_owner", end}});
   }
   return out.dump();
 }
@@ -124,9 +144,13 @@ Status WriteReport(const Recorder& r, const std::string& out) {
   if (ec) return Status::IoError(out + ": " + ec.message());
   std::vector<Recorder::CurvePoint> pts;
   GAMATR_RETURN_IF_ERROR(r.Curves(&pts));
-  if (pts.empty()) return Status::NotFound("report: no learner curves recorded in the database");
+  if (pts.empty())
+    return Status::NotFound(
+        "report: no learner curves recorded in the database");
   // Final reward per (run, algo, uav): mean of the last 5 iterations.
-  std::map<std::pair<std::string, std::string>, std::map<int, std::vector<double>>> series;
+  std::map<std::pair<std::string, std::string>,
+           std::map<int, std::vector<double>>>
+      series;
   for (const auto& p : pts) series[{p.run, p.algo}][p.uav].push_back(p.value);
   int M = 0;
   for (auto& [k, m] : series) M = std::max(M, m.rbegin()->first);
@@ -165,37 +189,50 @@ Status WriteReport(const Recorder& r, const std::string& out) {
   for (auto& [k, m] : series) {
     for (auto& [u, v] : m) {
       for (const auto& p : pts) {
-        if (p.run == k.first && p.uav == u) dat << p.step << " " << p.value << "\n";
+        if (p.run == k.first && p.uav == u)
+          dat << p.step << " " << p.value << "\n";
       }
       dat << "\n\n";
-      plot_cmd += std::string(plot_cmd.empty() ? "" : ", ") + "'" + out + "/.curves.dat' index " +
-                  std::to_string(block++) + " with lines lw 2 title '" + k.second + " (" + k.first +
+      plot_cmd += std::string(plot_cmd.empty() ? "" : ", ") + "'" + out +
+                  "/.curves.dat' index " + std::to_string(block++) +
+                  " with lines lw 2 title '" + k.second + " (" + k.first +
                   ") UAV BS " + std::to_string(u) + "'";
     }
   }
   dat.close();
   GAMATR_RETURN_IF_ERROR(Gnuplot(
-      "set terminal pngcairo size 1000,600 font ',11'\nset output '" + out + "/curves.png'\n"
-      "set title 'Mean episode reward per UAV BS'\nset xlabel 'iteration'\n"
-      "set ylabel 'mean episode reward (sum over the episode of r_m, Mbit/s)'\nset key outside right\n"
-      "set grid\nplot " + plot_cmd + "\n",
+      "set terminal pngcairo size 1000,600 font ',11'\nset output '" + out +
+          "/curves.png'\n"
+          "set title 'Mean episode reward per UAV BS'\nset xlabel 'iteration'\n"
+          "set ylabel 'mean episode reward (sum over the episode of r_m, "
+          "Mbit/s)'\nset key outside right\n"
+          "set grid\nplot " +
+          plot_cmd + "\n",
       out));
   // Box plots of the sims' episode rewards per UAV.
   std::vector<Recorder::EpisodeRow> eps;
   GAMATR_RETURN_IF_ERROR(r.Episodes(&eps));
   std::ofstream bd(out + "/.box.dat");
-  int nb = 0;
+  int nb = 0, max_uav = 1;
   for (const auto& e : eps) {
     bd << e.uav << " " << e.reward << "\n";
     ++nb;
+    max_uav = std::max(max_uav, e.uav);
   }
   bd.close();
   if (nb > 0) {
     GAMATR_RETURN_IF_ERROR(Gnuplot(
-        "set terminal pngcairo size 800,600 font ',11'\nset output '" + out + "/boxplot.png'\n"
-        "set title 'Episode reward per UAV BS (all recorded episodes)'\nset xlabel 'UAV BS'\n"
-        "set ylabel 'episode reward'\nset style fill solid 0.3\nset boxwidth 0.5\nset grid y\n"
-        "set xtics 1\nunset key\nplot '" + out + "/.box.dat' using (column(1)):2:(0.5):1 with boxplot\n",
+        "set terminal pngcairo size 800,600 font ',11'\nset output '" + out +
+            "/boxplot.png'\n"
+            "set title 'Episode reward per UAV BS (all recorded "
+            "episodes)'\nset xlabel 'UAV BS'\n"
+            "set ylabel 'episode reward'\nset style fill solid 0.3\nset "
+            "boxwidth 0.5\nset grid y\n"
+            "set xtics 1\nset xrange [0.5:" +
+            std::to_string(max_uav) +
+            ".5]\nunset key\n"
+            "plot '" +
+            out + "/.box.dat' using (1):2:(0.5):1 with boxplot\n",
         out));
   }
   // Trajectory and pairing of the latest traced episode of worker 0.
@@ -210,34 +247,51 @@ Status WriteReport(const Recorder& r, const std::string& out) {
     const int N = static_cast<int>(w.agents[0]->num_gus());
     std::vector<int> start(N, -1), end(N, -1);
     for (const auto* t : w.agents) {
-      for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3) td << t->uav_xyz(i) << " " << t->uav_xyz(i + 1) << "\n";
+      for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3)
+        td << t->uav_xyz(i) << " " << t->uav_xyz(i + 1) << "\n";
       td << "\n\n";
-      cmd += std::string(cmd.empty() ? "" : ", ") + "'" + out + "/.trace.dat' index " + std::to_string(idx++) +
-             " with lines lw 3 title 'UAV BS " + std::to_string(t->agent() + 1) + "'";
-      for (uint32_t g : t->pairing_start()) if (g < static_cast<uint32_t>(N)) start[g] = static_cast<int>(t->agent());
-      for (uint32_t g : t->pairing_end()) if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
+      cmd += std::string(cmd.empty() ? "" : ", ") + "'" + out +
+             "/.trace.dat' index " + std::to_string(idx++) +
+             " with lines lw 3 title 'UAV BS " +
+             std::to_string(t->agent() + 1) + "'";
+      for (uint32_t g : t->pairing_start())
+        if (g < static_cast<uint32_t>(N))
+          start[g] = static_cast<int>(t->agent());
+      for (uint32_t g : t->pairing_end())
+        if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
     }
     const auto* t0 = w.agents[0];
     const int T = N > 0 ? t0->gu_xy_size() / (2 * N) : 0;
     std::string labels;
     for (int g = 0; g < N; ++g) {
-      for (int s = 0; s < T; ++s) td << t0->gu_xy((s * N + g) * 2) << " " << t0->gu_xy((s * N + g) * 2 + 1) << "\n";
+      for (int s = 0; s < T; ++s)
+        td << t0->gu_xy((s * N + g) * 2) << " "
+           << t0->gu_xy((s * N + g) * 2 + 1) << "\n";
       td << "\n\n";
-      cmd += ", '" + out + "/.trace.dat' index " + std::to_string(idx++) + " with lines dt 2 lc rgb '#999999' " +
+      cmd += ", '" + out + "/.trace.dat' index " + std::to_string(idx++) +
+             " with lines dt 2 lc rgb '#999999' " +
              (g == 0 ? "title 'GU paths'" : "notitle");
       if (T > 0) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "set label 'GU %d(%d,%d)' at %f,%f font ',9'\n", g + 1, start[g] + 1,
-                      end[g] + 1, t0->gu_xy(((T - 1) * N + g) * 2), t0->gu_xy(((T - 1) * N + g) * 2 + 1));
+        std::snprintf(
+            buf, sizeof buf, "set label 'GU %d(%d,%d)' at %f,%f font ',9'\n",
+            g + 1, start[g] + 1, end[g] + 1, t0->gu_xy(((T - 1) * N + g) * 2),
+            t0->gu_xy(((T - 1) * N + g) * 2 + 1));
         labels += buf;
       }
     }
     td.close();
     GAMATR_RETURN_IF_ERROR(Gnuplot(
-        "set terminal pngcairo size 800,800 font ',11'\nset output '" + out + "/trajectory.png'\n"
-        "set title 'Trajectories and pairing, worker " + std::to_string(w.worker) + ", iteration " +
-        std::to_string(w.iteration) + " (GU n(start UAV, end UAV))'\nset xlabel 'x (m)'\nset ylabel 'y (m)'\n"
-        "set xrange [-100:100]\nset yrange [-100:100]\nset size square\nset grid\n" + labels + "plot " + cmd + "\n",
+        "set terminal pngcairo size 800,800 font ',11'\nset output '" + out +
+            "/trajectory.png'\n"
+            "set title 'Trajectories and pairing, worker " +
+            std::to_string(w.worker) + ", iteration " +
+            std::to_string(w.iteration) +
+            " (GU n(start UAV, end UAV))'\nset xlabel 'x (m)'\nset ylabel 'y "
+            "(m)'\n"
+            "set xrange [-100:100]\nset yrange [-100:100]\nset size "
+            "square\nset grid\n" +
+            labels + "plot " + cmd + "\n",
         out));
     std::filesystem::remove(out + "/.trace.dat");
   }

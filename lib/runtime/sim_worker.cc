@@ -543,7 +543,8 @@ Status SimWorker::RunEpisode(const msg::Control& start,
   GAMATR_RETURN_IF_ERROR(metric("rollout_env_steps_per_s", K * T / secs, -1));
   trace.set_episode_reward(ep_reward[0]);
   GAMATR_RETURN_IF_ERROR(t_->Publish(
-      bus::kTraceTopic, cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_),
+      bus::kTraceTopic,
+      cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_),
       trace, 10.0));
   return Status::Ok();
 }

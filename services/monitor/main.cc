@@ -3,9 +3,9 @@
 //           localhost: /metrics (Prometheus), / (dashboard), /api/...
 //   follow  a live terminal view, no database
 //   report  the paper's table and figures from a recorded database
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -33,16 +33,20 @@ int Fail(const Status& s, int code = 1) {
 }
 
 Status Subscribe(bus::Transport* t) {
-  for (const char* topic : {bus::kMetricsTopic, bus::kHelloTopic, bus::kTraceTopic}) {
+  for (const char* topic :
+       {bus::kMetricsTopic, bus::kHelloTopic, bus::kTraceTopic}) {
     GAMATR_RETURN_IF_ERROR(t->Subscribe(topic));
   }
   return Status::Ok();
 }
 
-void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live, mon::Recorder* rec, bus::Transport* t) {
+void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live,
+          mon::Recorder* rec, bus::Transport* t) {
   for (auto& m : in) {
     if (m.topic == bus::kHelloTopic) {
-      live->OnHello(m.key, m.valid ? static_cast<const gamatr::msg::Hello*>(m.msg.get()) : nullptr);
+      live->OnHello(
+          m.key, m.valid ? static_cast<const gamatr::msg::Hello*>(m.msg.get())
+                         : nullptr);
     } else if (m.topic == bus::kMetricsTopic && m.valid) {
       const auto& metric = static_cast<const gamatr::msg::Metric&>(*m.msg);
       live->OnMetric(metric);
@@ -51,11 +55,13 @@ void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live, mon::Recorder* r
         if (!s.ok()) spdlog::error("monitor: {}", s.message());
       }
     } else if (m.topic == bus::kTraceTopic && m.valid && rec) {
-      Status s = rec->RecordTrace(static_cast<const gamatr::msg::EpisodeTrace&>(*m.msg));
+      Status s = rec->RecordTrace(
+          static_cast<const gamatr::msg::EpisodeTrace&>(*m.msg));
       if (!s.ok()) spdlog::error("monitor: {}", s.message());
     }
   }
-  for (const auto& [topic, rc] : t->Rejected()) live->SetRejected(topic, rc.total());
+  for (const auto& [topic, rc] : t->Rejected())
+    live->SetRejected(topic, rc.total());
 }
 
 }  // namespace
@@ -64,18 +70,22 @@ int main(int argc, char** argv) {
   gamatr::TuneAllocator();
   CLI::App app{"gamatr-monitor: records and shows a gamatr run"};
   gamatr::services::BusFlags bus_flags;
-  std::string db = "gamatr-monitor.db", http_host = "127.0.0.1", out_dir = "report";
+  std::string db = "gamatr-monitor.db", http_host = "127.0.0.1",
+              out_dir = "report";
   int http_port = 8080;
   double refresh = 1.0;
-  CLI::App* record = app.add_subcommand("record", "record into SQLite and serve HTTP views (default)");
+  CLI::App* record = app.add_subcommand(
+      "record", "record into SQLite and serve HTTP views (default)");
   bus_flags.Add(record);
   record->add_option("--db", db, "SQLite file (appended to)");
-  record->add_option("--http-port", http_port, "HTTP port on --http-host (0: any)");
+  record->add_option("--http-port", http_port,
+                     "HTTP port on --http-host (0: any)");
   record->add_option("--http-host", http_host, "HTTP listen address");
   CLI::App* follow = app.add_subcommand("follow", "live terminal view");
   bus_flags.Add(follow);
   follow->add_option("--refresh", refresh, "seconds between redraws");
-  CLI::App* report = app.add_subcommand("report", "the paper's table and figures");
+  CLI::App* report =
+      app.add_subcommand("report", "the paper's table and figures");
   report->add_option("--db", db, "SQLite file")->required();
   report->add_option("--out", out_dir, "output folder");
   CLI11_PARSE(app, argc, argv);
@@ -87,8 +97,11 @@ int main(int argc, char** argv) {
     Status s = mon::Recorder::Open(db, &rec);
     if (s.ok()) s = mon::WriteReport(rec, out_dir);
     if (!s.ok()) return Fail(s, 2);
-    std::printf("report: %s/table.md %s/table.csv %s/curves.png %s/boxplot.png %s/trajectory.png\n",
-                out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str());
+    std::printf(
+        "report: %s/table.md %s/table.csv %s/curves.png %s/boxplot.png "
+        "%s/trajectory.png\n",
+        out_dir.c_str(), out_dir.c_str(), out_dir.c_str(), out_dir.c_str(),
+        out_dir.c_str());
     return 0;
   }
   std::unique_ptr<bus::DdsTransport> t;
@@ -142,8 +155,11 @@ int main(int argc, char** argv) {
     return r;
   });
   if (!s.ok()) return Fail(s, 2);
-  std::printf("gamatr-monitor: recording into %s; dashboard http://%s:%d/ metrics http://%s:%d/metrics\n",
-              db.c_str(), http_host.c_str(), http.port(), http_host.c_str(), http.port());
+  std::printf(
+      "gamatr-monitor: recording into %s; dashboard http://%s:%d/ metrics "
+      "http://%s:%d/metrics\n",
+      db.c_str(), http_host.c_str(), http.port(), http_host.c_str(),
+      http.port());
   std::fflush(stdout);
   while (!g_stop) {
     std::vector<bus::Incoming> in;

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <thread>
 #include <vector>
@@ -50,6 +51,11 @@ struct CommonFlags {
   std::string prefix = "gamatr";
   std::string config = "loopback";
   void Add(CLI::App* a) {
+    // The same environment defaults as the services.
+    if (const char* v = std::getenv("GAMATR_DOMAIN"))
+      domain = static_cast<uint32_t>(std::atoi(v));
+    if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
+    if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) config = v;
     a->add_option("--domain", domain, "DDS domain id");
     a->add_option("--prefix", prefix, "topic prefix of the run");
     a->add_option("--config", config,
@@ -349,6 +355,45 @@ int RunHello(const CommonFlags& f, const std::string& role, double lease) {
   return 0;
 }
 
+// ---- publish-metric ---------------------------------------------------------
+
+int RunPublishMetric(const CommonFlags& f, const std::string& source,
+                     const std::string& name,
+                     const std::vector<std::string>& labels, int64_t step,
+                     int count, double value, double linger_s) {
+  bus::Participant p = f.Open();
+  bus::Writer<msg::Metric> w;
+  Check(w.Open(p, bus::kMetricsTopic));
+  w.WaitMatched(1, 5.0);
+  for (int i = 0; i < count; ++i) {
+    msg::Metric m;
+    m.set_source(source);
+    m.set_name(name);
+    m.set_step(step + i);
+    m.set_wall_time(std::chrono::duration<double>(
+                        std::chrono::system_clock::now().time_since_epoch())
+                        .count());
+    m.set_value(value + i);
+    std::string key = source + "/" + name;
+    for (const auto& kv : labels) {
+      auto eq = kv.find('=');
+      if (eq == std::string::npos)
+        throw Failure{"--label " + kv + ": expected KEY=VALUE"};
+      (*m.mutable_labels())[kv.substr(0, eq)] = kv.substr(eq + 1);
+      key += "/" + kv.substr(eq + 1);
+    }
+    Check(w.Publish(key + "/" + std::to_string(step + i), m));
+  }
+  // Reliable delivery to matched readers before the process exits; with
+  // --linger the writer stays to serve its history to late joiners.
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::duration<double>(std::max(0.3, linger_s));
+  while (!g_stop && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -402,6 +447,24 @@ int main(int argc, char** argv) {
   hello->add_option("--lease", lease, "liveliness lease in seconds");
   common.Add(hello);
 
+  CLI::App* pub = app.add_subcommand("publish-metric",
+                                     "publish metric samples (tests, scripts)");
+  std::string m_source = "test", m_name;
+  std::vector<std::string> m_labels;
+  int64_t m_step = 0;
+  int m_count = 1;
+  double m_value = 0, m_linger = 0;
+  pub->add_option("--source", m_source, "source");
+  pub->add_option("--name", m_name, "metric name")->required();
+  pub->add_option("--label", m_labels, "KEY=VALUE label");
+  pub->add_option("--step", m_step, "first step");
+  pub->add_option("--count", m_count,
+                  "samples (steps step .. step + count - 1, value + i)");
+  pub->add_option("--value", m_value, "value of the first sample");
+  pub->add_option("--linger", m_linger,
+                  "stay S seconds to serve late subscribers");
+  common.Add(pub);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -416,6 +479,9 @@ int main(int argc, char** argv) {
       return RunThroughput(common, "/proc/self/exe", tput_count, tput_bytes);
     }
     if (*hello) return RunHello(common, role, lease);
+    if (*pub)
+      return RunPublishMetric(common, m_source, m_name, m_labels, m_step,
+                              m_count, m_value, m_linger);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-bus: error: %s\n", f.msg.c_str());
     return 2;

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Process-level tests of gamatr-monitor: live /metrics, integrity after
+# SIGKILL mid-write and restart without duplicates, the dashboard in
+# headless Chromium (N published samples -> N points; screenshot saved).
+#   monitor_test.sh sigkill|dashboard
+set -u
+BIN="${GAMATR_BIN:?}"
+ART="${GAMATR_ARTIFACTS:-/tmp}"
+test_name=${1:?}
+work=$(mktemp -d "/tmp/gamatr-mon-$test_name-XXXX")
+hash=$(echo "$test_name" | cksum | cut -d' ' -f1)
+export GAMATR_DOMAIN=$(( (($$ + hash) % 150) + 30 )) GAMATR_PREFIX="mon$$_$test_name" GAMATR_DDS_CONFIG=loopback
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; wait 2>/dev/null; }
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; tail -n 20 "$work"/*.log; exit 1; }
+port=$(( 20000 + ($$ % 20000) ))
+monitor() {  # monitor LOG
+  "$BIN/gamatr-monitor" record --db "$work/m.db" --http-port "$port" >> "$work/$1.log" 2>&1 &
+  pids+=($!); mon_pid=$!
+  for i in $(seq 100); do curl -sf "http://127.0.0.1:$port/metrics" >/dev/null && return 0; sleep 0.1; done
+  fail "monitor did not serve HTTP"
+}
+count() { sqlite3 "$work/m.db" "SELECT COUNT(*) FROM metrics WHERE name = '$1'"; }
+labels=(--label run=mt --label algo=ga-matr --label scenario=paper-2x8)
+
+case $test_name in
+sigkill)
+  monitor m1
+  N=3000
+  "$BIN/gamatr-bus" publish-metric --source learner --name mean_episode_reward --label uav=1 "${labels[@]}" \
+    --count $N --value 1 --linger 60 > "$work/pub.log" 2>&1 &
+  pids+=($!)
+  # Kill the monitor while it writes.
+  for i in $(seq 200); do n=$(count mean_episode_reward 2>/dev/null || echo 0); ((n > 100)) && break; sleep 0.02; done
+  ((n > 100)) || fail "monitor recorded nothing"
+  kill -9 "$mon_pid"; wait "$mon_pid" 2>/dev/null
+  echo "killed mid-write after $n rows"
+  [[ $(sqlite3 "$work/m.db" 'PRAGMA integrity_check') == ok ]] || fail "integrity_check after SIGKILL"
+  # A restarted monitor is served the same history again: no duplicates.
+  monitor m2
+  for i in $(seq 300); do [[ $(count mean_episode_reward) -ge $N ]] && break; sleep 0.1; done
+  [[ $(count mean_episode_reward) -eq $N ]] || fail "expected $N rows, got $(count mean_episode_reward)"
+  d=$(sqlite3 "$work/m.db" "SELECT COUNT(DISTINCT step) FROM metrics WHERE name = 'mean_episode_reward'")
+  [[ $d -eq $N ]] || fail "distinct steps $d"
+  curl -sf "http://127.0.0.1:$port/metrics" | grep -q '^gamatr_mean_episode_reward{.*uav="1"} ' || fail "/metrics"
+  [[ $(sqlite3 "$work/m.db" 'PRAGMA journal_mode') == wal ]] || fail "not WAL"
+  ;;
+dashboard)
+  monitor m1
+  N=25
+  "$BIN/gamatr-bus" publish-metric --source learner --name mean_episode_reward --label uav=1 "${labels[@]}" \
+    --count $N --value 100 > "$work/pub.log" 2>&1 || fail "publish"
+  for i in $(seq 100); do [[ $(count mean_episode_reward) -ge $N ]] && break; sleep 0.1; done
+  flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking
+         --disable-component-update --disable-sync --user-data-dir="$work/chrome" --virtual-time-budget=8000)
+  dom=$(timeout 60 chromium "${flags[@]}" --dump-dom "http://127.0.0.1:$port/" 2>"$work/chrome.log")
+  pts=$(echo "$dom" | grep -oE 'data-points="[0-9]+"' | head -1 | grep -oE '[0-9]+')
+  [[ "$pts" == "$N" ]] || fail "dashboard shows '$pts' points, expected $N"
+  circles=$(echo "$dom" | grep -o 'class="pt"' | wc -l)
+  [[ $circles -eq $N ]] || fail "$circles point markers, expected $N"
+  mkdir -p "$ART"
+  timeout 60 chromium "${flags[@]}" --window-size=1300,1100 --screenshot="$ART/dashboard.png" \
+    "http://127.0.0.1:$port/" 2>>"$work/chrome.log" >/dev/null
+  [[ -s $ART/dashboard.png ]] || fail "no screenshot"
+  echo "screenshot: $ART/dashboard.png"
+  ;;
+*) echo "unknown test"; exit 2 ;;
+esac
+echo "PASS: $test_name"
+rm -rf "$work"
