@@ -120,8 +120,11 @@ namespace {
 Status Gnuplot(const std::string& script, const std::string& out_dir) {
   const std::string path = out_dir + "/.plot.gp";
   {
+    // Plain text labels: run names contain '_', which is a subscript in
+    // gnuplot's enhanced mode.
     std::ofstream f(path);
-    f << script;
+    f << script.substr(0, script.find('\n') + 1) << "set termoption noenhanced\n"
+      << script.substr(script.find('\n') + 1);
   }
   std::string cmd = "gnuplot '" + path + "' 2>'" + out_dir + "/.gnuplot.err'";
   int rc = std::system(cmd.c_str());
@@ -205,7 +208,7 @@ Status WriteReport(const Recorder& r, const std::string& out) {
           "/curves.png'\n"
           "set title 'Mean episode reward per UAV BS'\nset xlabel 'iteration'\n"
           "set ylabel 'mean episode reward (sum over the episode of r_m, "
-          "Mbit/s)'\nset key outside right\n"
+          "Mbit/s)'\nset key top left box opaque\n"
           "set grid\nplot " +
           plot_cmd + "\n",
       out));
