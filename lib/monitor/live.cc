@@ -42,7 +42,9 @@ void LiveState::OnMetric(const msg::Metric& m) {
     scenario_ = label("scenario");
     if (m.name() == "mean_episode_reward") {
       uav_reward_[std::atoi(label("uav").c_str())] = m.value();
-    } else {
+    } else if (m.name() == "rejected_messages") {
+      learner_rejected_[label("topic")] = m.value();
+    } else if (m.name() != "run_config") {
       learner_[m.name()] = m.value();
     }
   } else if (m.source().rfind("sim/", 0) == 0) {
@@ -117,6 +119,13 @@ std::string LiveState::Prometheus() const {
     << "# TYPE gamatr_rejected_messages_total counter\n";
   for (const auto& [topic, n] : rejected_) {
     o << "gamatr_rejected_messages_total{topic=\"" << EscapeLabel(topic)
+      << "\"} " << n << "\n";
+  }
+  o << "# HELP gamatr_learner_rejected_messages_total Samples the learner "
+       "dropped on receipt, per topic.\n"
+       "# TYPE gamatr_learner_rejected_messages_total counter\n";
+  for (const auto& [topic, n] : learner_rejected_) {
+    o << "gamatr_learner_rejected_messages_total{topic=\"" << EscapeLabel(topic)
       << "\"} " << n << "\n";
   }
   return o.str();

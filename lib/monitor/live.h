@@ -33,6 +33,7 @@ class LiveState {
   std::map<std::string, double> sim_speed_;  // source -> env-steps/s
   std::set<std::string> sims_;
   std::map<std::string, uint64_t> rejected_;
+  std::map<std::string, double> learner_rejected_;  // topic -> count
   std::string run_, algo_, scenario_;
 };
 

@@ -152,10 +152,25 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
     }
   }
-  if (!run.empty() && m.source() == "learner" && !algo_of_run_.count(run)) {
-    algo_of_run_[run] = Label(m, "algo");
-    GAMATR_RETURN_IF_ERROR(RecordRun(
-        run, {{"algo", Label(m, "algo")}, {"scenario", Label(m, "scenario")}}));
+  if (!run.empty() && m.source() == "learner") {
+    if (m.name() == "run_config") {
+      // The full configuration replaces the summary an earlier metric made.
+      std::map<std::string, std::string> cfg(m.labels().begin(),
+                                             m.labels().end());
+      Stmt st;
+      sqlite3_prepare_v2(
+          db_, "DELETE FROM runs WHERE run = ? AND config NOT LIKE '%train.%'",
+          -1, &st.s, nullptr);
+      sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_step(st.s);
+      GAMATR_RETURN_IF_ERROR(RecordRun(run, cfg));
+      algo_of_run_[run] = Label(m, "algo");
+    } else if (!algo_of_run_.count(run)) {
+      algo_of_run_[run] = Label(m, "algo");
+      GAMATR_RETURN_IF_ERROR(RecordRun(run, {{"algo", Label(m, "algo")},
+                                             {"scenario", Label(m, "scenario")},
+                                             {"seed", Label(m, "seed")}}));
+    }
   }
   return Exec("COMMIT");
 }

@@ -123,7 +123,8 @@ Status Gnuplot(const std::string& script, const std::string& out_dir) {
     // Plain text labels: run names contain '_', which is a subscript in
     // gnuplot's enhanced mode.
     std::ofstream f(path);
-    f << script.substr(0, script.find('\n') + 1) << "set termoption noenhanced\n"
+    f << script.substr(0, script.find('\n') + 1)
+      << "set termoption noenhanced\n"
       << script.substr(script.find('\n') + 1);
   }
   std::string cmd = "gnuplot '" + path + "' 2>'" + out_dir + "/.gnuplot.err'";

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
 #include "env/env.h"
 
@@ -84,6 +85,18 @@ Status LearnerService::Init() {
     GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
   }
   GAMATR_RETURN_IF_ERROR(PublishWeights());
+  // The run's configuration, once, as labels of a "run_config" metric (the
+  // monitor's runs table records it).
+  std::map<std::string, std::string> cfg;
+  for (const auto& [k, v] : opt_.run.env) cfg["env." + k] = v;
+  std::istringstream train(rl::DescribeTrainOptions(opt_.train));
+  for (std::string line; std::getline(train, line);) {
+    auto eq = line.find('=');
+    if (eq != std::string::npos)
+      cfg["train." + line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  GAMATR_RETURN_IF_ERROR(PublishMetric(
+      "run_config", static_cast<double>(learner_->iteration()), cfg));
   return PublishAssign();
 }
 
@@ -130,10 +143,11 @@ Status LearnerService::PublishMetric(
   labels["run"] = opt_.run.run;
   labels["algo"] = opt_.train.algo;
   labels["scenario"] = opt_.run.scenario;
+  labels["seed"] = std::to_string(opt_.run.seed);
   std::string key = "learner/" + name;
   for (const auto& [k, v] : labels) {
     (*m.mutable_labels())[k] = v;
-    if (k != "run" && k != "algo" && k != "scenario") key += "/" + v;
+    if (k == "uav" || k == "topic") key += "/" + v;
   }
   return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
 }
