@@ -21,7 +21,8 @@ std::unique_ptr<google::protobuf::Message> NewMessageFor(
   if (s == "gamatr.msg.Metric") return std::make_unique<msg::Metric>();
   if (s == "gamatr.msg.Hello") return std::make_unique<msg::Hello>();
   if (s == "gamatr.msg.Probe") return std::make_unique<msg::Probe>();
-  if (s == "gamatr.msg.EpisodeTrace") return std::make_unique<msg::EpisodeTrace>();
+  if (s == "gamatr.msg.EpisodeTrace")
+    return std::make_unique<msg::EpisodeTrace>();
   return nullptr;
 }
 

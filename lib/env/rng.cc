@@ -3,44 +3,6 @@
 namespace gamatr::env {
 
 // Integer-only: the same bits on every machine and compiler.
-void UniformsOverEntities(uint64_t seed, Counter c, int count, double* a,
-                          double* b) {
-  constexpr uint32_t kM0 = 0xD2511F53u, kM1 = 0xCD9E8D57u;
-  constexpr uint32_t kW0 = 0x9E3779B9u, kW1 = 0xBB67AE85u;
-  constexpr int kLanes = 8;
-  const uint32_t tail = (static_cast<uint32_t>(c.purpose) << 8) | c.block;
-  for (int base = 0; base < count; base += kLanes) {
-    uint32_t x0[kLanes], x1[kLanes], x2[kLanes], x3[kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-      x0[l] = c.env;
-      x1[l] = c.episode;
-      x2[l] = c.step;
-      x3[l] = (static_cast<uint32_t>(base + l) << 16) | tail;
-    }
-    uint32_t k0 = static_cast<uint32_t>(seed);
-    uint32_t k1 = static_cast<uint32_t>(seed >> 32);
-    for (int r = 0; r < 10; ++r) {
-      for (int l = 0; l < kLanes; ++l) {
-        uint64_t p0 = static_cast<uint64_t>(kM0) * x0[l];
-        uint64_t p1 = static_cast<uint64_t>(kM1) * x2[l];
-        uint32_t y0 = static_cast<uint32_t>(p1 >> 32) ^ x1[l] ^ k0;
-        uint32_t y2 = static_cast<uint32_t>(p0 >> 32) ^ x3[l] ^ k1;
-        x1[l] = static_cast<uint32_t>(p1);
-        x3[l] = static_cast<uint32_t>(p0);
-        x0[l] = y0;
-        x2[l] = y2;
-      }
-      k0 += kW0;
-      k1 += kW1;
-    }
-    const int n = count - base < kLanes ? count - base : kLanes;
-    for (int l = 0; l < n; ++l) {
-      a[base + l] = ToUnitOpen(x0[l], x1[l]);
-      b[base + l] = ToUnitOpen(x2[l], x3[l]);
-    }
-  }
-}
-
 void Uniforms4OverEntities(uint64_t seed, Counter c, int count, double* a,
                            double* b, double* d, double* e) {
   constexpr uint32_t kM0 = 0xD2511F53u, kM1 = 0xCD9E8D57u;

@@ -21,9 +21,9 @@ namespace gamatr::env {
 enum class Purpose : uint8_t {
   kUavInit = 1,  // entity = UAV; block 0: x, y; block 1: z
   kGuInit = 2,   // entity = GU; x, y
-  kGuMove = 3,   // entity = GU; speed, heading
+  kGuMove = 3,   // unused: superseded by kGuStep (kept for the numbering)
   kOrder = 4,    // entity = 0; blocks: keys of the pairing permutation
-  kShares = 5,   // entity = GU; power and bandwidth U(0,1) draws
+  kShares = 5,   // unused: superseded by kGuStep (kept for the numbering)
   kPolicy = 6,   // entity = agent; draws of the built-in policies
   kLearner = 7,  // entity = agent; draws of learned policies' sampling
   kGuStep = 8,   // entity = GU; speed, heading, power share, bandwidth share
@@ -84,12 +84,6 @@ inline Uniform2 Uniforms(uint64_t seed, const Counter& c) {
   auto w = Philox4x32(seed, c);
   return {ToUnitOpen(w[0], w[1]), ToUnitOpen(w[2], w[3])};
 }
-
-// Uniforms for entities 0..count-1 of one counter (c.entity ignored):
-// a[i], b[i] = Uniforms(seed, c with entity i). Written as a flat loop over
-// entities so the compiler can vectorise the rounds.
-void UniformsOverEntities(uint64_t seed, Counter c, int count, double* a,
-                          double* b);
 
 // Four 32-bit-resolution U(0,1) draws per entity 0..count-1 of one counter
 // (c.entity ignored), from one Philox call each: out[k][i] for k < 4.
