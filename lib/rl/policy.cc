@@ -100,4 +100,42 @@ void Act(Actor& actor, const ActRequest& r, ActResult* out) {
   out->logp.assign(lp.data_ptr<float>(), lp.data_ptr<float>() + K);
 }
 
+Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
+                 const std::vector<int>& envs, int agent, uint64_t seed,
+                 EnvActs* out) {
+  const int n = static_cast<int>(envs.size());
+  const int N = env.params().N, D = env.layout().dim;
+  out->obs.resize(static_cast<size_t>(n) * D);
+  out->allowed.resize(static_cast<size_t>(n) * N);
+  out->count_lo.resize(n);
+  out->count_hi.resize(n);
+  std::vector<int> steps(n);
+  std::vector<uint32_t> ids(n), eps(n);
+  for (int i = 0; i < n; ++i) {
+    const int e = envs[i];
+    env::PairingMask mask;
+    mask.allowed = &out->allowed[static_cast<size_t>(i) * N];
+    GAMATR_RETURN_IF_ERROR(env.Mask(e, agent, &mask));
+    out->count_lo[i] = mask.min_count;
+    out->count_hi[i] = mask.max_count;
+    env.Observe(e, agent, &out->obs[static_cast<size_t>(i) * D]);
+    ids[i] = env.env_id(e);
+    eps[i] = env.episode(e);
+    steps[i] = env.step(e);
+  }
+  ActRequest req;
+  req.K = n;
+  req.agent = agent;
+  req.seed = seed;
+  req.obs = out->obs.data();
+  req.allowed = out->allowed.data();
+  req.count_lo = out->count_lo.data();
+  req.count_hi = out->count_hi.data();
+  req.env_ids = ids.data();
+  req.episodes = eps.data();
+  req.steps = steps.data();
+  Act(actor, req, &out->result);
+  return Status::Ok();
+}
+
 }  // namespace gamatr::rl

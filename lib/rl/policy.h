@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/status.h"
+#include "env/env.h"
 #include "rl/actor.h"
 
 namespace gamatr::rl {
@@ -36,6 +38,20 @@ struct ActResult {
 };
 
 void Act(Actor& actor, const ActRequest& req, ActResult* out);
+
+// One agent's inputs in some envs of a BatchEnv, and its sampled actions.
+struct EnvActs {
+  std::vector<float> obs;        // n x D, the observations acted on
+  std::vector<uint8_t> allowed;  // n x N, the pairing masks
+  std::vector<int> count_lo, count_hi;
+  ActResult result;
+};
+
+// Observes `agent` in `envs` (it must be next in each env's pairing order),
+// builds the masks and counters, and samples its actions with Act.
+Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
+                 const std::vector<int>& envs, int agent, uint64_t seed,
+                 EnvActs* out);
 
 }  // namespace gamatr::rl
 

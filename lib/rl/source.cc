@@ -40,12 +40,8 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
   for (int e = 0; e < K; ++e) env.Reset(e, episode);
 
   std::vector<int> envs;  // envs where the acting agent is at this position
-  std::vector<float> obs;
-  std::vector<uint8_t> allowed;
-  std::vector<int> lo, hi, steps;
-  std::vector<uint32_t> ids, eps;
   std::vector<env::AgentAction> actions(static_cast<size_t>(K) * M);
-  ActResult res;
+  EnvActs acts;
   for (int t = 0; t < T; ++t) {
     for (int k = 0; k < M; ++k) {
       for (int a = 0; a < M; ++a) {
@@ -53,38 +49,14 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         for (int e = 0; e < K; ++e)
           if (env.Order(e)[k] == a) envs.push_back(e);
         if (envs.empty()) continue;
+        GAMATR_RETURN_IF_ERROR(
+            ActInEnvs(actors_[a], env, envs, a, seed_, &acts));
         const int n = static_cast<int>(envs.size());
-        obs.resize(static_cast<size_t>(n) * D);
-        allowed.resize(static_cast<size_t>(n) * N);
-        lo.resize(n);
-        hi.resize(n);
-        steps.resize(n);
-        ids.resize(n);
-        eps.resize(n);
-        for (int i = 0; i < n; ++i) {
-          const int e = envs[i];
-          env::PairingMask mask;
-          mask.allowed = &allowed[static_cast<size_t>(i) * N];
-          GAMATR_RETURN_IF_ERROR(env.Mask(e, a, &mask));
-          lo[i] = mask.min_count;
-          hi[i] = mask.max_count;
-          env.Observe(e, a, &obs[static_cast<size_t>(i) * D]);
-          ids[i] = env.env_id(e);
-          eps[i] = env.episode(e);
-          steps[i] = env.step(e);
-        }
-        ActRequest req;
-        req.K = n;
-        req.agent = a;
-        req.seed = seed_;
-        req.obs = obs.data();
-        req.allowed = allowed.data();
-        req.count_lo = lo.data();
-        req.count_hi = hi.data();
-        req.env_ids = ids.data();
-        req.episodes = eps.data();
-        req.steps = steps.data();
-        Act(actors_[a], req, &res);
+        const std::vector<float>& obs = acts.obs;
+        const std::vector<uint8_t>& allowed = acts.allowed;
+        const std::vector<int>& lo = acts.count_lo;
+        const std::vector<int>& hi = acts.count_hi;
+        const ActResult& res = acts.result;
         for (int i = 0; i < n; ++i) {
           const int e = envs[i];
           const size_t s = b->StepIndex(t, e, a);

@@ -390,11 +390,7 @@ Status SimWorker::RunEpisode(const msg::Control& start,
   };
 
   std::vector<int> envs;
-  std::vector<float> o;
-  std::vector<uint8_t> al;
-  std::vector<int> l, h, steps;
-  std::vector<uint32_t> ids, eps;
-  rl::ActResult res;
+  rl::EnvActs acts;
   for (int t = 0; t < T; ++t) {
     const int row = t - chunk_begin;
     for (int k = 0; k < M; ++k) {
@@ -407,38 +403,14 @@ Status SimWorker::RunEpisode(const msg::Control& start,
           if (env.NextAgent(e) != me) return false;
         return true;
       }));
+      GAMATR_RETURN_IF_ERROR(
+          rl::ActInEnvs(actor_, env, envs, me, cfg_.seed, &acts));
       const int n = static_cast<int>(envs.size());
-      o.resize(static_cast<size_t>(n) * D);
-      al.resize(static_cast<size_t>(n) * N);
-      l.resize(n);
-      h.resize(n);
-      steps.resize(n);
-      ids.resize(n);
-      eps.resize(n);
-      for (int i = 0; i < n; ++i) {
-        const int e = envs[i];
-        env::PairingMask mask;
-        mask.allowed = &al[static_cast<size_t>(i) * N];
-        GAMATR_RETURN_IF_ERROR(env.Mask(e, me, &mask));
-        l[i] = mask.min_count;
-        h[i] = mask.max_count;
-        env.Observe(e, me, &o[static_cast<size_t>(i) * D]);
-        ids[i] = env.env_id(e);
-        eps[i] = env.episode(e);
-        steps[i] = env.step(e);
-      }
-      rl::ActRequest req;
-      req.K = n;
-      req.agent = me;
-      req.seed = cfg_.seed;
-      req.obs = o.data();
-      req.allowed = al.data();
-      req.count_lo = l.data();
-      req.count_hi = h.data();
-      req.env_ids = ids.data();
-      req.episodes = eps.data();
-      req.steps = steps.data();
-      rl::Act(actor_, req, &res);
+      const std::vector<float>& o = acts.obs;
+      const std::vector<uint8_t>& al = acts.allowed;
+      const std::vector<int>& l = acts.count_lo;
+      const std::vector<int>& h = acts.count_hi;
+      const rl::ActResult& res = acts.result;
       msg::PairingBroadcast b;
       b.set_run(cfg_.run);
       b.set_worker(worker_);
