@@ -9,6 +9,7 @@
 #include <mutex>
 
 #include "bus/loopback_config.h"
+#include "common/clock.h"
 #include "gamatr.pb.h"
 #include "gamatr_topics.h"
 
@@ -16,11 +17,7 @@ namespace gamatr::bus {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+double Now() { return MonotonicSeconds(); }
 
 dds_duration_t ToDuration(double s) {
   if (s < 0) return DDS_INFINITY;

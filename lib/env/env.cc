@@ -203,8 +203,7 @@ int BatchEnv::NextAgent(int e) const {
   return s.num_bcast < p_.M ? s.order[s.num_bcast] : -1;
 }
 
-Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
-  const EnvState& s = st_[e];
+Status BatchEnv::CheckTurn(int e, int agent) const {
   if (agent < 0 || agent >= p_.M) {
     return Status::InvalidArgument("agent: out of range (got " +
                                    std::to_string(agent) + ")");
@@ -215,6 +214,12 @@ Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
                                       "(next is " +
                                       std::to_string(NextAgent(e)) + ")");
   }
+  return Status::Ok();
+}
+
+Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
+  const EnvState& s = st_[e];
+  GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
   return ComputePairingMask(s.taken.data(), p_.N, s.order_pos[agent], p_.M,
                             mask);
 }
@@ -263,16 +268,7 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
                                 const double* pos) {
   EnvState& s = st_[e];
   const int N = p_.N;
-  if (agent < 0 || agent >= p_.M) {
-    return Status::InvalidArgument("agent: out of range (got " +
-                                   std::to_string(agent) + ")");
-  }
-  if (NextAgent(e) != agent) {
-    return Status::FailedPrecondition("agent " + std::to_string(agent) +
-                                      ": not next in the pairing order "
-                                      "(next is " +
-                                      std::to_string(NextAgent(e)) + ")");
-  }
+  GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
   // The mask's constraints, checked without materialising the mask; the
   // slow path below only builds the error message.
   int num_free = 0, count = 0, clash = 0;

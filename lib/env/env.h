@@ -170,6 +170,8 @@ class BatchEnv {
   };
 
   BatchEnv(const Options& o);
+  // OK if `agent` is in range and next in env e's pairing order.
+  Status CheckTurn(int e, int agent) const;
   void DrawOrder(int e);
   void OpenStep(int e);
 

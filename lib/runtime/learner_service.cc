@@ -3,27 +3,19 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <filesystem>
 #include <random>
 #include <sstream>
 
+#include "common/clock.h"
 #include "env/env.h"
 
 namespace gamatr::runtime {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-double WallNow() {
-  return std::chrono::duration<double>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+double Now() { return MonotonicSeconds(); }
+double WallNow() { return WallSeconds(); }
 uint64_t RandomId() {
   std::random_device rd;
   uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();

@@ -3,26 +3,18 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstring>
 #include <random>
 
+#include "common/clock.h"
 #include "rl/policy.h"
 
 namespace gamatr::runtime {
 
 namespace {
 
-double Now() {
-  return std::chrono::duration<double>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-double WallNow() {
-  return std::chrono::duration<double>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+double Now() { return MonotonicSeconds(); }
+double WallNow() { return WallSeconds(); }
 
 std::string MakeInstance() {
   char host[128] = {0};
