@@ -19,6 +19,34 @@ Counter PolicyCounter(const BatchEnv& env, int e, int agent) {
   return c;
 }
 
+// Flies `agent` toward the centroid of the GUs in `pairing` at the lowest
+// altitude, with even power and bandwidth (the nearest and greedy policies).
+void FlyToCentroid(const BatchEnv& env, int e, int agent,
+                   const uint8_t* pairing, AgentAction* action) {
+  const EnvParams& p = env.params();
+  const double* me = env.UavPos(e, agent);
+  double cx = 0, cy = 0;
+  int s = 0;
+  for (int n = 0; n < p.N; ++n) {
+    if (!pairing[n]) continue;
+    cx += env.GuPos(e, n)[0];
+    cy += env.GuPos(e, n)[1];
+    ++s;
+  }
+  cx /= s;
+  cy /= s;
+  double reach = p.v_uav_max * p.decision_interval_s;
+  auto toward = [&](double target, double cur) {
+    return reach > 0 ? std::clamp((target - cur) / reach, -1.0, 1.0) : 0.0;
+  };
+  action->agent = agent;
+  action->velocity[0] = toward(cx, me[0]);
+  action->velocity[1] = toward(cy, me[1]);
+  action->velocity[2] = toward(p.z_min_m, me[2]);
+  action->power_option = static_cast<int>(AllocOption::kEven);
+  action->bandwidth_option = static_cast<int>(AllocOption::kEven);
+}
+
 class RandomPolicy : public Policy {
  public:
   void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
@@ -94,26 +122,35 @@ class NearestPolicy : public Policy {
       for (int n = 0; n < N; ++n) pairing[n] = 0;
       for (int k = 0; k < want; ++k) pairing[cand[k].second] = 1;
     }
-    double cx = 0, cy = 0;
-    int s = 0;
+    FlyToCentroid(env, e, agent, pairing, action);
+  }
+};
+
+// Every agent but the last takes as few GUs as its mask allows, the ones
+// nearest to it; the last takes the rest. Under the std-regularised reward a
+// single GU served from right above is worth far more than a share of many,
+// so this is each earlier agent's best response: the reference point of the
+// fixed-order game's equilibrium.
+class GreedyPolicy : public Policy {
+ public:
+  void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
+              uint8_t* pairing, AgentAction* action) const override {
+    const int N = env.params().N;
+    const double* me = env.UavPos(e, agent);
+    std::vector<std::pair<double, int>> cand;
+    cand.reserve(N);
     for (int n = 0; n < N; ++n) {
-      if (!pairing[n]) continue;
-      cx += env.GuPos(e, n)[0];
-      cy += env.GuPos(e, n)[1];
-      ++s;
+      pairing[n] = 0;
+      if (!mask.allowed[n]) continue;
+      const double* g = env.GuPos(e, n);
+      double dx = me[0] - g[0], dy = me[1] - g[1];
+      cand.emplace_back(dx * dx + dy * dy, n);
     }
-    cx /= s;
-    cy /= s;
-    double reach = p.v_uav_max * p.decision_interval_s;
-    auto toward = [&](double target, double cur) {
-      return reach > 0 ? std::clamp((target - cur) / reach, -1.0, 1.0) : 0.0;
-    };
-    action->agent = agent;
-    action->velocity[0] = toward(cx, me[0]);
-    action->velocity[1] = toward(cy, me[1]);
-    action->velocity[2] = toward(p.z_min_m, me[2]);
-    action->power_option = static_cast<int>(AllocOption::kEven);
-    action->bandwidth_option = static_cast<int>(AllocOption::kEven);
+    std::sort(cand.begin(), cand.end());
+    const int want =
+        mask.must_take_all() ? static_cast<int>(cand.size()) : mask.min_count;
+    for (int k = 0; k < want; ++k) pairing[cand[k].second] = 1;
+    FlyToCentroid(env, e, agent, pairing, action);
   }
 };
 
@@ -125,9 +162,11 @@ Status MakeBuiltinPolicy(const std::string& name,
     out->reset(new RandomPolicy());
   } else if (name == "nearest") {
     out->reset(new NearestPolicy());
+  } else if (name == "greedy") {
+    out->reset(new GreedyPolicy());
   } else {
     return Status::InvalidArgument("policy: unknown '" + name +
-                                   "' (known: random, nearest)");
+                                   "' (known: random, nearest, greedy)");
   }
   return Status::Ok();
 }
@@ -146,7 +185,7 @@ Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
   std::unique_ptr<BatchEnv> env;
   GAMATR_RETURN_IF_ERROR(BatchEnv::Create(o, &env));
   const int M = params.M, N = params.N;
-  std::vector<double> ep_sum(M, 0.0), rate_sum(M, 0.0);
+  std::vector<double> ep_sum(M, 0.0), rate_sum(M, 0.0), paired_sum(M, 0.0);
   std::vector<uint8_t> allowed(N), pairing(N);
   std::vector<AgentAction> actions(M);
   int64_t uav_steps = 0;
@@ -164,6 +203,7 @@ Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
           GAMATR_RETURN_IF_ERROR(env->Mask(e, agent, &mask));
           policy.Decide(*env, e, agent, mask, pairing.data(), &actions[k]);
           GAMATR_RETURN_IF_ERROR(env->SubmitPairing(e, agent, pairing.data()));
+          for (int n = 0; n < N; ++n) paired_sum[agent] += pairing[n];
         }
         GAMATR_RETURN_IF_ERROR(env->Advance(e, actions.data(), M));
         for (int m = 0; m < M; ++m) {
@@ -179,10 +219,13 @@ Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,
   out->uav_steps = uav_steps;
   out->mean_episode_reward.resize(M);
   out->mean_rate_mbps.resize(M);
+  out->mean_paired_gus.resize(M);
   for (int m = 0; m < M; ++m) {
     out->mean_episode_reward[m] = ep_sum[m] / episodes;
     out->mean_rate_mbps[m] =
         rate_sum[m] / (static_cast<double>(episodes) * params.T_max);
+    out->mean_paired_gus[m] =
+        paired_sum[m] / (static_cast<double>(episodes) * params.T_max);
   }
   return Status::Ok();
 }

@@ -1,7 +1,9 @@
 // Built-in policies that need no learning: the floors every learner must
 // beat. `random` draws a uniformly random feasible action; `nearest` pairs
 // each free GU with the closest UAV that may still take it and flies toward
-// its GUs' centroid at the lowest altitude, with even power and bandwidth.
+// its GUs' centroid at the lowest altitude, with even power and bandwidth;
+// `greedy` flies the same way, but every agent except the last takes only the
+// fewest GUs its mask allows (its nearest), leaving the rest to the last.
 // Both draw only from the counter-based generator (purpose kPolicy), so a
 // rollout is a pure function of the seed.
 // Thread safety: Decide is const and may be called concurrently.
@@ -27,7 +29,7 @@ class Policy {
                       AgentAction* action) const = 0;
 };
 
-// "random" or "nearest".
+// "random", "nearest" or "greedy".
 Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 
 // Result of RunRollout: per-agent mean episode reward (sum of r_m over an
@@ -35,6 +37,7 @@ Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 struct RolloutResult {
   std::vector<double> mean_episode_reward;
   std::vector<double> mean_rate_mbps;  // per agent, mean over all steps
+  std::vector<double> mean_paired_gus;  // per agent, GUs paired per step
   int64_t episodes = 0;
   int64_t uav_steps = 0;
 };

@@ -7,7 +7,7 @@ namespace {
 
 TEST(PoliciesTest, UnknownPolicyIsAnError) {
   std::unique_ptr<Policy> p;
-  Status s = MakeBuiltinPolicy("greedy", &p);
+  Status s = MakeBuiltinPolicy("no-such-policy", &p);
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.message().rfind("policy:", 0), 0u);
 }
@@ -30,6 +30,30 @@ TEST(PoliciesTest, RolloutsAreDeterministicAndNearestBeatsRandom) {
     sn += c.mean_episode_reward[m];
   }
   EXPECT_GT(sn, sr);
+}
+
+TEST(PoliciesTest, RolloutCountsPairedGusPerAgent) {
+  EnvParams p;
+  ASSERT_TRUE(MakeParams("paper-3x9", {{"T_max", "100"}}, &p).ok());
+  std::unique_ptr<Policy> greedy, rnd;
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy", &greedy).ok());
+  ASSERT_TRUE(MakeBuiltinPolicy("random", &rnd).ok());
+  RolloutResult g, r;
+  ASSERT_TRUE(RunRollout(p, 5, *greedy, 2, 2, &g).ok());
+  ASSERT_TRUE(RunRollout(p, 5, *rnd, 2, 2, &r).ok());
+  // Greedy: the first two agents take one GU each, the last the other seven.
+  ASSERT_EQ(g.mean_paired_gus.size(), 3u);
+  EXPECT_DOUBLE_EQ(g.mean_paired_gus[0], 1.0);
+  EXPECT_DOUBLE_EQ(g.mean_paired_gus[1], 1.0);
+  EXPECT_DOUBLE_EQ(g.mean_paired_gus[2], 7.0);
+  // Random: every GU is served by exactly one UAV at every step.
+  EXPECT_NEAR(
+      r.mean_paired_gus[0] + r.mean_paired_gus[1] + r.mean_paired_gus[2], 9.0,
+      1e-9);
+  EXPECT_GE(r.mean_paired_gus[2], 1.0);
+  // One GU from right above is worth more than any share of several.
+  EXPECT_GT(g.mean_episode_reward[0], 2 * r.mean_episode_reward[0]);
+  EXPECT_LT(g.mean_episode_reward[2], g.mean_episode_reward[0]);
 }
 
 }  // namespace

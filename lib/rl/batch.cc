@@ -141,6 +141,19 @@ std::vector<double> RolloutBatch::MeanEpisodeReward() const {
   return out;
 }
 
+std::vector<double> RolloutBatch::MeanPairedGus() const {
+  std::vector<double> out(M, 0.0);
+  for (int t = 0; t < T; ++t)
+    for (int e = 0; e < E; ++e)
+      for (int m = 0; m < M; ++m) {
+        const uint8_t* p = &pairing[StepIndex(t, e, m) * N];
+        for (int n = 0; n < N; ++n) out[m] += p[n];
+      }
+  const double steps = static_cast<double>(T) * E;
+  for (double& v : out) v = steps > 0 ? v / steps : 0.0;
+  return out;
+}
+
 Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Status::IoError(path + ": cannot write");

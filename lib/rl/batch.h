@@ -43,6 +43,8 @@ struct RolloutBatch {
   }
   // Sum of rewards per agent, averaged over the E episodes.
   std::vector<double> MeanEpisodeReward() const;
+  // GUs paired per step per agent, averaged over all T x E steps.
+  std::vector<double> MeanPairedGus() const;
 };
 
 // Writes the shape (5 int32: T, E, M, N, D), the observations and the

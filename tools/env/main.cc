@@ -268,8 +268,11 @@ int RunRolloutCmd(const genv::EnvParams& p, uint64_t seed,
               policy_name.c_str(), p.M, p.N, static_cast<long long>(r.episodes),
               static_cast<unsigned long long>(seed), p.T_max);
   for (int m = 0; m < p.M; ++m) {
-    std::printf("uav %d: mean_episode_reward %.3f  mean_rate_mbps %.4f\n",
-                m + 1, r.mean_episode_reward[m], r.mean_rate_mbps[m]);
+    std::printf(
+        "uav %d: mean_episode_reward %.3f  mean_rate_mbps %.4f  "
+        "mean_paired_gus %.3f\n",
+        m + 1, r.mean_episode_reward[m], r.mean_rate_mbps[m],
+        r.mean_paired_gus[m]);
   }
   std::printf("uav_steps_per_s: %.0f\n", r.uav_steps / secs);
   std::printf("mean_episode_reward:");
@@ -368,7 +371,7 @@ int main(int argc, char** argv) {
   CLI::App* rollout =
       app.add_subcommand("rollout", "mean episode reward of a built-in policy");
   roll_flags.Add(rollout);
-  rollout->add_option("--policy", policy, "random | nearest");
+  rollout->add_option("--policy", policy, "random | nearest | greedy");
   rollout->add_option("--episodes", episodes, "episodes to run");
   rollout->add_option("--envs", roll_envs, "environments stepped together");
 

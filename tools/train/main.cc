@@ -106,6 +106,7 @@ int main(int argc, char** argv) {
       for (int m = 0; m < params.M; ++m) csv << ",reward_uav" << m + 1;
       for (int m = 0; m < params.M; ++m) csv << ",rate_mbps_uav" << m + 1;
       for (int m = 0; m < params.M; ++m) csv << ",kl_uav" << m + 1;
+      for (int m = 0; m < params.M; ++m) csv << ",gus_uav" << m + 1;
       csv << "\n";
     }
     std::printf(
@@ -139,11 +140,14 @@ int main(int argc, char** argv) {
         rate[s % params.M] += batch.mean_rate[s];
       for (double& r : rate) r /= static_cast<double>(env_steps);
       for (const auto& a : st.agents) kl[a.agent] = a.kl;
+      const std::vector<double> gus = batch.MeanPairedGus();
       std::printf("iter %lld  samples/s %.0f  reward",
                   static_cast<long long>(it + 1), sps);
       for (double r : last_reward) std::printf(" %.1f", r);
       std::printf("  critic_loss %.4f  kl", st.critic_loss);
       for (double k : kl) std::printf(" %.4f", k);
+      std::printf("  gus");
+      for (double g : gus) std::printf(" %.2f", g);
       std::printf("\n");
       std::fflush(stdout);
       csv << it + 1 << "," << total_env_steps << ","
@@ -152,6 +156,7 @@ int main(int argc, char** argv) {
       for (double r : last_reward) csv << "," << r;
       for (double r : rate) csv << "," << r;
       for (double k : kl) csv << "," << k;
+      for (double g : gus) csv << "," << g;
       csv << "\n";
       csv.flush();
       if (!ckpt_path.empty() && ckpt_every > 0 && (it + 1) % ckpt_every == 0) {
