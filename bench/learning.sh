@@ -1,20 +1,21 @@
 #!/usr/bin/env bash
 # Learning benchmark (not a test): trains all six algorithms on one scenario
-# with a fixed seed and sample budget, beside the random, nearest and greedy
-# built-in policies, and writes a CSV and a Markdown table of the final mean
-# episode reward per UAV (mean over the last 5 iterations), their sum, the
-# GUs each UAV paired per step, and samples/s.
+# with a fixed seed and sample budget, beside the random, nearest, greedy and
+# greedy-search built-in policies, and writes a CSV and a Markdown table of
+# the final mean episode reward per UAV (mean over the last 5 iterations),
+# their sum, the GUs each UAV paired per step, and samples/s.
 #
 #   bench/learning.sh [--scenario paper-2x8] [--iterations 150] [--seed 1]
 #                     [--envs 4] [--jobs 2] [--out bench/results]
-#                     [--set KEY=VALUE ...] [--tag NAME]
+#                     [--set KEY=VALUE ...] [--tag NAME] [--report-only]
 #
 # --set is passed to gamatr-env and gamatr-train alike (env keys, e.g.
-# random_order=true); --tag names the output files (default SCENARIO-sSEED).
+# random_order=true); --tag names the output files (default SCENARIO-sSEED);
+# --report-only rebuilds the table from the curves already in --out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scenario=paper-2x8 iterations=150 seed=1 envs=4 jobs=$(nproc) out=bench/results
-tag="" sets=()
+tag="" sets=() report_only=0
 while (($#)); do
   case $1 in
     --scenario) scenario=$2; shift 2 ;;
@@ -25,22 +26,25 @@ while (($#)); do
     --out) out=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --tag) tag=$2; shift 2 ;;
+    --report-only) report_only=1; shift ;;
     *) echo "learning.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
 bin=${GAMATR_BIN:-build/bin}
 mkdir -p "$out/curves"
 algos=(ippo matr hatrpo graph-matr attention-matr ga-matr)
-policies=(random nearest greedy)
+policies=(random nearest greedy greedy-search)
 [[ -n $tag ]] || tag="$scenario-s$seed"
 
 for policy in "${policies[@]}"; do
+  ((report_only)) && break
   "$bin/gamatr-env" rollout --scenario "$scenario" --policy "$policy" --episodes 20 \
     --envs 4 --seed "$seed" "${sets[@]}" > "$out/curves/$policy-$tag.txt"
 done
 
 running=0
 for algo in "${algos[@]}"; do
+  ((report_only)) && break
   "$bin/gamatr-train" --scenario "$scenario" --algo "$algo" --iterations "$iterations" \
     --seed "$seed" --envs "$envs" "${sets[@]}" --csv "$out/curves/$algo-$tag.csv" \
     > "$out/curves/$algo-$tag.log" 2>&1 &

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "env/channel.h"
 #include "env/rng.h"
 
 namespace gamatr::env {
@@ -133,6 +134,8 @@ class NearestPolicy : public Policy {
 // fixed-order game's equilibrium.
 class GreedyPolicy : public Policy {
  public:
+  explicit GreedyPolicy(bool search) : search_(search) {}
+
   void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
               uint8_t* pairing, AgentAction* action) const override {
     const int N = env.params().N;
@@ -151,7 +154,55 @@ class GreedyPolicy : public Policy {
         mask.must_take_all() ? static_cast<int>(cand.size()) : mask.min_count;
     for (int k = 0; k < want; ++k) pairing[cand[k].second] = 1;
     FlyToCentroid(env, e, agent, pairing, action);
+    if (search_) SearchFlight(env, e, agent, pairing, action);
   }
+
+ private:
+  // One-step lookahead: over a 21 x 21 grid of horizontal velocities (z
+  // toward z_min) and the even / distance options for power and bandwidth,
+  // keeps the choice whose reward at the GUs' current positions is highest.
+  static void SearchFlight(const BatchEnv& env, int e, int agent,
+                           const uint8_t* pairing, AgentAction* action) {
+    const EnvParams& p = env.params();
+    const double* me = env.UavPos(e, agent);
+    std::vector<double> gxy;
+    for (int n = 0; n < p.N; ++n) {
+      if (!pairing[n]) continue;
+      gxy.push_back(env.GuPos(e, n)[0]);
+      gxy.push_back(env.GuPos(e, n)[1]);
+    }
+    const int s = static_cast<int>(gxy.size() / 2);
+    const ChannelConsts k(p);
+    std::vector<double> work(3 * s), rates(s);
+    const double reach = p.v_uav_max * p.decision_interval_s;
+    const AllocOption opts[2] = {AllocOption::kEven, AllocOption::kDistance};
+    double best = -std::numeric_limits<double>::infinity();
+    double z =
+        std::clamp(me[2] + action->velocity[2] * reach, p.z_min_m, p.z_max_m);
+    for (int ix = -10; ix <= 10; ++ix) {
+      for (int iy = -10; iy <= 10; ++iy) {
+        const double u[3] = {
+            std::clamp(me[0] + ix * reach / 10, -p.area_half_m, p.area_half_m),
+            std::clamp(me[1] + iy * reach / 10, -p.area_half_m, p.area_half_m),
+            z};
+        for (AllocOption po : opts) {
+          for (AllocOption bo : opts) {
+            UavRatesResult r = UavRates(p, k, u, gxy.data(), s, po, bo, nullptr,
+                                        nullptr, work.data(), rates.data());
+            if (r.reward > best) {
+              best = r.reward;
+              action->velocity[0] = ix / 10.0;
+              action->velocity[1] = iy / 10.0;
+              action->power_option = static_cast<int>(po);
+              action->bandwidth_option = static_cast<int>(bo);
+            }
+          }
+        }
+      }
+    }
+  }
+
+  bool search_;
 };
 
 }  // namespace
@@ -163,10 +214,13 @@ Status MakeBuiltinPolicy(const std::string& name,
   } else if (name == "nearest") {
     out->reset(new NearestPolicy());
   } else if (name == "greedy") {
-    out->reset(new GreedyPolicy());
+    out->reset(new GreedyPolicy(false));
+  } else if (name == "greedy-search") {
+    out->reset(new GreedyPolicy(true));
   } else {
-    return Status::InvalidArgument("policy: unknown '" + name +
-                                   "' (known: random, nearest, greedy)");
+    return Status::InvalidArgument(
+        "policy: unknown '" + name +
+        "' (known: random, nearest, greedy, greedy-search)");
   }
   return Status::Ok();
 }

@@ -3,7 +3,9 @@
 // each free GU with the closest UAV that may still take it and flies toward
 // its GUs' centroid at the lowest altitude, with even power and bandwidth;
 // `greedy` flies the same way, but every agent except the last takes only the
-// fewest GUs its mask allows (its nearest), leaving the rest to the last.
+// fewest GUs its mask allows (its nearest), leaving the rest to the last;
+// `greedy-search` pairs as greedy and picks each step's velocity and options
+// by a one-step grid search of the reward (slower; a stronger reference).
 // Both draw only from the counter-based generator (purpose kPolicy), so a
 // rollout is a pure function of the seed.
 // Thread safety: Decide is const and may be called concurrently.
@@ -29,7 +31,7 @@ class Policy {
                       AgentAction* action) const = 0;
 };
 
-// "random", "nearest" or "greedy".
+// "random", "nearest", "greedy" or "greedy-search".
 Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 
 // Result of RunRollout: per-agent mean episode reward (sum of r_m over an

@@ -56,5 +56,20 @@ TEST(PoliciesTest, RolloutCountsPairedGusPerAgent) {
   EXPECT_LT(g.mean_episode_reward[2], g.mean_episode_reward[0]);
 }
 
+TEST(PoliciesTest, GreedySearchPairsAsGreedyAndServesTheLastAgentBetter) {
+  EnvParams p;
+  ASSERT_TRUE(MakeParams("paper-2x8", {{"T_max", "200"}}, &p).ok());
+  std::unique_ptr<Policy> greedy, search;
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy", &greedy).ok());
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &search).ok());
+  RolloutResult g, s;
+  ASSERT_TRUE(RunRollout(p, 5, *greedy, 2, 2, &g).ok());
+  ASSERT_TRUE(RunRollout(p, 5, *search, 2, 2, &s).ok());
+  EXPECT_EQ(s.mean_paired_gus, g.mean_paired_gus);
+  // The last agent's seven GUs: searching the flight and options beats
+  // flying to their centroid with even shares.
+  EXPECT_GT(s.mean_episode_reward[1], g.mean_episode_reward[1]);
+}
+
 }  // namespace
 }  // namespace gamatr::env

@@ -136,25 +136,28 @@ std::string LiveState::Text() const {
   char buf[256];
   o << "gamatr  run " << (run_.empty() ? "?" : run_) << "  algo " << algo_
     << "  scenario " << scenario_ << "\n";
-  auto get = [&](const char* k) {
+  // Values not seen yet show as "-".
+  auto get = [&](const char* k) -> std::string {
     auto it = learner_.find(k);
-    return it == learner_.end() ? -1.0 : it->second;
+    if (it == learner_.end()) return "-";
+    std::snprintf(buf, sizeof buf, "%.0f", it->second);
+    return buf;
   };
-  std::snprintf(
-      buf, sizeof buf,
-      "iterations %.0f   policy version %.0f   samples/s %.0f   sims %zu\n",
-      get("iterations"), get("policy_version"), get("samples_per_s"),
-      sims_.size());
-  o << buf
-    << "\n  UAV   learner mean episode reward   latest sim episode reward "
+  o << "iterations " << get("iterations") << "   policy version "
+    << get("policy_version") << "   samples/s " << get("samples_per_s")
+    << "   sims " << sims_.size() << "\n";
+  o << "\n  UAV   learner mean episode reward   latest sim episode reward "
        "(mean over envs)\n";
   for (const auto& [uav, v] : uav_reward_) {
-    double sim = 0;
+    std::string sim = "-";
     auto it = sim_reward_.find(uav);
     auto n = sim_reward_n_.find(uav);
-    if (it != sim_reward_.end() && n != sim_reward_n_.end() && n->second > 0)
-      sim = it->second.second / n->second;
-    std::snprintf(buf, sizeof buf, "  %3d   %28.1f   %28.1f\n", uav, v, sim);
+    if (it != sim_reward_.end() && n != sim_reward_n_.end() && n->second > 0) {
+      std::snprintf(buf, sizeof buf, "%.1f", it->second.second / n->second);
+      sim = buf;
+    }
+    std::snprintf(buf, sizeof buf, "  %3d   %28.1f   %28s\n", uav, v,
+                  sim.c_str());
     o << buf;
   }
   uint64_t rej = 0;

@@ -163,6 +163,23 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   EXPECT_EQ(SanitiseMetricName("9a-b.c"), "_9a_b_c");
 }
 
+TEST(MonitorTest, FollowTextShowsUnseenValuesAsDashes) {
+  LiveState s;
+  s.OnMetric(Learner(3, 1, 1234.5));
+  const std::string before = s.Text();
+  EXPECT_NE(before.find("iterations -   policy version -   samples/s -"),
+            std::string::npos)
+      << before;
+  EXPECT_EQ(before.find("-1"), std::string::npos) << before;
+  msg::Metric m = Learner(3, 1, 7);
+  m.set_name("iterations");
+  s.OnMetric(m);
+  const std::string after = s.Text();
+  EXPECT_NE(after.find("iterations 7   policy version -"), std::string::npos)
+      << after;
+  EXPECT_NE(after.find("1234.5"), std::string::npos) << after;
+}
+
 TEST(MonitorTest, ReportWritesTableAndImages) {
   const std::string db = TempDb("report");
   Recorder r;

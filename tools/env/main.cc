@@ -371,7 +371,8 @@ int main(int argc, char** argv) {
   CLI::App* rollout =
       app.add_subcommand("rollout", "mean episode reward of a built-in policy");
   roll_flags.Add(rollout);
-  rollout->add_option("--policy", policy, "random | nearest | greedy");
+  rollout->add_option("--policy", policy,
+                      "random | nearest | greedy | greedy-search");
   rollout->add_option("--episodes", episodes, "episodes to run");
   rollout->add_option("--envs", roll_envs, "environments stepped together");
 
