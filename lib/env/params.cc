@@ -1,60 +1,50 @@
 #include "env/params.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <sstream>
+
+#include "common/fields.h"
 
 namespace gamatr::env {
 namespace {
 
-enum class Kind { kInt, kDouble, kBool };
+using Field = FieldRef<EnvParams>;
 
-struct Field {
-  const char* key;
-  Kind kind;
-  int EnvParams::*i;
-  double EnvParams::*d;
-  bool EnvParams::*b;
-};
-
-#define GAMATR_INT(name) \
-  Field { #name, Kind::kInt, &EnvParams::name, nullptr, nullptr }
-#define GAMATR_DBL(name) \
-  Field { #name, Kind::kDouble, nullptr, &EnvParams::name, nullptr }
-#define GAMATR_BOOL(name) \
-  Field { #name, Kind::kBool, nullptr, nullptr, &EnvParams::name }
-
-const Field kFields[] = {
-    GAMATR_INT(M),
-    GAMATR_INT(N),
-    GAMATR_DBL(area_half_m),
-    GAMATR_DBL(z_min_m),
-    GAMATR_DBL(z_max_m),
-    GAMATR_DBL(P_total_dBm),
-    GAMATR_DBL(B_total_Hz),
-    GAMATR_DBL(f_c),
-    GAMATR_DBL(c),
-    GAMATR_DBL(eta_LoS_dB),
-    GAMATR_DBL(n0),
-    GAMATR_DBL(b_min_Hz),
-    GAMATR_DBL(p_min_frac),
-    GAMATR_DBL(alpha),
-    GAMATR_DBL(c1),
-    GAMATR_DBL(c2),
-    GAMATR_DBL(lambda),
-    GAMATR_DBL(v_uav_max),
-    GAMATR_DBL(v_gu_min),
-    GAMATR_DBL(v_gu_max),
-    GAMATR_DBL(decision_interval_s),
-    GAMATR_DBL(dt_s),
-    GAMATR_INT(T_max),
-    GAMATR_BOOL(random_order),
-};
-
+const std::vector<Field>& Fields() {
+#define GAMATR_INT(name) Field::Int(#name, &EnvParams::name)
+#define GAMATR_DBL(name) Field::Double(#name, &EnvParams::name)
+#define GAMATR_BOOL(name) Field::Bool(#name, &EnvParams::name)
+  static const std::vector<Field> kFields = {
+      GAMATR_INT(M),
+      GAMATR_INT(N),
+      GAMATR_DBL(area_half_m),
+      GAMATR_DBL(z_min_m),
+      GAMATR_DBL(z_max_m),
+      GAMATR_DBL(P_total_dBm),
+      GAMATR_DBL(B_total_Hz),
+      GAMATR_DBL(f_c),
+      GAMATR_DBL(c),
+      GAMATR_DBL(eta_LoS_dB),
+      GAMATR_DBL(n0),
+      GAMATR_DBL(b_min_Hz),
+      GAMATR_DBL(p_min_frac),
+      GAMATR_DBL(alpha),
+      GAMATR_DBL(c1),
+      GAMATR_DBL(c2),
+      GAMATR_DBL(lambda),
+      GAMATR_DBL(v_uav_max),
+      GAMATR_DBL(v_gu_min),
+      GAMATR_DBL(v_gu_max),
+      GAMATR_DBL(decision_interval_s),
+      GAMATR_DBL(dt_s),
+      GAMATR_INT(T_max),
+      GAMATR_BOOL(random_order),
+  };
 #undef GAMATR_INT
 #undef GAMATR_DBL
 #undef GAMATR_BOOL
+  return kFields;
+}
 
 // The counter layout of the random generator gives entities 16 bits.
 constexpr int kMaxEntities = 65535;
@@ -90,8 +80,8 @@ Status EnvParams::Validate() const {
     return Bad("N", "M + N must be <= " + std::to_string(kMaxEntities));
   }
   auto finite = [](double v) { return std::isfinite(v); };
-  for (const Field& f : kFields) {
-    if (f.kind == Kind::kDouble && !finite(this->*(f.d))) {
+  for (const Field& f : Fields()) {
+    if (f.kind == Field::Kind::kDouble && !finite(this->*(f.d))) {
       return Bad(f.key, "must be a finite number");
     }
   }
@@ -171,47 +161,7 @@ Status ApplyPreset(const std::string& name, EnvParams* p) {
 
 Status ApplyOverride(const std::string& key, const std::string& value,
                      EnvParams* p) {
-  for (const Field& f : kFields) {
-    if (key != f.key) continue;
-    const char* s = value.c_str();
-    char* end = nullptr;
-    errno = 0;
-    switch (f.kind) {
-      case Kind::kInt: {
-        long v = std::strtol(s, &end, 10);
-        if (value.empty() || *end != '\0' || errno != 0 || v < -1000000000 ||
-            v > 1000000000) {
-          return Bad(f.key, "expected an integer, got '" + value + "'");
-        }
-        p->*(f.i) = static_cast<int>(v);
-        return Status::Ok();
-      }
-      case Kind::kDouble: {
-        double v = std::strtod(s, &end);
-        if (value.empty() || *end != '\0' || errno == ERANGE) {
-          return Bad(f.key, "expected a number, got '" + value + "'");
-        }
-        p->*(f.d) = v;
-        return Status::Ok();
-      }
-      case Kind::kBool: {
-        if (value == "true" || value == "1") {
-          p->*(f.b) = true;
-        } else if (value == "false" || value == "0") {
-          p->*(f.b) = false;
-        } else {
-          return Bad(f.key, "expected true or false, got '" + value + "'");
-        }
-        return Status::Ok();
-      }
-    }
-  }
-  return Status::InvalidArgument(key + ": unknown key (known: " + [] {
-    std::string all;
-    for (const Field& f : kFields)
-      all += (all.empty() ? "" : ", ") + std::string(f.key);
-    return all;
-  }() + ")");
+  return ApplyField(Fields(), "", key, value, p);
 }
 
 Status ApplyOverrides(const std::map<std::string, std::string>& kv,
@@ -231,31 +181,10 @@ Status MakeParams(const std::string& preset,
   return Status::Ok();
 }
 
-std::vector<std::string> ParamKeys() {
-  std::vector<std::string> keys;
-  for (const Field& f : kFields) keys.emplace_back(f.key);
-  return keys;
-}
+std::vector<std::string> ParamKeys() { return FieldKeys(Fields()); }
 
 std::string DescribeParams(const EnvParams& p) {
-  std::ostringstream os;
-  os.precision(17);
-  for (const Field& f : kFields) {
-    os << f.key << "=";
-    switch (f.kind) {
-      case Kind::kInt:
-        os << p.*(f.i);
-        break;
-      case Kind::kDouble:
-        os << p.*(f.d);
-        break;
-      case Kind::kBool:
-        os << (p.*(f.b) ? "true" : "false");
-        break;
-    }
-    os << "\n";
-  }
-  return os.str();
+  return DescribeFields(Fields(), p);
 }
 
 }  // namespace gamatr::env

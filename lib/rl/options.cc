@@ -1,9 +1,9 @@
 #include "rl/options.h"
 
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <sstream>
+
+#include "common/fields.h"
 
 namespace gamatr::rl {
 
@@ -35,36 +35,28 @@ std::vector<std::string> AlgoNames() {
 
 namespace {
 
-enum class Kind { kInt, kDouble, kBool, kString };
-struct Field {
-  const char* key;
-  Kind kind;
-  int TrainOptions::*i;
-  double TrainOptions::*d;
-  bool TrainOptions::*b;
-  std::string TrainOptions::*s;
-};
-#define I(n) \
-  Field { #n, Kind::kInt, &TrainOptions::n, nullptr, nullptr, nullptr }
-#define D(n) \
-  Field { #n, Kind::kDouble, nullptr, &TrainOptions::n, nullptr, nullptr }
-#define B(n) \
-  Field { #n, Kind::kBool, nullptr, nullptr, &TrainOptions::n, nullptr }
-#define S(n) \
-  Field { #n, Kind::kString, nullptr, nullptr, nullptr, &TrainOptions::n }
-const Field kFields[] = {
-    S(algo),          I(envs),         I(threads),      I(actor_hidden),
-    I(critic_hidden), I(embed),        B(critic_gru),   D(gamma),
-    D(gae_lambda),    B(adv_norm),     B(value_norm),   D(critic_lr),
-    I(critic_epochs), D(huber_delta),  D(value_clip),   D(max_grad_norm),
-    S(trust_region),  D(kl_threshold), I(cg_iters),     D(cg_damping),
-    D(ls_coef),       I(ls_steps),     D(accept_ratio), D(actor_lr),
-    I(ppo_epochs),    D(ppo_clip),     D(entropy_coef),
-};
+using Field = FieldRef<TrainOptions>;
+
+const std::vector<Field>& Fields() {
+#define I(n) Field::Int(#n, &TrainOptions::n)
+#define D(n) Field::Double(#n, &TrainOptions::n)
+#define B(n) Field::Bool(#n, &TrainOptions::n)
+#define S(n) Field::String(#n, &TrainOptions::n)
+  static const std::vector<Field> kFields = {
+      S(algo),          I(envs),         I(threads),      I(actor_hidden),
+      I(critic_hidden), I(embed),        B(critic_gru),   D(gamma),
+      D(gae_lambda),    B(adv_norm),     B(value_norm),   D(critic_lr),
+      I(critic_epochs), D(huber_delta),  D(value_clip),   D(max_grad_norm),
+      S(trust_region),  D(kl_threshold), I(cg_iters),     D(cg_damping),
+      D(ls_coef),       I(ls_steps),     D(accept_ratio), D(actor_lr),
+      I(ppo_epochs),    D(ppo_clip),     D(entropy_coef),
+  };
 #undef I
 #undef D
 #undef B
 #undef S
+  return kFields;
+}
 
 Status Bad(const char* f, const std::string& why) {
   return Status::InvalidArgument(std::string(f) + ": " + why);
@@ -107,46 +99,7 @@ Status TrainOptions::Validate() const {
 
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o) {
-  for (const Field& f : kFields) {
-    if (key != f.key) continue;
-    char* end = nullptr;
-    errno = 0;
-    switch (f.kind) {
-      case Kind::kInt: {
-        long v = std::strtol(value.c_str(), &end, 10);
-        if (value.empty() || *end || errno || v < -1000000000 ||
-            v > 1000000000) {
-          return Bad(f.key, "expected an integer, got '" + value + "'");
-        }
-        o->*(f.i) = static_cast<int>(v);
-        return Status::Ok();
-      }
-      case Kind::kDouble: {
-        double v = std::strtod(value.c_str(), &end);
-        if (value.empty() || *end || errno == ERANGE || !std::isfinite(v)) {
-          return Bad(f.key, "expected a number, got '" + value + "'");
-        }
-        o->*(f.d) = v;
-        return Status::Ok();
-      }
-      case Kind::kBool:
-        if (value == "true" || value == "1")
-          o->*(f.b) = true;
-        else if (value == "false" || value == "0")
-          o->*(f.b) = false;
-        else
-          return Bad(f.key, "expected true or false, got '" + value + "'");
-        return Status::Ok();
-      case Kind::kString:
-        o->*(f.s) = value;
-        return Status::Ok();
-    }
-  }
-  std::string known;
-  for (const Field& f : kFields)
-    known += (known.empty() ? "" : ", ") + std::string(f.key);
-  return Status::InvalidArgument("train." + key +
-                                 ": unknown key (known: " + known + ")");
+  return ApplyField(Fields(), "train.", key, value, o);
 }
 
 Status ApplyTrainOverrides(const std::map<std::string, std::string>& kv,
@@ -157,27 +110,7 @@ Status ApplyTrainOverrides(const std::map<std::string, std::string>& kv,
 }
 
 std::string DescribeTrainOptions(const TrainOptions& o) {
-  std::ostringstream os;
-  os.precision(17);
-  for (const Field& f : kFields) {
-    os << f.key << "=";
-    switch (f.kind) {
-      case Kind::kInt:
-        os << o.*(f.i);
-        break;
-      case Kind::kDouble:
-        os << o.*(f.d);
-        break;
-      case Kind::kBool:
-        os << (o.*(f.b) ? "true" : "false");
-        break;
-      case Kind::kString:
-        os << o.*(f.s);
-        break;
-    }
-    os << "\n";
-  }
-  return os.str();
+  return DescribeFields(Fields(), o);
 }
 
 }  // namespace gamatr::rl
