@@ -1,7 +1,10 @@
-# gamatr_test(NAME SOURCES... LIBS libs...): a GoogleTest binary whose cases
-# are discovered when ctest runs (so building does not run the binary).
+# gamatr_test(NAME SOURCES... LIBS libs... [LABELS l...] [PCH_FROM target]
+#             [DEFINES d...]): a GoogleTest binary whose cases are discovered
+# when ctest runs (so building does not run the binary). PCH_FROM reuses a
+# library's precompiled header; DEFINES are private compile definitions.
+# With GAMATR_BUILD_TESTS=OFF it does nothing.
 function(gamatr_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "PCH_FROM" "SOURCES;LIBS;LABELS;DEFINES" ${ARGN})
   if(NOT GAMATR_BUILD_TESTS)
     return()
   endif()
@@ -9,6 +12,12 @@ function(gamatr_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                         ${CMAKE_BINARY_DIR}/tests)
+  if(T_PCH_FROM)
+    target_precompile_headers(${name} REUSE_FROM ${T_PCH_FROM})
+  endif()
+  if(T_DEFINES)
+    target_compile_definitions(${name} PRIVATE ${T_DEFINES})
+  endif()
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()

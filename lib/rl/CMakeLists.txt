@@ -10,5 +10,5 @@ target_precompile_headers(gamatr_rl PUBLIC <torch/torch.h>)
 gamatr_test(rl_test
   SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
           learner_test.cc batch_test.cc
-  LIBS gamatr_rl)
-target_precompile_headers(rl_test REUSE_FROM gamatr_rl)
+  LIBS gamatr_rl
+  PCH_FROM gamatr_rl)

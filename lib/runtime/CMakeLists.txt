@@ -4,5 +4,5 @@ add_library(gamatr_runtime weights.cc assembly.cc sim_worker.cc learner_service.
 target_link_libraries(gamatr_runtime PUBLIC gamatr_rl gamatr_bus)
 target_precompile_headers(gamatr_runtime REUSE_FROM gamatr_rl)
 
-gamatr_test(runtime_test SOURCES runtime_test.cc LIBS gamatr_runtime LABELS "runtime")
-target_precompile_headers(runtime_test REUSE_FROM gamatr_rl)
+gamatr_test(runtime_test SOURCES runtime_test.cc LIBS gamatr_runtime
+            LABELS "runtime" PCH_FROM gamatr_rl)
