@@ -3,7 +3,9 @@
 # runtime packages), brings the process set up with docker-compose over
 # podman's Docker API (`--scale sim=4`, paper-2x8: two workers) on host
 # networking, waits for two policy versions, and tears it down.
-# Follows ../shared/containers.md. Needs root (installs podman if missing).
+# GAMATR_COMPOSE_IMAGE=name runs an image already built instead (e.g. one
+# from deploy/Dockerfile). See docs/deploy.md. Needs root (installs podman
+# if missing).
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN="${GAMATR_BIN:-$here/build/bin}"
@@ -61,9 +63,15 @@ export GAMATR_CONTEXT="$ctx" GAMATR_DOCKERFILE=deploy/Dockerfile.runtime \
        GAMATR_ITERATIONS=50 GAMATR_ENVS=2 \
        GAMATR_SETS="--min-workers 2 --set T_max=40 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16"
 t0=$SECONDS
-docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
-  || { tail -20 /tmp/gamatr-compose-build-$$.log; fail "image build"; }
-log "image built in $((SECONDS - t0)) s"
+if [[ -n ${GAMATR_COMPOSE_IMAGE:-} ]]; then
+  podman image exists "$GAMATR_COMPOSE_IMAGE" || fail "no image $GAMATR_COMPOSE_IMAGE"
+  export GAMATR_IMAGE="$GAMATR_COMPOSE_IMAGE"
+  log "using the image $GAMATR_IMAGE"
+else
+  docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
+    || { tail -20 /tmp/gamatr-compose-build-$$.log; fail "image build"; }
+  log "image built in $((SECONDS - t0)) s"
+fi
 
 # 5. Up with four sims: two workers of M = 2.
 docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
