@@ -326,6 +326,17 @@ Status Learner::Save(const std::string& path) const {
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
       return Status::IoError(path + ": rename of the checkpoint failed");
     }
+    // The rename is durable once the directory entry is on disk.
+    const auto slash = path.find_last_of('/');
+    const std::string dir =
+        slash == std::string::npos ? "." : path.substr(0, slash + 1);
+    int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (dfd < 0 || ::fsync(dfd) != 0) {
+      if (dfd >= 0) ::close(dfd);
+      return Status::IoError(path +
+                             ": fsync of the checkpoint's directory failed");
+    }
+    ::close(dfd);
   } catch (const c10::Error& e) {
     return Status::IoError(path + ": " + e.what_without_backtrace());
   }
