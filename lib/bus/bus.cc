@@ -210,6 +210,11 @@ Status RawReader::Open(Participant& p, const std::string& base) {
   dds_return_t rc = dds_waitset_attach(waitset_.get(), cond_.get(), r);
   if (rc != DDS_RETCODE_OK)
     return Status::Internal("reader " + base + ": waitset: " + DdsError(rc));
+  dds_set_status_mask(r, DDS_LIVELINESS_CHANGED_STATUS);
+  status_waitset_ = Entity(dds_create_waitset(p.handle()));
+  rc = dds_waitset_attach(status_waitset_.get(), r, r);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Internal("reader " + base + ": waitset: " + DdsError(rc));
   return Status::Ok();
 }
 
@@ -297,6 +302,17 @@ LivelinessInfo RawReader::Liveliness() const {
     li.not_alive = st.not_alive_count;
   }
   return li;
+}
+
+bool RawReader::WaitAlive(uint32_t alive, double timeout_s) const {
+  const double deadline = Now() + timeout_s;
+  for (;;) {
+    // Reading the status also resets its trigger.
+    if (Liveliness().alive == alive) return true;
+    double left = deadline - Now();
+    if (left <= 0) return false;
+    dds_waitset_wait(status_waitset_.get(), nullptr, 0, ToDuration(left));
+  }
 }
 
 void LogRejected(const std::string& topic, const std::string& why) {

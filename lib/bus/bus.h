@@ -169,6 +169,8 @@ class RawReader {
   Status Take(std::vector<RawSample>* out, double timeout_s);
   int Matched() const;
   LivelinessInfo Liveliness() const;
+  // Waits (on a WaitSet) until `alive` writers are alive; false on timeout.
+  bool WaitAlive(uint32_t alive, double timeout_s) const;
   const std::string& topic() const { return topic_; }
   // The read condition (any sample state), to attach to other WaitSets.
   dds_entity_t condition() const { return cond_.get(); }
@@ -177,6 +179,7 @@ class RawReader {
   Entity reader_;
   Entity waitset_;
   Entity cond_;
+  Entity status_waitset_;  // the reader's liveliness-changed status
   std::string topic_;
 };
 
@@ -276,6 +279,9 @@ class Reader {
   const RejectCounts& rejected() const { return rejected_; }
   int Matched() const { return raw_.Matched(); }
   LivelinessInfo Liveliness() const { return raw_.Liveliness(); }
+  bool WaitAlive(uint32_t alive, double timeout_s) const {
+    return raw_.WaitAlive(alive, timeout_s);
+  }
 
  private:
   RawReader raw_;

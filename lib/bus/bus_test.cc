@@ -333,7 +333,9 @@ TEST(BusTest, KilledWriterIsReportedGoneWithinTheLease) {
   std::printf("writer reported gone %.2f s after SIGKILL (lease %.1f s)\n",
               t_gone, lease);
   EXPECT_LE(t_gone, lease + 0.5);
-  EXPECT_EQ(r.Liveliness().alive, 0u);
+  // The liveliness status follows the instance state; it may land a moment
+  // after the not-alive sample.
+  EXPECT_TRUE(r.WaitAlive(0, 1.0)) << "alive " << r.Liveliness().alive;
 }
 
 TEST(BusTest, LoopbackDomainHoldsFortyProcesses) {
