@@ -1,8 +1,11 @@
-// Flags every service shares: how to reach the bus of a run.
+// What every service shares: the flags that reach the bus of a run, and
+// the stop flag that SIGINT / SIGTERM set.
 #ifndef GAMATR_SERVICES_COMMON_FLAGS_H_
 #define GAMATR_SERVICES_COMMON_FLAGS_H_
 
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
 #include <cstdlib>
 #include <string>
 
@@ -40,6 +43,16 @@ struct BusFlags {
     return o;
   }
 };
+
+// Installs SIGINT and SIGTERM handlers that set the returned flag (the
+// service's loops poll it and shut down cleanly). Call once, from main.
+inline const std::atomic<bool>& InstallStopSignals() {
+  static std::atomic<bool> stop{false};
+  auto on_signal = [](int) { stop = true; };
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  return stop;
+}
 
 }  // namespace gamatr::services
 

@@ -38,7 +38,7 @@ Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 // episode, averaged over episodes) and the number of UAV-steps taken.
 struct RolloutResult {
   std::vector<double> mean_episode_reward;
-  std::vector<double> mean_rate_mbps;  // per agent, mean over all steps
+  std::vector<double> mean_rate_mbps;   // per agent, mean over all steps
   std::vector<double> mean_paired_gus;  // per agent, GUs paired per step
   int64_t episodes = 0;
   int64_t uav_steps = 0;

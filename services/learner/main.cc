@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 
@@ -12,11 +11,6 @@
 #include "config/config.h"
 #include "runtime/learner_service.h"
 #include "services/common_flags.h"
-
-namespace {
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
-}  // namespace
 
 int main(int argc, char** argv) {
   gamatr::TuneAllocator();
@@ -52,8 +46,7 @@ int main(int argc, char** argv) {
   std::string csv_path;
   app.add_option("--csv", csv_path, "append one row per iteration to this CSV");
   CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
     gamatr::config::Config cfg;
     gamatr::Status s;
@@ -139,7 +132,7 @@ int main(int argc, char** argv) {
       std::printf("  ETA %.0fs\n", eta);
       std::fflush(stdout);
     });
-    s = service.Run(g_stop);
+    s = service.Run(stop);
     const auto& st = service.stats();
     std::printf(
         "learner: %lld iterations, %lld discarded groups, %lld stale segments, "

@@ -8,7 +8,6 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 
 #include "bus/transport.h"
@@ -21,8 +20,6 @@
 #include "services/common_flags.h"
 
 namespace {
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
 namespace mon = gamatr::monitor;
 namespace bus = gamatr::bus;
 using gamatr::Status;
@@ -89,8 +86,7 @@ int main(int argc, char** argv) {
   report->add_option("--db", db, "SQLite file")->required();
   report->add_option("--out", out_dir, "output folder");
   CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
 
   if (*report) {
     mon::Recorder rec;
@@ -111,7 +107,7 @@ int main(int argc, char** argv) {
   mon::LiveState live;
   if (*follow) {
     auto last = std::chrono::steady_clock::now() - std::chrono::hours(1);
-    while (!g_stop) {
+    while (!stop) {
       std::vector<bus::Incoming> in;
       s = t->Receive(&in, 0.2);
       if (!s.ok()) return Fail(s);
@@ -161,7 +157,7 @@ int main(int argc, char** argv) {
       db.c_str(), http_host.c_str(), http.port(), http_host.c_str(),
       http.port());
   std::fflush(stdout);
-  while (!g_stop) {
+  while (!stop) {
     std::vector<bus::Incoming> in;
     s = t->Receive(&in, 0.05);
     if (!s.ok()) return Fail(s);

@@ -4,16 +4,10 @@
 #include <torch/torch.h>
 
 #include <atomic>
-#include <csignal>
 
 #include "common/process.h"
 #include "runtime/sim_worker.h"
 #include "services/common_flags.h"
-
-namespace {
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
-}  // namespace
 
 int main(int argc, char** argv) {
   gamatr::TuneAllocator();
@@ -29,8 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--chunk-steps", opt.chunk_steps, "trajectory chunk length");
   app.add_option("--threads", opt.threads, "torch intra-op threads");
   CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
     gamatr::Status s = opt.Validate();
     if (!s.ok()) {
@@ -45,7 +38,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     gamatr::runtime::SimWorker sim(opt, transport.get());
-    s = sim.Run(g_stop);
+    s = sim.Run(stop);
     std::string versions;
     for (int64_t v : sim.stats().applied_versions)
       versions += " " + std::to_string(v);
