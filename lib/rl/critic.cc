@@ -104,6 +104,22 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
 CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   const int64_t M = o.num_agents, N = o.num_gus, D = o.obs_dim;
   agent_ids_ = register_buffer("agent_ids", torch::eye(M));
+  // The start-of-step fields of an observation: nothing an agent's action
+  // at this step changes before Advance.
+  const env::ObsLayout l = env::MakeObsLayout(static_cast<int>(M),
+                                              static_cast<int>(N));
+  keep_reduced_ = torch::zeros({D}, torch::kBool);
+  keep_reduced_.narrow(0, l.own_pos, 3).fill_(true);
+  for (int n = 0; n < N; ++n) {
+    const int g = l.gu_base + l.gu_stride * n;
+    keep_reduced_[g] = true;      // relative x
+    keep_reduced_[g + 1] = true;  // relative y
+    keep_reduced_[g + 3] = true;  // mine: the last step's pairing
+  }
+  keep_reduced_[l.time] = true;
+  keep_reduced_[l.order] = true;
+  num_views_ = o.kind == CriticKind::kLocal ? 1 : M;
+  const int64_t V = D + 1;  // a view's row: observation and full flag
   switch (o.kind) {
     case CriticKind::kLocal: {
       local_ = register_module("local", torch::nn::ModuleList());
@@ -117,7 +133,7 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
       break;
     }
     case CriticKind::kMlp:
-      mlp_ = register_module("mlp", Mlp(M * D, o.hidden, o.hidden, 2));
+      mlp_ = register_module("mlp", Mlp(M * V, o.hidden, o.hidden, 2));
       mlp_head_ = register_module("mlp_head", OutLinear(o.hidden, M));
       state_dim_ = o.hidden;
       num_nodes_ = 1;
@@ -125,7 +141,7 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
     case CriticKind::kAttention:
     case CriticKind::kGat:
     case CriticKind::kGa: {
-      uav_enc_ = register_module("uav_enc", Mlp(D + M, o.hidden, o.embed, 2));
+      uav_enc_ = register_module("uav_enc", Mlp(V + M, o.hidden, o.embed, 2));
       state_dim_ = o.embed;
       num_nodes_ = M;
       if (o.kind != CriticKind::kAttention) {
@@ -167,6 +183,24 @@ torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
       torch::eye(N, torch::kBool).unsqueeze(0).expand({B, N, N});
   adj.narrow(1, M, N).narrow(2, M, N).copy_(eye);
   return adj;
+}
+
+torch::Tensor CriticImpl::HeadViews(const torch::Tensor& obs) const {
+  const int64_t B = obs.size(0), M = options_.num_agents, D = obs.size(2);
+  const env::ObsLayout l = env::MakeObsLayout(
+      static_cast<int>(M), static_cast<int>(options_.num_gus));
+  // Order positions, exact: the field holds pos / max(1, M - 1).
+  torch::Tensor pos = (obs.select(2, l.order) * std::max<int64_t>(1, M - 1))
+                          .round()
+                          .to(torch::kLong);  // [B, M]
+  // full[b, v, j]: row j is complete in the view of head v.
+  torch::Tensor full = pos.unsqueeze(1) <= pos.unsqueeze(2);  // [B, M, M]
+  torch::Tensor reduced =
+      torch::where(keep_reduced_, obs, torch::zeros({}, obs.options()));
+  torch::Tensor rows =
+      torch::where(full.unsqueeze(3), obs.unsqueeze(1).expand({B, M, M, D}),
+                   reduced.unsqueeze(1).expand({B, M, M, D}));
+  return torch::cat({rows, full.to(obs.scalar_type()).unsqueeze(3)}, 3);
 }
 
 torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
@@ -233,26 +267,34 @@ torch::Tensor CriticImpl::Head(const torch::Tensor& states) {
 torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
                                   const torch::Tensor& starts) {
   const int64_t T = obs.size(0), E = obs.size(1), M = obs.size(2),
-                D = obs.size(3);
-  torch::Tensor states = Encode(obs.reshape({T * E, M, D}));  // [T*E, S, d]
-  if (!gru_) return Head(states).reshape({T, E, M});
-  states = states.reshape({T, E * num_nodes_, state_dim_});
-  torch::Tensor h =
-      torch::zeros({E * num_nodes_, state_dim_}, states.options());
-  torch::Tensor keep = starts.logical_not()
-                           .to(states.scalar_type())
-                           .unsqueeze(2)
-                           .expand({T, E, num_nodes_})
-                           .reshape({T, E * num_nodes_, 1});
-  std::vector<torch::Tensor> outs;
-  outs.reserve(T);
-  for (int64_t t = 0; t < T; ++t) {
-    h = gru_(states[t], h * keep[t]);
-    outs.push_back(h);
+                D = obs.size(3), V = num_views_;
+  torch::Tensor flat = obs.reshape({T * E, M, D});
+  // Rows [T * E * V]: sample-major, then the view (value head).
+  torch::Tensor input =
+      V == 1 ? flat : HeadViews(flat).reshape({T * E * V, M, D + 1});
+  torch::Tensor states = Encode(input);  // [T*E*V, S, d]
+  if (gru_) {
+    const int64_t rows = E * V * num_nodes_;
+    states = states.reshape({T, rows, state_dim_});
+    torch::Tensor h = torch::zeros({rows, state_dim_}, states.options());
+    torch::Tensor keep = starts.logical_not()
+                             .to(states.scalar_type())
+                             .unsqueeze(2)
+                             .expand({T, E, V * num_nodes_})
+                             .reshape({T, rows, 1});
+    std::vector<torch::Tensor> outs;
+    outs.reserve(T);
+    for (int64_t t = 0; t < T; ++t) {
+      h = gru_(states[t], h * keep[t]);
+      outs.push_back(h);
+    }
+    states =
+        torch::stack(outs, 0).reshape({T * E * V, num_nodes_, state_dim_});
   }
-  torch::Tensor rec =
-      torch::stack(outs, 0).reshape({T * E, num_nodes_, state_dim_});
-  return Head(rec).reshape({T, E, M});
+  torch::Tensor v = Head(states);  // [T*E*V, M]
+  // Head m's value comes from view m.
+  if (V > 1) v = v.reshape({T * E, V, M}).diagonal(0, 1, 2);
+  return v.reshape({T, E, M});
 }
 
 }  // namespace gamatr::rl

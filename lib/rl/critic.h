@@ -17,6 +17,19 @@
 // With `gru`, a GRU cell carries the node states (the hidden state for
 // local / mlp) across steps: the state starts at zero at t = 0 and wherever
 // starts[t, e] is set. Without it the time axis is just a batch axis.
+//
+// The value of agent m is a baseline for m's action, so it sees only what
+// exists before that action. Observations are taken at each agent's turn:
+// an agent later in the step's order observes m's current pairing (free
+// flags, m's fresh broadcast). The centralised critics therefore compute
+// value head m on its own view of the joint observation: the rows of m and
+// of the agents before it in full, the rows of the agents after it reduced
+// to their start-of-step fields (own position, GU positions, last-step
+// pairing, time, order position; free flags and the other-agent blocks are
+// zeroed; all of those are also in m's own row), and one flag per row
+// (1 full, 0 reduced). Order positions come from each observation's order
+// field. The GRU state of view m is fed only view m. `local` needs no view:
+// head m reads row m only.
 // Thread safety: as any torch module.
 #ifndef GAMATR_RL_CRITIC_H_
 #define GAMATR_RL_CRITIC_H_
@@ -81,10 +94,17 @@ class CriticImpl : public torch::nn::Module {
   // The graph of a batch of joint observations [B, M, D]: node features
   // are not returned; adjacency [B, M + N, M + N] bool (UAVs first).
   torch::Tensor Adjacency(const torch::Tensor& obs) const;
+  // The per-head views of a batch of joint observations [B, M, D]:
+  // [B, M (head), M (row), D + 1], the last feature being the full flag.
+  torch::Tensor HeadViews(const torch::Tensor& obs) const;
+  // Number of views the centralised kinds evaluate per sample: M, or 1 for
+  // local.
+  int64_t num_views() const { return num_views_; }
   GatLayer gat_layer(int i) const { return i == 0 ? gat1_ : gat2_; }
 
  private:
-  // Node states [B, S, d] of one flat batch of joint observations [B, M, D].
+  // Node states [B, S, d] of one flat batch of joint observations [B, M, D]
+  // (local) or of views [B, M, D + 1] (the other kinds).
   torch::Tensor Encode(const torch::Tensor& obs);
   // Values [B, M] from (possibly recurrent) node states.
   torch::Tensor Head(const torch::Tensor& states);
@@ -92,6 +112,8 @@ class CriticImpl : public torch::nn::Module {
   CriticOptions options_;
   int64_t state_dim_ = 0;
   int64_t num_nodes_ = 0;                 // S: rows of the recurrent state
+  int64_t num_views_ = 1;                 // views per sample
+  torch::Tensor keep_reduced_;            // [D] bool: fields a reduced row keeps
   torch::nn::ModuleList local_{nullptr};  // kLocal: per agent encoders
   torch::nn::ModuleList local_head_{nullptr};
   torch::nn::Sequential mlp_{nullptr};  // kMlp encoder

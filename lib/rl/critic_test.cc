@@ -2,7 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "env/env.h"
+#include "env/pairing.h"
 
 namespace gamatr::rl {
 namespace {
@@ -70,12 +76,18 @@ TEST(CriticTest, GatWeightsSumToOneOverNeighboursAndVanishOffGraph) {
       EXPECT_EQ(adj[0][i][j].item<bool>(), want) << i << "," << j;
     }
   }
+  // Every head's view has the same graph: the last-step pairings are
+  // start-of-step fields, kept in reduced rows.
+  adj = adj.unsqueeze(1).expand({4, M, M + N, M + N}).reshape(
+      {4 * M, M + N, M + N});
+  EXPECT_TRUE(torch::equal(
+      c->Adjacency(c->HeadViews(obs).reshape({4 * M, M, -1})), adj));
   c->forward(obs.unsqueeze(0), torch::zeros({1, 4}, torch::kBool));
   for (int layer = 0; layer < 2; ++layer) {
     torch::Tensor alpha = c->gat_layer(layer)->last_alpha();
-    ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4, M + N, M + N}));
-    EXPECT_TRUE(
-        torch::allclose(alpha.sum(2), torch::ones({4, M + N}), 1e-6, 1e-6));
+    ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4 * M, M + N, M + N}));
+    EXPECT_TRUE(torch::allclose(alpha.sum(2), torch::ones({4 * M, M + N}),
+                                1e-6, 1e-6));
     EXPECT_EQ(alpha.masked_select(adj.logical_not()).abs().max().item<float>(),
               0.0f);
     EXPECT_GT(alpha.masked_select(adj).min().item<float>(), 0.0f);
@@ -154,6 +166,121 @@ TEST(CriticTest, GruStateResetsAtEpisodeStarts) {
   // Without the reset the history matters.
   torch::Tensor carried = c->forward(obs, torch::zeros({6, 1}, torch::kBool));
   EXPECT_FALSE(torch::allclose(carried.narrow(0, 3, 3), fresh, 1e-6, 1e-6));
+}
+
+// One world of the leak test. Every agent takes the first `min_count` free
+// GUs counted from a rotating offset (the last takes all that are free),
+// except the agent at order position `target_pos` of the last step, which
+// takes only the first free GU (variant 0) or only the last (variant 1).
+// Returns the observations [T, 1, M, D] as the rollout records them (each
+// agent's at its own turn) and the agent at `target_pos` in the last step.
+struct LeakWorld {
+  torch::Tensor obs;
+  int target = -1;
+  std::vector<int> order_pos;  // of the last step, per agent
+};
+
+LeakWorld PlayLeakWorld(const env::EnvParams& p, int T, int target_pos,
+                        int variant) {
+  env::BatchEnv::Options o;
+  o.params = p;
+  o.seed = 4242;
+  std::unique_ptr<env::BatchEnv> env;
+  EXPECT_TRUE(env::BatchEnv::Create(o, &env).ok());
+  const int M = p.M, N = p.N, D = env->layout().dim;
+  LeakWorld w;
+  w.obs = torch::zeros({T, 1, M, D});
+  std::vector<uint8_t> allowed(N), choice(N);
+  std::vector<env::AgentAction> acts(M);
+  for (int t = 0; t < T; ++t) {
+    for (int k = 0; k < M; ++k) {
+      const int a = env->Order(0)[k];
+      env->Observe(0, a, w.obs[t][0][a].data_ptr<float>());
+      env::PairingMask mask;
+      mask.allowed = allowed.data();
+      EXPECT_TRUE(env->Mask(0, a, &mask).ok());
+      std::vector<int> free_gus;
+      for (int n = 0; n < N; ++n)
+        if (allowed[n]) free_gus.push_back(n);
+      std::fill(choice.begin(), choice.end(), 0);
+      if (t == T - 1 && k == target_pos) {
+        w.target = a;
+        choice[variant == 0 ? free_gus.front() : free_gus.back()] = 1;
+      } else {
+        const int F = static_cast<int>(free_gus.size());
+        const int take = mask.must_take_all() ? F : mask.min_count;
+        for (int i = 0; i < take; ++i)
+          choice[free_gus[(i + 3 * t + a) % F]] = 1;
+      }
+      EXPECT_TRUE(env->SubmitPairing(0, a, choice.data()).ok());
+      acts[a].agent = a;
+      acts[a].velocity[0] = 0.4 * (a + 1) * (t % 2 ? 1 : -1);
+      acts[a].velocity[1] = -0.3 * (a + 1);
+      acts[a].velocity[2] = 0.2;
+    }
+    if (t == T - 1) {
+      for (int a = 0; a < M; ++a)
+        w.order_pos.push_back(env->OrderPosition(0, a));
+    }
+    EXPECT_TRUE(env->Advance(0, acts.data(), M).ok());
+  }
+  return w;
+}
+
+// The critics' value of agent m is a baseline: it may depend on the state
+// in which m acts, including the current-step actions of the agents before
+// m in the step's order, but not on m's own action. Agents after m observe
+// m's pairing (free flags, m's fresh broadcast), so any critic that feeds
+// their observations into V_m unmasked would fail here.
+TEST(CriticTest, ValueOfAnAgentDoesNotDependOnItsOwnCurrentAction) {
+  const int T = 3;
+  for (int M : {2, 3, 4}) {
+    for (bool random_order : {false, true}) {
+      env::EnvParams p;
+      p.M = M;
+      p.N = 2 * M + 1;
+      p.T_max = 50;
+      p.random_order = random_order;
+      for (CriticKind k :
+           {CriticKind::kLocal, CriticKind::kMlp, CriticKind::kAttention,
+            CriticKind::kGat, CriticKind::kGa}) {
+        for (bool gru : {false, true}) {
+          torch::manual_seed(17);
+          Critic c(Opts(k, M, p.N, gru));
+          torch::NoGradGuard ng;
+          const torch::Tensor starts = torch::zeros({T, 1}, torch::kBool);
+          for (int pos = 0; pos < M - 1; ++pos) {
+            LeakWorld a = PlayLeakWorld(p, T, pos, 0);
+            LeakWorld b = PlayLeakWorld(p, T, pos, 1);
+            ASSERT_EQ(a.target, b.target);
+            ASSERT_FALSE(torch::equal(a.obs, b.obs));
+            torch::Tensor va = c->forward(a.obs, starts)[T - 1][0];
+            torch::Tensor vb = c->forward(b.obs, starts)[T - 1][0];
+            const std::string what =
+                std::string(CriticKindName(k)) + (gru ? "+gru" : "") +
+                " M=" + std::to_string(M) +
+                (random_order ? " random" : " fixed") +
+                " target position " + std::to_string(pos) + " (agent " +
+                std::to_string(a.target) + ")";
+            for (int j = 0; j < M; ++j) {
+              const float x = va[j].item<float>(), y = vb[j].item<float>();
+              if (a.order_pos[j] <= pos) {
+                // The target itself and every agent before it: bit for bit.
+                EXPECT_EQ(std::memcmp(&x, &y, sizeof(float)), 0)
+                    << what << ": V of agent " << j << " at position "
+                    << a.order_pos[j] << " changed " << x << " -> " << y;
+              } else if (a.order_pos[j] == pos + 1) {
+                // The next agent sees the target's pairing, and its value
+                // follows it.
+                EXPECT_NE(x, y) << what << ": V of agent " << j
+                                << " ignores the earlier agent's pairing";
+              }
+            }
+          }
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
