@@ -171,6 +171,21 @@ void BatchEnv::Reset(int e, uint32_t episode) {
   OpenStep(e);
 }
 
+Status BatchEnv::ResetAt(int e, uint32_t episode, int first_step) {
+  if (e < 0 || e >= num_envs_) {
+    return Status::InvalidArgument("env: out of range (got " +
+                                   std::to_string(e) + ")");
+  }
+  if (first_step < 0 || first_step >= p_.T_max) {
+    return Status::InvalidArgument("first_step: must be in [0, T_max) (got " +
+                                   std::to_string(first_step) + ")");
+  }
+  Reset(e, episode);
+  st_[e].step = first_step;
+  OpenStep(e);  // the order of a random-order step depends on the step
+  return Status::Ok();
+}
+
 void BatchEnv::DrawOrder(int e) {
   EnvState& s = st_[e];
   const int M = p_.M;

@@ -96,6 +96,11 @@ class BatchEnv {
 
   // Starts `episode` in env e: UAVs and GUs at counter-derived positions.
   void Reset(int e, uint32_t episode);
+  // Reset, then sets the step counter to `first_step` (in [0, T_max)): a
+  // fresh world that ends at T_max like the episode it stands in for, e.g.
+  // when a rollout cut mid-episode cannot be continued (a resumed run, a
+  // re-formed worker group).
+  Status ResetAt(int e, uint32_t episode, int first_step);
 
   uint32_t episode(int e) const { return st_[e].episode; }
   int step(int e) const { return st_[e].step; }

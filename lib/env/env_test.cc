@@ -211,6 +211,33 @@ TEST(EnvTest, EpisodeEndsAtTMax) {
   EXPECT_EQ(env->episode(0), 1u);
 }
 
+TEST(EnvTest, ResetAtStartsAFreshWorldThatEndsAtTMax) {
+  EnvParams p = Preset("paper-2x8", {{"T_max", "10"}, {"random_order", "1"}});
+  auto env = MakeEnv(p, 1, 2);
+  ASSERT_TRUE(env->ResetAt(1, 3, 7).ok());
+  EXPECT_EQ(env->step(1), 7);
+  EXPECT_EQ(env->episode(1), 3u);
+  // The same start positions as a plain reset of that episode.
+  auto ref = MakeEnv(p, 1, 2);
+  ref->Reset(1, 3);
+  for (int m = 0; m < p.M; ++m)
+    EXPECT_EQ(std::memcmp(env->UavPos(1, m), ref->UavPos(1, m),
+                          3 * sizeof(double)),
+              0);
+  std::vector<float> obs(env->layout().dim);
+  env->Observe(1, env->Order(1)[0], obs.data());
+  EXPECT_FLOAT_EQ(obs[env->layout().time], 0.7f);
+  double v[3] = {0, 0, 0};
+  for (int t = 7; t < 10; ++t) {
+    EXPECT_FALSE(env->Done(1));
+    StepFixed(env.get(), 1, v, 2, 2);
+  }
+  EXPECT_TRUE(env->Done(1));
+  EXPECT_FALSE(env->ResetAt(0, 0, 10).ok());
+  EXPECT_FALSE(env->ResetAt(0, 0, -1).ok());
+  EXPECT_FALSE(env->ResetAt(2, 0, 0).ok());
+}
+
 // The state every layout must agree on, as raw bytes: own UAVs, all GUs,
 // rewards, and every observation taken during the step.
 struct Trace {

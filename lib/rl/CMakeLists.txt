@@ -9,6 +9,6 @@ target_precompile_headers(gamatr_rl PUBLIC <torch/torch.h>)
 
 gamatr_test(rl_test
   SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
-          learner_test.cc batch_test.cc
+          learner_test.cc batch_test.cc source_test.cc
   LIBS gamatr_rl
   PCH_FROM gamatr_rl)

@@ -112,7 +112,8 @@ Status RolloutBatch::Append(const RolloutBatch& o) {
     *this = o;
     return Status::Ok();
   }
-  if (o.T != T || o.M != M || o.N != N || o.D != D) {
+  if (o.T != T || o.M != M || o.N != N || o.D != D ||
+      o.episode_length != episode_length) {
     return Status::InvalidArgument(
         "batch: cannot append a batch of another shape");
   }
@@ -137,7 +138,12 @@ std::vector<double> RolloutBatch::MeanEpisodeReward() const {
   for (int t = 0; t < T; ++t)
     for (int e = 0; e < E; ++e)
       for (int m = 0; m < M; ++m) out[m] += reward[StepIndex(t, e, m)];
-  for (double& v : out) v /= E;
+  if (episode_length > 0 && episode_length != T) {
+    const double scale = static_cast<double>(episode_length) / T;
+    for (double& v : out) v = v / E * scale;
+  } else {
+    for (double& v : out) v /= E;
+  }
   return out;
 }
 
@@ -164,6 +170,10 @@ Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
   out.write(reinterpret_cast<const char*>(b.reward.data()),
             sizeof(float) * b.reward.size());
   return out ? Status::Ok() : Status::IoError(path + ": write failed");
+}
+
+std::string BatchDumpPath(const std::string& dir, int64_t iteration) {
+  return dir + "/batch-" + std::to_string(iteration) + ".bin";
 }
 
 }  // namespace gamatr::rl

@@ -1,9 +1,11 @@
 // RolloutBatch: the on-policy data of one iteration from one or more rollout
 // workers, in plain arrays so any source (in-process, DDS) can fill it.
 //
-// A batch holds E whole episodes of T steps each for M agents (row-major
-// [t][e][m][...]); obs has T + 1 steps, the last being each episode's final
-// observation, used to bootstrap the value at the time-limit cut.
+// A batch holds T consecutive steps of E envs for M agents (row-major
+// [t][e][m][...]): whole episodes, or a window of T_max / T consecutive
+// windows of each env's episode (train.rollout_steps). obs has T + 1 steps,
+// the last being each env's observation after the window, used to bootstrap
+// the value at the cut (the time limit, or the end of the window).
 // Thread safety: plain value type.
 #ifndef GAMATR_RL_BATCH_H_
 #define GAMATR_RL_BATCH_H_
@@ -19,6 +21,7 @@ namespace gamatr::rl {
 struct RolloutBatch {
   int T = 0, E = 0, M = 0, N = 0, D = 0;
   int64_t policy_version = 0;
+  int episode_length = 0;  // T_max of the envs; 0: T (whole episodes)
   std::vector<float> obs;         // (T+1) E M D
   std::vector<float> vel;         // T E M 3, unclipped Gaussian samples
   std::vector<uint8_t> pairing;   // T E M N
@@ -41,7 +44,9 @@ struct RolloutBatch {
   size_t StepIndex(int t, int e, int m) const {
     return (static_cast<size_t>(t) * E + e) * M + m;
   }
-  // Sum of rewards per agent, averaged over the E episodes.
+  // Sum of rewards per agent, averaged over the E episodes; for a window
+  // shorter than the episode, the mean reward per step times the episode
+  // length (the episode reward at the window's rate).
   std::vector<double> MeanEpisodeReward() const;
   // GUs paired per step per agent, averaged over all T x E steps.
   std::vector<double> MeanPairedGus() const;
@@ -50,6 +55,8 @@ struct RolloutBatch {
 // Writes the shape (5 int32: T, E, M, N, D), the observations and the
 // rewards of a batch as raw little-endian arrays, for bit-exact comparisons.
 Status WriteBatchDump(const RolloutBatch& b, const std::string& path);
+// DIR/batch-<iteration>.bin, the name both trainers use for --dump-batches.
+std::string BatchDumpPath(const std::string& dir, int64_t iteration);
 
 }  // namespace gamatr::rl
 

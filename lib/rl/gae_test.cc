@@ -30,6 +30,44 @@ TEST(GaeTest, MatchesHandComputedExampleWithTimeLimitCut) {
   EXPECT_DOUBLE_EQ(t.advantages[0].item<double>(), 1.0 + 0.25 * 1.0);
 }
 
+TEST(GaeTest, RolloutCutBootstrapsFromTheObservationAfterTheWindow) {
+  // One episode of 4 steps collected in two windows of 2 (rollout_steps 2).
+  // r = {1, 2, 3, 4}, V(s_0..s_4) = {0.5, 1, 2, 1.5, 4}, gamma = lambda =
+  // 0.5. The learner feeds each window with episode_end at its last step and
+  // next_values from the window's final observation.
+  torch::Tensor w1 = Gae(torch::tensor({1.0, 2.0}, torch::kFloat64),
+                         torch::tensor({0.5, 1.0}, torch::kFloat64),
+                         torch::tensor({1.0, 2.0}, torch::kFloat64),
+                         torch::zeros({2}, torch::kFloat64),
+                         torch::tensor({0.0, 1.0}, torch::kFloat64), 0.5, 0.5)
+                         .advantages;
+  torch::Tensor w2 = Gae(torch::tensor({3.0, 4.0}, torch::kFloat64),
+                         torch::tensor({2.0, 1.5}, torch::kFloat64),
+                         torch::tensor({1.5, 4.0}, torch::kFloat64),
+                         torch::zeros({2}, torch::kFloat64),
+                         torch::tensor({0.0, 1.0}, torch::kFloat64), 0.5, 0.5)
+                         .advantages;
+  // Window 1: delta = {1 + 0.5 - 0.5, 2 + 1 - 1} = {1, 2}; the cut keeps the
+  // bootstrap V(s_2) = 2: A1 = 2, A0 = 1 + 0.25 * 2 = 1.5.
+  EXPECT_DOUBLE_EQ(w1[1].item<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(w1[0].item<double>(), 1.5);
+  // Window 2: delta = {3 + 0.75 - 2, 4 + 2 - 1.5} = {1.75, 4.5}: A3 = 4.5,
+  // A2 = 1.75 + 0.25 * 4.5 = 2.875, as in the uncut episode.
+  EXPECT_DOUBLE_EQ(w2[1].item<double>(), 4.5);
+  EXPECT_DOUBLE_EQ(w2[0].item<double>(), 2.875);
+  // Uncut, A1 would carry 0.25 * A2: the window truncates the lambda sum but
+  // not the one-step bootstrap.
+  torch::Tensor whole =
+      Gae(torch::tensor({1.0, 2.0, 3.0, 4.0}, torch::kFloat64),
+          torch::tensor({0.5, 1.0, 2.0, 1.5}, torch::kFloat64),
+          torch::tensor({1.0, 2.0, 1.5, 4.0}, torch::kFloat64),
+          torch::zeros({4}, torch::kFloat64),
+          torch::tensor({0.0, 0.0, 0.0, 1.0}, torch::kFloat64), 0.5, 0.5)
+          .advantages;
+  EXPECT_DOUBLE_EQ(whole[1].item<double>(), 2.0 + 0.25 * 2.875);
+  EXPECT_DOUBLE_EQ(whole[2].item<double>(), w2[0].item<double>());
+}
+
 TEST(GaeTest, ValueNormTracksMeanAndVariance) {
   ValueNorm vn(2, /*beta=*/0.9);
   torch::Tensor x =

@@ -55,6 +55,7 @@ Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
                        uint64_t seed, std::unique_ptr<Learner>* out) {
   GAMATR_RETURN_IF_ERROR(o.Validate());
   GAMATR_RETURN_IF_ERROR(p.Validate());
+  GAMATR_RETURN_IF_ERROR(CheckRolloutSteps(o, p.T_max));
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(o.algo, &spec));
   out->reset(new Learner(o, spec, p, seed));
@@ -137,8 +138,11 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     v_old = critic_->forward(obs, starts);  // [T+1, E, M]
     values = o.value_norm ? value_norm_->Denormalize(v_old) : v_old;
   }
+  // The batch ends at the time limit or at a rollout cut; the value is
+  // bootstrapped at either. Episodes never end inside a batch (the window
+  // divides T_max).
   torch::Tensor episode_end = torch::zeros({T, E, M});
-  episode_end[T - 1].fill_(1.0);  // whole episodes: the time limit cuts at T
+  episode_end[T - 1].fill_(1.0);
   torch::Tensor terminal = torch::zeros({T, E, M});
   GaeResult g = Gae(rewards, values.narrow(0, 0, T), values.narrow(0, 1, T),
                     terminal, episode_end, o.gamma, o.gae_lambda);

@@ -35,7 +35,8 @@ struct TrainRun {
   TrainRun(const TrainOptions& o, const env::EnvParams& p, uint64_t seed) {
     EXPECT_TRUE(Learner::Create(o, p, seed, &learner).ok());
     EXPECT_TRUE(
-        InProcessSource::Create(p, seed, o.envs, 0, learner->actors(), &source)
+        InProcessSource::Create(p, seed, o.envs, 0, learner->actors(),
+                                o.rollout_steps, &source)
             .ok());
   }
   UpdateStats Iterate() {
@@ -186,8 +187,9 @@ TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
     ASSERT_TRUE(s.ok()) << s.ToString();
     EXPECT_EQ(resumed.learner->version(), 2);
     // The source must use the run's seed.
-    ASSERT_TRUE(InProcessSource::Create(
-                    p, 4, o.envs, 0, resumed.learner->actors(), &resumed.source)
+    ASSERT_TRUE(InProcessSource::Create(p, 4, o.envs, 0,
+                                        resumed.learner->actors(),
+                                        o.rollout_steps, &resumed.source)
                     .ok());
     resumed.Iterate();
     resumed.Iterate();

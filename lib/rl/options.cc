@@ -43,7 +43,8 @@ const std::vector<Field>& Fields() {
 #define B(n) Field::Bool(#n, &TrainOptions::n)
 #define S(n) Field::String(#n, &TrainOptions::n)
   static const std::vector<Field> kFields = {
-      S(algo),          I(envs),         I(threads),      I(actor_hidden),
+      S(algo),          I(envs),         I(rollout_steps), I(threads),
+      I(actor_hidden),
       I(critic_hidden), I(embed),        B(critic_gru),   D(gamma),
       D(gae_lambda),    B(adv_norm),     B(value_norm),   D(critic_lr),
       I(critic_epochs), D(huber_delta),  D(value_clip),   D(max_grad_norm),
@@ -68,6 +69,8 @@ Status TrainOptions::Validate() const {
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(algo, &spec));
   if (envs < 1) return Bad("envs", "must be >= 1");
+  if (rollout_steps < 0)
+    return Bad("rollout_steps", "must be >= 0 (0: T_max)");
   if (threads < 1) return Bad("threads", "must be >= 1");
   if (actor_hidden < 1) return Bad("actor_hidden", "must be >= 1");
   if (critic_hidden < 1) return Bad("critic_hidden", "must be >= 1");
@@ -94,6 +97,19 @@ Status TrainOptions::Validate() const {
   if (ppo_epochs < 1) return Bad("ppo_epochs", "must be >= 1");
   if (!(ppo_clip > 0)) return Bad("ppo_clip", "must be > 0");
   if (!(entropy_coef >= 0)) return Bad("entropy_coef", "must be >= 0");
+  return Status::Ok();
+}
+
+int RolloutSteps(const TrainOptions& o, int T_max) {
+  return o.rollout_steps > 0 ? o.rollout_steps : T_max;
+}
+
+Status CheckRolloutSteps(const TrainOptions& o, int T_max) {
+  const int r = RolloutSteps(o, T_max);
+  if (r > T_max || T_max % r != 0) {
+    return Bad("rollout_steps", "must divide T_max (" + std::to_string(T_max) +
+                                    "), got " + std::to_string(r));
+  }
   return Status::Ok();
 }
 

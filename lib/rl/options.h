@@ -32,7 +32,12 @@ std::vector<std::string> AlgoNames();
 
 struct TrainOptions {
   std::string algo = "ga-matr";
-  int envs = 4;            // K environments, one episode each per iteration
+  int envs = 4;            // K environments stepped together
+  // Steps of every env per iteration; 0: T_max (one whole episode per env).
+  // Must divide T_max. Envs keep their state across iterations, so an
+  // episode spans T_max / rollout_steps iterations; the value is
+  // bootstrapped at every cut as at the time limit.
+  int rollout_steps = 0;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]
   int critic_hidden = 128;
@@ -63,6 +68,11 @@ struct TrainOptions {
 
   Status Validate() const;
 };
+
+// The effective rollout length for episodes of `T_max` steps, and its check
+// against them (the message names train.rollout_steps).
+int RolloutSteps(const TrainOptions& o, int T_max);
+Status CheckRolloutSteps(const TrainOptions& o, int T_max);
 
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o);

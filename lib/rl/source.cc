@@ -6,12 +6,29 @@
 
 namespace gamatr::rl {
 
+RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max) {
+  const int r = rollout_steps > 0 ? rollout_steps : T_max;
+  const int64_t first = iteration * r;
+  RolloutWindow w;
+  w.episode = static_cast<uint32_t>(first / T_max);
+  w.first_step = static_cast<int>(first % T_max);
+  w.steps = r;
+  w.episode_length = T_max;
+  return w;
+}
+
 Status InProcessSource::Create(const env::EnvParams& params, uint64_t seed,
                                int num_envs, uint32_t first_env_id,
-                               std::vector<Actor> actors,
+                               std::vector<Actor> actors, int rollout_steps,
                                std::unique_ptr<InProcessSource>* out) {
   if (static_cast<int>(actors.size()) != params.M) {
     return Status::InvalidArgument("actors: need one per agent");
+  }
+  const int r = rollout_steps > 0 ? rollout_steps : params.T_max;
+  if (r > params.T_max || params.T_max % r != 0) {
+    return Status::InvalidArgument(
+        "rollout_steps: must divide T_max (" + std::to_string(params.T_max) +
+        "), got " + std::to_string(r));
   }
   env::BatchEnv::Options o;
   o.params = params;
@@ -20,24 +37,38 @@ Status InProcessSource::Create(const env::EnvParams& params, uint64_t seed,
   o.first_env_id = first_env_id;
   std::unique_ptr<env::BatchEnv> env;
   GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(o, &env));
-  out->reset(new InProcessSource(std::move(env), std::move(actors), seed));
+  out->reset(
+      new InProcessSource(std::move(env), std::move(actors), seed, r));
   return Status::Ok();
 }
 
 InProcessSource::InProcessSource(std::unique_ptr<env::BatchEnv> env,
-                                 std::vector<Actor> actors, uint64_t seed)
-    : env_(std::move(env)), actors_(std::move(actors)), seed_(seed) {}
+                                 std::vector<Actor> actors, uint64_t seed,
+                                 int rollout_steps)
+    : env_(std::move(env)),
+      actors_(std::move(actors)),
+      seed_(seed),
+      rollout_steps_(rollout_steps) {}
 
 Status InProcessSource::Collect(int64_t iteration, int64_t version,
                                 RolloutBatch* b) {
   env::BatchEnv& env = *env_;
   const env::EnvParams& p = env.params();
+  const RolloutWindow w = WindowOf(iteration, rollout_steps_, p.T_max);
   const int K = env.num_envs(), M = p.M, N = p.N, D = env.layout().dim,
-            T = p.T_max;
+            T = w.steps;
   b->Resize(T, K, M, N, D);
   b->policy_version = version;
-  const uint32_t episode = static_cast<uint32_t>(iteration);
-  for (int e = 0; e < K; ++e) env.Reset(e, episode);
+  b->episode_length = p.T_max;
+  for (int e = 0; e < K; ++e) {
+    const bool continues = primed_ && env.episode(e) == w.episode &&
+                           env.step(e) == w.first_step;
+    if (w.first_step == 0)
+      env.Reset(e, w.episode);
+    else if (!continues)
+      GAMATR_RETURN_IF_ERROR(env.ResetAt(e, w.episode, w.first_step));
+  }
+  primed_ = true;
 
   std::vector<int> envs;  // envs where the acting agent is at this position
   std::vector<env::AgentAction> actions(static_cast<size_t>(K) * M);

@@ -15,11 +15,23 @@
 
 namespace gamatr::rl {
 
+// The part of the episode schedule that one iteration collects when every
+// env steps `rollout_steps` (a divisor of T_max) per iteration: steps
+// [first_step, first_step + steps) of episode number `episode`.
+struct RolloutWindow {
+  uint32_t episode = 0;
+  int first_step = 0;
+  int steps = 0;
+  int episode_length = 0;  // T_max
+  bool ends_episode() const { return first_step + steps == episode_length; }
+};
+RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max);
+
 class RolloutSource {
  public:
   virtual ~RolloutSource() = default;
   // The batch of iteration `iteration`, collected with policy `version`:
-  // whole episodes (episode number = iteration) in every env it drives.
+  // the window WindowOf(iteration, ...) in every env it drives.
   virtual Status Collect(int64_t iteration, int64_t version,
                          RolloutBatch* out) = 0;
 };
@@ -27,22 +39,27 @@ class RolloutSource {
 // Steps K envs (env ids first_env_id ..) with the given actors (shared
 // modules, so the learner's updates are seen). Every agent of a step acts
 // in the pairing order; one actor call covers all envs where that agent is
-// at that position.
+// at that position. Envs keep their state from one window to the next; an
+// env that is not where the window begins (the first call of a resumed run)
+// starts the window on a fresh world (BatchEnv::ResetAt).
 class InProcessSource : public RolloutSource {
  public:
+  // rollout_steps: 0 for T_max; must divide T_max.
   static Status Create(const env::EnvParams& params, uint64_t seed,
                        int num_envs, uint32_t first_env_id,
-                       std::vector<Actor> actors,
+                       std::vector<Actor> actors, int rollout_steps,
                        std::unique_ptr<InProcessSource>* out);
   Status Collect(int64_t iteration, int64_t version,
                  RolloutBatch* out) override;
 
  private:
   InProcessSource(std::unique_ptr<env::BatchEnv> env, std::vector<Actor> actors,
-                  uint64_t seed);
+                  uint64_t seed, int rollout_steps);
   std::unique_ptr<env::BatchEnv> env_;
   std::vector<Actor> actors_;
   uint64_t seed_;
+  int rollout_steps_;
+  bool primed_ = false;  // envs hold a world of this source's schedule
 };
 
 }  // namespace gamatr::rl

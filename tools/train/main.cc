@@ -57,9 +57,11 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-every", ckpt_every,
                  "also write the checkpoint every N iterations");
   app.add_option("--resume", resume_path, "continue from this checkpoint");
-  std::string dump_path;
+  std::string dump_path, dump_dir;
   app.add_option("--dump-first-batch", dump_path,
                  "write the first batch's obs and rewards");
+  app.add_option("--dump-batches", dump_dir,
+                 "write every batch's obs and rewards to DIR/batch-<iter>.bin");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -89,7 +91,8 @@ int main(int argc, char** argv) {
     if (!resume_path.empty()) Check(learner->Load(resume_path), 1);
     std::unique_ptr<rl::InProcessSource> source;
     Check(rl::InProcessSource::Create(params, seed, opts.envs, 0,
-                                      learner->actors(), &source));
+                                      learner->actors(), opts.rollout_steps,
+                                      &source));
 
     if (csv_path.empty()) {
       std::filesystem::create_directories("runs");
@@ -111,9 +114,10 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "gamatr-train: algo=%s scenario=%s M=%d N=%d T_max=%d envs=%d "
-        "seed=%llu\n",
+        "rollout_steps=%d seed=%llu\n",
         opts.algo.c_str(), scenario.c_str(), params.M, params.N, params.T_max,
-        opts.envs, static_cast<unsigned long long>(seed));
+        opts.envs, rl::RolloutSteps(opts, params.T_max),
+        static_cast<unsigned long long>(seed));
     std::vector<double> last_reward;
     int64_t total_env_steps = 0;
     const int64_t start_iter = learner->iteration();
@@ -124,6 +128,9 @@ int main(int argc, char** argv) {
             1);
       if (!dump_path.empty() && it == start_iter) {
         Check(rl::WriteBatchDump(batch, dump_path), 1);
+      }
+      if (!dump_dir.empty()) {
+        Check(rl::WriteBatchDump(batch, rl::BatchDumpPath(dump_dir, it)), 1);
       }
       auto t1 = std::chrono::steady_clock::now();
       rl::UpdateStats st;

@@ -1,0 +1,167 @@
+#include "rl/source.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "rl/learner.h"
+
+namespace gamatr::rl {
+namespace {
+
+env::EnvParams Env(const std::string& preset, int T, bool random_order) {
+  env::EnvParams p;
+  EXPECT_TRUE(env::MakeParams(preset,
+                              {{"T_max", std::to_string(T)},
+                               {"random_order", random_order ? "1" : "0"}},
+                              &p)
+                  .ok());
+  return p;
+}
+
+std::unique_ptr<Learner> Actors(const env::EnvParams& p) {
+  TrainOptions o;
+  o.algo = "hatrpo";
+  o.actor_hidden = 16;
+  o.critic_hidden = 16;
+  std::unique_ptr<Learner> l;
+  EXPECT_TRUE(Learner::Create(o, p, 5, &l).ok());
+  return l;
+}
+
+std::unique_ptr<InProcessSource> Source(const env::EnvParams& p,
+                                        const Learner& l, int rollout_steps) {
+  std::unique_ptr<InProcessSource> s;
+  Status st =
+      InProcessSource::Create(p, 5, 3, 0, l.actors(), rollout_steps, &s);
+  EXPECT_TRUE(st.ok()) << st.ToString();
+  return s;
+}
+
+// Rows [t0, t0 + n) of every per-step array of `whole` equal rows [0, n) of
+// `part`, byte for byte.
+template <typename V>
+bool SameRows(const V& whole, const V& part, size_t per_step, int t0, int n) {
+  return std::memcmp(whole.data() + t0 * per_step, part.data(),
+                     sizeof(whole[0]) * per_step * n) == 0;
+}
+
+void ExpectWindowOf(const RolloutBatch& whole, const RolloutBatch& w, int t0,
+                    const std::string& what) {
+  const int n = w.T;
+  const size_t s = static_cast<size_t>(whole.E) * whole.M;
+  EXPECT_TRUE(SameRows(whole.obs, w.obs, s * whole.D, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.vel, w.vel, s * 3, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.pairing, w.pairing, s * whole.N, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.allowed, w.allowed, s * whole.N, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.count_lo, w.count_lo, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.count_hi, w.count_hi, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.power, w.power, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.bandwidth, w.bandwidth, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.logp, w.logp, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.reward, w.reward, s, t0, n)) << what;
+  EXPECT_TRUE(SameRows(whole.mean_rate, w.mean_rate, s, t0, n)) << what;
+}
+
+TEST(SourceTest, WindowScheduleCoversEpisodesInOrder) {
+  RolloutWindow w = WindowOf(7, 200, 1000);
+  EXPECT_EQ(w.episode, 1u);
+  EXPECT_EQ(w.first_step, 400);
+  EXPECT_EQ(w.steps, 200);
+  EXPECT_FALSE(w.ends_episode());
+  EXPECT_TRUE(WindowOf(9, 200, 1000).ends_episode());
+  RolloutWindow whole = WindowOf(3, 0, 1000);
+  EXPECT_EQ(whole.episode, 3u);
+  EXPECT_EQ(whole.first_step, 0);
+  EXPECT_EQ(whole.steps, 1000);
+  EXPECT_TRUE(whole.ends_episode());
+}
+
+// An episode collected in 3 iterations of rollout_steps = T_max / 3 equals
+// the same episode collected in one, bit for bit; the fourth iteration
+// starts the next episode.
+TEST(SourceTest, EpisodeSplitOverThreeIterationsEqualsOneCollection) {
+  for (bool random_order : {false, true}) {
+    for (const char* preset : {"paper-2x8", "paper-3x9"}) {
+      const std::string what =
+          std::string(preset) + (random_order ? " random order" : " fixed");
+      env::EnvParams p = Env(preset, 12, random_order);
+      auto l = Actors(p);
+      auto whole_src = Source(p, *l, 0);
+      auto cut_src = Source(p, *l, 4);
+      RolloutBatch whole, next;
+      ASSERT_TRUE(whole_src->Collect(0, 0, &whole).ok());
+      ASSERT_TRUE(whole_src->Collect(1, 0, &next).ok());
+      ASSERT_EQ(whole.T, 12);
+      for (int k = 0; k < 3; ++k) {
+        RolloutBatch w;
+        ASSERT_TRUE(cut_src->Collect(k, 0, &w).ok());
+        ASSERT_EQ(w.T, 4);
+        EXPECT_EQ(w.episode_length, 12);
+        ExpectWindowOf(whole, w, 4 * k, what + " window " + std::to_string(k));
+        if (k == 2) {
+          // The last window's final observation is the episode's.
+          const size_t row = static_cast<size_t>(w.E) * w.M * w.D;
+          EXPECT_EQ(std::memcmp(&whole.obs[12 * row], &w.obs[4 * row],
+                                sizeof(float) * row),
+                    0)
+              << what;
+        }
+      }
+      RolloutBatch w3;
+      ASSERT_TRUE(cut_src->Collect(3, 0, &w3).ok());
+      ExpectWindowOf(next, w3, 0, what + " next episode");
+    }
+  }
+}
+
+TEST(SourceTest, ResumedMidEpisodeStartsTheWindowOnAFreshWorld) {
+  env::EnvParams p = Env("paper-2x8", 12, false);
+  auto l = Actors(p);
+  auto src = Source(p, *l, 4);
+  RolloutBatch w;
+  ASSERT_TRUE(src->Collect(1, 0, &w).ok());  // steps 4..7 of episode 0
+  const env::ObsLayout lay = env::MakeObsLayout(p.M, p.N);
+  EXPECT_FLOAT_EQ(w.obs[lay.time], 4.0f / 12.0f);
+  EXPECT_FLOAT_EQ(w.obs[static_cast<size_t>(4) * w.E * w.M * w.D + lay.time],
+                  8.0f / 12.0f);
+}
+
+TEST(SourceTest, MeanEpisodeRewardOfAWindowIsScaledToTheEpisode) {
+  env::EnvParams p = Env("paper-2x8", 12, false);
+  auto l = Actors(p);
+  auto src = Source(p, *l, 4);
+  RolloutBatch w;
+  ASSERT_TRUE(src->Collect(0, 0, &w).ok());
+  std::vector<double> got = w.MeanEpisodeReward();
+  for (int m = 0; m < p.M; ++m) {
+    double sum = 0;
+    for (int t = 0; t < w.T; ++t)
+      for (int e = 0; e < w.E; ++e) sum += w.reward[w.StepIndex(t, e, m)];
+    EXPECT_DOUBLE_EQ(got[m], sum / w.E * 3.0);
+  }
+}
+
+TEST(SourceTest, RolloutStepsMustDivideTheEpisode) {
+  env::EnvParams p = Env("paper-2x8", 12, false);
+  auto l = Actors(p);
+  std::unique_ptr<InProcessSource> s;
+  Status st = InProcessSource::Create(p, 5, 3, 0, l->actors(), 5, &s);
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("rollout_steps"), std::string::npos);
+  TrainOptions o;
+  o.rollout_steps = 5;
+  std::unique_ptr<Learner> bad;
+  st = Learner::Create(o, p, 1, &bad);
+  EXPECT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("rollout_steps: must divide T_max (12), got 5"),
+            std::string::npos)
+      << st.message();
+  o.rollout_steps = -1;
+  EXPECT_NE(o.Validate().message().find("rollout_steps"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gamatr::rl
