@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Integration tests of the distributed runtime: real gamatr-learner and
 # gamatr-sim processes on localhost, each test on its own DDS domain and
-# topic prefix.   runtime_test.sh one_worker|join|kill_sim|kill_learner|bit_exact
+# topic prefix.   runtime_test.sh one_worker|join|kill_sim|kill_learner|bit_exact|
+#                  bit_exact_windows|kill_sim_windows
 set -u
 BIN="${GAMATR_BIN:?}"
 test_name=${1:?test name}
@@ -120,6 +121,50 @@ bit_exact)
   [[ -s $work/dds.bin ]] || fail "no DDS batch dump"
   cmp "$work/inproc.bin" "$work/dds.bin" || fail "DDS batch differs from the in-process batch"
   echo "identical: $(stat -c %s "$work/dds.bin") bytes"
+  ;;
+bit_exact_windows)
+  # rollout_steps = T_max / 4: an episode spans 4 iterations, with an update
+  # after each. Every batch over DDS (5 iterations: the 4 windows of episode
+  # 0 and the first of episode 1) equals the in-process trainer's, bit for
+  # bit, so the sims carried their worlds across iterations as it does.
+  "$BIN/gamatr-train" --algo ga-matr --scenario paper-2x8 --seed 3 --envs 3 --iterations 5 \
+    "${ENV_SETS[@]}" --set train.rollout_steps=10 --csv "$work/train.csv" --dump-batches "$work/inproc" \
+    > "$work/train.log" 2>&1 || fail "gamatr-train failed"
+  learner learner --iterations 5 --set train.rollout_steps=10 --dump-batches "$work/dds"
+  sim a; sim b
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  for i in 0 1 2 3 4; do
+    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
+    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
+  done
+  grep -q 'fresh' "$work/learner.log" && fail "a group was started on fresh worlds"
+  echo "identical: 5 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+  ;;
+kill_sim_windows)
+  # rollout_steps = T_max / 4. SIGKILL one sim of worker 1 mid-episode: its
+  # replacement's group begins its next window on fresh worlds (the learner
+  # says so), and contributes again; worker 0 continues its worlds.
+  learner learner --iterations 60 --min-workers 2 --iteration-timeout 20 --set train.rollout_steps=10
+  sim a; sim b; sim c; sim d
+  wait_for 60 "$work/learner.log" '^iter 2/60 .* groups 2 ' || fail "two workers never ran"
+  victim=$(grep -oE 'sim (sim-[^ ]+) -> worker 1 agent 0' "$work/learner.log" | head -1 | cut -d' ' -f2)
+  [[ -n $victim ]] || fail "no sim in worker 1"
+  kill -9 "$(echo "$victim" | cut -d- -f3)"
+  wait_for 30 "$work/learner.log" "sim $victim is gone" || fail "loss of the sim not noticed"
+  sim e
+  wait_count 30 "$work/learner.log" '-> worker 1 agent 0' 2 || fail "vacant slot not refilled"
+  before=$(grep -cE '^iter .* groups 2 ' "$work/learner.log")
+  wait_count 90 "$work/learner.log" '^iter .* groups 2 ' $((before + 2)) || fail "replacement never contributed"
+  # The first window of both workers after the refill: it begins an episode,
+  # or worker 1 begins it on fresh worlds.
+  refill=$(grep -nE -- '-> worker 1 agent 0' "$work/learner.log" | sed -n 2p | cut -d: -f1)
+  first=$(tail -n +"$refill" "$work/learner.log" | grep -m1 -E 'iteration [0-9]+ .* on 2 worker')
+  [[ -n $first ]] || fail "no window of both workers after the refill"
+  echo "first window after the refill: ${first#*] }"
+  [[ $first == *"steps 0-"* || $first == *"fresh worlds for worker 1" ]] \
+    || fail "worker 1 continued worlds its new sim does not have"
+  if grep -qE 'fresh worlds for worker 0' "$work/learner.log"; then fail "worker 0 lost its worlds"; fi
+  if grep -q 'worlds are not at step' "$work"/*.log; then fail "a sim was asked to continue worlds it did not have"; fi
   ;;
 *) echo "unknown test $test_name"; exit 2 ;;
 esac

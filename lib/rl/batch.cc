@@ -1,6 +1,7 @@
 #include "rl/batch.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -161,6 +162,10 @@ std::vector<double> RolloutBatch::MeanPairedGus() const {
 }
 
 Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+  if (ec) return Status::IoError(parent.string() + ": " + ec.message());
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Status::IoError(path + ": cannot write");
   const int32_t shape[5] = {b.T, b.E, b.M, b.N, b.D};

@@ -54,6 +54,7 @@ struct RolloutBatch {
 
 // Writes the shape (5 int32: T, E, M, N, D), the observations and the
 // rewards of a batch as raw little-endian arrays, for bit-exact comparisons.
+// Creates the parent directory if needed.
 Status WriteBatchDump(const RolloutBatch& b, const std::string& path);
 // DIR/batch-<iteration>.bin, the name both trainers use for --dump-batches.
 std::string BatchDumpPath(const std::string& dir, int64_t iteration);

@@ -6,9 +6,10 @@
 namespace gamatr::runtime {
 
 GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D,
-                             int64_t version) {
+                             int64_t version, int episode_length) {
   batch_.Resize(T, K, M, N, D);
   batch_.policy_version = version;
+  batch_.episode_length = episode_length;
   have_.assign(M, std::vector<uint8_t>(T, 0));
   have_final_.assign(M, 0);
 }

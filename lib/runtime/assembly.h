@@ -1,5 +1,5 @@
 // Assembles the trajectory chunks of one worker group's iteration (M agents
-// x T steps x K envs) into a RolloutBatch, checking every chunk against the
+// x T steps of the window x K envs) into a RolloutBatch, checking every chunk against the
 // expected shape.
 // Thread safety: not thread-safe.
 #ifndef GAMATR_RUNTIME_ASSEMBLY_H_
@@ -15,7 +15,9 @@ namespace gamatr::runtime {
 
 class GroupAssembly {
  public:
-  GroupAssembly(int T, int K, int M, int N, int D, int64_t version);
+  // T: steps of the window; episode_length: T_max of the envs.
+  GroupAssembly(int T, int K, int M, int N, int D, int64_t version,
+                int episode_length);
   // Adds one chunk; an error (and nothing recorded) if it does not fit.
   Status Add(const msg::TrajectorySegment& s);
   bool Complete() const;

@@ -9,6 +9,7 @@
 
 #include "common/clock.h"
 #include "env/env.h"
+#include "rl/source.h"
 
 namespace gamatr::runtime {
 
@@ -153,6 +154,7 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     spdlog::warn("learner: sim {} is gone", key);
     if (info.worker >= 0) {
       groups_[info.worker].slots[info.agent].clear();
+      groups_[info.worker].synced_through = -1;
       assign_dirty_ = true;
       if (active_.count(info.worker) && !broken_.count(info.worker)) {
         broken_.insert(info.worker);
@@ -179,6 +181,7 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     for (int a = 0; a < M; ++a) {
       if (g.slots[a].empty()) {
         g.slots[a] = key;
+        g.synced_through = -1;
         info.worker = w;
         info.agent = a;
         break;
@@ -237,6 +240,9 @@ Status LearnerService::MaybeStart() {
   active_.clear();
   broken_.clear();
   const int D = env::ObservationDim(params_.M, params_.N);
+  const int64_t it = learner_->iteration();
+  const rl::RolloutWindow win = rl::WindowOf(
+      it, rl::RolloutSteps(opt_.train, params_.T_max), params_.T_max);
   msg::Control c;
   c.set_run(opt_.run.run);
   c.set_kind(msg::Control::START_ITERATION);
@@ -245,14 +251,26 @@ Status LearnerService::MaybeStart() {
   c.set_policy_version(learner_->version());
   c.set_start_id(start_id_);
   c.set_seed(opt_.run.seed);
+  c.set_episode(win.episode);
+  c.set_first_step(static_cast<uint32_t>(win.first_step));
+  c.set_num_steps(static_cast<uint32_t>(win.steps));
   for (int w : ready) {
     c.add_workers(static_cast<uint32_t>(w));
-    active_[w] =
-        std::make_unique<GroupAssembly>(params_.T_max, groups_[w].K, params_.M,
-                                        params_.N, D, learner_->version());
+    if (win.first_step != 0 && groups_[w].synced_through != it - 1)
+      c.add_fresh_workers(static_cast<uint32_t>(w));
+    active_[w] = std::make_unique<GroupAssembly>(
+        win.steps, groups_[w].K, params_.M, params_.N, D, learner_->version(),
+        params_.T_max);
   }
-  spdlog::info("learner: iteration {} (policy version {}) on {} worker(s)",
-               learner_->iteration(), learner_->version(), ready.size());
+  std::string fresh;
+  for (uint32_t w : c.fresh_workers())
+    fresh += (fresh.empty() ? "; fresh worlds for worker " : ", ") +
+             std::to_string(w);
+  spdlog::info(
+      "learner: iteration {} (policy version {}, episode {} steps {}-{}) on "
+      "{} worker(s){}",
+      it, learner_->version(), win.episode, win.first_step,
+      win.first_step + win.steps - 1, ready.size(), fresh);
   return t_->Publish(bus::kControlTopic, opt_.run.run + "/start", c);
 }
 
@@ -299,12 +317,17 @@ Status LearnerService::Finish() {
   for (const auto& [w, a] : active_) {
     if (broken_.count(w)) continue;
     GAMATR_RETURN_IF_ERROR(batch.Append(a->batch()));
+    groups_[w].synced_through = learner_->iteration();
     ++groups;
   }
   active_.clear();
   if (!opt_.dump_first_batch.empty() && !dumped_) {
     GAMATR_RETURN_IF_ERROR(rl::WriteBatchDump(batch, opt_.dump_first_batch));
     dumped_ = true;
+  }
+  if (!opt_.dump_batches.empty()) {
+    GAMATR_RETURN_IF_ERROR(rl::WriteBatchDump(
+        batch, rl::BatchDumpPath(opt_.dump_batches, learner_->iteration())));
   }
   const double collect_end = Now();
   rl::UpdateStats us;

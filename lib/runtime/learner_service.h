@@ -38,6 +38,7 @@ struct LearnerServiceOptions {
   std::string checkpoint;  // path; empty: no checkpoints
   int checkpoint_every = 1;
   std::string dump_first_batch;  // write the first collected batch here
+  std::string dump_batches;      // dir: every batch as batch-<iter>.bin
   double iteration_timeout_s =
       30;                  // a started group silent this long is dropped
   int min_workers = 1;     // complete groups needed before the first start
@@ -87,6 +88,9 @@ class LearnerService {
   struct Group {
     int K = 0;
     std::vector<std::string> slots;  // instance per agent, "" if vacant
+    // The last iteration whose window this group delivered with its current
+    // members: its sims' worlds are where the next window begins. -1: none.
+    int64_t synced_through = -1;
     bool Complete() const;
   };
 

@@ -87,14 +87,14 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     if (start_.start_id() == done_start_) continue;
     if (!WeightsFor(start_.policy_version())) continue;  // not yet arrived
     msg::Control start = start_;
-    Status s = RunEpisode(start, stop);
+    Status s = RunWindow(start, stop);
     done_start_ = start.start_id();
     cur_start_ = 0;
     inbox_ = nullptr;
     inboxes_.erase(start.start_id());
     if (!s.ok()) {
       ++stats_.aborted;
-      spdlog::warn("sim {}: episode of iteration {} abandoned: {}",
+      spdlog::warn("sim {}: window of iteration {} abandoned: {}",
                    opt_.instance, start.iteration(), s.message());
     }
   }
@@ -232,12 +232,63 @@ void SimWorker::ApplyDue(int t) {
   }
 }
 
-Status SimWorker::RunEpisode(const msg::Control& start,
-                             const std::atomic<bool>& stop) {
+void SimWorker::BeginEpisode(const msg::Control& start, bool from_step_zero) {
+  const int K = env_->num_envs();
+  episode_whole_ = from_step_zero;
+  ep_reward_.assign(K, 0.0);
+  ep_rate_.assign(K, 0.0);
+  ep_std_.assign(K, 0.0);
+  ep_served_.assign(K, 0.0);
+  trace_.Clear();
+  trace_.set_run(cfg_.run);
+  trace_.set_worker(worker_);
+  trace_.set_agent(agent_);
+  trace_.set_iteration(start.iteration());
+  trace_.set_env_id(env_->env_id(0));
+  trace_.set_num_gus(static_cast<uint32_t>(params_.N));
+}
+
+Status SimWorker::BeginWindow(const msg::Control& start) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs();
+  const uint32_t episode = start.episode();
+  const int first = static_cast<int>(start.first_step());
+  const int steps = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
+                                          : params_.T_max;
+  if (first < 0 || first + steps > params_.T_max) {
+    return Status::InvalidArgument(
+        "start: window [" + std::to_string(first) + ", " +
+        std::to_string(first + steps) + ") outside the episode");
+  }
+  bool fresh = false;
+  for (uint32_t w : start.fresh_workers()) fresh |= w == worker_;
+  const bool valid = worlds_valid_;
+  worlds_valid_ = false;  // until this window completes
+  if (first == 0) {
+    for (int e = 0; e < K; ++e) env.Reset(e, episode);
+    BeginEpisode(start, true);
+  } else if (fresh) {
+    for (int e = 0; e < K; ++e)
+      GAMATR_RETURN_IF_ERROR(env.ResetAt(e, episode, first));
+    BeginEpisode(start, false);
+  } else {
+    for (int e = 0; e < K; ++e) {
+      if (!valid || env.episode(e) != episode || env.step(e) != first) {
+        return Status::FailedPrecondition(
+            "worlds are not at step " + std::to_string(first) +
+            " of episode " + std::to_string(episode) +
+            "; the group must begin this window on fresh worlds");
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::RunWindow(const msg::Control& start,
+                            const std::atomic<bool>& stop) {
   env::BatchEnv& env = *env_;
   const int K = env.num_envs(), M = params_.M, N = params_.N,
             D = env.layout().dim;
-  const int T = params_.T_max;
   const int me = static_cast<int>(agent_);
   GAMATR_RETURN_IF_ERROR(
       ApplyWeights(*WeightsFor(start.policy_version()), actor_));
@@ -248,8 +299,12 @@ Status SimWorker::RunEpisode(const msg::Control& start,
   }
   cur_start_ = start.start_id();
   inbox_ = &inboxes_[cur_start_];  // broadcasts that came before the START too
-  const uint32_t episode = static_cast<uint32_t>(start.iteration());
-  for (int e = 0; e < K; ++e) env.Reset(e, episode);
+  GAMATR_RETURN_IF_ERROR(BeginWindow(start));
+  const uint32_t episode = start.episode();
+  const int first = static_cast<int>(start.first_step());
+  const int T = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
+                                      : params_.T_max;
+  const bool ends_episode = first + T == params_.T_max;
   // Pairing broadcasts are volatile: every sim of the group (this one's
   // own reader included) must have matched before the first is sent.
   {
@@ -277,29 +332,20 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       bw(static_cast<size_t>(C) * K);
   std::vector<float> logp(static_cast<size_t>(C) * K),
       reward(static_cast<size_t>(C) * K), rate(static_cast<size_t>(C) * K);
-  std::vector<double> ep_reward(K, 0.0), ep_rate(K, 0.0), ep_std(K, 0.0),
-      ep_served(K, 0.0);
   std::vector<env::AgentAction> act(K);
   int chunk_begin = 0;
-  msg::EpisodeTrace trace;  // env 0
-  trace.set_run(cfg_.run);
-  trace.set_worker(worker_);
-  trace.set_agent(agent_);
-  trace.set_iteration(start.iteration());
-  trace.set_env_id(env.env_id(0));
-  trace.set_num_gus(static_cast<uint32_t>(N));
-  auto record_trace = [&](bool first, bool last) {
+  auto record_trace = [&](bool first_step, bool last_step) {
     const double* u = env.UavPos(0, me);
-    for (int i = 0; i < 3; ++i) trace.add_uav_xyz(static_cast<float>(u[i]));
+    for (int i = 0; i < 3; ++i) trace_.add_uav_xyz(static_cast<float>(u[i]));
     for (int g = 0; g < N; ++g) {
-      trace.add_gu_xy(static_cast<float>(env.GuPos(0, g)[0]));
-      trace.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
+      trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[0]));
+      trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
     }
     const uint8_t* pr = env.LastPairing(0, me);
     for (int g = 0; g < N; ++g) {
       if (!pr[g]) continue;
-      if (first) trace.add_pairing_start(static_cast<uint32_t>(g));
-      if (last) trace.add_pairing_end(static_cast<uint32_t>(g));
+      if (first_step) trace_.add_pairing_start(static_cast<uint32_t>(g));
+      if (last_step) trace_.add_pairing_end(static_cast<uint32_t>(g));
     }
   };
 
@@ -366,9 +412,12 @@ Status SimWorker::RunEpisode(const msg::Control& start,
     s.mutable_mean_rate()->Add(rate.data(), rate.data() + steps);
     std::string done(steps, 0);
     if (final) {
-      for (int e = 0; e < K; ++e) done[static_cast<size_t>(n - 1) * K + e] = 1;
+      if (ends_episode) {
+        for (int e = 0; e < K; ++e)
+          done[static_cast<size_t>(n - 1) * K + e] = 1;
+        s.set_time_limit(true);
+      }
       s.set_final(true);
-      s.set_time_limit(true);
       std::vector<float> fo(static_cast<size_t>(K) * D);
       for (int e = 0; e < K; ++e)
         env.Observe(e, me, &fo[static_cast<size_t>(e) * D]);
@@ -390,7 +439,7 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       for (int e = 0; e < K; ++e)
         if (env.Order(e)[k] == me) envs.push_back(e);
       if (envs.empty()) continue;
-      GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
+      GAMATR_RETURN_IF_ERROR(wait_until(first + t, [&] {
         for (int e : envs)
           if (env.NextAgent(e) != me) return false;
         return true;
@@ -407,7 +456,7 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       b.set_run(cfg_.run);
       b.set_worker(worker_);
       b.set_episode(episode);
-      b.set_step(static_cast<uint32_t>(t));
+      b.set_step(static_cast<uint32_t>(first + t));
       b.set_agent(agent_);
       b.set_policy_version(start.policy_version());
       b.set_start_id(start.start_id());
@@ -446,24 +495,24 @@ Status SimWorker::RunEpisode(const msg::Control& start,
       GAMATR_RETURN_IF_ERROR(
           t_->Publish(bus::kPairingTopic, key, b, opt_.peer_timeout_s));
     }
-    GAMATR_RETURN_IF_ERROR(wait_until(t, [&] {
+    GAMATR_RETURN_IF_ERROR(wait_until(first + t, [&] {
       for (int e = 0; e < K; ++e)
         if (env.NextAgent(e) != -1) return false;
       return true;
     }));
-    inbox_->erase(inbox_->begin(), inbox_->lower_bound({t + 1, 0}));
+    inbox_->erase(inbox_->begin(), inbox_->lower_bound({first + t + 1, 0}));
     for (int e = 0; e < K; ++e) {
       GAMATR_RETURN_IF_ERROR(env.Advance(e, &act[e], 1));
       const env::AgentStep& r = env.LastStep(e, me);
       const size_t idx = static_cast<size_t>(row) * K + e;
       reward[idx] = static_cast<float>(r.reward);
       rate[idx] = static_cast<float>(r.mean_mbps);
-      ep_reward[e] += r.reward;
-      ep_rate[e] += r.mean_mbps;
-      ep_std[e] += r.std_mbps;
-      ep_served[e] += r.num_paired;
+      ep_reward_[e] += r.reward;
+      ep_rate_[e] += r.mean_mbps;
+      ep_std_[e] += r.std_mbps;
+      ep_served_[e] += r.num_paired;
     }
-    record_trace(t == 0, t + 1 == T);
+    record_trace(first + t == 0, first + t + 1 == params_.T_max);
     stats_.env_steps += K;
     if (t + 1 == T) {
       GAMATR_RETURN_IF_ERROR(flush(t + 1, true));
@@ -474,43 +523,61 @@ Status SimWorker::RunEpisode(const msg::Control& start,
   cur_start_ = 0;
   inboxes_.erase(start.start_id());
   inbox_ = nullptr;
-  ++stats_.episodes;
+  worlds_valid_ = true;
+  ++stats_.windows;
   const double secs = Now() - t_begin;
-  // Per-episode metrics of every env, then the rollout speed.
+  GAMATR_RETURN_IF_ERROR(PublishMetric(start, "rollout_env_steps_per_s",
+                                       K * T / secs, -1));
+  if (ends_episode) {
+    ++stats_.episodes;
+    GAMATR_RETURN_IF_ERROR(PublishEpisode(start));
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::PublishMetric(const msg::Control& start,
+                                const std::string& name, double value, int e) {
   const std::string source =
       "sim/" + std::to_string(worker_) + "/" + std::to_string(agent_);
-  auto metric = [&](const std::string& name, double value, int e) -> Status {
-    msg::Metric m;
-    m.set_source(source);
-    m.set_name(name);
-    m.set_step(start.iteration());
-    m.set_wall_time(WallNow());
-    m.set_value(value);
-    auto& lb = *m.mutable_labels();
-    lb["run"] = cfg_.run;
-    lb["worker"] = std::to_string(worker_);
-    lb["uav"] = std::to_string(agent_ + 1);
-    lb["policy_version"] = std::to_string(start.policy_version());
-    std::string key = source + "/" + name;
-    if (e >= 0) {
-      lb["env"] = std::to_string(env.env_id(e));
-      key += "/" + std::to_string(e);
-    }
-    return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
-  };
-  for (int e = 0; e < K; ++e) {
-    GAMATR_RETURN_IF_ERROR(metric("episode_reward", ep_reward[e], e));
-    GAMATR_RETURN_IF_ERROR(metric("mean_rate_mbps", ep_rate[e] / T, e));
-    GAMATR_RETURN_IF_ERROR(metric("fairness_std_mbps", ep_std[e] / T, e));
-    GAMATR_RETURN_IF_ERROR(metric("gus_served", ep_served[e] / T, e));
+  msg::Metric m;
+  m.set_source(source);
+  m.set_name(name);
+  m.set_step(start.iteration());
+  m.set_wall_time(WallNow());
+  m.set_value(value);
+  auto& lb = *m.mutable_labels();
+  lb["run"] = cfg_.run;
+  lb["worker"] = std::to_string(worker_);
+  lb["uav"] = std::to_string(agent_ + 1);
+  lb["policy_version"] = std::to_string(start.policy_version());
+  std::string key = source + "/" + name;
+  if (e >= 0) {
+    lb["env"] = std::to_string(env_->env_id(e));
+    key += "/" + std::to_string(e);
   }
-  GAMATR_RETURN_IF_ERROR(metric("rollout_env_steps_per_s", K * T / secs, -1));
-  trace.set_episode_reward(ep_reward[0]);
-  GAMATR_RETURN_IF_ERROR(t_->Publish(
+  return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
+}
+
+Status SimWorker::PublishEpisode(const msg::Control& start) {
+  // An episode this sim joined mid-way (fresh worlds) is not a whole
+  // episode: no episode metrics, no trace.
+  if (!episode_whole_) return Status::Ok();
+  const double T = params_.T_max;
+  for (int e = 0; e < env_->num_envs(); ++e) {
+    GAMATR_RETURN_IF_ERROR(
+        PublishMetric(start, "episode_reward", ep_reward_[e], e));
+    GAMATR_RETURN_IF_ERROR(
+        PublishMetric(start, "mean_rate_mbps", ep_rate_[e] / T, e));
+    GAMATR_RETURN_IF_ERROR(
+        PublishMetric(start, "fairness_std_mbps", ep_std_[e] / T, e));
+    GAMATR_RETURN_IF_ERROR(
+        PublishMetric(start, "gus_served", ep_served_[e] / T, e));
+  }
+  trace_.set_episode_reward(ep_reward_[0]);
+  return t_->Publish(
       bus::kTraceTopic,
       cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_),
-      trace, 10.0));
-  return Status::Ok();
+      trace_, 10.0);
 }
 
 }  // namespace gamatr::runtime

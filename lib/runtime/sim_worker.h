@@ -2,17 +2,21 @@
 //
 // It starts knowing only its transport: it announces itself (Hello), takes
 // the slot (worker group, agent) and run config the learner assigns on the
-// control topic, and for every START_ITERATION of its group runs one episode
-// in each of its K envs in lockstep with the other M - 1 sims of the group:
+// control topic, and for every START_ITERATION of its group runs the
+// iteration's window (steps [first_step, first_step + num_steps) of one
+// episode; the whole episode by default) in each of its K envs, continuing
+// the worlds its last window left unless told to begin on fresh ones, in
+// lockstep with the other M - 1 sims of the group:
 // per step and pairing round it waits for the broadcasts of the agents
 // before it, acts (LibTorch, batched over the envs where it is at that
 // position), broadcasts its pairings and position, and when all M are in
 // advances its UAV and computes its reward. GU motion and all randomness are
 // counter-based, so the group agrees on the world without a world process.
 // It sends its trajectory in chunks tagged with the policy version, and
-// per-episode metrics. New weights are taken only at iteration starts.
-// If a peer stops answering the episode is abandoned (the learner discards
-// the group's data) and the sim waits for the next start.
+// per-episode metrics and env 0's trace when an episode ends. New weights
+// are taken only at iteration starts. If a peer stops answering the window
+// is abandoned (the learner discards the group's data and starts the group
+// on fresh worlds) and the sim waits for the next start.
 // Thread safety: Run is called from one thread; `stop` may be set anywhere.
 #ifndef GAMATR_RUNTIME_SIM_WORKER_H_
 #define GAMATR_RUNTIME_SIM_WORKER_H_
@@ -42,7 +46,8 @@ struct SimOptions {
 };
 
 struct SimStats {
-  int64_t episodes = 0;
+  int64_t episodes = 0;  // episodes completed
+  int64_t windows = 0;   // iterations' windows completed
   int64_t aborted = 0;
   int64_t env_steps = 0;
   int64_t last_applied_version = -1;
@@ -59,7 +64,16 @@ class SimWorker {
  private:
   Status Handle(bus::Incoming& in);
   Status Configure(const msg::Control& assign);
-  Status RunEpisode(const msg::Control& start, const std::atomic<bool>& stop);
+  Status RunWindow(const msg::Control& start, const std::atomic<bool>& stop);
+  // Places the envs where the window of `start` begins.
+  Status BeginWindow(const msg::Control& start);
+  // Zeroes the episode accumulators and env 0's trace.
+  void BeginEpisode(const msg::Control& start, bool from_step_zero);
+  // Per-episode metrics of every env and env 0's trace.
+  Status PublishEpisode(const msg::Control& start);
+  // One metric of this sim (of env e, or of the sim if e < 0).
+  Status PublishMetric(const msg::Control& start, const std::string& name,
+                       double value, int e);
   Status PublishHello();
   // Applies the buffered broadcasts of step t that are due, in order.
   void ApplyDue(int t);
@@ -78,6 +92,12 @@ class SimWorker {
   env::EnvParams params_;
   std::unique_ptr<env::BatchEnv> env_;
   rl::Actor actor_{nullptr};
+
+  // The episode in progress, across windows.
+  bool worlds_valid_ = false;    // envs are where the last window left them
+  bool episode_whole_ = false;   // it began at step 0 in this sim
+  std::vector<double> ep_reward_, ep_rate_, ep_std_, ep_served_;  // per env
+  msg::EpisodeTrace trace_;      // env 0
 
   // Latest weights by agent and version (any agent: the slot may change).
   std::map<uint32_t, std::map<int64_t, msg::PolicyWeights>> weights_;

@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
                  "iterations between checkpoints");
   app.add_option("--dump-first-batch", opt.dump_first_batch,
                  "write the first batch's obs and rewards");
+  app.add_option("--dump-batches", opt.dump_batches,
+                 "write every batch's obs and rewards to DIR/batch-<iter>.bin");
   app.add_option("--iteration-timeout", opt.iteration_timeout_s,
                  "drop a silent group after S seconds");
   app.add_option("--min-workers", opt.min_workers,
