@@ -35,6 +35,21 @@ check "eval two reward" near "$(field "$out" 4)" 14.087226488336823 1e-9
 out=$(echo '{"uavs":[[0,0,50]],"gus":[[30,40],[0,0]],"pairing":[[0,1]],"power_option":[2],"bandwidth_option":[2],"params":{"lambda":0}}' | "$B" eval)
 check "eval lambda" near "$(field "$out" 3)" 16.02116621591347 1e-9
 
+# params.reward = system: both UAVs get the mean minus 0.5 times the
+# population std over all three GUs' rates, computed here directly from the
+# printed rates (the tool pools per-UAV means and stds).
+case2='"uavs":[[0,0,50],[90,90,20]],"gus":[[30,40],[0,0],[80,80]],"pairing":[[0,1],[2]],"power_option":[2,3],"bandwidth_option":[2,4],"random_bandwidth":[[0.5,0.5],[0.3]]'
+out=$(echo "{$case2,\"params\":{\"reward\":\"system\"}}" | "$B" eval)
+check "eval system exit" test $? -eq 0
+r1=$(field "$out" 1); r2=$(field "$out" 2); r3=$(field "$out" 3)
+want=$(awk -v a="$r1" -v b="$r2" -v c="$r3" 'BEGIN { m = (a + b + c) / 3; v = ((a - m)^2 + (b - m)^2 + (c - m)^2) / 3; printf "%.15g", m - 0.5 * sqrt(v) }')
+check "eval system reward uav 1" near "$(field "$out" 4)" "$want" 1e-9
+check "eval system reward uav 2" near "$(field "$out" 5)" "$want" 1e-9
+check "eval system rates unchanged" near "$r1" 12.153286760760173 1e-9
+paper=$(echo "{$case2}" | "$B" eval)
+far() { ! near "$@"; }
+check "eval paper reward differs" far "$(field "$paper" 5)" "$want" 1e-3
+
 bad() {  # bad NAME EXPECTED_SUBSTRING JSON
   local err code
   err=$(echo "$3" | "$B" eval 2>&1 >/dev/null); code=$?
@@ -50,6 +65,10 @@ bad "missing draws" "random_power: missing" '{"uavs":[[0,0,50]],"gus":[[1,1]],"p
 bad "unknown param" "params.bogus" "{$base,\"pairing\":[[0],[1,2]],\"params\":{\"bogus\":1}}"
 bad "negative bandwidth" "B_total_Hz: must be > 0" "{$base,\"pairing\":[[0],[1,2]],\"params\":{\"B_total_Hz\":-1}}"
 bad "not json" "not valid JSON" '{"uavs": ['
+bad "unknown reward" "params: reward: must be paper or system (got 'coop')" "{$base,\"pairing\":[[0],[1,2]],\"params\":{\"reward\":\"coop\"}}"
+bad "reward not a string" "params.reward: expected" "{$base,\"pairing\":[[0],[1,2]],\"params\":{\"reward\":1}}"
+err=$("$B" rollout --scenario paper-2x8 --set reward=team 2>&1); code=$?
+check "rollout bad reward" bash -c "test $code -eq 2 && echo \"$err\" | grep -q \"reward: must be paper or system (got 'team')\""
 
 out=$("$B" rollout --scenario paper-2x8 --policy nearest --episodes 1 --seed 3 --set T_max=50)
 check "rollout exit" test $? -eq 0

@@ -131,6 +131,23 @@ MeanStd ComputeMeanStd(const double* v, int s) {
   return {mean, std::sqrt(var / s)};
 }
 
+double SystemReward(const double* mean, const double* std, const int* count,
+                    int M, double lambda) {
+  double n = 0, sum = 0;
+  for (int m = 0; m < M; ++m) {
+    n += count[m];
+    sum += count[m] * mean[m];
+  }
+  if (n <= 0) return 0.0;
+  const double mu = sum / n;
+  double var = 0;
+  for (int m = 0; m < M; ++m) {
+    const double d = mean[m] - mu;
+    var += count[m] * (std[m] * std[m] + d * d);
+  }
+  return mu - lambda * std::sqrt(var / n);
+}
+
 double StdRegularisedReward(const double* rates_mbps, int s, double lambda) {
   MeanStd ms = ComputeMeanStd(rates_mbps, s);
   return ms.mean - lambda * ms.std;

@@ -77,6 +77,14 @@ struct MeanStd {
 };
 MeanStd ComputeMeanStd(const double* v, int s);
 
+// The system reward (params.reward = system) of one step from each UAV's
+// part: count[m] GUs with mean[m] and population std[m] of their rates.
+// The pooled mean mu = sum_m count_m mean_m / N and variance
+// sum_m count_m (std_m^2 + (mean_m - mu)^2) / N, N = sum_m count_m, give
+// mu - lambda * sqrt(variance): mean minus lambda times std over all GUs.
+double SystemReward(const double* mean, const double* std, const int* count,
+                    int M, double lambda);
+
 }  // namespace gamatr::env
 
 #endif  // GAMATR_ENV_CHANNEL_H_

@@ -114,6 +114,9 @@ BatchEnv::BatchEnv(const Options& o)
   share_p_.assign(N, 0.0);
   share_b_.assign(N, 0.0);
   work_.assign(3 * N, 0.0);
+  sys_mean_.assign(M, 0.0);
+  sys_std_.assign(M, 0.0);
+  sys_count_.assign(M, 0);
   rates_.assign(N, 0.0);
   idx_.assign(N, 0);
   moved_.assign(M, 0);
@@ -433,6 +436,16 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
                  u_p_.data(), u_b_.data(), work_.data(), rates_.data());
     for (int k = 0; k < cnt; ++k) s.gu_rate[idx_[k]] = rates_[k];
     s.result[m] = AgentStep{r.reward, r.mean_mbps, r.std_mbps, cnt};
+  }
+  if (p_.system_reward() && count == M) {
+    for (int m = 0; m < M; ++m) {
+      sys_mean_[m] = s.result[m].mean_mbps;
+      sys_std_[m] = s.result[m].std_mbps;
+      sys_count_[m] = s.result[m].num_paired;
+    }
+    const double r = SystemReward(sys_mean_.data(), sys_std_.data(),
+                                  sys_count_.data(), M, p_.lambda);
+    for (int m = 0; m < M; ++m) s.result[m].reward = r;
   }
 
   std::copy(s.cur_pairing.begin(), s.cur_pairing.end(), s.last_pairing.begin());

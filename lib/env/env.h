@@ -69,7 +69,13 @@ struct AgentAction {
 
 // What Advance computed for one local agent.
 struct AgentStep {
-  double reward = 0;  // mean - lambda * std, Mbit/s
+  // params.reward = paper: mean - lambda * std of its own GUs, Mbit/s.
+  // system: the same over all N GUs, for every agent, when the instance
+  // holds all M agents; an instance holding only some cannot see the other
+  // UAVs' rates and keeps each agent's own (paper) value: the learner
+  // computes the system reward from every agent's parts
+  // (rl::ApplySystemReward).
+  double reward = 0;
   double mean_mbps = 0;
   double std_mbps = 0;
   int num_paired = 0;
@@ -191,6 +197,8 @@ class BatchEnv {
   std::vector<double> gu_xy_, u_p_, u_b_, share_p_, share_b_, work_, rates_;
   std::vector<int> idx_;
   std::vector<uint8_t> moved_;
+  std::vector<double> sys_mean_, sys_std_;  // system reward: per-UAV parts
+  std::vector<int> sys_count_;
 };
 
 }  // namespace gamatr::env

@@ -160,6 +160,28 @@ TEST(EnvTest, RewardIsMeanMinusLambdaStdOfPairedRates) {
   }
 }
 
+TEST(EnvTest, SystemRewardIsMeanMinusLambdaStdOverAllGus) {
+  EnvParams p = Preset("paper-3x9", {{"reward", "system"}});
+  auto env = MakeEnv(p, 3);
+  EnvParams own = Preset("paper-3x9");
+  auto paper = MakeEnv(own, 3);
+  double v[3] = {0.3, -0.2, 0.1};
+  for (int opt = 1; opt <= 4; ++opt) {
+    StepFixed(env.get(), 0, v, opt, 5 - opt);
+    StepFixed(paper.get(), 0, v, opt, 5 - opt);
+    // Every GU is served, so LastGuRates holds all N rates.
+    const double* r = env->LastGuRates(0);
+    const double want = StdRegularisedReward(r, p.N, p.lambda);
+    for (int m = 0; m < p.M; ++m) {
+      EXPECT_NEAR(env->LastStep(0, m).reward, want, 1e-9);
+      // Rates, means and stds are the paper game's.
+      EXPECT_EQ(env->LastStep(0, m).mean_mbps, paper->LastStep(0, m).mean_mbps);
+      EXPECT_EQ(env->LastStep(0, m).std_mbps, paper->LastStep(0, m).std_mbps);
+    }
+    EXPECT_NE(paper->LastStep(0, 0).reward, paper->LastStep(0, 1).reward);
+  }
+}
+
 TEST(EnvTest, ProtocolViolationsAreRefused) {
   EnvParams p = Preset("paper-2x8");
   auto env = MakeEnv(p, 1);

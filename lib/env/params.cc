@@ -14,6 +14,7 @@ const std::vector<Field>& Fields() {
 #define GAMATR_INT(name) Field::Int(#name, &EnvParams::name)
 #define GAMATR_DBL(name) Field::Double(#name, &EnvParams::name)
 #define GAMATR_BOOL(name) Field::Bool(#name, &EnvParams::name)
+#define GAMATR_STR(name) Field::String(#name, &EnvParams::name)
   static const std::vector<Field> kFields = {
       GAMATR_INT(M),
       GAMATR_INT(N),
@@ -39,10 +40,12 @@ const std::vector<Field>& Fields() {
       GAMATR_DBL(dt_s),
       GAMATR_INT(T_max),
       GAMATR_BOOL(random_order),
+      GAMATR_STR(reward),
   };
 #undef GAMATR_INT
 #undef GAMATR_DBL
 #undef GAMATR_BOOL
+#undef GAMATR_STR
   return kFields;
 }
 
@@ -130,6 +133,8 @@ Status EnvParams::Validate() const {
   }
   if (T_max < 1)
     return Bad("T_max", "must be >= 1 (got " + std::to_string(T_max) + ")");
+  if (reward != "paper" && reward != "system")
+    return Bad("reward", "must be paper or system (got '" + reward + "')");
   return Status::Ok();
 }
 

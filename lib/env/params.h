@@ -41,6 +41,12 @@ struct EnvParams {
   double dt_s = 0.1;          // integration sub-step
   int T_max = 1000;           // steps per episode
   bool random_order = false;  // random pairing order per step
+  // "paper": each UAV's reward is the mean minus lambda times the std of the
+  // rates of its own GUs (SPEC section 1). "system": every UAV gets the
+  // same reward, the mean minus lambda times the std over all N GUs (the
+  // cooperative game).
+  std::string reward = "paper";
+  bool system_reward() const { return reward == "system"; }
 
   // Checks every field; the message names the first bad field.
   Status Validate() const;

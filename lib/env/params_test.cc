@@ -94,6 +94,7 @@ TEST(ParamsTest, DescribeRoundTrips) {
   p.B_total_Hz = 12345.678;
   p.M = 3;
   p.N = 4;
+  p.reward = "system";
   std::string text = DescribeParams(p);
   EnvParams q;
   size_t pos = 0;
@@ -106,7 +107,19 @@ TEST(ParamsTest, DescribeRoundTrips) {
     pos = nl + 1;
   }
   EXPECT_EQ(DescribeParams(q), text);
-  EXPECT_EQ(ParamKeys().size(), 24u);
+  EXPECT_EQ(q.reward, "system");
+  EXPECT_EQ(ParamKeys().size(), 25u);
+}
+
+TEST(ParamsTest, RewardIsPaperOrSystem) {
+  EnvParams p;
+  EXPECT_EQ(p.reward, "paper");
+  ASSERT_TRUE(ApplyOverride("reward", "system", &p).ok());
+  EXPECT_TRUE(p.system_reward());
+  EXPECT_TRUE(p.Validate().ok());
+  ASSERT_TRUE(ApplyOverride("reward", "team", &p).ok());
+  EXPECT_EQ(p.Validate().message(),
+            "reward: must be paper or system (got 'team')");
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <string>
 
+#include "env/channel.h"
+
 namespace gamatr::rl {
 
 void RolloutBatch::Resize(int t, int e, int m, int n, int d) {
@@ -25,6 +27,7 @@ void RolloutBatch::Resize(int t, int e, int m, int n, int d) {
   logp.assign(steps, 0.f);
   reward.assign(steps, 0.f);
   mean_rate.assign(steps, 0.f);
+  std_rate.assign(steps, 0.f);
 }
 
 Status RolloutBatch::Validate() const {
@@ -54,6 +57,7 @@ Status RolloutBatch::Validate() const {
   GAMATR_RETURN_IF_ERROR(size_is("logp", logp.size(), steps));
   GAMATR_RETURN_IF_ERROR(size_is("reward", reward.size(), steps));
   GAMATR_RETURN_IF_ERROR(size_is("mean_rate", mean_rate.size(), steps));
+  GAMATR_RETURN_IF_ERROR(size_is("std_rate", std_rate.size(), steps));
   for (size_t i = 0; i < obs.size(); ++i) {
     if (!std::isfinite(obs[i]))
       return Status::InvalidArgument("batch.obs: not finite");
@@ -130,6 +134,7 @@ Status RolloutBatch::Append(const RolloutBatch& o) {
   AppendEnvs(&logp, o.logp, a, b, T);
   AppendEnvs(&reward, o.reward, a, b, T);
   AppendEnvs(&mean_rate, o.mean_rate, a, b, T);
+  AppendEnvs(&std_rate, o.std_rate, a, b, T);
   E += o.E;
   return Status::Ok();
 }
@@ -175,6 +180,28 @@ Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
   out.write(reinterpret_cast<const char*>(b.reward.data()),
             sizeof(float) * b.reward.size());
   return out ? Status::Ok() : Status::IoError(path + ": write failed");
+}
+
+void ApplySystemReward(double lambda, RolloutBatch* b) {
+  const int M = b->M, N = b->N;
+  std::vector<double> mean(M), sd(M);
+  std::vector<int> count(M);
+  for (int t = 0; t < b->T; ++t) {
+    for (int e = 0; e < b->E; ++e) {
+      const size_t s0 = b->StepIndex(t, e, 0);
+      for (int m = 0; m < M; ++m) {
+        mean[m] = b->mean_rate[s0 + m];
+        sd[m] = b->std_rate[s0 + m];
+        int c = 0;
+        const uint8_t* p = &b->pairing[(s0 + m) * N];
+        for (int n = 0; n < N; ++n) c += p[n];
+        count[m] = c;
+      }
+      const float r = static_cast<float>(
+          env::SystemReward(mean.data(), sd.data(), count.data(), M, lambda));
+      for (int m = 0; m < M; ++m) b->reward[s0 + m] = r;
+    }
+  }
 }
 
 std::string BatchDumpPath(const std::string& dir, int64_t iteration) {

@@ -32,7 +32,8 @@ struct RolloutBatch {
   std::vector<int8_t> bandwidth;  // T E M, option - 1
   std::vector<float> logp;        // T E M, behaviour log-probability
   std::vector<float> reward;      // T E M
-  std::vector<float> mean_rate;   // T E M, Mbit/s (for metrics)
+  std::vector<float> mean_rate;   // T E M, Mbit/s, over the agent's GUs
+  std::vector<float> std_rate;    // T E M, Mbit/s, population std of those
 
   // Allocates every array for the given shape (zero-filled).
   void Resize(int T, int E, int M, int N, int D);
@@ -51,6 +52,13 @@ struct RolloutBatch {
   // GUs paired per step per agent, averaged over all T x E steps.
   std::vector<double> MeanPairedGus() const;
 };
+
+// params.reward = system: replaces every reward of a step by the system
+// reward of that step (env::SystemReward over the agents' mean_rate,
+// std_rate and paired counts, in double, rounded to float). Every source
+// calls it on the batch it delivers, so the in-process and the distributed
+// batches agree bit for bit.
+void ApplySystemReward(double lambda, RolloutBatch* b);
 
 // Writes the shape (5 int32: T, E, M, N, D), the observations and the
 // rewards of a batch as raw little-endian arrays, for bit-exact comparisons.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace gamatr::rl {
 namespace {
 
@@ -25,6 +27,23 @@ TEST(BatchTest, MeanEpisodeRewardAndPairedGusPerAgent) {
   std::vector<double> r = b.MeanEpisodeReward();
   EXPECT_DOUBLE_EQ(r[0], 3.0);
   EXPECT_DOUBLE_EQ(r[1], 1.0);
+}
+
+TEST(BatchTest, SystemRewardByHand) {
+  RolloutBatch b;
+  b.Resize(/*T=*/1, /*E=*/1, /*M=*/2, /*N=*/3, /*D=*/1);
+  // Agent 0 serves GU 0 at 10 Mbit/s; agent 1 serves GUs 1 and 2 at 2 and 6
+  // (mean 4, population std 2). Over all three: mean 6, variance
+  // (16 + 16 + 0) / 3, reward 6 - 0.5 sqrt(32 / 3) = 4.3670068381445...
+  b.pairing = {1, 0, 0, 0, 1, 1};
+  b.mean_rate = {10.0f, 4.0f};
+  b.std_rate = {0.0f, 2.0f};
+  b.reward = {10.0f, 3.0f};
+  ApplySystemReward(0.5, &b);
+  const float want = static_cast<float>(6.0 - 0.5 * std::sqrt(32.0 / 3.0));
+  EXPECT_EQ(b.reward[0], want);
+  EXPECT_EQ(b.reward[1], want);
+  EXPECT_NEAR(b.reward[0], 4.3670068, 1e-6);
 }
 
 }  // namespace

@@ -119,10 +119,12 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         const size_t s = b->StepIndex(t, e, m);
         b->reward[s] = static_cast<float>(env.LastStep(e, m).reward);
         b->mean_rate[s] = static_cast<float>(env.LastStep(e, m).mean_mbps);
+        b->std_rate[s] = static_cast<float>(env.LastStep(e, m).std_mbps);
       }
     }
   }
-  // Final observations, for bootstrapping at the time limit.
+  if (p.system_reward()) ApplySystemReward(p.lambda, b);
+  // Final observations, for bootstrapping at the cut.
   for (int e = 0; e < K; ++e) {
     for (int m = 0; m < M; ++m) {
       env.Observe(e, m, &b->obs[b->StepIndex(T, e, m) * D]);

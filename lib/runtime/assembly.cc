@@ -59,6 +59,7 @@ Status GroupAssembly::Add(const msg::TrajectorySegment& s) {
       b.logp[dst] = s.logp(static_cast<int>(src));
       b.reward[dst] = s.reward(static_cast<int>(src));
       b.mean_rate[dst] = s.mean_rate(static_cast<int>(src));
+      b.std_rate[dst] = s.std_rate(static_cast<int>(src));
     }
     have_[m][t] = 1;
   }

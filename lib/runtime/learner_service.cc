@@ -321,6 +321,7 @@ Status LearnerService::Finish() {
     ++groups;
   }
   active_.clear();
+  if (params_.system_reward()) rl::ApplySystemReward(params_.lambda, &batch);
   if (!opt_.dump_first_batch.empty() && !dumped_) {
     GAMATR_RETURN_IF_ERROR(rl::WriteBatchDump(batch, opt_.dump_first_batch));
     dumped_ = true;

@@ -331,7 +331,8 @@ Status SimWorker::RunWindow(const msg::Control& start,
   std::vector<int8_t> power(static_cast<size_t>(C) * K),
       bw(static_cast<size_t>(C) * K);
   std::vector<float> logp(static_cast<size_t>(C) * K),
-      reward(static_cast<size_t>(C) * K), rate(static_cast<size_t>(C) * K);
+      reward(static_cast<size_t>(C) * K), rate(static_cast<size_t>(C) * K),
+      sd(static_cast<size_t>(C) * K);
   std::vector<env::AgentAction> act(K);
   int chunk_begin = 0;
   auto record_trace = [&](bool first_step, bool last_step) {
@@ -410,6 +411,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
     s.mutable_logp()->Add(logp.data(), logp.data() + steps);
     s.mutable_reward()->Add(reward.data(), reward.data() + steps);
     s.mutable_mean_rate()->Add(rate.data(), rate.data() + steps);
+    s.mutable_std_rate()->Add(sd.data(), sd.data() + steps);
     std::string done(steps, 0);
     if (final) {
       if (ends_episode) {
@@ -507,6 +509,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
       const size_t idx = static_cast<size_t>(row) * K + e;
       reward[idx] = static_cast<float>(r.reward);
       rate[idx] = static_cast<float>(r.mean_mbps);
+      sd[idx] = static_cast<float>(r.std_mbps);
       ep_reward_[e] += r.reward;
       ep_rate_[e] += r.mean_mbps;
       ep_std_[e] += r.std_mbps;
@@ -563,9 +566,14 @@ Status SimWorker::PublishEpisode(const msg::Control& start) {
   // episode: no episode metrics, no trace.
   if (!episode_whole_) return Status::Ok();
   const double T = params_.T_max;
+  // With the system reward a sim sees only its own GUs: it reports its own
+  // (paper) objective under another name; the learner reports the system
+  // reward (mean_episode_reward).
+  const char* reward_name =
+      params_.system_reward() ? "own_episode_reward" : "episode_reward";
   for (int e = 0; e < env_->num_envs(); ++e) {
     GAMATR_RETURN_IF_ERROR(
-        PublishMetric(start, "episode_reward", ep_reward_[e], e));
+        PublishMetric(start, reward_name, ep_reward_[e], e));
     GAMATR_RETURN_IF_ERROR(
         PublishMetric(start, "mean_rate_mbps", ep_rate_[e] / T, e));
     GAMATR_RETURN_IF_ERROR(

@@ -121,11 +121,18 @@ int RunEval() {
     const json& jp = c.at("params");
     if (!jp.is_object()) Fail("params: expected an object");
     static const std::set<std::string> kParams = {
-        "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0",    "b_min_Hz",
-        "p_min_frac",  "alpha",      "c1",  "c2",         "lambda"};
+        "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0",     "b_min_Hz",
+        "p_min_frac",  "alpha",      "c1",  "c2",         "lambda", "reward"};
     for (auto it = jp.begin(); it != jp.end(); ++it) {
       if (!kParams.count(it.key()))
         Fail("params." + it.key() + ": unknown parameter");
+      if (it.key() == "reward") {
+        if (!it.value().is_string())
+          Fail("params.reward: expected \"paper\" or \"system\"");
+        Check(genv::ApplyOverride("reward", it.value().get<std::string>(), &p)
+                  .WithContext("params"));
+        continue;
+      }
       double v = NumberAt(it.value(), "params." + it.key());
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -201,6 +208,8 @@ int RunEval() {
 
   genv::ChannelConsts k(p);
   json rates = json::array(), rewards = json::array();
+  std::vector<double> means(M), stds(M);
+  std::vector<int> counts(M);
   for (int m = 0; m < M; ++m) {
     const int s = static_cast<int>(pair[m].size());
     auto option = [&](const json& a, const char* name) {
@@ -246,6 +255,15 @@ int RunEval() {
                        ub.data(), work.data(), r.data());
     rates.push_back(r);
     rewards.push_back(res.reward);
+    means[m] = res.mean_mbps;
+    stds[m] = res.std_mbps;
+    counts[m] = s;
+  }
+  if (p.system_reward()) {
+    // Every UAV gets the mean minus lambda times the std over all N GUs.
+    const double r = genv::SystemReward(means.data(), stds.data(),
+                                        counts.data(), M, p.lambda);
+    for (auto& v : rewards) v = r;
   }
   json out = {{"rates_mbps", rates}, {"reward", rewards}};
   std::cout << out.dump() << "\n";
