@@ -3,6 +3,10 @@ add_test(NAME gamatr_env_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/env_cli_test.sh)
 set_tests_properties(gamatr_env_cli PROPERTIES LABELS "cli" TIMEOUT 120)
+add_test(NAME gamatr_train_cli
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/train_cli_test.sh)
+set_tests_properties(gamatr_train_cli PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME gamatr_bus_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh)

@@ -162,6 +162,7 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   st->agents.clear();
   torch::Tensor factor = torch::ones({T * E});
   for (int m : st->order) {
+    if (!frozen_.empty() && frozen_[m]) continue;
     AgentData d = Slice(b, obs, m);
     Actor& actor = actors_[m];
     HeadOutputs old_h;
@@ -259,6 +260,15 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   return Status::Ok();
 }
 
+Status Learner::SetFrozen(const std::vector<bool>& frozen) {
+  if (!frozen.empty() && static_cast<int>(frozen.size()) != M_) {
+    return Status::InvalidArgument("frozen: need one flag per agent (" +
+                                   std::to_string(M_) + ")");
+  }
+  frozen_ = frozen;
+  return Status::Ok();
+}
+
 std::vector<std::pair<std::string, torch::Tensor>> Learner::ActorParameters(
     int m) const {
   std::vector<std::pair<std::string, torch::Tensor>> out;
@@ -343,6 +353,22 @@ Status Learner::Save(const std::string& path) const {
     ::close(dfd);
   } catch (const c10::Error& e) {
     return Status::IoError(path + ": " + e.what_without_backtrace());
+  }
+  return Status::Ok();
+}
+
+Status Learner::CheckpointAlgo(const std::string& path, std::string* out) {
+  try {
+    torch::serialize::InputArchive ar;
+    ar.load_from(path);
+    torch::Tensor algo;
+    ar.read("algo", algo);
+    out->clear();
+    for (int64_t i = 0; i < algo.numel(); ++i)
+      out->push_back(static_cast<char>(algo[i].item<int64_t>()));
+  } catch (const c10::Error& e) {
+    return Status::IoError(path + ": cannot read checkpoint: " +
+                           e.what_without_backtrace());
   }
   return Status::Ok();
 }

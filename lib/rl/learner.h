@@ -57,6 +57,10 @@ class Learner {
                        std::unique_ptr<Learner>* out);
 
   Status Update(const RolloutBatch& batch, UpdateStats* stats);
+  // Agents whose actors Update leaves untouched, one flag per agent (empty:
+  // none): a best-response run trains one agent against the others' fixed
+  // policies. The critic still fits every agent's value.
+  Status SetFrozen(const std::vector<bool>& frozen);
   // Counts an iteration without changing the policy (the version stays):
   // collection-only runs such as throughput benchmarks.
   void SkipUpdate() { ++iteration_; }
@@ -74,6 +78,8 @@ class Learner {
   Status Save(const std::string& path) const;
   // Loads a checkpoint written by Save for the same algo and shape.
   Status Load(const std::string& path);
+  // The algorithm a checkpoint was written by.
+  static Status CheckpointAlgo(const std::string& path, std::string* algo);
 
   // Actor parameters of agent m by name, and their import (exact names and
   // shapes required).
@@ -98,6 +104,7 @@ class Learner {
   std::vector<std::unique_ptr<torch::optim::Adam>> actor_opts_;  // ippo only
   int64_t iteration_ = 0;
   int64_t version_ = 0;
+  std::vector<bool> frozen_;
 };
 
 }  // namespace gamatr::rl

@@ -34,10 +34,12 @@ struct TrainRun {
   std::unique_ptr<InProcessSource> source;
   TrainRun(const TrainOptions& o, const env::EnvParams& p, uint64_t seed) {
     EXPECT_TRUE(Learner::Create(o, p, seed, &learner).ok());
-    EXPECT_TRUE(
-        InProcessSource::Create(p, seed, o.envs, 0, learner->actors(),
-                                o.rollout_steps, &source)
-            .ok());
+    InProcessSource::Options so;
+    so.params = p;
+    so.seed = seed;
+    so.num_envs = o.envs;
+    so.rollout_steps = o.rollout_steps;
+    EXPECT_TRUE(InProcessSource::Create(so, learner->actors(), &source).ok());
   }
   UpdateStats Iterate() {
     RolloutBatch b;
@@ -187,9 +189,12 @@ TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
     ASSERT_TRUE(s.ok()) << s.ToString();
     EXPECT_EQ(resumed.learner->version(), 2);
     // The source must use the run's seed.
-    ASSERT_TRUE(InProcessSource::Create(p, 4, o.envs, 0,
-                                        resumed.learner->actors(),
-                                        o.rollout_steps, &resumed.source)
+    InProcessSource::Options so;
+    so.params = p;
+    so.seed = 4;
+    so.num_envs = o.envs;
+    ASSERT_TRUE(InProcessSource::Create(so, resumed.learner->actors(),
+                                        &resumed.source)
                     .ok());
     resumed.Iterate();
     resumed.Iterate();
@@ -200,6 +205,36 @@ TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
         << algo;
     std::remove(path.c_str());
   }
+}
+
+// A best-response run updates one agent; the frozen agents' actors stay
+// bit-identical through updates, for every kind of update.
+TEST(LearnerTest, FrozenAgentsKeepTheirParametersBitForBit) {
+  for (const char* algo : {"ippo", "matr", "ga-matr"}) {
+    TrainRun run(Tiny(algo), SmallEnv(), 6);
+    ASSERT_TRUE(run.learner->SetFrozen({true, false}).ok());
+    std::vector<std::pair<std::string, torch::Tensor>> before0 =
+        run.learner->ActorParameters(0);
+    std::vector<std::pair<std::string, torch::Tensor>> before1 =
+        run.learner->ActorParameters(1);
+    run.Iterate();
+    run.Iterate();
+    std::vector<std::pair<std::string, torch::Tensor>> after0 =
+        run.learner->ActorParameters(0);
+    std::vector<std::pair<std::string, torch::Tensor>> after1 =
+        run.learner->ActorParameters(1);
+    bool changed = false;
+    for (size_t i = 0; i < before0.size(); ++i) {
+      EXPECT_TRUE(torch::equal(before0[i].second, after0[i].second))
+          << algo << " " << before0[i].first;
+      changed |= !torch::equal(before1[i].second, after1[i].second);
+    }
+    EXPECT_TRUE(changed) << algo << ": the free agent was not updated";
+    EXPECT_EQ(run.learner->version(), 2);
+  }
+  std::unique_ptr<Learner> l;
+  ASSERT_TRUE(Learner::Create(Tiny("ippo"), SmallEnv(), 1, &l).ok());
+  EXPECT_FALSE(l->SetFrozen({true}).ok());
 }
 
 TEST(LearnerTest, LoadRejectsMismatches) {

@@ -17,44 +17,74 @@ RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max) {
   return w;
 }
 
-Status InProcessSource::Create(const env::EnvParams& params, uint64_t seed,
-                               int num_envs, uint32_t first_env_id,
-                               std::vector<Actor> actors, int rollout_steps,
+Status InProcessSource::Create(const Options& o, std::vector<Actor> actors,
                                std::unique_ptr<InProcessSource>* out) {
+  const env::EnvParams& params = o.params;
   if (static_cast<int>(actors.size()) != params.M) {
     return Status::InvalidArgument("actors: need one per agent");
   }
-  const int r = rollout_steps > 0 ? rollout_steps : params.T_max;
+  if (!o.builtin.empty() && static_cast<int>(o.builtin.size()) != params.M) {
+    return Status::InvalidArgument("builtin: need one entry per agent");
+  }
+  const int r = o.rollout_steps > 0 ? o.rollout_steps : params.T_max;
   if (r > params.T_max || params.T_max % r != 0) {
     return Status::InvalidArgument(
         "rollout_steps: must divide T_max (" + std::to_string(params.T_max) +
         "), got " + std::to_string(r));
   }
-  env::BatchEnv::Options o;
-  o.params = params;
-  o.seed = seed;
-  o.num_envs = num_envs;
-  o.first_env_id = first_env_id;
+  env::BatchEnv::Options eo;
+  eo.params = params;
+  eo.seed = o.seed;
+  eo.num_envs = o.num_envs;
+  eo.first_env_id = o.first_env_id;
   std::unique_ptr<env::BatchEnv> env;
-  GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(o, &env));
-  out->reset(
-      new InProcessSource(std::move(env), std::move(actors), seed, r));
+  GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(eo, &env));
+  Options kept = o;
+  kept.rollout_steps = r;
+  out->reset(new InProcessSource(kept, std::move(env), std::move(actors)));
   return Status::Ok();
 }
 
-InProcessSource::InProcessSource(std::unique_ptr<env::BatchEnv> env,
-                                 std::vector<Actor> actors, uint64_t seed,
-                                 int rollout_steps)
-    : env_(std::move(env)),
-      actors_(std::move(actors)),
-      seed_(seed),
-      rollout_steps_(rollout_steps) {}
+InProcessSource::InProcessSource(const Options& o,
+                                 std::unique_ptr<env::BatchEnv> env,
+                                 std::vector<Actor> actors)
+    : opt_(o), env_(std::move(env)), actors_(std::move(actors)) {}
+
+Status InProcessSource::ActBuiltin(int a, const std::vector<int>& envs, int t,
+                                   RolloutBatch* b,
+                                   std::vector<env::AgentAction>* actions) {
+  env::BatchEnv& env = *env_;
+  const int M = b->M, N = b->N, D = b->D;
+  std::vector<uint8_t> allowed(N), pairing(N);
+  for (int e : envs) {
+    const size_t s = b->StepIndex(t, e, a);
+    env::PairingMask mask;
+    mask.allowed = allowed.data();
+    GAMATR_RETURN_IF_ERROR(env.Mask(e, a, &mask));
+    env.Observe(e, a, &b->obs[s * D]);
+    env::AgentAction& act = (*actions)[static_cast<size_t>(e) * M + a];
+    act = env::AgentAction{};
+    act.agent = a;
+    opt_.builtin[a]->Decide(env, e, a, mask, pairing.data(), &act);
+    std::copy_n(allowed.data(), N, &b->allowed[s * N]);
+    std::copy_n(pairing.data(), N, &b->pairing[s * N]);
+    for (int j = 0; j < 3; ++j)
+      b->vel[s * 3 + j] = static_cast<float>(act.velocity[j]);
+    b->count_lo[s] = static_cast<int16_t>(mask.min_count);
+    b->count_hi[s] = static_cast<int16_t>(mask.max_count);
+    b->power[s] = static_cast<int8_t>(act.power_option - 1);
+    b->bandwidth[s] = static_cast<int8_t>(act.bandwidth_option - 1);
+    b->logp[s] = 0.0f;
+    GAMATR_RETURN_IF_ERROR(env.SubmitPairing(e, a, pairing.data()));
+  }
+  return Status::Ok();
+}
 
 Status InProcessSource::Collect(int64_t iteration, int64_t version,
                                 RolloutBatch* b) {
   env::BatchEnv& env = *env_;
   const env::EnvParams& p = env.params();
-  const RolloutWindow w = WindowOf(iteration, rollout_steps_, p.T_max);
+  const RolloutWindow w = WindowOf(iteration, opt_.rollout_steps, p.T_max);
   const int K = env.num_envs(), M = p.M, N = p.N, D = env.layout().dim,
             T = w.steps;
   b->Resize(T, K, M, N, D);
@@ -80,8 +110,12 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         for (int e = 0; e < K; ++e)
           if (env.Order(e)[k] == a) envs.push_back(e);
         if (envs.empty()) continue;
+        if (!opt_.builtin.empty() && opt_.builtin[a]) {
+          GAMATR_RETURN_IF_ERROR(ActBuiltin(a, envs, t, b, &actions));
+          continue;
+        }
         GAMATR_RETURN_IF_ERROR(
-            ActInEnvs(actors_[a], env, envs, a, seed_, &acts));
+            ActInEnvs(actors_[a], env, envs, a, opt_.seed, &acts));
         const int n = static_cast<int>(envs.size());
         const std::vector<float>& obs = acts.obs;
         const std::vector<uint8_t>& allowed = acts.allowed;

@@ -10,6 +10,7 @@
 
 #include "common/status.h"
 #include "env/env.h"
+#include "env/policies.h"
 #include "rl/actor.h"
 #include "rl/batch.h"
 
@@ -39,26 +40,38 @@ class RolloutSource {
 // Steps K envs (env ids first_env_id ..) with the given actors (shared
 // modules, so the learner's updates are seen). Every agent of a step acts
 // in the pairing order; one actor call covers all envs where that agent is
-// at that position. Envs keep their state from one window to the next; an
-// env that is not where the window begins (the first call of a resumed run)
-// starts the window on a fresh world (BatchEnv::ResetAt).
+// at that position. An agent may instead play a built-in policy (a frozen
+// opponent of a best-response run); its rows of the batch then hold its
+// actions with log-probability 0. Envs keep their state from one window to
+// the next; an env that is not where the window begins (the first call of a
+// resumed run) starts the window on a fresh world (BatchEnv::ResetAt).
 class InProcessSource : public RolloutSource {
  public:
-  // rollout_steps: 0 for T_max; must divide T_max.
-  static Status Create(const env::EnvParams& params, uint64_t seed,
-                       int num_envs, uint32_t first_env_id,
-                       std::vector<Actor> actors, int rollout_steps,
+  struct Options {
+    env::EnvParams params;
+    uint64_t seed = 0;          // the run's seed (world and action draws)
+    int num_envs = 1;           // K
+    uint32_t first_env_id = 0;  // env ids first_env_id .. + K - 1
+    int rollout_steps = 0;      // steps per window; 0: T_max; divides T_max
+    // Per agent: a built-in policy it plays instead of its actor, or null.
+    // Empty: every agent plays its actor. Not owned; must outlive the source.
+    std::vector<const env::Policy*> builtin;
+  };
+  static Status Create(const Options& options, std::vector<Actor> actors,
                        std::unique_ptr<InProcessSource>* out);
   Status Collect(int64_t iteration, int64_t version,
                  RolloutBatch* out) override;
 
  private:
-  InProcessSource(std::unique_ptr<env::BatchEnv> env, std::vector<Actor> actors,
-                  uint64_t seed, int rollout_steps);
+  InProcessSource(const Options& o, std::unique_ptr<env::BatchEnv> env,
+                  std::vector<Actor> actors);
+  // Agent a at this position in `envs` plays its built-in policy.
+  Status ActBuiltin(int a, const std::vector<int>& envs, int t,
+                    RolloutBatch* b, std::vector<env::AgentAction>* actions);
+
+  Options opt_;
   std::unique_ptr<env::BatchEnv> env_;
   std::vector<Actor> actors_;
-  uint64_t seed_;
-  int rollout_steps_;
   bool primed_ = false;  // envs hold a world of this source's schedule
 };
 

@@ -33,9 +33,13 @@ std::unique_ptr<Learner> Actors(const env::EnvParams& p) {
 
 std::unique_ptr<InProcessSource> Source(const env::EnvParams& p,
                                         const Learner& l, int rollout_steps) {
+  InProcessSource::Options o;
+  o.params = p;
+  o.seed = 5;
+  o.num_envs = 3;
+  o.rollout_steps = rollout_steps;
   std::unique_ptr<InProcessSource> s;
-  Status st =
-      InProcessSource::Create(p, 5, 3, 0, l.actors(), rollout_steps, &s);
+  Status st = InProcessSource::Create(o, l.actors(), &s);
   EXPECT_TRUE(st.ok()) << st.ToString();
   return s;
 }
@@ -144,11 +148,42 @@ TEST(SourceTest, MeanEpisodeRewardOfAWindowIsScaledToTheEpisode) {
   }
 }
 
+TEST(SourceTest, AnAgentMayPlayABuiltinPolicy) {
+  env::EnvParams p = Env("paper-2x8", 12, false);
+  auto l = Actors(p);
+  std::unique_ptr<env::Policy> greedy;
+  ASSERT_TRUE(env::MakeBuiltinPolicy("greedy", &greedy).ok());
+  InProcessSource::Options o;
+  o.params = p;
+  o.seed = 5;
+  o.num_envs = 3;
+  o.builtin = {greedy.get(), nullptr};
+  std::unique_ptr<InProcessSource> src;
+  ASSERT_TRUE(InProcessSource::Create(o, l->actors(), &src).ok());
+  RolloutBatch b;
+  ASSERT_TRUE(src->Collect(0, 0, &b).ok());
+  EXPECT_TRUE(b.Validate().ok());
+  // greedy's first mover takes only its nearest GU; the actor's agent takes
+  // the rest.
+  std::vector<double> gus = b.MeanPairedGus();
+  EXPECT_DOUBLE_EQ(gus[0], 1.0);
+  EXPECT_DOUBLE_EQ(gus[1], 7.0);
+  for (int t = 0; t < b.T; ++t)
+    for (int e = 0; e < b.E; ++e) EXPECT_EQ(b.logp[b.StepIndex(t, e, 0)], 0.f);
+  o.builtin = {greedy.get()};
+  EXPECT_FALSE(InProcessSource::Create(o, l->actors(), &src).ok());
+}
+
 TEST(SourceTest, RolloutStepsMustDivideTheEpisode) {
   env::EnvParams p = Env("paper-2x8", 12, false);
   auto l = Actors(p);
+  InProcessSource::Options so;
+  so.params = p;
+  so.seed = 5;
+  so.num_envs = 3;
+  so.rollout_steps = 5;
   std::unique_ptr<InProcessSource> s;
-  Status st = InProcessSource::Create(p, 5, 3, 0, l->actors(), 5, &s);
+  Status st = InProcessSource::Create(so, l->actors(), &s);
   EXPECT_FALSE(st.ok());
   EXPECT_NE(st.message().find("rollout_steps"), std::string::npos);
   TrainOptions o;

@@ -2,6 +2,7 @@
 // Prints a progress line per iteration and writes the learning curve as CSV.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "common/process.h"
 #include "config/config.h"
 #include "env/params.h"
+#include "env/policies.h"
 #include "rl/learner.h"
 #include "rl/source.h"
 
@@ -27,6 +29,24 @@ struct Failure {
 };
 void Check(const Status& s, int code = 2) {
   if (!s.ok()) throw Failure{code, s.message()};
+}
+
+// Mean episode reward per agent over `episodes` whole episodes (one per
+// env) of the evaluation seed, every agent playing its actor or its entry
+// of `builtin`.
+std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
+                             int episodes, std::vector<rl::Actor> actors,
+                             std::vector<const genv::Policy*> builtin) {
+  rl::InProcessSource::Options o;
+  o.params = params;
+  o.seed = seed;
+  o.num_envs = episodes;
+  o.builtin = std::move(builtin);
+  std::unique_ptr<rl::InProcessSource> src;
+  Check(rl::InProcessSource::Create(o, std::move(actors), &src), 1);
+  rl::RolloutBatch b;
+  Check(src->Collect(0, 0, &b), 1);
+  return b.MeanEpisodeReward();
 }
 
 }  // namespace
@@ -57,6 +77,18 @@ int main(int argc, char** argv) {
   app.add_option("--checkpoint-every", ckpt_every,
                  "also write the checkpoint every N iterations");
   app.add_option("--resume", resume_path, "continue from this checkpoint");
+  std::string against;
+  int br_uav = 0, eval_episodes = 8;
+  uint64_t eval_seed = 1000003;
+  app.add_option("--best-response", br_uav,
+                 "train only this UAV (1..M) against --against, frozen");
+  app.add_option("--against", against,
+                 "the frozen others: a checkpoint or a built-in policy "
+                 "(random, nearest, greedy, greedy-search)");
+  app.add_option("--eval-episodes", eval_episodes,
+                 "best response: evaluation episodes (default 8)");
+  app.add_option("--eval-seed", eval_seed,
+                 "best response: seed of the evaluation episodes");
   std::string dump_path, dump_dir;
   app.add_option("--dump-first-batch", dump_path,
                  "write the first batch's obs and rewards");
@@ -86,13 +118,65 @@ int main(int argc, char** argv) {
     if (iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
     torch::set_num_threads(opts.threads);
 
+    const bool best_response = app.count("--best-response") > 0;
+    if (best_response && (br_uav < 1 || br_uav > params.M)) {
+      throw Failure{2, "--best-response: must be a UAV in 1.." +
+                           std::to_string(params.M) + " (got " +
+                           std::to_string(br_uav) + ")"};
+    }
+    if (best_response != !against.empty()) {
+      throw Failure{2, best_response ? "--against: needed by --best-response"
+                                     : "--against: needs --best-response"};
+    }
+    if (eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
+
     std::unique_ptr<rl::Learner> learner;
     Check(rl::Learner::Create(opts, params, seed, &learner));
     if (!resume_path.empty()) Check(learner->Load(resume_path), 1);
+
+    // Best response: the others play the checkpoint's actors or a built-in
+    // policy, frozen; agent br starts from the checkpoint's actor.
+    const int br = br_uav - 1;
+    std::unique_ptr<genv::Policy> opponent;
+    std::unique_ptr<rl::Learner> ref;
+    std::vector<const genv::Policy*> builtin;
+    if (best_response) {
+      if (genv::MakeBuiltinPolicy(against, &opponent).ok()) {
+        builtin.assign(params.M, opponent.get());
+        builtin[br] = nullptr;
+      } else {
+        std::string ref_algo;
+        Status s = rl::Learner::CheckpointAlgo(against, &ref_algo);
+        if (!s.ok()) {
+          throw Failure{2, "--against: '" + against +
+                               "' is neither a built-in policy (random, "
+                               "nearest, greedy, greedy-search) nor a "
+                               "checkpoint: " +
+                               s.message()};
+        }
+        rl::TrainOptions ro = opts;
+        ro.algo = ref_algo;
+        Check(rl::Learner::Create(ro, params, seed, &ref));
+        Check(ref->Load(against).WithContext("--against"));
+        for (int m = 0; m < params.M; ++m) {
+          if (m == br && !resume_path.empty()) continue;
+          Check(learner->SetActorParameters(m, ref->ActorParameters(m)), 1);
+        }
+      }
+      std::vector<bool> frozen(params.M, true);
+      frozen[br] = false;
+      Check(learner->SetFrozen(frozen));
+    }
     std::unique_ptr<rl::InProcessSource> source;
-    Check(rl::InProcessSource::Create(params, seed, opts.envs, 0,
-                                      learner->actors(), opts.rollout_steps,
-                                      &source));
+    {
+      rl::InProcessSource::Options so;
+      so.params = params;
+      so.seed = seed;
+      so.num_envs = opts.envs;
+      so.rollout_steps = opts.rollout_steps;
+      so.builtin = builtin;
+      Check(rl::InProcessSource::Create(so, learner->actors(), &source));
+    }
 
     if (csv_path.empty()) {
       std::filesystem::create_directories("runs");
@@ -176,6 +260,28 @@ int main(int argc, char** argv) {
     std::printf("final_mean_episode_reward:");
     for (double r : last_reward) std::printf(" %.3f", r);
     std::printf("\n");
+    if (best_response) {
+      // Agent br's reward on the evaluation episodes under its best response
+      // and under the policy it responds to (the checkpoint's own actor, or
+      // the built-in policy for every agent).
+      const std::vector<double> with_br = Evaluate(
+          params, eval_seed, eval_episodes, learner->actors(), builtin);
+      std::vector<const genv::Policy*> base_builtin;
+      if (opponent) base_builtin.assign(params.M, opponent.get());
+      const std::vector<double> base =
+          Evaluate(params, eval_seed, eval_episodes,
+                   ref ? ref->actors() : learner->actors(), base_builtin);
+      const double gain = with_br[br] - base[br];
+      std::printf(
+          "best_response: uav %d against %s: %.1f under the best response, "
+          "%.1f under %s (%d episodes, seed %llu)\n",
+          br_uav, against.c_str(), with_br[br], base[br],
+          ref ? "the checkpoint" : against.c_str(), eval_episodes,
+          static_cast<unsigned long long>(eval_seed));
+      std::printf("best_response_gain: %.3f\n", gain);
+      std::printf("best_response_gain_fraction: %.4f\n",
+                  base[br] != 0 ? gain / std::abs(base[br]) : 0.0);
+    }
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-train: error: %s\n", f.msg.c_str());
     return f.code;

@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# End-to-end checks of gamatr-train: rollout windows, the system reward, and
+# best-response runs against a built-in policy and a checkpoint, with their
+# input errors (exit code 2, naming the flag or field).
+set -u
+B="${GAMATR_BIN:?}/gamatr-train"
+work=$(mktemp -d /tmp/gamatr-train-cli-XXXX)
+trap 'rm -rf "$work"' EXIT
+fails=0
+pass=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+has() { grep -qE -- "$2" <<< "$1"; }
+tiny=(--scenario paper-2x8 --seed 2 --envs 2 --set T_max=20 --set train.actor_hidden=16
+      --set train.critic_hidden=16 --set train.embed=8)
+
+out=$("$B" "${tiny[@]}" --algo ippo --iterations 2 --set train.rollout_steps=5 --csv "$work/w.csv" 2>&1)
+check "windows exit" test $? -eq 0
+check "windows banner" has "$out" 'rollout_steps=5 '
+check "windows rows" test "$(grep -c '^iter ' <<< "$out")" -eq 2
+check "windows csv env_steps" test "$(tail -1 "$work/w.csv" | cut -d, -f2)" = 20
+
+out=$("$B" "${tiny[@]}" --algo hatrpo --iterations 1 --set reward=system --csv "$work/s.csv" 2>&1)
+check "system exit" test $? -eq 0
+check "system reward shared" bash -c "grep '^final_mean' <<< '$out' | awk '{ exit !(\$2 == \$3) }'"
+
+# Best response of UAV 1 against greedy: the gain line, and its fraction.
+out=$("$B" "${tiny[@]}" --algo ippo --iterations 2 --best-response 1 --against greedy \
+  --eval-episodes 2 --csv "$work/br.csv" 2>&1)
+check "br greedy exit" test $? -eq 0
+check "br greedy gain" has "$out" '^best_response_gain: -?[0-9.]+$'
+check "br greedy fraction" has "$out" '^best_response_gain_fraction: -?[0-9.]+$'
+check "br greedy line" has "$out" '^best_response: uav 1 against greedy: '
+
+# Against a checkpoint: with no training iteration the responder is the
+# checkpoint's own actor, so the gain is exactly 0.
+"$B" "${tiny[@]}" --algo hatrpo --iterations 1 --checkpoint "$work/ck.pt" --csv "$work/c.csv" > "$work/ck.log" 2>&1
+check "checkpoint written" test -s "$work/ck.pt"
+out=$("$B" "${tiny[@]}" --algo ippo --iterations 1 --best-response 2 --against "$work/ck.pt" \
+  --eval-episodes 2 --set train.ppo_epochs=1 --set train.actor_lr=1e-12 --csv "$work/brc.csv" 2>&1)
+check "br checkpoint exit" test $? -eq 0
+check "br checkpoint line" has "$out" 'against the checkpoint|under the checkpoint'
+gain=$(grep '^best_response_gain:' <<< "$out" | awk '{print $2}')
+check "br checkpoint near-zero gain" awk -v g="$gain" 'BEGIN { exit !(g > -1 && g < 1) }'
+
+bad() {  # bad NAME SUBSTRING ARGS...
+  local name=$1 want=$2; shift 2
+  local err code
+  err=$("$B" "${tiny[@]}" --iterations 1 --csv "$work/bad.csv" "$@" 2>&1 >/dev/null); code=$?
+  check "$name exit 2" test "$code" -eq 2
+  if grep -qF -- "$want" <<< "$err"; then pass=$((pass + 1)); else echo "FAIL: $name message: $err"; fails=$((fails + 1)); fi
+}
+bad "br uav range" "--best-response: must be a UAV in 1..2 (got 3)" --best-response 3 --against greedy
+bad "br without against" "--against: needed by --best-response" --best-response 1
+bad "against without br" "--against: needs --best-response" --against greedy
+bad "against unknown" "--against: '/nonexistent.pt' is neither a built-in policy" --best-response 1 --against /nonexistent.pt
+bad "rollout_steps divides" "rollout_steps: must divide T_max (20), got 7" --set train.rollout_steps=7
+bad "rollout_steps negative" "rollout_steps: must be >= 0" --set train.rollout_steps=-2
+bad "reward value" "reward: must be paper or system (got 'x')" --set reward=x
+bad "eval episodes" "--eval-episodes: must be >= 1" --best-response 1 --against greedy --eval-episodes 0
+
+echo "$pass passed, $fails failed"
+((fails == 0))
