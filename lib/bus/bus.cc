@@ -380,8 +380,7 @@ Status CheckTrajectory(const msg::TrajectorySegment& s) {
   if (static_cast<uint64_t>(s.reward_size()) != steps) return bad("reward");
   if (static_cast<uint64_t>(s.mean_rate_size()) != steps)
     return bad("mean_rate");
-  if (static_cast<uint64_t>(s.std_rate_size()) != steps)
-    return bad("std_rate");
+  if (static_cast<uint64_t>(s.std_rate_size()) != steps) return bad("std_rate");
   if (s.done().size() != steps) return bad("done");
   if (s.final() && static_cast<uint64_t>(s.final_obs_size()) !=
                        static_cast<uint64_t>(s.num_envs()) * s.obs_dim()) {

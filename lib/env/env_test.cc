@@ -243,9 +243,9 @@ TEST(EnvTest, ResetAtStartsAFreshWorldThatEndsAtTMax) {
   auto ref = MakeEnv(p, 1, 2);
   ref->Reset(1, 3);
   for (int m = 0; m < p.M; ++m)
-    EXPECT_EQ(std::memcmp(env->UavPos(1, m), ref->UavPos(1, m),
-                          3 * sizeof(double)),
-              0);
+    EXPECT_EQ(
+        std::memcmp(env->UavPos(1, m), ref->UavPos(1, m), 3 * sizeof(double)),
+        0);
   std::vector<float> obs(env->layout().dim);
   env->Observe(1, env->Order(1)[0], obs.data());
   EXPECT_FLOAT_EQ(obs[env->layout().time], 0.7f);

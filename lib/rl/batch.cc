@@ -167,7 +167,8 @@ std::vector<double> RolloutBatch::MeanPairedGus() const {
 }
 
 Status WriteBatchDump(const RolloutBatch& b, const std::string& path) {
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::filesystem::path parent =
+      std::filesystem::path(path).parent_path();
   std::error_code ec;
   if (!parent.empty()) std::filesystem::create_directories(parent, ec);
   if (ec) return Status::IoError(parent.string() + ": " + ec.message());

@@ -21,7 +21,7 @@ namespace gamatr::rl {
 struct RolloutBatch {
   int T = 0, E = 0, M = 0, N = 0, D = 0;
   int64_t policy_version = 0;
-  int episode_length = 0;  // T_max of the envs; 0: T (whole episodes)
+  int episode_length = 0;         // T_max of the envs; 0: T (whole episodes)
   std::vector<float> obs;         // (T+1) E M D
   std::vector<float> vel;         // T E M 3, unclipped Gaussian samples
   std::vector<uint8_t> pairing;   // T E M N

@@ -106,8 +106,8 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   agent_ids_ = register_buffer("agent_ids", torch::eye(M));
   // The start-of-step fields of an observation: nothing an agent's action
   // at this step changes before Advance.
-  const env::ObsLayout l = env::MakeObsLayout(static_cast<int>(M),
-                                              static_cast<int>(N));
+  const env::ObsLayout l =
+      env::MakeObsLayout(static_cast<int>(M), static_cast<int>(N));
   keep_reduced_ = torch::zeros({D}, torch::kBool);
   keep_reduced_.narrow(0, l.own_pos, 3).fill_(true);
   for (int n = 0; n < N; ++n) {
@@ -288,8 +288,7 @@ torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
       h = gru_(states[t], h * keep[t]);
       outs.push_back(h);
     }
-    states =
-        torch::stack(outs, 0).reshape({T * E * V, num_nodes_, state_dim_});
+    states = torch::stack(outs, 0).reshape({T * E * V, num_nodes_, state_dim_});
   }
   torch::Tensor v = Head(states);  // [T*E*V, M]
   // Head m's value comes from view m.

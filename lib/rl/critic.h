@@ -111,9 +111,9 @@ class CriticImpl : public torch::nn::Module {
 
   CriticOptions options_;
   int64_t state_dim_ = 0;
-  int64_t num_nodes_ = 0;                 // S: rows of the recurrent state
-  int64_t num_views_ = 1;                 // views per sample
-  torch::Tensor keep_reduced_;            // [D] bool: fields a reduced row keeps
+  int64_t num_nodes_ = 0;       // S: rows of the recurrent state
+  int64_t num_views_ = 1;       // views per sample
+  torch::Tensor keep_reduced_;  // [D] bool: fields a reduced row keeps
   torch::nn::ModuleList local_{nullptr};  // kLocal: per agent encoders
   torch::nn::ModuleList local_head_{nullptr};
   torch::nn::Sequential mlp_{nullptr};  // kMlp encoder

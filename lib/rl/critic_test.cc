@@ -78,16 +78,17 @@ TEST(CriticTest, GatWeightsSumToOneOverNeighboursAndVanishOffGraph) {
   }
   // Every head's view has the same graph: the last-step pairings are
   // start-of-step fields, kept in reduced rows.
-  adj = adj.unsqueeze(1).expand({4, M, M + N, M + N}).reshape(
-      {4 * M, M + N, M + N});
+  adj = adj.unsqueeze(1)
+            .expand({4, M, M + N, M + N})
+            .reshape({4 * M, M + N, M + N});
   EXPECT_TRUE(torch::equal(
       c->Adjacency(c->HeadViews(obs).reshape({4 * M, M, -1})), adj));
   c->forward(obs.unsqueeze(0), torch::zeros({1, 4}, torch::kBool));
   for (int layer = 0; layer < 2; ++layer) {
     torch::Tensor alpha = c->gat_layer(layer)->last_alpha();
     ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4 * M, M + N, M + N}));
-    EXPECT_TRUE(torch::allclose(alpha.sum(2), torch::ones({4 * M, M + N}),
-                                1e-6, 1e-6));
+    EXPECT_TRUE(
+        torch::allclose(alpha.sum(2), torch::ones({4 * M, M + N}), 1e-6, 1e-6));
     EXPECT_EQ(alpha.masked_select(adj.logical_not()).abs().max().item<float>(),
               0.0f);
     EXPECT_GT(alpha.masked_select(adj).min().item<float>(), 0.0f);
@@ -259,9 +260,9 @@ TEST(CriticTest, ValueOfAnAgentDoesNotDependOnItsOwnCurrentAction) {
             const std::string what =
                 std::string(CriticKindName(k)) + (gru ? "+gru" : "") +
                 " M=" + std::to_string(M) +
-                (random_order ? " random" : " fixed") +
-                " target position " + std::to_string(pos) + " (agent " +
-                std::to_string(a.target) + ")";
+                (random_order ? " random" : " fixed") + " target position " +
+                std::to_string(pos) + " (agent " + std::to_string(a.target) +
+                ")";
             for (int j = 0; j < M; ++j) {
               const float x = va[j].item<float>(), y = vb[j].item<float>();
               if (a.order_pos[j] <= pos) {

@@ -367,8 +367,8 @@ Status Learner::CheckpointAlgo(const std::string& path, std::string* out) {
     for (int64_t i = 0; i < algo.numel(); ++i)
       out->push_back(static_cast<char>(algo[i].item<int64_t>()));
   } catch (const c10::Error& e) {
-    return Status::IoError(path + ": cannot read checkpoint: " +
-                           e.what_without_backtrace());
+    return Status::IoError(
+        path + ": cannot read checkpoint: " + e.what_without_backtrace());
   }
   return Status::Ok();
 }

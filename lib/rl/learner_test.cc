@@ -193,9 +193,9 @@ TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
     so.params = p;
     so.seed = 4;
     so.num_envs = o.envs;
-    ASSERT_TRUE(InProcessSource::Create(so, resumed.learner->actors(),
-                                        &resumed.source)
-                    .ok());
+    ASSERT_TRUE(
+        InProcessSource::Create(so, resumed.learner->actors(), &resumed.source)
+            .ok());
     resumed.Iterate();
     resumed.Iterate();
     EXPECT_EQ(resumed.learner->version(), 4);

@@ -43,14 +43,13 @@ const std::vector<Field>& Fields() {
 #define B(n) Field::Bool(#n, &TrainOptions::n)
 #define S(n) Field::String(#n, &TrainOptions::n)
   static const std::vector<Field> kFields = {
-      S(algo),          I(envs),         I(rollout_steps), I(threads),
-      I(actor_hidden),
-      I(critic_hidden), I(embed),        B(critic_gru),   D(gamma),
-      D(gae_lambda),    B(adv_norm),     B(value_norm),   D(critic_lr),
-      I(critic_epochs), D(huber_delta),  D(value_clip),   D(max_grad_norm),
-      S(trust_region),  D(kl_threshold), I(cg_iters),     D(cg_damping),
-      D(ls_coef),       I(ls_steps),     D(accept_ratio), D(actor_lr),
-      I(ppo_epochs),    D(ppo_clip),     D(entropy_coef),
+      S(algo),          I(envs),          I(rollout_steps), I(threads),
+      I(actor_hidden),  I(critic_hidden), I(embed),         B(critic_gru),
+      D(gamma),         D(gae_lambda),    B(adv_norm),      B(value_norm),
+      D(critic_lr),     I(critic_epochs), D(huber_delta),   D(value_clip),
+      D(max_grad_norm), S(trust_region),  D(kl_threshold),  I(cg_iters),
+      D(cg_damping),    D(ls_coef),       I(ls_steps),      D(accept_ratio),
+      D(actor_lr),      I(ppo_epochs),    D(ppo_clip),      D(entropy_coef),
   };
 #undef I
 #undef D
@@ -69,8 +68,7 @@ Status TrainOptions::Validate() const {
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(algo, &spec));
   if (envs < 1) return Bad("envs", "must be >= 1");
-  if (rollout_steps < 0)
-    return Bad("rollout_steps", "must be >= 0 (0: T_max)");
+  if (rollout_steps < 0) return Bad("rollout_steps", "must be >= 0 (0: T_max)");
   if (threads < 1) return Bad("threads", "must be >= 1");
   if (actor_hidden < 1) return Bad("actor_hidden", "must be >= 1");
   if (critic_hidden < 1) return Bad("critic_hidden", "must be >= 1");

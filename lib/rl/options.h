@@ -32,7 +32,7 @@ std::vector<std::string> AlgoNames();
 
 struct TrainOptions {
   std::string algo = "ga-matr";
-  int envs = 4;            // K environments stepped together
+  int envs = 4;  // K environments stepped together
   // Steps of every env per iteration; 0: T_max (one whole episode per env).
   // Must divide T_max. Envs keep their state across iterations, so an
   // episode spans T_max / rollout_steps iterations; the value is

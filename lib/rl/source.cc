@@ -28,9 +28,9 @@ Status InProcessSource::Create(const Options& o, std::vector<Actor> actors,
   }
   const int r = o.rollout_steps > 0 ? o.rollout_steps : params.T_max;
   if (r > params.T_max || params.T_max % r != 0) {
-    return Status::InvalidArgument(
-        "rollout_steps: must divide T_max (" + std::to_string(params.T_max) +
-        "), got " + std::to_string(r));
+    return Status::InvalidArgument("rollout_steps: must divide T_max (" +
+                                   std::to_string(params.T_max) + "), got " +
+                                   std::to_string(r));
   }
   env::BatchEnv::Options eo;
   eo.params = params;
@@ -91,8 +91,8 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
   b->policy_version = version;
   b->episode_length = p.T_max;
   for (int e = 0; e < K; ++e) {
-    const bool continues = primed_ && env.episode(e) == w.episode &&
-                           env.step(e) == w.first_step;
+    const bool continues =
+        primed_ && env.episode(e) == w.episode && env.step(e) == w.first_step;
     if (w.first_step == 0)
       env.Reset(e, w.episode);
     else if (!continues)

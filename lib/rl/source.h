@@ -66,8 +66,8 @@ class InProcessSource : public RolloutSource {
   InProcessSource(const Options& o, std::unique_ptr<env::BatchEnv> env,
                   std::vector<Actor> actors);
   // Agent a at this position in `envs` plays its built-in policy.
-  Status ActBuiltin(int a, const std::vector<int>& envs, int t,
-                    RolloutBatch* b, std::vector<env::AgentAction>* actions);
+  Status ActBuiltin(int a, const std::vector<int>& envs, int t, RolloutBatch* b,
+                    std::vector<env::AgentAction>* actions);
 
   Options opt_;
   std::unique_ptr<env::BatchEnv> env_;

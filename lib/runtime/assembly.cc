@@ -5,8 +5,8 @@
 
 namespace gamatr::runtime {
 
-GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D,
-                             int64_t version, int episode_length) {
+GroupAssembly::GroupAssembly(int T, int K, int M, int N, int D, int64_t version,
+                             int episode_length) {
   batch_.Resize(T, K, M, N, D);
   batch_.policy_version = version;
   batch_.episode_length = episode_length;

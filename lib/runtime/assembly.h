@@ -1,7 +1,6 @@
 // Assembles the trajectory chunks of one worker group's iteration (M agents
-// x T steps of the window x K envs) into a RolloutBatch, checking every chunk against the
-// expected shape.
-// Thread safety: not thread-safe.
+// x T steps of the window x K envs) into a RolloutBatch, checking every chunk
+// against the expected shape. Thread safety: not thread-safe.
 #ifndef GAMATR_RUNTIME_ASSEMBLY_H_
 #define GAMATR_RUNTIME_ASSEMBLY_H_
 

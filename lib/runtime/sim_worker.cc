@@ -256,9 +256,9 @@ Status SimWorker::BeginWindow(const msg::Control& start) {
   const int steps = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
                                           : params_.T_max;
   if (first < 0 || first + steps > params_.T_max) {
-    return Status::InvalidArgument(
-        "start: window [" + std::to_string(first) + ", " +
-        std::to_string(first + steps) + ") outside the episode");
+    return Status::InvalidArgument("start: window [" + std::to_string(first) +
+                                   ", " + std::to_string(first + steps) +
+                                   ") outside the episode");
   }
   bool fresh = false;
   for (uint32_t w : start.fresh_workers()) fresh |= w == worker_;
@@ -275,8 +275,8 @@ Status SimWorker::BeginWindow(const msg::Control& start) {
     for (int e = 0; e < K; ++e) {
       if (!valid || env.episode(e) != episode || env.step(e) != first) {
         return Status::FailedPrecondition(
-            "worlds are not at step " + std::to_string(first) +
-            " of episode " + std::to_string(episode) +
+            "worlds are not at step " + std::to_string(first) + " of episode " +
+            std::to_string(episode) +
             "; the group must begin this window on fresh worlds");
       }
     }
@@ -529,8 +529,8 @@ Status SimWorker::RunWindow(const msg::Control& start,
   worlds_valid_ = true;
   ++stats_.windows;
   const double secs = Now() - t_begin;
-  GAMATR_RETURN_IF_ERROR(PublishMetric(start, "rollout_env_steps_per_s",
-                                       K * T / secs, -1));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric(start, "rollout_env_steps_per_s", K * T / secs, -1));
   if (ends_episode) {
     ++stats_.episodes;
     GAMATR_RETURN_IF_ERROR(PublishEpisode(start));
@@ -572,8 +572,7 @@ Status SimWorker::PublishEpisode(const msg::Control& start) {
   const char* reward_name =
       params_.system_reward() ? "own_episode_reward" : "episode_reward";
   for (int e = 0; e < env_->num_envs(); ++e) {
-    GAMATR_RETURN_IF_ERROR(
-        PublishMetric(start, reward_name, ep_reward_[e], e));
+    GAMATR_RETURN_IF_ERROR(PublishMetric(start, reward_name, ep_reward_[e], e));
     GAMATR_RETURN_IF_ERROR(
         PublishMetric(start, "mean_rate_mbps", ep_rate_[e] / T, e));
     GAMATR_RETURN_IF_ERROR(

@@ -94,10 +94,10 @@ class SimWorker {
   rl::Actor actor_{nullptr};
 
   // The episode in progress, across windows.
-  bool worlds_valid_ = false;    // envs are where the last window left them
-  bool episode_whole_ = false;   // it began at step 0 in this sim
+  bool worlds_valid_ = false;   // envs are where the last window left them
+  bool episode_whole_ = false;  // it began at step 0 in this sim
   std::vector<double> ep_reward_, ep_rate_, ep_std_, ep_served_;  // per env
-  msg::EpisodeTrace trace_;      // env 0
+  msg::EpisodeTrace trace_;                                       // env 0
 
   // Latest weights by agent and version (any agent: the slot may change).
   std::map<uint32_t, std::map<int64_t, msg::PolicyWeights>> weights_;
