@@ -49,6 +49,33 @@ std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
   return b.MeanEpisodeReward();
 }
 
+// Keeps the header and the rows of iterations <= `keep` of a learning-curve
+// CSV; returns the env_steps of the last kept row.
+int64_t TrimCsv(const std::string& path, int64_t keep) {
+  std::ifstream in(path);
+  std::string line, out;
+  int64_t env_steps = 0;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header) {
+      out += line + "\n";
+      header = false;
+      continue;
+    }
+    const auto c1 = line.find(',');
+    if (c1 == std::string::npos) continue;
+    const int64_t it = std::atoll(line.c_str());
+    if (it < 1 || it > keep) continue;
+    env_steps = std::atoll(line.c_str() + c1 + 1);
+    out += line + "\n";
+  }
+  in.close();
+  std::ofstream w(path, std::ios::trunc);
+  w << out;
+  if (!w) throw Failure{1, path + ": cannot rewrite"};
+  return env_steps;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -58,12 +85,16 @@ int main(int argc, char** argv) {
               resume_path;
   std::vector<std::string> sets;
   int iterations = 10, envs = 0, ckpt_every = 0;
+  int64_t until = 0;
   uint64_t seed = 1;
   app.add_option("--scenario", scenario,
                  "preset: paper-2x8, paper-3x9, paper-4x16");
   app.add_option("--algo", algo,
                  "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
   app.add_option("--iterations", iterations, "training iterations");
+  app.add_option("--until", until,
+                 "train until this many iterations in all (with --resume: "
+                 "those of the checkpoint count)");
   app.add_option("--seed", seed, "run seed");
   app.add_option("--envs", envs, "environments per iteration (train.envs)");
   app.add_option("--config", config_path,
@@ -116,6 +147,8 @@ int main(int argc, char** argv) {
     if (envs > 0) opts.envs = envs;
     Check(opts.Validate());
     if (iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
+    if (app.count("--until") && until < 1)
+      throw Failure{2, "--until: must be >= 1"};
     torch::set_num_threads(opts.threads);
 
     const bool best_response = app.count("--best-response") > 0;
@@ -185,6 +218,12 @@ int main(int argc, char** argv) {
     }
     const bool append =
         !resume_path.empty() && std::filesystem::exists(csv_path);
+    int64_t total_env_steps = 0;
+    if (append) {
+      // Rows past the checkpoint (a run killed between its CSV row and its
+      // checkpoint) are dropped, so no iteration is recorded twice.
+      total_env_steps = TrimCsv(csv_path, learner->iteration());
+    }
     std::ofstream csv(csv_path, append ? std::ios::app : std::ios::trunc);
     if (!csv) throw Failure{1, csv_path + ": cannot open for writing"};
     if (!append) {
@@ -203,8 +242,8 @@ int main(int argc, char** argv) {
         opts.envs, rl::RolloutSteps(opts, params.T_max),
         static_cast<unsigned long long>(seed));
     std::vector<double> last_reward;
-    int64_t total_env_steps = 0;
     const int64_t start_iter = learner->iteration();
+    if (until > 0) iterations = static_cast<int>(until - start_iter);
     for (int64_t it = start_iter; it < start_iter + iterations; ++it) {
       auto t0 = std::chrono::steady_clock::now();
       rl::RolloutBatch batch;

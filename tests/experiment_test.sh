@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# gamatr-experiment: a grid killed mid-run resumes (no finished run is
+# repeated, the killed one continues from its checkpoint), the report's mean
+# and 95 % CI against a hand computation, and bad input (exit 2). KEEP=1
+# keeps the work directory.
+set -u
+BIN="${GAMATR_BIN:?}"
+X="$BIN/gamatr-experiment"
+work=$(mktemp -d /tmp/gamatr-exp-XXXX)
+pgid=""
+cleanup() { [[ -n $pgid ]] && kill -9 -- "-$pgid" 2>/dev/null; rm -rf "$work"; }
+trap cleanup EXIT
+[[ -n ${KEEP:-} ]] && trap - EXIT
+fails=0
+pass=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
+}
+grid=(--scenarios paper-2x8 --algos hatrpo,ippo --seeds 1-2 --episodes 300 --envs 2 --jobs 1
+      --set T_max=20 --set train.actor_hidden=16 --set train.critic_hidden=16 --set train.embed=8)
+out="$work/grid"
+runs="$out/runs/paper-2x8"
+rows() { [[ -f $1 ]] && echo $(( $(wc -l < "$1") - 1 )) || echo 0; }
+
+# 1. Start the grid in its own process group; SIGKILL the whole group once
+#    the first run is done and the second is part-way.
+setsid "$X" run "${grid[@]}" --out "$out" > "$work/run1.log" 2>&1 &
+pgid=$!
+deadline=$((SECONDS + 120))
+until [[ -f $runs/hatrpo/s1/done ]] && (( $(rows "$runs/hatrpo/s2/train.csv") >= 5 )); do
+  ((SECONDS < deadline)) || { echo "FAIL: grid made no progress"; cat "$work/run1.log"; exit 1; }
+  sleep 0.1
+done
+kill -9 -- "-$pgid"; wait "$pgid" 2>/dev/null; pgid=""
+check "killed run part-way" test "$(rows "$runs/hatrpo/s2/train.csv")" -lt 150
+check "killed run has a checkpoint" test -s "$runs/hatrpo/s2/ckpt.pt"
+check "killed run not done" test ! -f "$runs/hatrpo/s2/done"
+done_log=$(md5sum < "$runs/hatrpo/s1/train.log")
+done_csv=$(md5sum < "$runs/hatrpo/s1/train.csv")
+ck_iter=$(rows "$runs/hatrpo/s2/train.csv")
+head_before=$(head -n 4 "$runs/hatrpo/s2/train.csv" | cut -d, -f1,8-9 | md5sum)
+
+# 2. Rerun the same grid: it finishes.
+"$X" run "${grid[@]}" --out "$out" > "$work/run2.log" 2>&1
+check "rerun exit 0" test $? -eq 0
+check "rerun skipped the finished run" grep -q '(1 finished before)' "$work/run2.log"
+check "finished run not repeated (log)" test "$(md5sum < "$runs/hatrpo/s1/train.log")" = "$done_log"
+check "finished run not repeated (csv)" test "$(md5sum < "$runs/hatrpo/s1/train.csv")" = "$done_csv"
+check "killed run resumed (second banner)" test "$(grep -c '^gamatr-train:' "$runs/hatrpo/s2/train.log")" -eq 2
+check "killed run kept its first rows" test "$(head -n 4 "$runs/hatrpo/s2/train.csv" | cut -d, -f1,8-9 | md5sum)" = "$head_before"
+for r in hatrpo/s1 hatrpo/s2 ippo/s1 ippo/s2; do
+  # 300 episodes x 20 steps / (2 envs x 20 steps) = 150 iterations, each once.
+  check "$r iterations 1..150 once each" bash -c "tail -n +2 '$runs/$r/train.csv' | cut -d, -f1 | tr '\n' ' ' | grep -qx \"\$(seq -s ' ' 1 150) \""
+  check "$r done" test -f "$runs/$r/done"
+done
+check "progress line" grep -qE '^grid: [0-9]+/4 runs done, [0-9] running, [0-9.]+% of iterations, elapsed [0-9:]+, ETA ' "$work/run2.log"
+"$X" run "${grid[@]}" --out "$out" > "$work/run3.log" 2>&1
+check "third run does nothing" grep -q '4 runs (4 finished before), 0 jobs' "$work/run3.log"
+"$X" report "$out" > "$work/report.log" 2>&1
+check "report exit" test $? -eq 0
+check "report table" test -s "$out/report/table-paper-2x8.md"
+check "report rows" grep -qE '^\| hatrpo \| 2 \|' "$out/report/table-paper-2x8.md"
+check "report policy rows" grep -qE '^\| greedy \| 2 \|' "$out/report/table-paper-2x8.md"
+
+# 3. The report by hand: three seeds whose last five rows give UAV 1 2, 4, 9
+#    and UAV 2 1, 1, 1: mean 5 +- 4.3027 sqrt(13 / 3) = 8.956785; UAV 2
+#    1 +- 0; sum 6 +- 8.956785.
+fake="$work/fake"
+printf 'scenarios=paper-2x8\nalgos=matr\nseeds=1,2,3\nepisodes=8\nenvs=2\nset=T_max=20\n' > "$work/grid.txt"
+mkdir -p "$fake"; cp "$work/grid.txt" "$fake/grid.txt"
+for s in 1 2 3; do
+  d="$fake/runs/paper-2x8/matr/s$s"; mkdir -p "$d"; touch "$d/done"
+  v=$(echo "2 4 9" | cut -d' ' -f$s)
+  echo "iteration,env_steps,uav_steps,samples_per_s,collect_s,update_s,critic_loss,reward_uav1,reward_uav2,rate_mbps_uav1,rate_mbps_uav2,kl_uav1,kl_uav2,gus_uav1,gus_uav2" > "$d/train.csv"
+  echo "1,40,80,1,1,1,1,1000,1000,1,1,0,0,5,3" >> "$d/train.csv"   # not among the last five
+  for i in 2 3 4 5 6; do echo "$i,40,80,1,1,1,1,$v,1,1,1,0,0,1,7" >> "$d/train.csv"; done
+done
+"$X" report "$fake" > "$work/fake.log" 2>&1
+check "hand report exit" test $? -eq 0
+check "hand report markdown" grep -qF '| matr | 3 | 5.0 ± 9.0 | 1.0 ± 0.0 | 6.0 ± 9.0 | 1.00 ± 0.00 | 7.00 ± 0.00 |' "$fake/report/table-paper-2x8.md"
+line=$(grep '^matr,' "$fake/report/table-paper-2x8.csv")
+check "hand report csv mean" test "$(echo "$line" | cut -d, -f2-3)" = "3,5"
+check "hand report csv ci" awk -v x="$(echo "$line" | cut -d, -f4)" 'BEGIN { d = x - 8.956785; exit !(d < 1e-5 && d > -1e-5) }'
+check "missing policy runs have n 0" grep -qE '^\| random \| 0 \|' "$fake/report/table-paper-2x8.md"
+
+# 4. Bad input.
+bad() {  # bad NAME SUBSTRING ARGS...
+  local name=$1 want=$2; shift 2
+  local err code
+  err=$("$X" "$@" 2>&1 >/dev/null); code=$?
+  check "$name exit 2" test "$code" -eq 2
+  if grep -qF -- "$want" <<< "$err"; then pass=$((pass + 1)); else echo "FAIL: $name message: $err"; fails=$((fails + 1)); fi
+}
+bad "another grid" "holds another grid" run "${grid[@]/1-2/1-3}" --out "$out"
+bad "bad seeds" "--seeds: bad range '5-1'" run --seeds 5-1 --out "$work/x"
+bad "unknown algo" "--algos: unknown 'mappo'" run --algos mappo --out "$work/x"
+bad "unknown scenario" "scenario paper-9x9" run --scenarios paper-9x9 --out "$work/x"
+bad "rollout_steps" "train.rollout_steps: must divide T_max (1000), got 300" run --set train.rollout_steps=300 --out "$work/x"
+bad "report no grid" "not found" report "$work/nothing"
+
+echo "$pass passed, $fails failed"
+((fails == 0))
