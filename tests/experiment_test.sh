@@ -62,6 +62,7 @@ check "report exit" test $? -eq 0
 check "report table" test -s "$out/report/table-paper-2x8.md"
 check "report rows" grep -qE '^\| hatrpo \| 2 \|' "$out/report/table-paper-2x8.md"
 check "report policy rows" grep -qE '^\| greedy \| 2 \|' "$out/report/table-paper-2x8.md"
+check "report curves png" bash -c "head -c 8 '$out/report/curves-paper-2x8.png' | grep -q PNG"
 
 # 3. The report by hand: three seeds whose last five rows give UAV 1 2, 4, 9
 #    and UAV 2 1, 1, 1: mean 5 +- 4.3027 sqrt(13 / 3) = 8.956785; UAV 2

@@ -469,6 +469,104 @@ bool FinalOfRollout(const std::string& path, int M, Final* f) {
   return seen == M;
 }
 
+// Column `name` of every row of a learning curve (empty if absent).
+std::vector<double> CsvColumn(const std::string& path,
+                              const std::string& name) {
+  std::ifstream in(path);
+  std::string header;
+  std::vector<double> out;
+  if (!std::getline(in, header)) return out;
+  int col = -1, i = 0;
+  std::stringstream hs(header);
+  for (std::string c; std::getline(hs, c, ','); ++i)
+    if (c == name) col = i;
+  if (col < 0) return out;
+  for (std::string line; std::getline(in, line);) {
+    std::stringstream ss(line);
+    std::string c;
+    for (int k = 0; k <= col && std::getline(ss, c, ','); ++k) {
+    }
+    out.push_back(std::atof(c.c_str()));
+  }
+  return out;
+}
+
+// curves-<scenario>.png: per UAV, each algorithm's mean episode reward over
+// seeds per iteration with its 95 % CI band, against episodes (the paper's
+// Figs. 4, 7 and 10).
+Status PlotCurves(const Grid& g, const std::string& out,
+                  const std::string& scenario, const ScenarioPlan& plan) {
+  const int M = plan.params.M;
+  const int R = plan.rollout_steps > 0 ? plan.rollout_steps : plan.params.T_max;
+  const double episodes_per_iter =
+      static_cast<double>(g.envs) * R / plan.params.T_max;
+  const std::string dat = out + "/report/.curves-" + scenario + ".dat";
+  std::ofstream d(dat);
+  std::string plots[16];
+  int block = 0;
+  for (int m = 0; m < M && m < 16; ++m) {
+    for (size_t a = 0; a < g.algos.size(); ++a) {
+      const std::string& algo = g.algos[a];
+      const std::string colour = std::to_string(a % 8 + 1);
+      std::vector<std::vector<double>> seeds;
+      size_t len = SIZE_MAX;
+      for (uint64_t seed : g.seeds) {
+        std::vector<double> v =
+            CsvColumn(RunDir(out, scenario, algo, seed) + "/train.csv",
+                      "reward_uav" + std::to_string(m + 1));
+        if (v.empty()) continue;
+        len = std::min(len, v.size());
+        seeds.push_back(std::move(v));
+      }
+      if (seeds.empty()) continue;
+      for (size_t i = 0; i < len; ++i) {
+        std::vector<double> x;
+        for (const auto& s : seeds) x.push_back(s[i]);
+        const gamatr::MeanCi c = gamatr::MeanWithCi95(x);
+        d << (i + 1) * episodes_per_iter << " " << c.mean << " "
+          << c.mean - c.half_width << " " << c.mean + c.half_width << "\n";
+      }
+      d << "\n\n";
+      const std::string idx = "'" + dat + "' index " + std::to_string(block);
+      plots[m] += std::string(plots[m].empty() ? "" : ", ") + idx +
+                  " using 1:3:4 with filledcurves fs transparent solid 0.2 "
+                  "lc " +
+                  colour + " notitle, " + idx +
+                  " using 1:2 with lines lw 2 lc " + colour + " title '" +
+                  algo + "'";
+      ++block;
+    }
+  }
+  d.close();
+  if (plots[0].empty()) return Status::Ok();
+  std::ostringstream gp;
+  gp << "set terminal pngcairo size 1100," << 380 * M
+     << " font ',11'\nset termoption noenhanced\nset output '" << out
+     << "/report/curves-" << scenario << ".png'\nset multiplot layout " << M
+     << ",1\nset grid\nset key top left box opaque\nset xlabel 'episode'\n"
+     << "set ylabel 'episode reward'\n";
+  for (int m = 0; m < M && m < 16; ++m) {
+    gp << "set title '" << scenario << ", UAV " << m + 1 << ": mean over "
+       << g.seeds.size() << " seeds, 95 % CI'\nplot " << plots[m] << "\n";
+  }
+  gp << "unset multiplot\n";
+  const std::string script = out + "/report/.curves.gp";
+  std::ofstream(script) << gp.str();
+  const std::string err = out + "/report/.gnuplot.err";
+  const int rc =
+      std::system(("gnuplot '" + script + "' 2>'" + err + "'").c_str());
+  if (rc != 0) {
+    std::ifstream e(err);
+    std::stringstream ss;
+    ss << e.rdbuf();
+    return Status::Internal("gnuplot failed: " + ss.str());
+  }
+  fs::remove(script);
+  fs::remove(err);
+  fs::remove(dat);
+  return Status::Ok();
+}
+
 std::string Cell(const gamatr::MeanCi& c, int decimals) {
   char buf[64];
   if (c.n < 2)
@@ -555,7 +653,9 @@ int Report(const std::string& out, int last) {
     std::ofstream(base + ".md") << md.str();
     std::ofstream(base + ".csv") << csv.str();
     std::cout << md.str() << "\n";
-    std::printf("report: %s.md, %s.csv\n\n", base.c_str(), base.c_str());
+    Check(PlotCurves(g, out, scenario, plan), 1);
+    std::printf("report: %s.md, %s.csv, curves-%s.png\n\n", base.c_str(),
+                base.c_str(), scenario.c_str());
   }
   return 0;
 }
