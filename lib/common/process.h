@@ -3,7 +3,24 @@
 #ifndef GAMATR_COMMON_PROCESS_H_
 #define GAMATR_COMMON_PROCESS_H_
 
+#include <string>
+
+#include "common/status.h"
+
 namespace gamatr {
+
+namespace tool {
+// The error a tool's main turns into its message and exit code: thrown at
+// the edge, caught once in main.
+struct Failure {
+  int code;
+  std::string msg;
+};
+// Throws Failure{code, message} if `s` is an error.
+inline void Check(const Status& s, int code = 2) {
+  if (!s.ok()) throw Failure{code, s.message()};
+}
+}  // namespace tool
 
 // Keeps freed memory in the heap instead of returning it to the kernel on
 // every large free: training allocates and frees many tensors of the same

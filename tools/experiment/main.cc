@@ -30,6 +30,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/process.h"
 #include "common/stats.h"
 #include "config/config.h"
 #include "env/params.h"
@@ -40,13 +41,8 @@ using gamatr::Status;
 
 namespace {
 
-struct Failure {
-  int code;
-  std::string msg;
-};
-void Check(const Status& s, int code = 2) {
-  if (!s.ok()) throw Failure{code, s.message()};
-}
+using gamatr::tool::Check;
+using gamatr::tool::Failure;
 
 const std::vector<std::string> kAlgos = {
     "ippo", "matr", "hatrpo", "graph-matr", "attention-matr", "ga-matr"};
@@ -502,9 +498,9 @@ Status PlotCurves(const Grid& g, const std::string& out,
       static_cast<double>(g.envs) * R / plan.params.T_max;
   const std::string dat = out + "/report/.curves-" + scenario + ".dat";
   std::ofstream d(dat);
-  std::string plots[16];
+  std::vector<std::string> plots(M);
   int block = 0;
-  for (int m = 0; m < M && m < 16; ++m) {
+  for (int m = 0; m < M; ++m) {
     for (size_t a = 0; a < g.algos.size(); ++a) {
       const std::string& algo = g.algos[a];
       const std::string colour = std::to_string(a % 8 + 1);
@@ -545,7 +541,7 @@ Status PlotCurves(const Grid& g, const std::string& out,
      << "/report/curves-" << scenario << ".png'\nset multiplot layout " << M
      << ",1\nset grid\nset key top left box opaque\nset xlabel 'episode'\n"
      << "set ylabel 'episode reward'\n";
-  for (int m = 0; m < M && m < 16; ++m) {
+  for (int m = 0; m < M; ++m) {
     gp << "set title '" << scenario << ", UAV " << m + 1 << ": mean over "
        << g.seeds.size() << " seeds, 95 % CI'\nplot " << plots[m] << "\n";
   }

@@ -23,13 +23,8 @@ namespace rl = gamatr::rl;
 
 namespace {
 
-struct Failure {
-  int code;
-  std::string msg;
-};
-void Check(const Status& s, int code = 2) {
-  if (!s.ok()) throw Failure{code, s.message()};
-}
+using gamatr::tool::Check;
+using gamatr::tool::Failure;
 
 // Mean episode reward per agent over `episodes` whole episodes (one per
 // env) of the evaluation seed, every agent playing its actor or its entry
