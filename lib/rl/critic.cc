@@ -203,7 +203,7 @@ torch::Tensor CriticImpl::HeadViews(const torch::Tensor& obs) const {
   return torch::cat({rows, full.to(obs.scalar_type()).unsqueeze(3)}, 3);
 }
 
-torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
+torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
   const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
   switch (options_.kind) {
     case CriticKind::kLocal: {
@@ -223,15 +223,22 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
   torch::Tensor u = uav_enc_->forward(torch::cat({obs, ids}, 2));  // [B, M, d]
   if (options_.kind == CriticKind::kAttention) return u;
   // GU node features: absolute position (in units of the half-width) from
-  // agent 0's view, and the step fraction.
+  // agent 0's row, and the step fraction. They are start-of-step fields,
+  // the same in every view of a sample, so they are encoded once per sample
+  // (the first of its `views` consecutive rows) and shared by its views.
   const env::ObsLayout l = env::MakeObsLayout(M, N);
-  torch::Tensor o0 = obs.select(1, 0);
-  torch::Tensor rel = o0.narrow(1, l.gu_base, 4 * N).reshape({B, N, 4});
-  torch::Tensor gx = o0.narrow(1, 0, 1) + 2 * rel.select(2, 0);
-  torch::Tensor gy = o0.narrow(1, 1, 1) + 2 * rel.select(2, 1);
-  torch::Tensor t = o0.narrow(1, l.time, 1).expand({B, N});
+  const int64_t S = B / views;
+  torch::Tensor o0 =
+      (views == 1 ? obs : obs.slice(0, 0, B, views)).select(1, 0);
+  torch::Tensor rel = o0.narrow(1, l.gu_base, 4 * N).reshape({S, N, 4});
+  torch::Tensor gx = o0.narrow(1, l.own_pos, 1) + 2 * rel.select(2, 0);
+  torch::Tensor gy = o0.narrow(1, l.own_pos + 1, 1) + 2 * rel.select(2, 1);
+  torch::Tensor t = o0.narrow(1, l.time, 1).expand({S, N});
   torch::Tensor g =
-      gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [B, N, d]
+      gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [S, N, d]
+  if (views > 1) {
+    g = g.unsqueeze(1).expand({S, views, N, g.size(2)}).reshape({B, N, -1});
+  }
   torch::Tensor h = torch::cat({u, g}, 1);
   torch::Tensor adj = Adjacency(obs);
   // Residual GAT layers: a node keeps its own features beside the
@@ -241,7 +248,7 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
   return h;  // [B, M + N, d]
 }
 
-torch::Tensor CriticImpl::Head(const torch::Tensor& states) {
+torch::Tensor CriticImpl::Head(const torch::Tensor& states, int64_t views) {
   const int64_t B = states.size(0), M = options_.num_agents;
   switch (options_.kind) {
     case CriticKind::kLocal: {
@@ -252,8 +259,12 @@ torch::Tensor CriticImpl::Head(const torch::Tensor& states) {
       }
       return torch::cat(vs, 1);  // [B, M]
     }
-    case CriticKind::kMlp:
-      return mlp_head_(states.select(1, 0));
+    case CriticKind::kMlp: {
+      torch::Tensor v = mlp_head_(states.select(1, 0));  // [B, M]
+      // Head m's value comes from view m.
+      if (views == 1) return v;
+      return v.reshape({B / views, views, M}).diagonal(0, 1, 2);
+    }
     default:
       break;
   }
@@ -261,7 +272,15 @@ torch::Tensor CriticImpl::Head(const torch::Tensor& states) {
   torch::Tensor ids = agent_ids_.unsqueeze(0).expand({B, M, M});
   std::vector<torch::Tensor> parts = {u, ids};
   if (options_.kind != CriticKind::kGat) parts.push_back(attn_(u));
-  return head_->forward(torch::cat(parts, 2)).squeeze(2);
+  torch::Tensor x = torch::cat(parts, 2);  // [B, M, head_in]
+  // Head m's value comes from node m of view m: the head runs on those
+  // rows only.
+  if (views > 1) {
+    x = x.reshape({B / views, views, M, x.size(2)})
+            .diagonal(0, 1, 2)
+            .transpose(1, 2);  // [B / V, M, head_in]
+  }
+  return head_->forward(x).squeeze(2);
 }
 
 torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
@@ -272,7 +291,7 @@ torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
   // Rows [T * E * V]: sample-major, then the view (value head).
   torch::Tensor input =
       V == 1 ? flat : HeadViews(flat).reshape({T * E * V, M, D + 1});
-  torch::Tensor states = Encode(input);  // [T*E*V, S, d]
+  torch::Tensor states = Encode(input, V);  // [T*E*V, S, d]
   if (gru_) {
     const int64_t rows = E * V * num_nodes_;
     states = states.reshape({T, rows, state_dim_});
@@ -290,10 +309,7 @@ torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
     }
     states = torch::stack(outs, 0).reshape({T * E * V, num_nodes_, state_dim_});
   }
-  torch::Tensor v = Head(states);  // [T*E*V, M]
-  // Head m's value comes from view m.
-  if (V > 1) v = v.reshape({T * E, V, M}).diagonal(0, 1, 2);
-  return v.reshape({T, E, M});
+  return Head(states, V).reshape({T, E, M});
 }
 
 }  // namespace gamatr::rl

@@ -104,10 +104,12 @@ class CriticImpl : public torch::nn::Module {
 
  private:
   // Node states [B, S, d] of one flat batch of joint observations [B, M, D]
-  // (local) or of views [B, M, D + 1] (the other kinds).
-  torch::Tensor Encode(const torch::Tensor& obs);
-  // Values [B, M] from (possibly recurrent) node states.
-  torch::Tensor Head(const torch::Tensor& states);
+  // (local) or of views [B, M, D + 1] (the other kinds), `views`
+  // consecutive rows per sample.
+  torch::Tensor Encode(const torch::Tensor& obs, int64_t views);
+  // Values [B / views, M] from (possibly recurrent) node states, head m's
+  // from view m.
+  torch::Tensor Head(const torch::Tensor& states, int64_t views);
 
   CriticOptions options_;
   int64_t state_dim_ = 0;

@@ -14,6 +14,31 @@ HeadOutputs HeadOutputs::Detached() const {
           power_logits.detach(), bw_logits.detach()};
 }
 
+namespace {
+torch::Tensor Rows(const torch::Tensor& t, int64_t k) {
+  return k == 1 ? t : t.slice(0, 0, t.size(0), k);
+}
+}  // namespace
+
+HeadOutputs HeadOutputs::EveryRow(int64_t k) const {
+  return {Rows(vel_mean, k), Rows(vel_log_std, k), Rows(pair_logits, k),
+          Rows(power_logits, k), Rows(bw_logits, k)};
+}
+
+ActionBatch ActionBatch::EveryRow(int64_t k) const {
+  return {Rows(vel, k),      Rows(pairing, k),  Rows(allowed, k),
+          Rows(count_lo, k), Rows(count_hi, k), Rows(power, k),
+          Rows(bandwidth, k)};
+}
+
+std::vector<torch::Tensor> HeadOutputs::List() const {
+  return {vel_mean, vel_log_std, pair_logits, power_logits, bw_logits};
+}
+
+HeadOutputs HeadOutputs::FromList(const std::vector<torch::Tensor>& l) {
+  return {l.at(0), l.at(1), l.at(2), l.at(3), l.at(4)};
+}
+
 torch::Tensor PairingLogProb(const torch::Tensor& logits,
                              const torch::Tensor& allowed,
                              const torch::Tensor& x, const torch::Tensor& lo,
@@ -86,6 +111,35 @@ torch::Tensor JointKl(const HeadOutputs& o, const HeadOutputs& n,
   torch::Tensor kl_pair = torch::expm1(log_r) - log_r;
   return kl_vel + kl_pair + CategoricalKl(o.power_logits, n.power_logits) +
          CategoricalKl(o.bw_logits, n.bw_logits);
+}
+
+OutputFisher::OutputFisher(const HeadOutputs& o, const ActionBatch& a) {
+  torch::NoGradGuard no_grad;
+  inv_var_ = (-2 * o.vel_log_std).exp();
+  power_p_ = torch::softmax(o.power_logits, 1);
+  bw_p_ = torch::softmax(o.bw_logits, 1);
+  inv_rows_ = 1.0 / static_cast<double>(o.vel_mean.size(0));
+  {
+    torch::AutoGradMode grad(true);
+    torch::Tensor logits = o.pair_logits.detach().requires_grad_(true);
+    torch::Tensor lp =
+        PairingLogProb(logits, a.allowed, a.pairing, a.count_lo, a.count_hi);
+    pair_score_ = torch::autograd::grad({lp.sum()}, {logits})[0].detach();
+  }
+}
+
+HeadOutputs OutputFisher::Apply(const HeadOutputs& u) const {
+  auto categorical = [](const torch::Tensor& p, const torch::Tensor& v) {
+    return p * (v - (p * v).sum(1, true));
+  };
+  HeadOutputs out;
+  out.vel_mean = u.vel_mean * inv_var_ * inv_rows_;
+  out.vel_log_std = u.vel_log_std * (2 * inv_rows_);
+  out.pair_logits =
+      pair_score_ * ((pair_score_ * u.pair_logits).sum(1, true) * inv_rows_);
+  out.power_logits = categorical(power_p_, u.power_logits) * inv_rows_;
+  out.bw_logits = categorical(bw_p_, u.bw_logits) * inv_rows_;
+  return out;
 }
 
 torch::Tensor JointEntropy(const HeadOutputs& h,

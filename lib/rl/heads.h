@@ -22,6 +22,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <vector>
 
 namespace gamatr::rl {
 
@@ -36,6 +37,11 @@ struct HeadOutputs {
   torch::Tensor power_logits;  // [B, 4]
   torch::Tensor bw_logits;     // [B, 4]
   HeadOutputs Detached() const;
+  // Rows 0, k, 2k, ...
+  HeadOutputs EveryRow(int64_t k) const;
+  // The five tensors in the order above, and back.
+  std::vector<torch::Tensor> List() const;
+  static HeadOutputs FromList(const std::vector<torch::Tensor>& l);
 };
 
 // Actions of a batch, as tensors.
@@ -47,6 +53,8 @@ struct ActionBatch {
   torch::Tensor count_hi;   // [B] long
   torch::Tensor power;      // [B] long, 0..3 (paper option - 1)
   torch::Tensor bandwidth;  // [B] long, 0..3
+  // Rows 0, k, 2k, ...
+  ActionBatch EveryRow(int64_t k) const;
 };
 
 // Per-head log-probabilities [B] and their sum.
@@ -66,6 +74,26 @@ torch::Tensor PairingLogProb(const torch::Tensor& logits,
 // `old_pair_logp` is log P_old(x) of the batch's pairing, detached.
 torch::Tensor JointKl(const HeadOutputs& old_h, const HeadOutputs& new_h,
                       const ActionBatch& a, const torch::Tensor& old_pair_logp);
+
+// The Hessian of the mean JointKl(old || new) w.r.t. the head outputs at
+// new = old, applied to a direction u given per head (u's shapes are those
+// of the outputs). It is block diagonal per sample: 1 / var for the
+// velocity mean, 2 for the log-std, diag(p) - p p^T for the categoricals,
+// and s s^T for the pairing head, s = d log P_old(x) / d logits (the KL's
+// gradient vanishes at new = old, so this is the whole Hessian). Divided
+// by B, as the KL is a mean over rows. With the Jacobian J of the outputs
+// w.r.t. the parameters, J^T H J is the Fisher of the policy.
+class OutputFisher {
+ public:
+  OutputFisher(const HeadOutputs& old_h, const ActionBatch& a);
+  HeadOutputs Apply(const HeadOutputs& u) const;
+
+ private:
+  torch::Tensor inv_var_;     // [B, 3]
+  torch::Tensor pair_score_;  // [B, N]
+  torch::Tensor power_p_, bw_p_;
+  double inv_rows_ = 1.0;
+};
 
 // Per-sample entropy [B]: exact for Gaussian and categoricals, -log P(x) for
 // the pairing head (an unbiased estimate under the behaviour policy).

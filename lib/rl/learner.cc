@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -120,6 +121,11 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
         "batch: shape does not match the learner (M, N, D)");
   }
   GAMATR_RETURN_IF_ERROR(b.Validate());
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  Clock::time_point phase = Clock::now();
   const int64_t T = b.T, E = b.E, M = M_;
   const TrainOptions& o = options_;
   torch::Tensor obs = torch::from_blob(const_cast<float*>(b.obs.data()),
@@ -156,6 +162,8 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     adv = (adv - adv.mean(0, true)) / (adv.std(0, true, true) + 1e-5);
   }
   st->value_mean = values.mean().item<double>();
+  st->values_s = seconds_since(phase);
+  phase = Clock::now();
 
   // 2. Actors.
   st->order = UpdateOrder();
@@ -173,6 +181,8 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
       old_lp = ComputeLogProbs(old_h, d.act);
     }
     torch::Tensor a_m = adv.select(1, m).contiguous();
+    // Log-probabilities and KL of the updated actor on the batch.
+    torch::Tensor accepted_total, accepted_kl;
     AgentUpdateStats as;
     as.agent = m;
     as.factor = spec_.update == UpdateKind::kSequential
@@ -197,17 +207,27 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     } else {
       torch::Tensor w =
           spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
-      auto surrogate = [&] {
+      // One forward pass per line-search trial; its log-probabilities and
+      // KL at the accepted step are kept for the statistics and the
+      // compounding factor below.
+      torch::Tensor trial_total, trial_kl;
+      TrustRegionProblem pb;
+      pb.params = actor->parameters();
+      pb.surrogate = [&] {
         LogProbs lp = ComputeLogProbs(actor->forward(d.obs), d.act);
         return (torch::exp(lp.total - old_lp.total) * w).mean();
       };
-      auto kl_fn = [&] {
-        return JointKl(old_h, actor->forward(d.obs), d.act, old_lp.pairing)
-            .mean();
-      };
-      auto kl_max_fn = [&] {
-        return JointKl(old_h, actor->forward(d.obs), d.act, old_lp.pairing)
-            .max();
+      pb.evaluate = [&] {
+        HeadOutputs h = actor->forward(d.obs);
+        LogProbs lp = ComputeLogProbs(h, d.act);
+        trial_total = lp.total;
+        trial_kl = JointKl(old_h, h, d.act, old_lp.pairing);
+        LineSearchPoint pt;
+        pt.surrogate =
+            (torch::exp(lp.total - old_lp.total) * w).mean().item<double>();
+        pt.kl = trial_kl.mean().item<double>();
+        pt.kl_max = trial_kl.max().item<double>();
+        return pt;
       };
       TrustRegionOptions tr;
       tr.kl_threshold = o.kl_threshold;
@@ -221,22 +241,40 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
         double eps = w.abs().max().item<double>();
         tr.penalty_c = 4 * o.gamma * eps / ((1 - o.gamma) * (1 - o.gamma));
       }
-      std::vector<torch::Tensor> params = actor->parameters();
-      TrustRegionResult r =
-          TrustRegionStep(params, surrogate, kl_fn, kl_max_fn, tr);
+      // F v as J^T H J v with the heads' output-space Fisher at the old
+      // policy (the Hessian of the mean KL, without differentiating the
+      // pairing head's count DP twice), on every fisher_every-th sample.
+      const int64_t every = o.fisher_every;
+      const torch::Tensor fisher_obs =
+          every == 1 ? d.obs : d.obs.slice(0, 0, d.obs.size(0), every);
+      const OutputFisher fisher(old_h.EveryRow(every), d.act.EveryRow(every));
+      pb.fisher = GaussNewtonProduct(
+          [&] { return actor->forward(fisher_obs).List(); }, pb.params,
+          [&](const std::vector<torch::Tensor>& u) {
+            return fisher.Apply(HeadOutputs::FromList(u)).List();
+          });
+      TrustRegionResult r = TrustRegionStep(pb, tr);
+      if (r.accepted) {
+        accepted_total = trial_total;
+        accepted_kl = trial_kl;
+      }
       as.accepted = r.accepted;
       as.backtracks = r.backtracks;
       as.improvement = r.accepted ? r.improvement : 0.0;
     }
-    {
+    if (!accepted_total.defined()) {
       torch::NoGradGuard no_grad;
       HeadOutputs h = actor->forward(d.obs);
-      LogProbs lp = ComputeLogProbs(h, d.act);
-      as.kl = JointKl(old_h, h, d.act, old_lp.pairing).mean().item<double>();
-      factor = factor * torch::exp(lp.total - old_lp.total);
+      accepted_total = ComputeLogProbs(h, d.act).total;
+      accepted_kl = JointKl(old_h, h, d.act, old_lp.pairing);
     }
+    as.kl = accepted_kl.mean().item<double>();
+    factor = factor * torch::exp(accepted_total - old_lp.total);
     st->agents.push_back(as);
   }
+
+  st->actors_s = seconds_since(phase);
+  phase = Clock::now();
 
   // 3. Critic.
   double loss_sum = 0;
@@ -255,6 +293,7 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     loss_sum += loss.item<double>();
   }
   st->critic_loss = o.critic_epochs > 0 ? loss_sum / o.critic_epochs : 0.0;
+  st->critic_s = seconds_since(phase);
   ++iteration_;
   ++version_;
   return Status::Ok();

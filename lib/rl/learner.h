@@ -47,6 +47,9 @@ struct UpdateStats {
   double value_mean = 0;                 // mean denormalised value
   std::vector<int> order;                // agent update order
   std::vector<AgentUpdateStats> agents;  // in update order
+  // Wall time of the update's phases: values and GAE targets, the actors,
+  // the critic epochs.
+  double values_s = 0, actors_s = 0, critic_s = 0;
 };
 
 class Learner {

@@ -49,7 +49,8 @@ const std::vector<Field>& Fields() {
       D(critic_lr),     I(critic_epochs), D(huber_delta),   D(value_clip),
       D(max_grad_norm), S(trust_region),  D(kl_threshold),  I(cg_iters),
       D(cg_damping),    D(ls_coef),       I(ls_steps),      D(accept_ratio),
-      D(actor_lr),      I(ppo_epochs),    D(ppo_clip),      D(entropy_coef),
+      I(fisher_every),  D(actor_lr),      I(ppo_epochs),    D(ppo_clip),
+      D(entropy_coef),
   };
 #undef I
 #undef D
@@ -91,6 +92,7 @@ Status TrainOptions::Validate() const {
   if (!(ls_coef > 0 && ls_coef < 1)) return Bad("ls_coef", "must be in (0, 1)");
   if (ls_steps < 1) return Bad("ls_steps", "must be >= 1");
   if (!(accept_ratio >= 0)) return Bad("accept_ratio", "must be >= 0");
+  if (fisher_every < 1) return Bad("fisher_every", "must be >= 1");
   if (!(actor_lr > 0)) return Bad("actor_lr", "must be > 0");
   if (ppo_epochs < 1) return Bad("ppo_epochs", "must be >= 1");
   if (!(ppo_clip > 0)) return Bad("ppo_clip", "must be > 0");

@@ -60,6 +60,10 @@ struct TrainOptions {
   double ls_coef = 0.8;
   int ls_steps = 10;
   double accept_ratio = 0.5;
+  // The Fisher-vector products of the conjugate gradient use every
+  // fisher_every-th sample (1: all). The line search still checks the KL
+  // bound on the whole batch.
+  int fisher_every = 1;
   // PPO (ippo).
   double actor_lr = 5e-4;
   int ppo_epochs = 5;

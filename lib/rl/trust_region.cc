@@ -1,6 +1,7 @@
 #include "rl/trust_region.h"
 
 #include <cmath>
+#include <utility>
 
 namespace gamatr::rl {
 
@@ -66,15 +67,54 @@ torch::Tensor FisherVectorProduct(const std::function<torch::Tensor()>& kl_fn,
   return hv + damping * v;
 }
 
-TrustRegionResult TrustRegionStep(
-    const std::vector<torch::Tensor>& params,
-    const std::function<torch::Tensor()>& surrogate_fn,
-    const std::function<torch::Tensor()>& kl_fn,
-    const std::function<torch::Tensor()>& kl_max_fn,
-    const TrustRegionOptions& o) {
+GaussNewtonProduct::GaussNewtonProduct(ForwardFn forward,
+                                       std::vector<torch::Tensor> params,
+                                       OutputProduct h)
+    : forward_(std::move(forward)),
+      params_(std::move(params)),
+      h_(std::move(h)) {
+  outputs_ = forward_();
+}
+
+torch::Tensor GaussNewtonProduct::operator()(const torch::Tensor& v) const {
+  // J v: one forward pass carrying the tangent v on the parameters.
+  std::vector<torch::Tensor> jv;
+  {
+    torch::NoGradGuard no_grad;
+    const uint64_t level = torch::autograd::forward_ad::enter_dual_level();
+    int64_t off = 0;
+    for (const auto& p : params_) {
+      const int64_t n = p.numel();
+      p._set_fw_grad(v.narrow(0, off, n).view_as(p), level,
+                     /*is_inplace_op=*/false);
+      off += n;
+    }
+    for (const auto& out : forward_()) {
+      const torch::Tensor& t = out._fw_grad(level);
+      jv.push_back(t.defined() ? t.clone() : torch::zeros_like(out));
+    }
+    torch::autograd::forward_ad::exit_dual_level(level);
+  }
+  // J^T (H J v): one backward pass through the graph built once.
+  std::vector<torch::Tensor> w = h_(jv);
+  std::vector<torch::Tensor> grads = torch::autograd::grad(
+      outputs_, params_, w, /*retain_graph=*/true, /*create_graph=*/false,
+      /*allow_unused=*/true);
+  std::vector<torch::Tensor> flat;
+  for (size_t i = 0; i < params_.size(); ++i) {
+    flat.push_back(grads[i].defined() ? grads[i].reshape({-1})
+                                      : torch::zeros({params_[i].numel()},
+                                                     params_[i].options()));
+  }
+  return torch::cat(flat);
+}
+
+TrustRegionResult TrustRegionStep(const TrustRegionProblem& pb,
+                                  const TrustRegionOptions& o) {
+  const std::vector<torch::Tensor>& params = pb.params;
   TrustRegionResult res;
   torch::Tensor old_flat = FlatParams(params);
-  torch::Tensor loss = surrogate_fn();
+  torch::Tensor loss = pb.surrogate();
   const double old_loss = loss.item<double>();
   torch::Tensor g = FlatGrad(loss, params);
   res.grad_norm = g.norm().item<double>();
@@ -82,13 +122,8 @@ TrustRegionResult TrustRegionStep(
 
   torch::Tensor full_step;
   {
-    // The KL gradient graph is built once, reused by every product, and
-    // freed before the line search.
-    torch::Tensor kl_grad = FlatGrad(kl_fn(), params, /*create_graph=*/true);
     auto fvp = [&](const torch::Tensor& v) {
-      torch::Tensor gv = (kl_grad * v.detach()).sum();
-      return FlatGrad(gv, params, false, /*retain_graph=*/true) +
-             o.cg_damping * v;
+      return pb.fisher(v) + o.cg_damping * v;
     };
     torch::Tensor dir = ConjugateGradient(fvp, g, o.cg_iters);
     double shs = 0.5 * dir.dot(fvp(dir)).item<double>();
@@ -106,23 +141,21 @@ TrustRegionResult TrustRegionStep(
   for (int i = 0; i < o.ls_steps; ++i) {
     SetFlatParams(params, old_flat + frac * full_step);
     torch::NoGradGuard no_grad;
-    double new_loss = surrogate_fn().item<double>();
-    double kl = kl_fn().item<double>();
+    const LineSearchPoint pt = pb.evaluate();
     res.backtracks = i + 1;
-    res.kl = kl;
+    res.kl = pt.kl;
     double improve;
     bool kl_ok;
     if (o.penalty) {
-      double kl_max = kl_max_fn ? kl_max_fn().item<double>() : kl;
-      improve = (new_loss - o.penalty_c * kl_max) - old_obj;
+      improve = (pt.surrogate - o.penalty_c * pt.kl_max) - old_obj;
       kl_ok = true;
     } else {
-      improve = new_loss - old_loss;
-      kl_ok = kl <= o.kl_threshold;
+      improve = pt.surrogate - old_loss;
+      kl_ok = pt.kl <= o.kl_threshold;
     }
     res.improvement = improve;
     double exp_here = expected * frac;
-    if (std::isfinite(new_loss) && kl_ok && improve > 0 &&
+    if (std::isfinite(pt.surrogate) && kl_ok && improve > 0 &&
         improve / exp_here >= o.accept_ratio) {
       res.accepted = true;
       return res;
@@ -131,6 +164,34 @@ TrustRegionResult TrustRegionStep(
   }
   SetFlatParams(params, old_flat);
   return res;
+}
+
+TrustRegionResult TrustRegionStep(
+    const std::vector<torch::Tensor>& params,
+    const std::function<torch::Tensor()>& surrogate_fn,
+    const std::function<torch::Tensor()>& kl_fn,
+    const std::function<torch::Tensor()>& kl_max_fn,
+    const TrustRegionOptions& o) {
+  // The KL gradient graph is built once, reused by every product, and freed
+  // with the problem.
+  torch::Tensor kl_grad;
+  TrustRegionProblem pb;
+  pb.params = params;
+  pb.surrogate = surrogate_fn;
+  pb.evaluate = [&] {
+    LineSearchPoint pt;
+    pt.surrogate = surrogate_fn().item<double>();
+    pt.kl = kl_fn().item<double>();
+    pt.kl_max = o.penalty && kl_max_fn ? kl_max_fn().item<double>() : pt.kl;
+    return pt;
+  };
+  pb.fisher = [&](const torch::Tensor& v) {
+    if (!kl_grad.defined())
+      kl_grad = FlatGrad(kl_fn(), params, /*create_graph=*/true);
+    torch::Tensor gv = (kl_grad * v.detach()).sum();
+    return FlatGrad(gv, params, false, /*retain_graph=*/true);
+  };
+  return TrustRegionStep(pb, o);
 }
 
 }  // namespace gamatr::rl

@@ -1,5 +1,6 @@
 // The trust-region step of TRPO / HATRPO on one module's parameters:
-// flat parameters, Fisher-vector products by double backprop of the mean KL,
+// flat parameters, Fisher-vector products (double backprop of the mean KL,
+// or a Gauss-Newton product of the model's output-space Fisher),
 // conjugate gradient, the step size of the quadratic model, and a
 // backtracking line search that accepts a step only if
 //   KL <= kl_threshold, improvement > 0, improvement / expected >= accept_ratio
@@ -50,6 +51,34 @@ torch::Tensor FisherVectorProduct(const std::function<torch::Tensor()>& kl_fn,
                                   const std::vector<torch::Tensor>& params,
                                   const torch::Tensor& v, double damping);
 
+// F v with F = J^T H J: J the Jacobian w.r.t. `params` of a model's
+// outputs (a list of tensors returned by `forward`) and H an output-space
+// curvature given as a product on the same list of shapes. The outputs'
+// graph is built once, in the constructor. Each product is one forward pass
+// in forward-mode AD for J v (the tangent v set on the parameters) and one
+// backward pass for J^T (H J v). Used with the policy's OutputFisher, it is
+// the Hessian of the mean KL at the current parameters without
+// differentiating the KL twice.
+// Thread safety: not thread-safe (sets forward gradients on the parameters
+// while a product runs).
+class GaussNewtonProduct {
+ public:
+  using ForwardFn = std::function<std::vector<torch::Tensor>()>;
+  using OutputProduct = std::function<std::vector<torch::Tensor>(
+      const std::vector<torch::Tensor>&)>;
+  GaussNewtonProduct(ForwardFn forward, std::vector<torch::Tensor> params,
+                     OutputProduct h);
+  torch::Tensor operator()(const torch::Tensor& v) const;
+
+ private:
+  ForwardFn forward_;
+  std::vector<torch::Tensor> params_, outputs_;
+  OutputProduct h_;
+};
+
+// A Fisher-vector product without damping (see TrustRegionStep).
+using FisherProduct = std::function<torch::Tensor(const torch::Tensor&)>;
+
 struct TrustRegionResult {
   bool accepted = false;
   int backtracks = 0;      // line-search iterations used
@@ -59,9 +88,30 @@ struct TrustRegionResult {
   double grad_norm = 0;
 };
 
-// surrogate_fn: the surrogate objective L (to maximise), evaluated at the
-// current parameters. kl_fn: mean KL(old || current). kl_max_fn: max over
-// samples (penalty form only; may be null otherwise).
+// The line search's view of a trial step: the surrogate L, the mean KL
+// (old || trial) and its max over samples (the penalty form's).
+struct LineSearchPoint {
+  double surrogate = 0, kl = 0, kl_max = 0;
+};
+
+// One trust-region step on `params`.
+struct TrustRegionProblem {
+  std::vector<torch::Tensor> params;
+  // L (to maximise) at the current parameters, with a graph.
+  std::function<torch::Tensor()> surrogate;
+  // L and the KL at the current parameters, called without a graph (one
+  // forward pass in the learner).
+  std::function<LineSearchPoint()> evaluate;
+  // F v (no damping) at the parameters the step starts from.
+  FisherProduct fisher;
+};
+TrustRegionResult TrustRegionStep(const TrustRegionProblem& problem,
+                                  const TrustRegionOptions& options);
+
+// The same step from closures: surrogate_fn: L at the current parameters;
+// kl_fn: mean KL(old || current), whose double backprop gives the
+// Fisher-vector products; kl_max_fn: max over samples (penalty form only;
+// may be null otherwise).
 TrustRegionResult TrustRegionStep(
     const std::vector<torch::Tensor>& params,
     const std::function<torch::Tensor()>& surrogate_fn,

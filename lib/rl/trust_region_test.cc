@@ -80,6 +80,68 @@ TEST(TrustRegionTest, FisherVectorProductEqualsExplicitHessianProduct) {
   EXPECT_LT((damped - direct - 0.1 * v).abs().max().item<double>(), 1e-9);
 }
 
+TEST(TrustRegionTest, GaussNewtonProductOfOutputFisherEqualsKlHessian) {
+  Fixture f;
+  // Mixed count windows, and GUs not allowed, so that the pairing head's
+  // truncation is exercised.
+  f.act.allowed.select(1, 2).fill_(false);
+  f.act.pairing.select(1, 2).fill_(0.0);
+  f.act.count_hi.fill_(2);
+  {
+    torch::NoGradGuard ng;
+    f.old_lp = ComputeLogProbs(f.old_h, f.act);
+  }
+  std::vector<torch::Tensor> params = f.actor->parameters();
+  int64_t n = 0;
+  for (auto& p : params) n += p.numel();
+  const OutputFisher fisher(f.old_h, f.act);
+  const GaussNewtonProduct gn(
+      [&] { return f.actor->forward(f.obs).List(); }, params,
+      [&](const std::vector<torch::Tensor>& u) {
+        return fisher.Apply(HeadOutputs::FromList(u)).List();
+      });
+  for (int trial = 0; trial < 3; ++trial) {
+    torch::Tensor v = torch::randn({n}, torch::kFloat64);
+    torch::Tensor exact =
+        FisherVectorProduct([&] { return f.Kl(); }, params, v, 0.0);
+    torch::Tensor got = gn(v);
+    EXPECT_LT((got - exact).abs().max().item<double>(),
+              1e-9 * (1 + exact.abs().max().item<double>()))
+        << "trial " << trial;
+  }
+  // A step on these products and a one-forward line search lands where the
+  // closure form (double backprop) does.
+  TrustRegionOptions o;
+  const torch::Tensor start = FlatParams(params);
+  TrustRegionResult by_closures = TrustRegionStep(
+      params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
+      o);
+  ASSERT_TRUE(by_closures.accepted);
+  const torch::Tensor end = FlatParams(params);
+  SetFlatParams(params, start);
+  TrustRegionProblem pb;
+  pb.params = params;
+  pb.surrogate = [&] { return f.Surrogate(); };
+  pb.evaluate = [&] {
+    LineSearchPoint pt;
+    pt.surrogate = f.Surrogate().item<double>();
+    pt.kl = pt.kl_max = f.Kl().item<double>();
+    return pt;
+  };
+  // The product's graph belongs to the parameters it was built on.
+  pb.fisher =
+      GaussNewtonProduct([&] { return f.actor->forward(f.obs).List(); }, params,
+                         [&](const std::vector<torch::Tensor>& u) {
+                           return fisher.Apply(HeadOutputs::FromList(u)).List();
+                         });
+  TrustRegionResult r = TrustRegionStep(pb, o);
+  ASSERT_TRUE(r.accepted);
+  EXPECT_EQ(r.backtracks, by_closures.backtracks);
+  EXPECT_LT((FlatParams(params) - end).abs().max().item<double>(), 1e-9);
+  torch::NoGradGuard ng;
+  EXPECT_LE(f.Kl().item<double>(), o.kl_threshold);
+}
+
 TEST(TrustRegionTest, OneStepImprovesSurrogateWithinKl) {
   Fixture f;
   std::vector<torch::Tensor> params = f.actor->parameters();

@@ -1,6 +1,7 @@
 // gamatr-train: trains one algorithm in one process (in-process rollouts).
 // Prints a progress line per iteration and writes the learning curve as CSV.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +43,43 @@ std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
   rl::RolloutBatch b;
   Check(src->Collect(0, 0, &b), 1);
   return b.MeanEpisodeReward();
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Times `repeats` updates on one collected batch (the first iteration's),
+// phase by phase, and prints each and their medians.
+void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
+                 int repeats) {
+  rl::RolloutBatch batch;
+  Check(source->Collect(learner->iteration(), learner->version(), &batch), 1);
+  std::printf(
+      "bench-update: algo=%s samples/agent=%d (T=%d x E=%d) "
+      "threads=%d\n",
+      learner->options().algo.c_str(), batch.T * batch.E, batch.T, batch.E,
+      torch::get_num_threads());
+  std::vector<double> total, values, actors, critic;
+  for (int r = 0; r < repeats; ++r) {
+    rl::UpdateStats st;
+    auto t0 = std::chrono::steady_clock::now();
+    Check(learner->Update(batch, &st), 1);
+    total.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count());
+    values.push_back(st.values_s);
+    actors.push_back(st.actors_s);
+    critic.push_back(st.critic_s);
+    std::printf(
+        "update %d  total %.3f s  values %.3f  actors %.3f  critic "
+        "%.3f\n",
+        r + 1, total.back(), values.back(), actors.back(), critic.back());
+  }
+  std::printf("median  total %.3f s  values %.3f  actors %.3f  critic %.3f\n",
+              Median(total), Median(values), Median(actors), Median(critic));
 }
 
 // Keeps the header and the rows of iterations <= `keep` of a learning-curve
@@ -115,6 +153,10 @@ int main(int argc, char** argv) {
                  "best response: evaluation episodes (default 8)");
   app.add_option("--eval-seed", eval_seed,
                  "best response: seed of the evaluation episodes");
+  int bench_update = 0;
+  app.add_option("--bench-update", bench_update,
+                 "benchmark: time this many updates on one collected batch "
+                 "and exit");
   std::string dump_path, dump_dir;
   app.add_option("--dump-first-batch", dump_path,
                  "write the first batch's obs and rewards");
@@ -204,6 +246,12 @@ int main(int argc, char** argv) {
       so.rollout_steps = opts.rollout_steps;
       so.builtin = builtin;
       Check(rl::InProcessSource::Create(so, learner->actors(), &source));
+    }
+
+    if (app.count("--bench-update")) {
+      if (bench_update < 1) throw Failure{2, "--bench-update: must be >= 1"};
+      BenchUpdate(learner.get(), source.get(), bench_update);
+      return 0;
     }
 
     if (csv_path.empty()) {
