@@ -4,6 +4,8 @@
 #ifndef GAMATR_BUS_TOPICS_H_
 #define GAMATR_BUS_TOPICS_H_
 
+#include <google/protobuf/message.h>
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -24,10 +26,17 @@ enum class QosClass {
   kBulk,       // throughput test: reliable keep-all, large samples
 };
 
+// "pairing", "trajectory", "latched", "metrics", "heartbeat", "probe", "bulk".
+const char* QosClassName(QosClass q);
+
+// One row of the topic table: everything both ends of a topic agree on.
 struct TopicInfo {
   const char* name;  // base name; the full DDS name is "<prefix>_<name>"
   QosClass qos;
-  const char* schema;  // protobuf full name
+  // The schema: the default instance of the protobuf message carried.
+  const google::protobuf::Message* prototype;
+  // The schema's protobuf full name.
+  const std::string& schema() const;
 };
 
 // Every gamatr topic.

@@ -10,28 +10,16 @@ std::unique_ptr<google::protobuf::Message> NewMessageFor(
     const std::string& topic) {
   const TopicInfo* info = FindTopic(topic);
   if (!info) return nullptr;
-  const std::string s = info->schema;
-  if (s == "gamatr.msg.PairingBroadcast")
-    return std::make_unique<msg::PairingBroadcast>();
-  if (s == "gamatr.msg.TrajectorySegment")
-    return std::make_unique<msg::TrajectorySegment>();
-  if (s == "gamatr.msg.PolicyWeights")
-    return std::make_unique<msg::PolicyWeights>();
-  if (s == "gamatr.msg.Control") return std::make_unique<msg::Control>();
-  if (s == "gamatr.msg.Metric") return std::make_unique<msg::Metric>();
-  if (s == "gamatr.msg.Hello") return std::make_unique<msg::Hello>();
-  if (s == "gamatr.msg.Probe") return std::make_unique<msg::Probe>();
-  if (s == "gamatr.msg.EpisodeTrace")
-    return std::make_unique<msg::EpisodeTrace>();
-  return nullptr;
+  return std::unique_ptr<google::protobuf::Message>(info->prototype->New());
 }
 
 namespace {
 
 // Parses and checks one payload; counts and logs a rejection.
 std::unique_ptr<google::protobuf::Message> ParseChecked(
-    const std::string& topic, const std::string& full_topic, const char* schema,
-    uint32_t version, const void* data, size_t size, RejectCounts* rc) {
+    const std::string& topic, const std::string& full_topic,
+    const std::string& schema, uint32_t version, const void* data, size_t size,
+    RejectCounts* rc) {
   std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
   if (m->GetDescriptor()->full_name() != schema) {
     ++rc->bad_schema;
@@ -143,6 +131,12 @@ int DdsTransport::Matched(const std::string& topic) const {
   return it == writers_.end() ? 0 : it->second->Matched();
 }
 
+bool DdsTransport::WaitMatched(const std::string& topic, int n,
+                               double timeout_s) const {
+  auto it = writers_.find(topic);
+  return it != writers_.end() && it->second->WaitMatched(n, timeout_s);
+}
+
 // ---- in-process -----------------------------------------------------------
 
 namespace {
@@ -231,7 +225,7 @@ Status LocalTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
     in.state = item.valid ? InstanceState::kAlive : InstanceState::kNoWriters;
     if (item.valid) {
       const TopicInfo* info = FindTopic(item.topic);
-      in.msg = ParseChecked(item.topic, item.topic, info->schema,
+      in.msg = ParseChecked(item.topic, item.topic, info->schema(),
                             kSchemaVersion, item.bytes.data(),
                             item.bytes.size(), &rejected_[item.topic]);
       if (!in.msg) continue;

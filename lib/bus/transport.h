@@ -66,6 +66,9 @@ class DdsTransport : public Transport {
     return rejected_;
   }
   int Matched(const std::string& topic) const override;
+  // Waits (on the writer's WaitSet) until `n` readers of an advertised
+  // topic match; false on timeout or if the topic is not advertised.
+  bool WaitMatched(const std::string& topic, int n, double timeout_s) const;
   Participant& participant() { return participant_; }
 
  private:

@@ -1,5 +1,6 @@
 #include "rl/policy.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "env/rng.h"
@@ -135,6 +136,37 @@ Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
   req.episodes = eps.data();
   req.steps = steps.data();
   Act(actor, req, &out->result);
+  return Status::Ok();
+}
+
+Status TakeTurn(Actor& actor, env::BatchEnv& env, const std::vector<int>& envs,
+                int agent, uint64_t seed, const TurnRecord& rec,
+                EnvActs* acts) {
+  GAMATR_RETURN_IF_ERROR(ActInEnvs(actor, env, envs, agent, seed, acts));
+  RolloutBatch& b = *rec.batch;
+  const int N = b.N, D = b.D;
+  const ActResult& res = acts->result;
+  for (size_t i = 0; i < envs.size(); ++i) {
+    const int e = envs[i];
+    const size_t s = b.StepIndex(rec.t, e, rec.slot);
+    const uint8_t* pairing = &res.pairing[i * N];
+    std::copy_n(&acts->obs[i * D], D, &b.obs[s * D]);
+    std::copy_n(&acts->allowed[i * N], N, &b.allowed[s * N]);
+    std::copy_n(pairing, N, &b.pairing[s * N]);
+    std::copy_n(&res.vel[3 * i], 3, &b.vel[s * 3]);
+    b.count_lo[s] = static_cast<int16_t>(acts->count_lo[i]);
+    b.count_hi[s] = static_cast<int16_t>(acts->count_hi[i]);
+    b.power[s] = res.power[i];
+    b.bandwidth[s] = res.bandwidth[i];
+    b.logp[s] = res.logp[i];
+    GAMATR_RETURN_IF_ERROR(env.SubmitPairing(e, agent, pairing));
+    env::AgentAction& act =
+        rec.actions[static_cast<size_t>(e) * rec.stride + rec.slot];
+    act.agent = agent;
+    for (int j = 0; j < 3; ++j) act.velocity[j] = res.vel[3 * i + j];
+    act.power_option = res.power[i] + 1;
+    act.bandwidth_option = res.bandwidth[i] + 1;
+  }
   return Status::Ok();
 }
 

@@ -12,6 +12,7 @@
 #include "common/status.h"
 #include "env/env.h"
 #include "rl/actor.h"
+#include "rl/batch.h"
 
 namespace gamatr::rl {
 
@@ -52,6 +53,27 @@ struct EnvActs {
 Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
                  const std::vector<int>& envs, int agent, uint64_t seed,
                  EnvActs* out);
+
+// Where one agent's turn is recorded: rows StepIndex(t, e, slot) of `batch`
+// for every env e of the turn, and e's action at actions[e * stride + slot].
+// The in-process source records all agents (slot = agent, stride = M); a
+// sim records its own agent in a chunk of M = 1 (slot 0, stride 1).
+struct TurnRecord {
+  RolloutBatch* batch = nullptr;
+  int t = 0;
+  int slot = 0;
+  env::AgentAction* actions = nullptr;
+  int stride = 1;
+};
+
+// One agent's turn at its position of the pairing order in `envs`: acts
+// (ActInEnvs), records the observation, mask, action and log-probability,
+// submits the pairing to each env and fills the env action. The drawn
+// pairings stay in acts->result.pairing (n x N, in the order of `envs`).
+// Every rollout path (in-process and distributed) steps through this.
+Status TakeTurn(Actor& actor, env::BatchEnv& env, const std::vector<int>& envs,
+                int agent, uint64_t seed, const TurnRecord& record,
+                EnvActs* acts);
 
 }  // namespace gamatr::rl
 

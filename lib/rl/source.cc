@@ -114,36 +114,14 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
           GAMATR_RETURN_IF_ERROR(ActBuiltin(a, envs, t, b, &actions));
           continue;
         }
+        TurnRecord rec;
+        rec.batch = b;
+        rec.t = t;
+        rec.slot = a;
+        rec.actions = actions.data();
+        rec.stride = M;
         GAMATR_RETURN_IF_ERROR(
-            ActInEnvs(actors_[a], env, envs, a, opt_.seed, &acts));
-        const int n = static_cast<int>(envs.size());
-        const std::vector<float>& obs = acts.obs;
-        const std::vector<uint8_t>& allowed = acts.allowed;
-        const std::vector<int>& lo = acts.count_lo;
-        const std::vector<int>& hi = acts.count_hi;
-        const ActResult& res = acts.result;
-        for (int i = 0; i < n; ++i) {
-          const int e = envs[i];
-          const size_t s = b->StepIndex(t, e, a);
-          std::copy_n(&obs[static_cast<size_t>(i) * D], D, &b->obs[s * D]);
-          std::copy_n(&allowed[static_cast<size_t>(i) * N], N,
-                      &b->allowed[s * N]);
-          std::copy_n(&res.pairing[static_cast<size_t>(i) * N], N,
-                      &b->pairing[s * N]);
-          std::copy_n(&res.vel[3 * i], 3, &b->vel[s * 3]);
-          b->count_lo[s] = static_cast<int16_t>(lo[i]);
-          b->count_hi[s] = static_cast<int16_t>(hi[i]);
-          b->power[s] = res.power[i];
-          b->bandwidth[s] = res.bandwidth[i];
-          b->logp[s] = res.logp[i];
-          GAMATR_RETURN_IF_ERROR(env.SubmitPairing(
-              e, a, &res.pairing[static_cast<size_t>(i) * N]));
-          env::AgentAction& act = actions[static_cast<size_t>(e) * M + a];
-          act.agent = a;
-          for (int j = 0; j < 3; ++j) act.velocity[j] = res.vel[3 * i + j];
-          act.power_option = res.power[i] + 1;
-          act.bandwidth_option = res.bandwidth[i] + 1;
-        }
+            TakeTurn(actors_[a], env, envs, a, opt_.seed, rec, &acts));
       }
     }
     for (int e = 0; e < K; ++e) {

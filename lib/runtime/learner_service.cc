@@ -279,6 +279,19 @@ Status LearnerService::SaveCheckpoint() {
   return learner_->Save(opt_.checkpoint);
 }
 
+void LearnerService::DropSilentGroups() {
+  for (const auto& [w, a] : active_) {
+    if (!broken_.count(w) && !a->Complete()) {
+      broken_.insert(w);
+      ++stats_.discarded_groups;
+      spdlog::warn(
+          "learner: worker {} sent nothing for {} s; dropped from this "
+          "iteration",
+          w, opt_.iteration_timeout_s);
+    }
+  }
+}
+
 Status LearnerService::Finish() {
   if (!running_) return Status::Ok();
   bool all_done = true, any_data = false;
@@ -290,18 +303,7 @@ Status LearnerService::Finish() {
       any_data = true;
   }
   if (!all_done) {
-    if (Now() - last_progress_ > opt_.iteration_timeout_s) {
-      for (const auto& [w, a] : active_) {
-        if (!broken_.count(w) && !a->Complete()) {
-          broken_.insert(w);
-          ++stats_.discarded_groups;
-          spdlog::warn(
-              "learner: worker {} sent nothing for {} s; dropped from this "
-              "iteration",
-              w, opt_.iteration_timeout_s);
-        }
-      }
-    }
+    if (Now() - last_progress_ > opt_.iteration_timeout_s) DropSilentGroups();
     return Status::Ok();
   }
   running_ = false;
@@ -352,6 +354,13 @@ Status LearnerService::Finish() {
   r.samples_per_s =
       static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
   r.mean_episode_reward = batch.MeanEpisodeReward();
+  GAMATR_RETURN_IF_ERROR(PublishReport(r, us));
+  if (on_iter_) on_iter_(r);
+  return Status::Ok();
+}
+
+Status LearnerService::PublishReport(const IterationReport& r,
+                                     const rl::UpdateStats& us) {
   for (int m = 0; m < params_.M; ++m) {
     GAMATR_RETURN_IF_ERROR(PublishMetric("mean_episode_reward",
                                          r.mean_episode_reward[m],
@@ -363,7 +372,7 @@ Status LearnerService::Finish() {
   GAMATR_RETURN_IF_ERROR(
       PublishMetric("iterations", static_cast<double>(r.iteration)));
   GAMATR_RETURN_IF_ERROR(PublishMetric("connected_sims", r.sims));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("update_seconds", Now() - collect_end));
+  GAMATR_RETURN_IF_ERROR(PublishMetric("update_seconds", r.seconds - r.collect_seconds));
   GAMATR_RETURN_IF_ERROR(PublishMetric("critic_loss", us.critic_loss));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       "discarded_groups", static_cast<double>(stats_.discarded_groups)));
@@ -374,7 +383,6 @@ Status LearnerService::Finish() {
                                          static_cast<double>(rc.total()),
                                          {{"topic", topic}}));
   }
-  if (on_iter_) on_iter_(r);
   return Status::Ok();
 }
 

@@ -100,7 +100,11 @@ class LearnerService {
   Status PublishMetric(const std::string& name, double value,
                        std::map<std::string, std::string> labels = {});
   Status MaybeStart();
+  // Ends the iteration once every started group delivered or broke: the
+  // update, the checkpoint, the next weights and the report.
   Status Finish();
+  void DropSilentGroups();
+  Status PublishReport(const IterationReport& r, const rl::UpdateStats& us);
   void OnHello(const std::string& key, const msg::Hello* h);
   void OnSegment(const msg::TrajectorySegment& s);
   Status SaveCheckpoint();

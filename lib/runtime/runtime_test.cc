@@ -1,0 +1,407 @@
+// The runtime's sims and learner over the in-process transport: group
+// formation, joins and leaves mid-run, rejected segments, a learner
+// restart, and when weights are applied. Every process of a test runs as a
+// thread on one LocalHub.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "bus/topics.h"
+#include "bus/transport.h"
+#include "env/env.h"
+#include "runtime/learner_service.h"
+#include "runtime/sim_worker.h"
+#include "runtime/trajectory.h"
+#include "runtime/weights.h"
+
+namespace gamatr::runtime {
+namespace {
+
+using std::chrono::steady_clock;
+
+LearnerServiceOptions SmallRun(int iterations) {
+  LearnerServiceOptions o;
+  o.run.run = "rt";
+  o.run.scenario = "paper-2x8";
+  o.run.env["T_max"] = "20";
+  o.run.seed = 5;
+  o.train.algo = "hatrpo";
+  o.train.actor_hidden = 16;
+  o.train.critic_hidden = 16;
+  o.train.rollout_steps = 10;  // two windows per episode
+  o.train.critic_epochs = 1;
+  o.train.cg_iters = 2;
+  o.iterations = iterations;
+  o.iteration_timeout_s = 3;
+  return o;
+}
+
+struct SimProc {
+  std::unique_ptr<bus::LocalTransport> transport;
+  std::unique_ptr<SimWorker> worker;
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  Status result;
+};
+
+struct LearnerProc {
+  std::unique_ptr<bus::LocalTransport> transport;
+  std::unique_ptr<LearnerService> service;
+  std::atomic<bool> stop{false};
+  std::thread thread;
+  Status result;
+  std::mutex mu;
+  std::vector<IterationReport> reports;
+  int reported() {
+    std::lock_guard<std::mutex> l(mu);
+    return static_cast<int>(reports.size());
+  }
+};
+
+class Cluster {
+ public:
+  ~Cluster() {
+    for (auto& s : sims_) Stop(s.get(), false);
+  }
+  bus::LocalHub* hub() { return &hub_; }
+
+  SimProc* AddSim(int K) {
+    auto p = std::make_unique<SimProc>();
+    SimOptions o;
+    o.num_envs = K;
+    o.peer_timeout_s = 2;
+    o.hello_every_s = 0.5;
+    o.chunk_steps = 4;  // several chunks per window
+    p->transport = std::make_unique<bus::LocalTransport>(&hub_);
+    p->worker = std::make_unique<SimWorker>(o, p->transport.get());
+    SimProc* raw = p.get();
+    p->thread =
+        std::thread([raw] { raw->result = raw->worker->Run(raw->stop); });
+    sims_.push_back(std::move(p));
+    return raw;
+  }
+  // Stops a sim; `gone`: its liveliness is lost (the hello instance is
+  // disposed), as when a process dies.
+  void Stop(SimProc* p, bool gone) {
+    if (!p->thread.joinable()) return;
+    p->stop = true;
+    p->thread.join();
+    if (gone) hub_.Gone(bus::kHelloTopic, p->worker->instance());
+  }
+
+  // Starts a learner; a watchdog stops it after `limit_s`.
+  std::unique_ptr<LearnerProc> StartLearner(const LearnerServiceOptions& o,
+                                            double limit_s = 25) {
+    auto l = std::make_unique<LearnerProc>();
+    l->transport = std::make_unique<bus::LocalTransport>(&hub_);
+    l->service = std::make_unique<LearnerService>(o, l->transport.get());
+    LearnerProc* raw = l.get();
+    l->service->set_on_iteration([raw](const IterationReport& r) {
+      std::lock_guard<std::mutex> g(raw->mu);
+      raw->reports.push_back(r);
+    });
+    l->thread = std::thread([raw, limit_s] {
+      std::atomic<bool> done{false};
+      std::thread watchdog([raw, &done, limit_s] {
+        const auto end =
+            steady_clock::now() + std::chrono::duration<double>(limit_s);
+        while (!done && steady_clock::now() < end)
+          std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        raw->stop = true;
+      });
+      raw->result = raw->service->Run(raw->stop);
+      done = true;
+      watchdog.join();
+    });
+    return l;
+  }
+  static void Join(LearnerProc* l) {
+    if (l->thread.joinable()) l->thread.join();
+  }
+
+ private:
+  bus::LocalHub hub_;
+  std::vector<std::unique_ptr<SimProc>> sims_;
+};
+
+// Waits (sleeping in small steps) until pred() or the timeout.
+template <typename Pred>
+bool WaitFor(Pred pred, double timeout_s = 20) {
+  const auto end =
+      steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return pred();
+}
+
+// A test's own end of the bus: it can say Hello as a sim that never acts,
+// read the learner's control messages and publish anything.
+class Probe {
+ public:
+  explicit Probe(bus::LocalHub* hub) : t_(hub) {
+    EXPECT_TRUE(t_.Subscribe(bus::kControlTopic).ok());
+  }
+  void Hello(const std::string& instance, int K) {
+    msg::Hello h;
+    h.set_role("sim");
+    h.set_instance(instance);
+    h.add_capabilities("envs=" + std::to_string(K));
+    ASSERT_TRUE(t_.Publish(bus::kHelloTopic, instance, h, 1).ok());
+  }
+  // The next control message of `kind` that pred accepts.
+  template <typename Pred>
+  bool Next(msg::Control::Kind kind, Pred pred, msg::Control* out,
+            double timeout_s = 20) {
+    const auto end =
+        steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+      // Messages are taken in order; those after the match stay queued.
+      while (!queue_.empty()) {
+        bus::Incoming m = std::move(queue_.front());
+        queue_.pop_front();
+        if (!m.valid || m.topic != bus::kControlTopic) continue;
+        const auto& c = static_cast<const msg::Control&>(*m.msg);
+        if (c.kind() == kind && pred(c)) {
+          *out = c;
+          return true;
+        }
+      }
+      if (steady_clock::now() > end) return false;
+      std::vector<bus::Incoming> in;
+      if (!t_.Receive(&in, 0.05).ok()) return false;
+      for (auto& m : in) queue_.push_back(std::move(m));
+    }
+  }
+  bus::Transport* transport() { return &t_; }
+
+ private:
+  bus::LocalTransport t_;
+  std::deque<bus::Incoming> queue_;
+};
+
+std::vector<int64_t> Versions(int from, int to) {
+  std::vector<int64_t> v;
+  for (int i = from; i < to; ++i) v.push_back(i);
+  return v;
+}
+
+TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(4));
+  // After the first iteration, weights of a version no START names arrive
+  // in the middle of the run: no sim may apply them.
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= 1; }));
+  Probe probe(c.hub());
+  {
+    env::EnvParams p;
+    ASSERT_TRUE(env::MakeParams("paper-2x8", {{"T_max", "20"}}, &p).ok());
+    rl::ActorOptions ao;
+    ao.obs_dim = env::ObservationDim(p.M, p.N);
+    ao.num_gus = p.N;
+    ao.hidden = {16, 16};
+    rl::Actor actor(ao);
+    std::vector<std::pair<std::string, torch::Tensor>> named;
+    for (const auto& kv : actor->named_parameters())
+      named.emplace_back(kv.key(), kv.value().detach());
+    for (int m = 0; m < 2; ++m) {
+      ASSERT_TRUE(probe.transport()
+                      ->Publish(bus::kWeightsTopic, "rt/" + std::to_string(m),
+                                ToWeightsMessage(named, "rt", 1000, m), 1)
+                      .ok());
+    }
+  }
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  const LearnerServiceStats& st = l->service->stats();
+  EXPECT_EQ(st.iterations_done, 4);
+  EXPECT_EQ(st.discarded_groups, 0);
+  EXPECT_EQ(st.bad_segments, 0);
+  EXPECT_EQ(st.stale_segments, 0);
+  ASSERT_EQ(l->reports.size(), 4u);
+  for (const auto& r : l->reports) EXPECT_EQ(r.groups, 1);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  for (SimProc* s : {a, b}) {
+    ASSERT_TRUE(s->result.ok()) << s->result.message();
+    EXPECT_EQ(s->worker->stats().windows, 4);
+    EXPECT_EQ(s->worker->stats().episodes, 2);  // 4 windows of half episodes
+    EXPECT_EQ(s->worker->stats().aborted, 0);
+    EXPECT_EQ(s->worker->stats().applied_versions, Versions(0, 4));
+  }
+}
+
+TEST(RuntimeTest, SimsJoiningMidRunFormASecondGroupOnFreshWorlds) {
+  Cluster c;
+  c.AddSim(2);
+  c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(5));
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= 1; }));
+  SimProc* x = c.AddSim(2);
+  SimProc* y = c.AddSim(2);
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  EXPECT_EQ(l->service->stats().iterations_done, 5);
+  EXPECT_EQ(l->service->stats().discarded_groups, 0);
+  ASSERT_EQ(l->reports.size(), 5u);
+  EXPECT_EQ(l->reports.front().groups, 1);
+  EXPECT_EQ(l->reports.back().groups, 2);
+  EXPECT_EQ(l->reports.back().env_steps, 10 * 4);  // both groups' envs
+  c.Stop(x, false);
+  c.Stop(y, false);
+  for (SimProc* s : {x, y}) {
+    EXPECT_GE(s->worker->stats().windows, 1);
+    EXPECT_EQ(s->worker->stats().aborted, 0);
+  }
+}
+
+TEST(RuntimeTest, AGroupThatBreaksIsDiscardedWhileTheOthersGoOn) {
+  Cluster c;
+  c.AddSim(2);
+  c.AddSim(2);
+  // A second group (K = 3) of two sims that never act.
+  Probe probe(c.hub());
+  probe.Hello("fake-a", 3);
+  probe.Hello("fake-b", 3);
+  LearnerServiceOptions o = SmallRun(2);
+  o.min_workers = 2;
+  auto l = c.StartLearner(o);
+  msg::Control assign, start;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::ASSIGN,
+      [](const msg::Control& m) {
+        int n = 0;
+        for (const auto& s : m.slots())
+          n += s.instance() == "fake-a" || s.instance() == "fake-b";
+        return n == 2;
+      },
+      &assign));
+  uint32_t fake_worker = 0;
+  for (const auto& s : assign.slots())
+    if (s.instance() == "fake-a") fake_worker = s.worker();
+  ASSERT_TRUE(probe.Next(
+      msg::Control::START_ITERATION,
+      [&](const msg::Control& m) {
+        for (uint32_t w : m.workers())
+          if (w == fake_worker) return true;
+        return false;
+      },
+      &start));
+  EXPECT_EQ(start.workers_size(), 2);
+  // fake-a dies in the middle of the iteration.
+  c.hub()->Gone(bus::kHelloTopic, "fake-a");
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  const LearnerServiceStats& st = l->service->stats();
+  EXPECT_EQ(st.iterations_done, 2);
+  EXPECT_EQ(st.discarded_groups, 1);
+  ASSERT_EQ(l->reports.size(), 2u);
+  EXPECT_EQ(l->reports[0].groups, 1);
+  EXPECT_EQ(l->reports[0].env_steps, 10 * 2);  // the real group's only
+}
+
+TEST(RuntimeTest, ForeignStaleAndMisshapenSegmentsAreRejectedAndCounted) {
+  Cluster c;
+  c.AddSim(2);
+  c.AddSim(2);
+  Probe probe(c.hub());
+  LearnerServiceOptions o = SmallRun(1);
+  o.run.env["T_max"] = "400";  // a long window: the probe acts inside it
+  o.train.rollout_steps = 0;
+  auto l = c.StartLearner(o);
+  msg::Control start;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::START_ITERATION, [](const msg::Control&) { return true; },
+      &start));
+  const int K = 2, N = 8, D = env::ObservationDim(2, 8);
+  rl::RolloutBatch chunk;
+  chunk.Resize(4, K, 1, N, D);
+  SegmentMeta meta;
+  meta.run = "rt";
+  meta.worker = 0;
+  meta.agent = 1;
+  meta.policy_version = start.policy_version();
+  meta.start_id = start.start_id();
+  meta.env_ids = {0, 1};
+  auto publish = [&](const msg::TrajectorySegment& s) {
+    ASSERT_TRUE(
+        probe.transport()->Publish(bus::kTrajectoryTopic, "probe", s, 1).ok());
+  };
+  msg::TrajectorySegment s;
+  SegmentMeta foreign = meta;
+  foreign.start_id = meta.start_id + 1;
+  EncodeSegment(foreign, chunk, 4, &s);
+  publish(s);
+  SegmentMeta stale = meta;
+  stale.policy_version = meta.policy_version - 1;
+  EncodeSegment(stale, chunk, 4, &s);
+  publish(s);
+  // A well-formed segment of another shape (3 envs) does not fit the group.
+  rl::RolloutBatch wide;
+  wide.Resize(4, 3, 1, N, D);
+  SegmentMeta three = meta;
+  three.env_ids = {0, 1, 2};
+  EncodeSegment(three, wide, 4, &s);
+  publish(s);
+  // A segment whose arrays disagree with its header is dropped by the
+  // transport's check before the learner sees it.
+  EncodeSegment(meta, chunk, 4, &s);
+  s.mutable_reward()->RemoveLast();
+  publish(s);
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  const LearnerServiceStats& st = l->service->stats();
+  EXPECT_EQ(st.iterations_done, 1);
+  EXPECT_EQ(st.foreign_segments, 1);
+  EXPECT_EQ(st.stale_segments, 1);
+  EXPECT_EQ(st.bad_segments, 1);
+  EXPECT_EQ(st.discarded_groups, 0);
+  EXPECT_EQ(l->transport->Rejected()[bus::kTrajectoryTopic].total(), 1);
+}
+
+TEST(RuntimeTest, ARestartedLearnerResumesAndTheSimsResync) {
+  const std::string dir =
+      testing::TempDir() + "/runtime_restart_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(3);
+  o.checkpoint = dir + "/learner.pt";
+  {
+    auto l = c.StartLearner(o);
+    Cluster::Join(l.get());
+    ASSERT_TRUE(l->result.ok()) << l->result.message();
+    EXPECT_EQ(l->service->stats().iterations_done, 3);
+  }
+  // A new learner process on the checkpoint: iteration 3 begins in the
+  // middle of episode 1, on fresh worlds.
+  o.iterations = 5;
+  auto l = c.StartLearner(o);
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  EXPECT_EQ(l->service->stats().iterations_done, 2);
+  ASSERT_EQ(l->reports.size(), 2u);
+  EXPECT_EQ(l->reports.back().iteration, 5);
+  EXPECT_EQ(l->reports.back().groups, 1);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  for (SimProc* s : {a, b}) {
+    EXPECT_EQ(s->worker->stats().windows, 5);
+    EXPECT_EQ(s->worker->stats().applied_versions, Versions(0, 5));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace gamatr::runtime

@@ -8,6 +8,7 @@
 
 #include "common/clock.h"
 #include "rl/policy.h"
+#include "runtime/trajectory.h"
 
 namespace gamatr::runtime {
 
@@ -27,15 +28,10 @@ std::string MakeInstance() {
          std::string(buf, 8);
 }
 
-void PutInt16(std::string* s, int v) {
-  s->push_back(static_cast<char>(v & 0xFF));
-  s->push_back(static_cast<char>((v >> 8) & 0xFF));
-}
-
 }  // namespace
 
 Status SimOptions::Validate() const {
-  if (num_envs < 1 || num_envs > 65536)
+  if (num_envs < 1 || num_envs > static_cast<int>(kEnvIdsPerWorker))
     return Status::InvalidArgument("envs: must be in [1, 65536]");
   if (!(peer_timeout_s > 0))
     return Status::InvalidArgument("peer_timeout: must be > 0");
@@ -90,8 +86,8 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     Status s = RunWindow(start, stop);
     done_start_ = start.start_id();
     cur_start_ = 0;
-    inbox_ = nullptr;
-    inboxes_.erase(start.start_id());
+    inbox_.SetCurrent(0);
+    inbox_.EraseStart(start.start_id());
     if (!s.ok()) {
       ++stats_.aborted;
       spdlog::warn("sim {}: window of iteration {} abandoned: {}",
@@ -130,17 +126,7 @@ Status SimWorker::Handle(bus::Incoming& in) {
         b.start_id() == 0) {
       return Status::Ok();
     }
-    if (!inboxes_.count(b.start_id())) {
-      inbox_order_.push_back(b.start_id());
-      if (inbox_order_.size() > 4) {
-        if (inbox_order_.front() != cur_start_)
-          inboxes_.erase(inbox_order_.front());
-        inbox_order_.erase(inbox_order_.begin());
-      }
-    }
-    auto& slot = inboxes_[b.start_id()][{static_cast<int>(b.step()),
-                                         static_cast<int>(b.agent())}];
-    for (const auto& e : b.envs()) slot[e.env_id()] = e;
+    inbox_.Add(b);
   }
   return Status::Ok();
 }
@@ -169,7 +155,7 @@ Status SimWorker::Configure(const msg::Control& c) {
     eo.params = params;
     eo.seed = cfg.seed;
     eo.num_envs = opt_.num_envs;
-    eo.first_env_id = worker_ << 16;
+    eo.first_env_id = FirstEnvId(worker_);
     GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(eo, &env_));
     rl::ActorOptions ao;
     ao.obs_dim = env_->layout().dim;
@@ -207,25 +193,23 @@ void SimWorker::ApplyDue(int t) {
     for (;;) {
       int next = env.NextAgent(e);
       if (next < 0 || next == static_cast<int>(agent_)) break;
-      auto it = inbox_->find({t, next});
-      if (it == inbox_->end()) break;
-      auto pe = it->second.find(env.env_id(e));
-      if (pe == it->second.end()) break;
+      const msg::EnvPairing* pe = inbox_.Find(t, next, env.env_id(e));
+      if (!pe) break;
       std::vector<uint8_t> pairing(params_.N, 0);
       bool ok = true;
-      for (uint32_t g : pe->second.gus()) {
+      for (uint32_t g : pe->gus()) {
         if (g >= static_cast<uint32_t>(params_.N))
           ok = false;
         else
           pairing[g] = 1;
       }
-      double pos[3] = {pe->second.x(), pe->second.y(), pe->second.z()};
+      double pos[3] = {pe->x(), pe->y(), pe->z()};
       Status s = ok ? env.ApplyBroadcast(e, next, pairing.data(), pos)
                     : Status::InvalidArgument("GU index out of range");
       if (!s.ok()) {
         spdlog::warn("sim {}: bad broadcast from agent {} dropped: {}",
                      opt_.instance, next, s.message());
-        it->second.erase(pe);
+        inbox_.Drop(t, next, env.env_id(e));
         break;
       }
     }
@@ -284,12 +268,7 @@ Status SimWorker::BeginWindow(const msg::Control& start) {
   return Status::Ok();
 }
 
-Status SimWorker::RunWindow(const msg::Control& start,
-                            const std::atomic<bool>& stop) {
-  env::BatchEnv& env = *env_;
-  const int K = env.num_envs(), M = params_.M, N = params_.N,
-            D = env.layout().dim;
-  const int me = static_cast<int>(agent_);
+Status SimWorker::ApplyStartWeights(const msg::Control& start) {
   GAMATR_RETURN_IF_ERROR(
       ApplyWeights(*WeightsFor(start.policy_version()), actor_));
   stats_.last_applied_version = start.policy_version();
@@ -297,241 +276,225 @@ Status SimWorker::RunWindow(const msg::Control& start,
       stats_.applied_versions.back() != start.policy_version()) {
     stats_.applied_versions.push_back(start.policy_version());
   }
-  cur_start_ = start.start_id();
-  inbox_ = &inboxes_[cur_start_];  // broadcasts that came before the START too
-  GAMATR_RETURN_IF_ERROR(BeginWindow(start));
-  const uint32_t episode = start.episode();
-  const int first = static_cast<int>(start.first_step());
-  const int T = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
-                                      : params_.T_max;
-  const bool ends_episode = first + T == params_.T_max;
-  // Pairing broadcasts are volatile: every sim of the group (this one's
-  // own reader included) must have matched before the first is sent.
-  {
-    const double deadline = Now() + opt_.peer_timeout_s;
-    while (t_->Matched(bus::kPairingTopic) < M) {
-      if (stop) return Status::Unavailable("stopping");
-      if (Now() > deadline)
-        return Status::Timeout("the group's pairing readers did not match");
-      std::vector<bus::Incoming> in;
-      GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.05));
-      for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+  return Status::Ok();
+}
+
+Status SimWorker::Pump(double timeout) {
+  std::vector<bus::Incoming> in;
+  GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
+  for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+  if (!assigned_ || cur_start_ != win_.start.start_id()) {
+    return Status::Unavailable("reassigned during the episode");
+  }
+  if (have_start_ && start_.start_id() != win_.start.start_id()) {
+    return Status::Unavailable("a new iteration started");
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
+  // Pairing broadcasts are volatile: every sim of the group (this one's own
+  // reader included) must have matched before the first is sent.
+  const double deadline = Now() + opt_.peer_timeout_s;
+  while (t_->Matched(bus::kPairingTopic) < params_.M) {
+    if (stop) return Status::Unavailable("stopping");
+    if (Now() > deadline)
+      return Status::Timeout("the group's pairing readers did not match");
+    GAMATR_RETURN_IF_ERROR(Pump(0.05));
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::WaitUntil(int t, const std::function<bool()>& ready,
+                            const std::atomic<bool>& stop) {
+  const double deadline = Now() + opt_.peer_timeout_s;
+  for (;;) {
+    ApplyDue(t);
+    if (ready()) return Status::Ok();
+    if (stop) return Status::Unavailable("stopping");
+    if (Now() > deadline) {
+      return Status::Timeout("no broadcast from the group for " +
+                             std::to_string(opt_.peer_timeout_s) +
+                             " s at step " + std::to_string(t));
+    }
+    GAMATR_RETURN_IF_ERROR(Pump(0.05));
+  }
+}
+
+std::string SimWorker::Key() const {
+  return cfg_.run + "/" + std::to_string(worker_) + "/" +
+         std::to_string(agent_);
+}
+
+Status SimWorker::Broadcast(int t, int k, const std::vector<int>& envs) {
+  const env::BatchEnv& env = *env_;
+  const int N = params_.N;
+  msg::PairingBroadcast b;
+  b.set_run(cfg_.run);
+  b.set_worker(worker_);
+  b.set_episode(win_.start.episode());
+  b.set_step(static_cast<uint32_t>(t));
+  b.set_agent(agent_);
+  b.set_policy_version(win_.start.policy_version());
+  b.set_start_id(win_.start.start_id());
+  b.set_round(static_cast<uint32_t>(k));
+  for (size_t i = 0; i < envs.size(); ++i) {
+    const int e = envs[i];
+    const uint8_t* pr = &turn_.result.pairing[i * N];
+    auto* ep = b.add_envs();
+    ep->set_env_id(env.env_id(e));
+    ep->set_order_pos(static_cast<uint32_t>(k));
+    for (int g = 0; g < N; ++g)
+      if (pr[g]) ep->add_gus(static_cast<uint32_t>(g));
+    const double* pos = env.UavPos(e, static_cast<int>(agent_));
+    ep->set_x(pos[0]);
+    ep->set_y(pos[1]);
+    ep->set_z(pos[2]);
+  }
+  return t_->Publish(bus::kPairingTopic, Key(), b, opt_.peer_timeout_s);
+}
+
+Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), me = static_cast<int>(agent_);
+  const int t = win_.first + row;
+  rl::TurnRecord rec;
+  rec.batch = &chunk_;
+  rec.t = row - win_.chunk_begin;
+  rec.slot = 0;
+  rec.actions = actions_.data();
+  rec.stride = 1;
+  for (int k = 0; k < params_.M; ++k) {
+    envs_.clear();
+    for (int e = 0; e < K; ++e)
+      if (env.Order(e)[k] == me) envs_.push_back(e);
+    if (envs_.empty()) continue;
+    GAMATR_RETURN_IF_ERROR(WaitUntil(
+        t,
+        [&] {
+          for (int e : envs_)
+            if (env.NextAgent(e) != me) return false;
+          return true;
+        },
+        stop));
+    GAMATR_RETURN_IF_ERROR(
+        rl::TakeTurn(actor_, env, envs_, me, cfg_.seed, rec, &turn_));
+    GAMATR_RETURN_IF_ERROR(Broadcast(t, k, envs_));
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), me = static_cast<int>(agent_);
+  const int t = win_.first + row;
+  GAMATR_RETURN_IF_ERROR(WaitUntil(
+      t,
+      [&] {
+        for (int e = 0; e < K; ++e)
+          if (env.NextAgent(e) != -1) return false;
+        return true;
+      },
+      stop));
+  inbox_.DropBefore(t + 1);
+  for (int e = 0; e < K; ++e) {
+    GAMATR_RETURN_IF_ERROR(env.Advance(e, &actions_[e], 1));
+    const env::AgentStep& r = env.LastStep(e, me);
+    const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
+    chunk_.reward[idx] = static_cast<float>(r.reward);
+    chunk_.mean_rate[idx] = static_cast<float>(r.mean_mbps);
+    chunk_.std_rate[idx] = static_cast<float>(r.std_mbps);
+    ep_reward_[e] += r.reward;
+    ep_rate_[e] += r.mean_mbps;
+    ep_std_[e] += r.std_mbps;
+    ep_served_[e] += r.num_paired;
+  }
+  RecordTrace(t == 0, t + 1 == params_.T_max);
+  stats_.env_steps += K;
+  return Status::Ok();
+}
+
+void SimWorker::RecordTrace(bool first_step, bool last_step) {
+  const env::BatchEnv& env = *env_;
+  const int N = params_.N, me = static_cast<int>(agent_);
+  const double* u = env.UavPos(0, me);
+  for (int i = 0; i < 3; ++i) trace_.add_uav_xyz(static_cast<float>(u[i]));
+  for (int g = 0; g < N; ++g) {
+    trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[0]));
+    trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
+  }
+  const uint8_t* pr = env.LastPairing(0, me);
+  for (int g = 0; g < N; ++g) {
+    if (!pr[g]) continue;
+    if (first_step) trace_.add_pairing_start(static_cast<uint32_t>(g));
+    if (last_step) trace_.add_pairing_end(static_cast<uint32_t>(g));
+  }
+}
+
+Status SimWorker::FlushChunk(int row_end, bool final) {
+  const env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), D = env.layout().dim;
+  const int n = row_end - win_.chunk_begin;
+  SegmentMeta meta;
+  meta.run = cfg_.run;
+  meta.worker = worker_;
+  meta.agent = agent_;
+  meta.policy_version = win_.start.policy_version();
+  meta.iteration = win_.start.iteration();
+  meta.episode = win_.start.episode();
+  meta.start_id = win_.start.start_id();
+  meta.step_begin = win_.chunk_begin;
+  meta.final = final;
+  meta.time_limit = final && win_.ends_episode;
+  for (int e = 0; e < K; ++e) meta.env_ids.push_back(env.env_id(e));
+  if (final) {
+    for (int e = 0; e < K; ++e) {
+      env.Observe(e, static_cast<int>(agent_),
+                  &chunk_.obs[chunk_.StepIndex(n, e, 0) * D]);
     }
   }
+  msg::TrajectorySegment s;
+  EncodeSegment(meta, chunk_, n, &s);
+  win_.chunk_begin = row_end;
+  return t_->Publish(bus::kTrajectoryTopic, Key(), s,
+                     kTrajectoryPublishTimeoutS);
+}
+
+Status SimWorker::RunWindow(const msg::Control& start,
+                            const std::atomic<bool>& stop) {
+  GAMATR_RETURN_IF_ERROR(ApplyStartWeights(start));
+  cur_start_ = start.start_id();
+  inbox_.SetCurrent(cur_start_);  // broadcasts that came before the START too
+  GAMATR_RETURN_IF_ERROR(BeginWindow(start));
+  win_.start = start;
+  win_.first = static_cast<int>(start.first_step());
+  win_.T = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
+                                 : params_.T_max;
+  win_.ends_episode = win_.first + win_.T == params_.T_max;
+  win_.chunk_begin = 0;
+  GAMATR_RETURN_IF_ERROR(WaitForGroup(stop));
   const double t_begin = Now();
-
-  // Per-step records of this agent, flushed in chunks.
-  const int C = opt_.chunk_steps;
-  std::vector<float> obs(static_cast<size_t>(C) * K * D),
-      vel(static_cast<size_t>(C) * K * 3);
-  std::vector<uint8_t> pairing(static_cast<size_t>(C) * K * N),
-      allowed(static_cast<size_t>(C) * K * N);
-  std::vector<int> lo(static_cast<size_t>(C) * K),
-      hi(static_cast<size_t>(C) * K);
-  std::vector<int8_t> power(static_cast<size_t>(C) * K),
-      bw(static_cast<size_t>(C) * K);
-  std::vector<float> logp(static_cast<size_t>(C) * K),
-      reward(static_cast<size_t>(C) * K), rate(static_cast<size_t>(C) * K),
-      sd(static_cast<size_t>(C) * K);
-  std::vector<env::AgentAction> act(K);
-  int chunk_begin = 0;
-  auto record_trace = [&](bool first_step, bool last_step) {
-    const double* u = env.UavPos(0, me);
-    for (int i = 0; i < 3; ++i) trace_.add_uav_xyz(static_cast<float>(u[i]));
-    for (int g = 0; g < N; ++g) {
-      trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[0]));
-      trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
-    }
-    const uint8_t* pr = env.LastPairing(0, me);
-    for (int g = 0; g < N; ++g) {
-      if (!pr[g]) continue;
-      if (first_step) trace_.add_pairing_start(static_cast<uint32_t>(g));
-      if (last_step) trace_.add_pairing_end(static_cast<uint32_t>(g));
-    }
-  };
-
-  auto pump = [&](double timeout) -> Status {
-    std::vector<bus::Incoming> in;
-    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
-    for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
-    if (!assigned_ || cur_start_ != start.start_id()) {
-      return Status::Unavailable("reassigned during the episode");
-    }
-    if (have_start_ && start_.start_id() != start.start_id()) {
-      return Status::Unavailable("a new iteration started");
-    }
-    return Status::Ok();
-  };
-  // Waits until `ready()` holds, applying broadcasts as they come.
-  auto wait_until = [&](int t, const std::function<bool()>& ready) -> Status {
-    const double deadline = Now() + opt_.peer_timeout_s;
-    for (;;) {
-      ApplyDue(t);
-      if (ready()) return Status::Ok();
-      if (stop) return Status::Unavailable("stopping");
-      if (Now() > deadline) {
-        return Status::Timeout("no broadcast from the group for " +
-                               std::to_string(opt_.peer_timeout_s) +
-                               " s at step " + std::to_string(t));
-      }
-      GAMATR_RETURN_IF_ERROR(pump(0.05));
-    }
-  };
-
-  auto flush = [&](int t_end, bool final) -> Status {
-    const int n = t_end - chunk_begin;
-    msg::TrajectorySegment s;
-    s.set_run(cfg_.run);
-    s.set_worker(worker_);
-    s.set_agent(agent_);
-    s.set_policy_version(start.policy_version());
-    s.set_iteration(start.iteration());
-    s.set_episode(episode);
-    s.set_step_begin(static_cast<uint32_t>(chunk_begin));
-    s.set_num_steps(static_cast<uint32_t>(n));
-    s.set_num_envs(static_cast<uint32_t>(K));
-    s.set_num_gus(static_cast<uint32_t>(N));
-    s.set_obs_dim(static_cast<uint32_t>(D));
-    s.set_start_id(start.start_id());
-    for (int e = 0; e < K; ++e) s.add_env_ids(env.env_id(e));
-    const size_t steps = static_cast<size_t>(n) * K;
-    s.mutable_obs()->Add(obs.data(), obs.data() + steps * D);
-    s.mutable_vel()->Add(vel.data(), vel.data() + steps * 3);
-    s.set_pairing(std::string(pairing.begin(), pairing.begin() + steps * N));
-    s.set_allowed(std::string(allowed.begin(), allowed.begin() + steps * N));
-    std::string clo, chi;
-    for (size_t i = 0; i < steps; ++i) {
-      PutInt16(&clo, lo[i]);
-      PutInt16(&chi, hi[i]);
-    }
-    s.set_count_lo(clo);
-    s.set_count_hi(chi);
-    s.set_power(std::string(power.begin(), power.begin() + steps));
-    s.set_bandwidth(std::string(bw.begin(), bw.begin() + steps));
-    s.mutable_logp()->Add(logp.data(), logp.data() + steps);
-    s.mutable_reward()->Add(reward.data(), reward.data() + steps);
-    s.mutable_mean_rate()->Add(rate.data(), rate.data() + steps);
-    s.mutable_std_rate()->Add(sd.data(), sd.data() + steps);
-    std::string done(steps, 0);
-    if (final) {
-      if (ends_episode) {
-        for (int e = 0; e < K; ++e)
-          done[static_cast<size_t>(n - 1) * K + e] = 1;
-        s.set_time_limit(true);
-      }
-      s.set_final(true);
-      std::vector<float> fo(static_cast<size_t>(K) * D);
-      for (int e = 0; e < K; ++e)
-        env.Observe(e, me, &fo[static_cast<size_t>(e) * D]);
-      s.mutable_final_obs()->Add(fo.begin(), fo.end());
-    }
-    s.set_done(done);
-    chunk_begin = t_end;
-    const std::string key =
-        cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_);
-    return t_->Publish(bus::kTrajectoryTopic, key, s, 60.0);
-  };
-
-  std::vector<int> envs;
-  rl::EnvActs acts;
-  for (int t = 0; t < T; ++t) {
-    const int row = t - chunk_begin;
-    for (int k = 0; k < M; ++k) {
-      envs.clear();
-      for (int e = 0; e < K; ++e)
-        if (env.Order(e)[k] == me) envs.push_back(e);
-      if (envs.empty()) continue;
-      GAMATR_RETURN_IF_ERROR(wait_until(first + t, [&] {
-        for (int e : envs)
-          if (env.NextAgent(e) != me) return false;
-        return true;
-      }));
-      GAMATR_RETURN_IF_ERROR(
-          rl::ActInEnvs(actor_, env, envs, me, cfg_.seed, &acts));
-      const int n = static_cast<int>(envs.size());
-      const std::vector<float>& o = acts.obs;
-      const std::vector<uint8_t>& al = acts.allowed;
-      const std::vector<int>& l = acts.count_lo;
-      const std::vector<int>& h = acts.count_hi;
-      const rl::ActResult& res = acts.result;
-      msg::PairingBroadcast b;
-      b.set_run(cfg_.run);
-      b.set_worker(worker_);
-      b.set_episode(episode);
-      b.set_step(static_cast<uint32_t>(first + t));
-      b.set_agent(agent_);
-      b.set_policy_version(start.policy_version());
-      b.set_start_id(start.start_id());
-      b.set_round(static_cast<uint32_t>(k));
-      for (int i = 0; i < n; ++i) {
-        const int e = envs[i];
-        const size_t r = static_cast<size_t>(row) * K + e;
-        const uint8_t* pr = &res.pairing[static_cast<size_t>(i) * N];
-        std::memcpy(&obs[r * D], &o[static_cast<size_t>(i) * D],
-                    sizeof(float) * D);
-        std::memcpy(&allowed[r * N], &al[static_cast<size_t>(i) * N], N);
-        std::memcpy(&pairing[r * N], pr, N);
-        std::memcpy(&vel[r * 3], &res.vel[3 * i], sizeof(float) * 3);
-        lo[r] = l[i];
-        hi[r] = h[i];
-        power[r] = res.power[i];
-        bw[r] = res.bandwidth[i];
-        logp[r] = res.logp[i];
-        GAMATR_RETURN_IF_ERROR(env.SubmitPairing(e, me, pr));
-        act[e].agent = me;
-        for (int j = 0; j < 3; ++j) act[e].velocity[j] = res.vel[3 * i + j];
-        act[e].power_option = res.power[i] + 1;
-        act[e].bandwidth_option = res.bandwidth[i] + 1;
-        auto* ep = b.add_envs();
-        ep->set_env_id(env.env_id(e));
-        ep->set_order_pos(static_cast<uint32_t>(k));
-        for (int g = 0; g < N; ++g)
-          if (pr[g]) ep->add_gus(static_cast<uint32_t>(g));
-        const double* pos = env.UavPos(e, me);
-        ep->set_x(pos[0]);
-        ep->set_y(pos[1]);
-        ep->set_z(pos[2]);
-      }
-      const std::string key = cfg_.run + "/" + std::to_string(worker_) + "/" +
-                              std::to_string(agent_);
-      GAMATR_RETURN_IF_ERROR(
-          t_->Publish(bus::kPairingTopic, key, b, opt_.peer_timeout_s));
-    }
-    GAMATR_RETURN_IF_ERROR(wait_until(first + t, [&] {
-      for (int e = 0; e < K; ++e)
-        if (env.NextAgent(e) != -1) return false;
-      return true;
-    }));
-    inbox_->erase(inbox_->begin(), inbox_->lower_bound({first + t + 1, 0}));
-    for (int e = 0; e < K; ++e) {
-      GAMATR_RETURN_IF_ERROR(env.Advance(e, &act[e], 1));
-      const env::AgentStep& r = env.LastStep(e, me);
-      const size_t idx = static_cast<size_t>(row) * K + e;
-      reward[idx] = static_cast<float>(r.reward);
-      rate[idx] = static_cast<float>(r.mean_mbps);
-      sd[idx] = static_cast<float>(r.std_mbps);
-      ep_reward_[e] += r.reward;
-      ep_rate_[e] += r.mean_mbps;
-      ep_std_[e] += r.std_mbps;
-      ep_served_[e] += r.num_paired;
-    }
-    record_trace(first + t == 0, first + t + 1 == params_.T_max);
-    stats_.env_steps += K;
-    if (t + 1 == T) {
-      GAMATR_RETURN_IF_ERROR(flush(t + 1, true));
-    } else if (t + 1 - chunk_begin == C) {
-      GAMATR_RETURN_IF_ERROR(flush(t + 1, false));
+  const int K = env_->num_envs(), C = opt_.chunk_steps;
+  chunk_.Resize(C, K, 1, params_.N, env_->layout().dim);
+  actions_.assign(K, env::AgentAction{});
+  for (int row = 0; row < win_.T; ++row) {
+    GAMATR_RETURN_IF_ERROR(TakeTurns(row, stop));
+    GAMATR_RETURN_IF_ERROR(AdvanceStep(row, stop));
+    if (row + 1 == win_.T) {
+      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, true));
+    } else if (row + 1 - win_.chunk_begin == C) {
+      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, false));
     }
   }
   cur_start_ = 0;
-  inboxes_.erase(start.start_id());
-  inbox_ = nullptr;
+  inbox_.SetCurrent(0);
+  inbox_.EraseStart(start.start_id());
   worlds_valid_ = true;
   ++stats_.windows;
   const double secs = Now() - t_begin;
   GAMATR_RETURN_IF_ERROR(
-      PublishMetric(start, "rollout_env_steps_per_s", K * T / secs, -1));
-  if (ends_episode) {
+      PublishMetric(start, "rollout_env_steps_per_s", K * win_.T / secs, -1));
+  if (win_.ends_episode) {
     ++stats_.episodes;
     GAMATR_RETURN_IF_ERROR(PublishEpisode(start));
   }
@@ -558,7 +521,7 @@ Status SimWorker::PublishMetric(const msg::Control& start,
     lb["env"] = std::to_string(env_->env_id(e));
     key += "/" + std::to_string(e);
   }
-  return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
+  return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
 }
 
 Status SimWorker::PublishEpisode(const msg::Control& start) {
@@ -581,10 +544,7 @@ Status SimWorker::PublishEpisode(const msg::Control& start) {
         PublishMetric(start, "gus_served", ep_served_[e] / T, e));
   }
   trace_.set_episode_reward(ep_reward_[0]);
-  return t_->Publish(
-      bus::kTraceTopic,
-      cfg_.run + "/" + std::to_string(worker_) + "/" + std::to_string(agent_),
-      trace_, 10.0);
+  return t_->Publish(bus::kTraceTopic, Key(), trace_, kTracePublishTimeoutS);
 }
 
 }  // namespace gamatr::runtime

@@ -22,6 +22,7 @@
 #define GAMATR_RUNTIME_SIM_WORKER_H_
 
 #include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -31,9 +32,23 @@
 #include "env/env.h"
 #include "gamatr.pb.h"
 #include "rl/actor.h"
+#include "rl/policy.h"
+#include "runtime/inbox.h"
 #include "runtime/weights.h"
 
 namespace gamatr::runtime {
+
+// Publish timeouts (seconds) of the sims' reliable topics.
+constexpr double kTrajectoryPublishTimeoutS = 60;
+constexpr double kMetricPublishTimeoutS = 5;
+constexpr double kTracePublishTimeoutS = 10;
+
+// The env ids of worker group w: w * 65536 + 0 .. K - 1 (K <= 65536), so
+// every env of a run has its own id and random streams.
+constexpr uint32_t kEnvIdsPerWorker = 1u << 16;
+inline uint32_t FirstEnvId(uint32_t worker) {
+  return worker * kEnvIdsPerWorker;
+}
 
 struct SimOptions {
   int num_envs = 16;           // K
@@ -64,7 +79,27 @@ class SimWorker {
  private:
   Status Handle(bus::Incoming& in);
   Status Configure(const msg::Control& assign);
+  // The window of `start`: weights, placement, the group's readers, then
+  // per step this agent's turns and the advance, in chunks.
   Status RunWindow(const msg::Control& start, const std::atomic<bool>& stop);
+  Status ApplyStartWeights(const msg::Control& start);
+  Status WaitForGroup(const std::atomic<bool>& stop);
+  // Receives and handles for up to `timeout` s; an error if the window in
+  // progress was superseded.
+  Status Pump(double timeout);
+  // Waits until ready() holds, applying step t's broadcasts as they come.
+  Status WaitUntil(int t, const std::function<bool()>& ready,
+                   const std::atomic<bool>& stop);
+  // Row `row` of the window: this agent's turns at each of its order
+  // positions (shared step path rl::TakeTurn) and their broadcasts.
+  Status TakeTurns(int row, const std::atomic<bool>& stop);
+  Status Broadcast(int t, int k, const std::vector<int>& envs);
+  // Waits for the whole group, advances every env and records the rewards.
+  Status AdvanceStep(int row, const std::atomic<bool>& stop);
+  void RecordTrace(bool first_step, bool last_step);
+  // Publishes the chunk's rows up to window row `row_end`.
+  Status FlushChunk(int row_end, bool final);
+  std::string Key() const;  // the sample key of this sim's slot
   // Places the envs where the window of `start` begins.
   Status BeginWindow(const msg::Control& start);
   // Zeroes the episode accumulators and env 0's trace.
@@ -106,15 +141,21 @@ class SimWorker {
   msg::Control start_;
   uint64_t done_start_ = 0;  // start_id of the last episode run
 
-  // Broadcasts by start id, then (step, agent) -> env id -> pairing. Peers
-  // may begin a start before this sim has seen its START, so broadcasts of
-  // unknown starts are kept too (the newest few).
-  using Inbox =
-      std::map<std::pair<int, int>, std::map<uint32_t, msg::EnvPairing>>;
-  uint64_t cur_start_ = 0;
-  std::map<uint64_t, Inbox> inboxes_;
-  std::vector<uint64_t> inbox_order_;  // arrival order of start ids
-  Inbox* inbox_ = nullptr;             // of cur_start_
+  uint64_t cur_start_ = 0;  // start id of the window in progress
+  BroadcastInbox inbox_;
+
+  // The window in progress and its buffers.
+  struct Window {
+    msg::Control start;
+    int first = 0;  // the episode step of row 0
+    int T = 0;      // rows
+    bool ends_episode = false;
+    int chunk_begin = 0;  // window row of the chunk's row 0
+  } win_;
+  rl::RolloutBatch chunk_;  // chunk_steps x K of this agent (M = 1)
+  std::vector<env::AgentAction> actions_;  // per env
+  std::vector<int> envs_;                  // envs of a turn
+  rl::EnvActs turn_;
 };
 
 }  // namespace gamatr::runtime

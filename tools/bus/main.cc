@@ -4,6 +4,7 @@
 //   throughput          1 MB policy-weight messages, one writer and one
 //                       reader process (the reader is started by the writer)
 //   hello               publish heartbeats until killed (liveliness tests)
+#include <google/protobuf/text_format.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "bus/bus.h"
+#include "bus/transport.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
 
@@ -84,18 +86,50 @@ std::string Abbrev(const google::protobuf::Message& m, size_t limit) {
   return s;
 }
 
-template <typename T>
-int EchoTyped(bus::Participant& p, const std::string& topic, int count,
-              double timeout) {
-  bus::Reader<T> r;
-  Check(r.Open(p, topic));
+// Opens a transport of the flags' domain, prefix and config.
+std::unique_ptr<bus::DdsTransport> OpenTransport(const CommonFlags& f) {
+  bus::BusOptions o;
+  o.domain_id = f.domain;
+  o.topic_prefix = f.prefix;
+  o.config = f.config;
+  std::unique_ptr<bus::DdsTransport> t;
+  Check(bus::DdsTransport::Open(o, &t));
+  return t;
+}
+
+const bus::TopicInfo& KnownTopic(const std::string& topic) {
+  const bus::TopicInfo* info = bus::FindTopic(topic);
+  if (!info) {
+    std::string known;
+    for (const auto& t : bus::AllTopics())
+      known += (known.empty() ? "" : ", ") + std::string(t.name);
+    throw Failure{"topic: unknown '" + topic + "' (known: " + known + ")"};
+  }
+  return *info;
+}
+
+// The topic table: name, QoS class and schema per line.
+int RunTopics() {
+  for (const auto& t : bus::AllTopics()) {
+    std::printf("%s %s %s\n", t.name, bus::QosClassName(t.qos),
+                t.schema().c_str());
+  }
+  return 0;
+}
+
+// Samples of any topic, parsed with the schema of the topic table.
+int RunEcho(const CommonFlags& f, const std::string& topic, int count,
+            double timeout) {
+  KnownTopic(topic);
+  std::unique_ptr<bus::DdsTransport> t = OpenTransport(f);
+  Check(t->Subscribe(topic));
   int seen = 0;
   const int64_t deadline =
       timeout > 0 ? NowNs() + static_cast<int64_t>(timeout * 1e9) : -1;
   while (!g_stop && (count <= 0 || seen < count)) {
     if (deadline > 0 && NowNs() > deadline) break;
-    std::vector<bus::Sample<T>> got;
-    Check(r.Take(&got, 0.5));
+    std::vector<bus::Incoming> got;
+    Check(t->Receive(&got, 0.5));
     for (auto& s : got) {
       if (!s.valid) {
         std::printf("[%s] key=%s instance %s\n", topic.c_str(), s.key.c_str(),
@@ -105,41 +139,44 @@ int EchoTyped(bus::Participant& p, const std::string& topic, int count,
         continue;
       }
       std::printf("[%s] key=%s %s\n", topic.c_str(), s.key.c_str(),
-                  Abbrev(s.msg, 2000).c_str());
+                  Abbrev(*s.msg, 2000).c_str());
       ++seen;
     }
     std::fflush(stdout);
   }
-  const auto& rj = r.rejected();
+  uint64_t rejected = 0;
+  for (const auto& [name, rc] : t->Rejected()) rejected += rc.total();
   std::fprintf(stderr, "echo: %d samples, %llu rejected\n", seen,
-               static_cast<unsigned long long>(rj.total()));
+               static_cast<unsigned long long>(rejected));
   return 0;
 }
 
-int RunEcho(const CommonFlags& f, const std::string& topic, int count,
-            double timeout) {
-  const bus::TopicInfo* info = bus::FindTopic(topic);
-  if (!info) {
-    std::string known;
-    for (const auto& t : bus::AllTopics())
-      known += (known.empty() ? "" : ", ") + std::string(t.name);
-    throw Failure{"topic: unknown '" + topic + "' (known: " + known + ")"};
+// One sample of any topic from protobuf text format.
+int RunPublish(const CommonFlags& f, const std::string& topic,
+               const std::string& text, const std::string& key,
+               int wait_readers, double linger_s) {
+  const bus::TopicInfo& info = KnownTopic(topic);
+  std::unique_ptr<google::protobuf::Message> m(info.prototype->New());
+  if (!google::protobuf::TextFormat::ParseFromString(text, m.get())) {
+    throw Failure{"--text: not a " + info.schema() + " in text format"};
   }
-  bus::Participant p = f.Open();
-  const std::string schema = info->schema;
-  if (schema == "gamatr.msg.PairingBroadcast")
-    return EchoTyped<msg::PairingBroadcast>(p, topic, count, timeout);
-  if (schema == "gamatr.msg.TrajectorySegment")
-    return EchoTyped<msg::TrajectorySegment>(p, topic, count, timeout);
-  if (schema == "gamatr.msg.PolicyWeights")
-    return EchoTyped<msg::PolicyWeights>(p, topic, count, timeout);
-  if (schema == "gamatr.msg.Control")
-    return EchoTyped<msg::Control>(p, topic, count, timeout);
-  if (schema == "gamatr.msg.Metric")
-    return EchoTyped<msg::Metric>(p, topic, count, timeout);
-  if (schema == "gamatr.msg.Hello")
-    return EchoTyped<msg::Hello>(p, topic, count, timeout);
-  return EchoTyped<msg::Probe>(p, topic, count, timeout);
+  // Policy weights carry a checksum of their tensors: filled in unless the
+  // text gives one.
+  if (auto* w = dynamic_cast<msg::PolicyWeights*>(m.get());
+      w && w->checksum() == 0) {
+    w->set_checksum(bus::WeightsChecksum(*w));
+  }
+  std::unique_ptr<bus::DdsTransport> t = OpenTransport(f);
+  Check(t->Advertise(topic));
+  if (wait_readers > 0 && !t->WaitMatched(topic, wait_readers, 10.0))
+    throw Failure{"publish: no reader of '" + topic + "' within 10 s"};
+  Check(t->Publish(topic, key, *m, 10.0));
+  std::printf("published: %s key=%s\n", topic.c_str(), key.c_str());
+  const auto until = std::chrono::steady_clock::now() +
+                     std::chrono::duration<double>(std::max(0.3, linger_s));
+  while (!g_stop && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return 0;
 }
 
 // ---- ping / pong ------------------------------------------------------------
@@ -415,6 +452,24 @@ int main(int argc, char** argv) {
   echo->add_option("--timeout", echo_timeout, "stop after S seconds");
   common.Add(echo);
 
+  CLI::App* topics =
+      app.add_subcommand("topics", "list the topics: name, QoS class, schema");
+
+  CLI::App* publish =
+      app.add_subcommand("publish", "publish one sample of any topic");
+  std::string pub_text, pub_key = "bus-tool";
+  int pub_readers = 0;
+  double pub_linger = 0;
+  publish->add_option("topic", topic, "a topic of the table")->required();
+  publish->add_option("--text", pub_text,
+                      "the message in protobuf text format (default: empty)");
+  publish->add_option("--key", pub_key, "instance key");
+  publish->add_option("--wait-readers", pub_readers,
+                      "wait (up to 10 s) until this many readers match");
+  publish->add_option("--linger", pub_linger,
+                      "stay S seconds to serve late subscribers");
+  common.Add(publish);
+
   CLI::App* pong = app.add_subcommand("pong", "echo ping probes back");
   double pong_timeout = 0;
   pong->add_option("--timeout", pong_timeout, "exit after S seconds");
@@ -471,7 +526,11 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    if (*topics) return RunTopics();
     if (*echo) return RunEcho(common, topic, echo_count, echo_timeout);
+    if (*publish)
+      return RunPublish(common, topic, pub_text, pub_key, pub_readers,
+                        pub_linger);
     if (*pong) return RunPong(common, pong_timeout);
     if (*ping) return RunPing(common, sizes, ping_count, warmup);
     if (*tput) {
