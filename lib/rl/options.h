@@ -62,8 +62,9 @@ struct TrainOptions {
   double accept_ratio = 0.5;
   // The Fisher-vector products of the conjugate gradient use every
   // fisher_every-th sample (1: all). The line search still checks the KL
-  // bound on the whole batch.
-  int fisher_every = 1;
+  // bound on the whole batch. 5: the update benchmark and learning runs in
+  // docs/benchmarks.md.
+  int fisher_every = 5;
   // PPO (ippo).
   double actor_lr = 5e-4;
   int ppo_epochs = 5;
