@@ -22,6 +22,10 @@ foreach(t one_worker join kill_sim kill_learner bit_exact bit_exact_windows
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime_test.sh ${t})
   set_tests_properties(runtime_${t} PROPERTIES LABELS "integration" TIMEOUT 300)
 endforeach()
+add_test(NAME launch_supervision
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/launch_test.sh)
+set_tests_properties(launch_supervision PROPERTIES LABELS "integration" TIMEOUT 400)
 add_test(NAME compose_two_workers
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)

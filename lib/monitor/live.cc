@@ -47,6 +47,8 @@ void LiveState::OnMetric(const msg::Metric& m) {
     } else if (m.name() != "run_config") {
       learner_[m.name()] = m.value();
     }
+  } else if (m.source() == "launcher" && m.name() == "process_restarts") {
+    restarts_[label("process")] = m.value();
   } else if (m.source().rfind("sim/", 0) == 0) {
     if (m.name() == "episode_reward") {
       int uav = std::atoi(label("uav").c_str());
@@ -113,6 +115,15 @@ std::string LiveState::Prometheus() const {
   for (const auto& [src, v] : sim_speed_) {
     o << "gamatr_sim_env_steps_per_second{source=\"" << EscapeLabel(src)
       << "\"} " << v << "\n";
+  }
+  if (!restarts_.empty()) {
+    o << "# HELP gamatr_process_restarts_total Restarts of a crashed process "
+         "by the launcher.\n"
+      << "# TYPE gamatr_process_restarts_total counter\n";
+    for (const auto& [process, n] : restarts_) {
+      o << "gamatr_process_restarts_total{process=\"" << EscapeLabel(process)
+        << "\"} " << n << "\n";
+    }
   }
   o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt by "
        "this monitor, per topic.\n"

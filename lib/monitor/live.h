@@ -31,6 +31,7 @@ class LiveState {
   std::map<int, std::pair<int64_t, double>> sim_reward_;  // uav -> (step, sum)
   std::map<int, int> sim_reward_n_;
   std::map<std::string, double> sim_speed_;  // source -> env-steps/s
+  std::map<std::string, double> restarts_;   // process -> launcher restarts
   std::set<std::string> sims_;
   std::map<std::string, uint64_t> rejected_;
   std::map<std::string, double> learner_rejected_;  // topic -> count

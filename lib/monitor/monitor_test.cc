@@ -126,6 +126,12 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   s.OnHello("sim-b", &h);
   s.OnHello("sim-a", nullptr);
   s.SetRejected("metrics", 2);
+  msg::Metric restart;
+  restart.set_source("launcher");
+  restart.set_name("process_restarts");
+  (*restart.mutable_labels())["process"] = "learner";
+  restart.set_value(2);
+  s.OnMetric(restart);
   const std::string text = s.Prometheus();
   std::istringstream in(text);
   std::string line;
@@ -160,6 +166,10 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   EXPECT_NE(text.find("gamatr_connected_sims 1\n"), std::string::npos);
   EXPECT_NE(text.find("gamatr_rejected_messages_total{topic=\"metrics\"} 2"),
             std::string::npos);
+  EXPECT_NE(
+      text.find("gamatr_process_restarts_total{process=\"learner\"} 2\n"),
+      std::string::npos)
+      << text;
   EXPECT_EQ(SanitiseMetricName("9a-b.c"), "_9a_b_c");
 }
 
