@@ -29,9 +29,13 @@ mkdir -p /etc/containers
 # 2. A local Debian 12 base image.
 if ! podman image exists localhost/debian:bookworm; then
   log "building the Debian 12 base image with debootstrap"
-  mirror=$(awk '/^URIs:/{print $2; exit}' /etc/apt/sources.list.d/debian.sources 2>/dev/null)
+  # The mirror is this machine's own apt source (deb822 or one-line form).
+  mirror=$(awk '/^URIs:/{print $2; exit}' /etc/apt/sources.list.d/*.sources 2>/dev/null)
+  [[ -n $mirror ]] || mirror=$(awk '$1 == "deb" {for (i = 2; i <= NF; i++) if ($i ~ /^(https?|file):/) {print $i; exit}}' \
+    /etc/apt/sources.list /etc/apt/sources.list.d/*.list 2>/dev/null | head -n 1)
+  [[ -n $mirror ]] || fail "no Debian mirror in this machine's apt sources (/etc/apt/sources.list, /etc/apt/sources.list.d/): debootstrap needs one"
   rootfs=$(mktemp -d /tmp/gamatr-rootfs-XXXX)
-  debootstrap --variant=minbase bookworm "$rootfs" "${mirror:-http://deb.debian.org/debian}" >/dev/null || fail "debootstrap"
+  debootstrap --variant=minbase bookworm "$rootfs" "$mirror" >/dev/null || fail "debootstrap from $mirror"
   tar -C "$rootfs" -c . | podman import - localhost/debian:bookworm >/dev/null || fail "podman import"
   rm -rf "$rootfs"
 fi

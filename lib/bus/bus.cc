@@ -17,8 +17,6 @@ namespace gamatr::bus {
 
 namespace {
 
-double Now() { return MonotonicSeconds(); }
-
 dds_duration_t ToDuration(double s) {
   if (s < 0) return DDS_INFINITY;
   return static_cast<dds_duration_t>(s * 1e9);
@@ -129,9 +127,18 @@ Status RawWriter::Open(Participant& p, const std::string& base) {
   if (w < 0) return Status::Unavailable("writer " + base + ": " + DdsError(w));
   writer_ = Entity(w);
   topic_ = p.TopicName(base);
-  dds_set_status_mask(w, DDS_PUBLICATION_MATCHED_STATUS);
-  waitset_ = Entity(dds_create_waitset(p.handle()));
-  dds_waitset_attach(waitset_.get(), w, w);
+  dds_return_t rc = dds_set_status_mask(w, DDS_PUBLICATION_MATCHED_STATUS);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Unavailable("writer " + base +
+                               ": status mask: " + DdsError(rc));
+  const dds_entity_t ws = dds_create_waitset(p.handle());
+  if (ws < 0)
+    return Status::Unavailable("writer " + base + ": waitset: " + DdsError(ws));
+  waitset_ = Entity(ws);
+  rc = dds_waitset_attach(waitset_.get(), w, w);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Unavailable("writer " + base +
+                               ": waitset attach: " + DdsError(rc));
   return Status::Ok();
 }
 
@@ -147,7 +154,7 @@ Status RawWriter::Write(const std::string& key, const std::string& schema,
   s.payload._buffer =
       reinterpret_cast<uint8_t*>(const_cast<char*>(payload.data()));
   s.payload._release = false;
-  const double deadline = timeout_s < 0 ? -1 : Now() + timeout_s;
+  const double deadline = timeout_s < 0 ? -1 : MonotonicSeconds() + timeout_s;
   int attempts = 0;
   for (;;) {
     dds_return_t rc = dds_write(writer_.get(), &s);
@@ -158,7 +165,7 @@ Status RawWriter::Write(const std::string& key, const std::string& schema,
     }
     // Back-pressure: the reliable writer's history is full of unacknowledged
     // samples. Each attempt already blocked max_blocking_s; try again.
-    if (deadline >= 0 && Now() >= deadline) {
+    if (deadline >= 0 && MonotonicSeconds() >= deadline) {
       return Status::Timeout(
           topic_ + ": write of " + std::to_string(payload.size()) +
           " bytes not accepted within " + std::to_string(timeout_s) + " s (" +
@@ -186,10 +193,10 @@ int RawWriter::Matched() const {
 }
 
 bool RawWriter::WaitMatched(int n, double timeout_s) const {
-  const double deadline = Now() + timeout_s;
+  const double deadline = MonotonicSeconds() + timeout_s;
   for (;;) {
     if (Matched() >= n) return true;
-    double left = deadline - Now();
+    double left = deadline - MonotonicSeconds();
     if (left <= 0) return false;
     dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(left));
   }
@@ -305,11 +312,11 @@ LivelinessInfo RawReader::Liveliness() const {
 }
 
 bool RawReader::WaitAlive(uint32_t alive, double timeout_s) const {
-  const double deadline = Now() + timeout_s;
+  const double deadline = MonotonicSeconds() + timeout_s;
   for (;;) {
     // Reading the status also resets its trigger.
     if (Liveliness().alive == alive) return true;
-    double left = deadline - Now();
+    double left = deadline - MonotonicSeconds();
     if (left <= 0) return false;
     dds_waitset_wait(status_waitset_.get(), nullptr, 0, ToDuration(left));
   }
@@ -321,7 +328,7 @@ void LogRejected(const std::string& topic, const std::string& why) {
       last;  // time, suppressed
   std::lock_guard<std::mutex> lock(mu);
   auto& [t, suppressed] = last[topic];
-  double now = Now();
+  double now = MonotonicSeconds();
   if (now - t >= 1.0) {
     spdlog::warn("bus: {}: dropped a sample: {}{}", topic, why,
                  suppressed ? " (+" + std::to_string(suppressed) +

@@ -3,6 +3,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -123,6 +125,34 @@ Status ApplySetFlag(const std::string& flag, Config* cfg) {
     return Status::InvalidArgument("--set " + flag + ": empty key");
   }
   cfg->sections[sec][k] = value;
+  return Status::Ok();
+}
+
+Status ResolveRun(const RunFlags& f, ResolvedRun* out) {
+  *out = ResolvedRun{};
+  out->scenario = f.default_scenario;
+  if (!f.config_path.empty())
+    GAMATR_RETURN_IF_ERROR(LoadConfigFile(f.config_path, &out->config));
+  for (const auto& s : f.sets)
+    GAMATR_RETURN_IF_ERROR(ApplySetFlag(s, &out->config));
+  Section& top = out->config.top;
+  if (!f.scenario.empty())
+    out->scenario = f.scenario;
+  else if (top.count("scenario"))
+    out->scenario = top["scenario"];
+  if (f.seed_given) {
+    out->seed = f.seed;
+  } else if (top.count("seed")) {
+    const std::string& v = top["seed"];
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long x = std::strtoull(v.c_str(), &end, 10);
+    if (v.empty() || v[0] == '-' || *end != '\0' || errno != 0) {
+      return Status::InvalidArgument(
+          "seed: expected a non-negative integer, got '" + v + "'");
+    }
+    out->seed = x;
+  }
   return Status::Ok();
 }
 

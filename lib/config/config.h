@@ -12,6 +12,7 @@
 #ifndef GAMATR_CONFIG_CONFIG_H_
 #define GAMATR_CONFIG_CONFIG_H_
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -40,6 +41,25 @@ Status LoadConfigFile(const std::string& path, Config* out);
 // Applies one "SECTION.KEY=VALUE" / "KEY=VALUE" (section `env`) override, or
 // "KEY=VALUE" for a known top-level scalar such as scenario or seed.
 Status ApplySetFlag(const std::string& flag, Config* cfg);
+
+// What a tool was told about a run on its command line.
+struct RunFlags {
+  std::string config_path;                     // --config (empty: none)
+  std::vector<std::string> sets;               // --set KEY=VALUE, in order
+  std::string scenario;                        // --scenario (empty: not given)
+  std::string default_scenario = "paper-2x8";  // the tool's default
+  bool seed_given = false;                     // --seed given
+  uint64_t seed = 1;                           // its value
+};
+// The run they describe, with the one precedence every tool uses: a
+// command-line flag, then the config file's top-level key (a --set of it
+// included), then the default (the tool's scenario, seed 1).
+struct ResolvedRun {
+  Config config;  // the file with every --set applied
+  std::string scenario = "paper-2x8";
+  uint64_t seed = 1;
+};
+Status ResolveRun(const RunFlags& flags, ResolvedRun* out);
 
 }  // namespace gamatr::config
 

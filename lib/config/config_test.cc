@@ -44,6 +44,41 @@ TEST(ConfigTest, SetFlags) {
   EXPECT_FALSE(ApplySetFlag("nosuch.key=1", &c).ok());
 }
 
+TEST(ConfigTest, RunFlagsBeatTheFileWhichBeatsTheDefaults) {
+  const std::string path = testing::TempDir() + "/resolve_run.yaml";
+  {
+    std::ofstream f(path);
+    f << "scenario: paper-3x9\nseed: 7\nenv: { T_max: 50 }\n";
+  }
+  RunFlags flags;
+  ResolvedRun r;
+  ASSERT_TRUE(ResolveRun(flags, &r).ok());
+  EXPECT_EQ(r.scenario, "paper-2x8");
+  EXPECT_EQ(r.seed, 1u);
+  flags.config_path = path;
+  ASSERT_TRUE(ResolveRun(flags, &r).ok());
+  EXPECT_EQ(r.scenario, "paper-3x9");
+  EXPECT_EQ(r.seed, 7u);
+  EXPECT_EQ(r.config.sections["env"]["T_max"], "50");
+  flags.sets = {"seed=9", "T_max=60"};  // a --set beats the file
+  ASSERT_TRUE(ResolveRun(flags, &r).ok());
+  EXPECT_EQ(r.seed, 9u);
+  EXPECT_EQ(r.config.sections["env"]["T_max"], "60");
+  flags.scenario = "paper-4x16";  // a flag beats both
+  flags.seed_given = true;
+  flags.seed = 3;
+  ASSERT_TRUE(ResolveRun(flags, &r).ok());
+  EXPECT_EQ(r.scenario, "paper-4x16");
+  EXPECT_EQ(r.seed, 3u);
+  flags = RunFlags{};
+  flags.sets = {"seed=-4"};
+  Status s = ResolveRun(flags, &r);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("seed: expected a non-negative integer"),
+            std::string::npos)
+      << s.message();
+}
+
 TEST(ConfigTest, MissingFileIsAnError) {
   Config c;
   Status s = LoadConfigFile("/nonexistent/gamatr.yaml", &c);

@@ -1,6 +1,8 @@
 #include "env/channel.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace gamatr::env {
 
@@ -51,16 +53,24 @@ void EnforceMinimum(int s, double min_share, double* share) {
   // Each pass pins at least one more share, so at most s passes.
   constexpr int kMaxStack = 64;
   bool pinned_stack[kMaxStack];
-  bool* pinned = pinned_stack;
-  bool* heap = nullptr;
-  if (s > kMaxStack) pinned = heap = new bool[s];
-  for (int i = 0; i < s; ++i) pinned[i] = false;
+  std::vector<bool> heap;  // only for more than kMaxStack shares
+  if (s > kMaxStack) heap.assign(s, false);
+  auto pinned_at = [&](int i) -> bool {
+    return s > kMaxStack ? heap[i] : pinned_stack[i];
+  };
+  auto pin = [&](int i) {
+    if (s > kMaxStack)
+      heap[i] = true;
+    else
+      pinned_stack[i] = true;
+  };
+  for (int i = 0; i < std::min(s, kMaxStack); ++i) pinned_stack[i] = false;
   int num_pinned = 0;
   for (;;) {
     bool changed = false;
     for (int i = 0; i < s; ++i) {
-      if (!pinned[i] && share[i] < min_share) {
-        pinned[i] = true;
+      if (!pinned_at(i) && share[i] < min_share) {
+        pin(i);
         ++num_pinned;
         changed = true;
       }
@@ -68,10 +78,10 @@ void EnforceMinimum(int s, double min_share, double* share) {
     if (!changed) break;
     double free_sum = 0;
     for (int i = 0; i < s; ++i)
-      if (!pinned[i]) free_sum += share[i];
+      if (!pinned_at(i)) free_sum += share[i];
     double left = 1.0 - num_pinned * min_share;
     for (int i = 0; i < s; ++i) {
-      if (pinned[i]) {
+      if (pinned_at(i)) {
         share[i] = min_share;
       } else {
         share[i] = free_sum > 0 ? share[i] * (left / free_sum)
@@ -79,7 +89,6 @@ void EnforceMinimum(int s, double min_share, double* share) {
       }
     }
   }
-  delete[] heap;
 }
 
 void AllocateShares(AllocOption option, int s, const double* d2,

@@ -20,6 +20,10 @@ struct HttpResponse {
 class HttpServer {
  public:
   using Handler = std::function<HttpResponse(const std::string& path)>;
+  HttpServer() = default;
+  // Owns the listening socket: not copyable.
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
   ~HttpServer();
   // Listens on host:port (port 0: any free port; see port()).
   Status Listen(const std::string& host, int port, Handler handler);

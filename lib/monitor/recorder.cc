@@ -6,11 +6,6 @@ namespace gamatr::monitor {
 
 namespace {
 
-struct Stmt {
-  sqlite3_stmt* s = nullptr;
-  ~Stmt() { sqlite3_finalize(s); }
-};
-
 std::string LabelsText(const msg::Metric& m) {
   // Sorted key=value pairs (protobuf maps are unordered).
   std::map<std::string, std::string> sorted(m.labels().begin(),
@@ -30,6 +25,14 @@ std::string Label(const msg::Metric& m, const std::string& k) {
 
 Recorder::~Recorder() {
   if (db_) sqlite3_close(db_);
+}
+
+Status Recorder::Prepare(const std::string& sql, Stmt* st) const {
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st->s, nullptr) != SQLITE_OK) {
+    return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_) +
+                           " in: " + sql.substr(0, 60));
+  }
+  return Status::Ok();
 }
 
 Status Recorder::Exec(const std::string& sql) const {
@@ -52,14 +55,14 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
   sqlite3_busy_timeout(out->db_, 5000);
   GAMATR_RETURN_IF_ERROR(
       out->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
-  return out->Exec(
+  GAMATR_RETURN_IF_ERROR(out->Exec(
       "CREATE TABLE IF NOT EXISTS runs(run TEXT PRIMARY KEY, algo TEXT, "
       "scenario TEXT, seed TEXT,"
       " config TEXT, start_time REAL);"
       "CREATE TABLE IF NOT EXISTS metrics(run TEXT, source TEXT, name TEXT, "
       "step INTEGER,"
-      " labels TEXT, wall_time REAL, value REAL, PRIMARY KEY(run, source, "
-      "name, step, labels));"
+      " labels TEXT, wall_time REAL, value REAL, uav INTEGER,"
+      " PRIMARY KEY(run, source, name, step, labels));"
       "CREATE TABLE IF NOT EXISTS episodes(run TEXT, worker INTEGER, env "
       "INTEGER, episode INTEGER,"
       " agent INTEGER, episode_reward REAL, mean_rate REAL, fairness_std REAL, "
@@ -68,17 +71,30 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
       "CREATE TABLE IF NOT EXISTS traces(run TEXT, worker INTEGER, agent "
       "INTEGER, iteration INTEGER,"
       " env INTEGER, episode_reward REAL, trace BLOB, PRIMARY KEY(run, worker, "
-      "agent));");
+      "agent));"));
+  return out->Migrate();
+}
+
+Status Recorder::Migrate() {
+  // Databases written before the uav column: add it and fill it.
+  Stmt st;
+  GAMATR_RETURN_IF_ERROR(Prepare(
+      "SELECT 1 FROM pragma_table_info('metrics') WHERE name = 'uav'", &st));
+  if (sqlite3_step(st.s) == SQLITE_ROW) return Status::Ok();
+  return Exec(
+      "ALTER TABLE metrics ADD COLUMN uav INTEGER;"
+      "UPDATE metrics SET uav = CAST(substr(labels, instr(labels, 'uav=') + 4)"
+      " AS INTEGER) WHERE instr(labels, 'uav=') > 0;");
 }
 
 Status Recorder::RecordRun(const std::string& run,
                            const std::map<std::string, std::string>& cfg) {
   Stmt st;
-  sqlite3_prepare_v2(db_,
-                     "INSERT OR IGNORE INTO runs(run, algo, scenario, seed, "
-                     "config, start_time)"
-                     " VALUES(?, ?, ?, ?, ?, julianday('now'))",
-                     -1, &st.s, nullptr);
+  GAMATR_RETURN_IF_ERROR(
+      Prepare("INSERT OR IGNORE INTO runs(run, algo, scenario, seed, "
+              "config, start_time)"
+              " VALUES(?, ?, ?, ?, ?, julianday('now'))",
+              &st));
   auto get = [&](const char* k) {
     auto it = cfg.find(k);
     return it == cfg.end() ? std::string() : it->second;
@@ -98,15 +114,24 @@ Status Recorder::RecordRun(const std::string& run,
 }
 
 Status Recorder::RecordMetric(const msg::Metric& m) {
-  const std::string run = Label(m, "run");
   GAMATR_RETURN_IF_ERROR(Exec("BEGIN"));
+  Status s = InsertMetric(m);
+  if (!s.ok()) {
+    Exec("ROLLBACK");
+    return s;
+  }
+  return Exec("COMMIT");
+}
+
+Status Recorder::InsertMetric(const msg::Metric& m) {
+  const std::string run = Label(m, "run");
   {
     Stmt st;
-    sqlite3_prepare_v2(db_,
-                       "INSERT OR IGNORE INTO metrics(run, source, name, step, "
-                       "labels, wall_time, value)"
-                       " VALUES(?, ?, ?, ?, ?, ?, ?)",
-                       -1, &st.s, nullptr);
+    GAMATR_RETURN_IF_ERROR(
+        Prepare("INSERT OR IGNORE INTO metrics(run, source, name, step, "
+                "labels, wall_time, value, uav)"
+                " VALUES(?, ?, ?, ?, ?, ?, ?, ?)",
+                &st));
     const std::string labels = LabelsText(m);
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_text(st.s, 2, m.source().c_str(), -1, SQLITE_TRANSIENT);
@@ -115,10 +140,13 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
     sqlite3_bind_text(st.s, 5, labels.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(st.s, 6, m.wall_time());
     sqlite3_bind_double(st.s, 7, m.value());
-    if (sqlite3_step(st.s) != SQLITE_DONE) {
-      Exec("ROLLBACK");
+    const std::string uav = Label(m, "uav");
+    if (uav.empty())
+      sqlite3_bind_null(st.s, 8);
+    else
+      sqlite3_bind_int64(st.s, 8, std::atoll(uav.c_str()));
+    if (sqlite3_step(st.s) != SQLITE_DONE)
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
-    }
   }
   // Per-episode metrics of the sims also fill the episodes table.
   static const std::map<std::string, int> kEpisodeColumn = {
@@ -140,17 +168,15 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
         ") VALUES(?, ?, ?, ?, ?, ?) ON CONFLICT DO UPDATE SET " +
         kCols[col->second] + " = excluded." + kCols[col->second];
     Stmt st;
-    sqlite3_prepare_v2(db_, sql.c_str(), -1, &st.s, nullptr);
+    GAMATR_RETURN_IF_ERROR(Prepare(sql.c_str(), &st));
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_int64(st.s, 2, std::stoll("0" + Label(m, "worker")));
     sqlite3_bind_int64(st.s, 3, std::stoll("0" + Label(m, "env")));
     sqlite3_bind_int64(st.s, 4, m.step());
     sqlite3_bind_int64(st.s, 5, std::stoll("0" + Label(m, "uav")) - 1);
     sqlite3_bind_double(st.s, 6, m.value());
-    if (sqlite3_step(st.s) != SQLITE_DONE) {
-      Exec("ROLLBACK");
+    if (sqlite3_step(st.s) != SQLITE_DONE)
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
-    }
   }
   if (!run.empty() && m.source() == "learner") {
     if (m.name() == "run_config") {
@@ -158,11 +184,12 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
       std::map<std::string, std::string> cfg(m.labels().begin(),
                                              m.labels().end());
       Stmt st;
-      sqlite3_prepare_v2(
-          db_, "DELETE FROM runs WHERE run = ? AND config NOT LIKE '%train.%'",
-          -1, &st.s, nullptr);
+      GAMATR_RETURN_IF_ERROR(Prepare(
+          "DELETE FROM runs WHERE run = ? AND config NOT LIKE '%train.%'",
+          &st));
       sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
-      sqlite3_step(st.s);
+      if (sqlite3_step(st.s) != SQLITE_DONE)
+        return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
       GAMATR_RETURN_IF_ERROR(RecordRun(run, cfg));
       algo_of_run_[run] = Label(m, "algo");
     } else if (!algo_of_run_.count(run)) {
@@ -172,13 +199,12 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
                                              {"seed", Label(m, "seed")}}));
     }
   }
-  return Exec("COMMIT");
+  return Status::Ok();
 }
 
 Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
   Stmt st;
-  sqlite3_prepare_v2(
-      db_,
+  GAMATR_RETURN_IF_ERROR(Prepare(
       "INSERT INTO traces(run, worker, agent, iteration, env, episode_reward, "
       "trace)"
       " VALUES(?, ?, ?, ?, ?, ?, ?) ON CONFLICT(run, worker, agent) DO UPDATE "
@@ -186,7 +212,7 @@ Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
       " iteration = excluded.iteration, env = excluded.env,"
       " episode_reward = excluded.episode_reward, trace = excluded.trace"
       " WHERE excluded.iteration >= traces.iteration",
-      -1, &st.s, nullptr);
+      &st));
   const std::string bytes = t.SerializeAsString();
   sqlite3_bind_text(st.s, 1, t.run().c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_int64(st.s, 2, t.worker());
@@ -203,22 +229,19 @@ Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
 
 Status Recorder::Curves(std::vector<CurvePoint>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(
-      db_,
-      "SELECT m.run, IFNULL(r.algo, ''), m.labels, m.step, m.value FROM "
-      "metrics m"
-      " LEFT JOIN runs r ON r.run = m.run"
-      " WHERE m.source = 'learner' AND m.name = 'mean_episode_reward'"
-      " ORDER BY m.run, m.labels, m.step",
-      -1, &st.s, nullptr);
+  GAMATR_RETURN_IF_ERROR(
+      Prepare("SELECT m.run, IFNULL(r.algo, ''), IFNULL(m.uav, 0), m.step, "
+              "m.value FROM "
+              "metrics m"
+              " LEFT JOIN runs r ON r.run = m.run"
+              " WHERE m.source = 'learner' AND m.name = 'mean_episode_reward'"
+              " ORDER BY m.run, m.uav, m.step",
+              &st));
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     CurvePoint p;
     p.run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
     p.algo = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 1));
-    std::string labels =
-        reinterpret_cast<const char*>(sqlite3_column_text(st.s, 2));
-    auto pos = labels.find("uav=");
-    p.uav = pos == std::string::npos ? 0 : std::atoi(labels.c_str() + pos + 4);
+    p.uav = static_cast<int>(sqlite3_column_int64(st.s, 2));
     p.step = sqlite3_column_int64(st.s, 3);
     p.value = sqlite3_column_double(st.s, 4);
     out->push_back(p);
@@ -228,12 +251,11 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
 
 Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(
-      db_,
+  GAMATR_RETURN_IF_ERROR(Prepare(
       "SELECT e.run, IFNULL(r.algo, ''), e.agent, e.episode, e.episode_reward"
       " FROM episodes e LEFT JOIN runs r ON r.run = e.run"
       " WHERE e.episode_reward IS NOT NULL ORDER BY e.run, e.agent, e.episode",
-      -1, &st.s, nullptr);
+      &st));
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     EpisodeRow r;
     r.run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
@@ -248,9 +270,8 @@ Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
 
 Status Recorder::Traces(std::vector<msg::EpisodeTrace>* out) const {
   Stmt st;
-  sqlite3_prepare_v2(db_,
-                     "SELECT trace FROM traces ORDER BY run, worker, agent", -1,
-                     &st.s, nullptr);
+  GAMATR_RETURN_IF_ERROR(
+      Prepare("SELECT trace FROM traces ORDER BY run, worker, agent", &st));
   while (sqlite3_step(st.s) == SQLITE_ROW) {
     msg::EpisodeTrace t;
     if (t.ParseFromArray(sqlite3_column_blob(st.s, 0),
@@ -264,14 +285,13 @@ Status Recorder::Traces(std::vector<msg::EpisodeTrace>* out) const {
 int64_t Recorder::Count(const std::string& table) const {
   Stmt st;
   std::string sql = "SELECT COUNT(*) FROM " + table;
-  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st.s, nullptr) != SQLITE_OK)
-    return -1;
+  if (!Prepare(sql, &st).ok()) return -1;
   return sqlite3_step(st.s) == SQLITE_ROW ? sqlite3_column_int64(st.s, 0) : -1;
 }
 
 Status Recorder::IntegrityCheck() const {
   Stmt st;
-  sqlite3_prepare_v2(db_, "PRAGMA integrity_check", -1, &st.s, nullptr);
+  GAMATR_RETURN_IF_ERROR(Prepare("PRAGMA integrity_check", &st));
   if (sqlite3_step(st.s) != SQLITE_ROW)
     return Status::IoError("integrity_check: no result");
   std::string r = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));

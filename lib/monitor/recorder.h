@@ -3,13 +3,15 @@
 // Tables (idempotent keys, so a restarted monitor that is served the same
 // transient-local history again inserts nothing twice):
 //   runs(run PK, algo, scenario, seed, config, start_time)
-//   metrics(run, source, name, step, labels, wall_time, value)
-//           PK (run, source, name, step, labels)
+//   metrics(run, source, name, step, labels, wall_time, value, uav)
+//           PK (run, source, name, step, labels); labels: the sorted
+//           "key=value,..." text of the message's labels, uav: its uav
+//           label as a number (NULL without one)
 //   episodes(run, worker, env, episode, agent, episode_reward, mean_rate,
 //            fairness_std, gus_served) PK (run, worker, env, episode, agent)
-//   traces(run, worker, agent, iteration, env, episode_reward, uav_xyz,
-//          gu_xy, pairing_start, pairing_end) PK (run, worker, agent):
-//          the last episode of each worker
+//   traces(run, worker, agent, iteration, env, episode_reward, trace)
+//          PK (run, worker, agent): the last episode of each worker, the
+//          trace column holding the serialised msg::EpisodeTrace
 // Each message is one transaction; after SIGKILL the file is consistent.
 // Thread safety: one thread per Recorder.
 #ifndef GAMATR_MONITOR_RECORDER_H_
@@ -26,8 +28,21 @@
 
 namespace gamatr::monitor {
 
+// A prepared statement, finalised on destruction.
+struct Stmt {
+  sqlite3_stmt* s = nullptr;
+  Stmt() = default;
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  ~Stmt() { sqlite3_finalize(s); }
+};
+
 class Recorder {
  public:
+  Recorder() = default;
+  // Owns the database connection: not copyable.
+  Recorder(const Recorder&) = delete;
+  Recorder& operator=(const Recorder&) = delete;
   ~Recorder();
   static Status Open(const std::string& path, Recorder* out);
   Status RecordMetric(const msg::Metric& m);
@@ -58,6 +73,11 @@ class Recorder {
 
  private:
   Status Exec(const std::string& sql) const;
+  // Prepares `sql` into `st`; the error names the statement.
+  Status Prepare(const std::string& sql, Stmt* st) const;
+  Status Migrate();
+  // The inserts of one metric, inside RecordMetric's transaction.
+  Status InsertMetric(const msg::Metric& m);
   sqlite3* db_ = nullptr;
   std::map<std::string, std::string> algo_of_run_;
 };

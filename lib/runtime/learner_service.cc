@@ -15,19 +15,10 @@ namespace gamatr::runtime {
 
 namespace {
 
-double Now() { return MonotonicSeconds(); }
-double WallNow() { return WallSeconds(); }
 uint64_t RandomId() {
   std::random_device rd;
   uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
   return r == 0 ? 1 : r;
-}
-
-int EnvsOf(const msg::Hello& h) {
-  for (const auto& c : h.capabilities()) {
-    if (c.rfind("envs=", 0) == 0) return std::atoi(c.c_str() + 5);
-  }
-  return 0;
 }
 
 }  // namespace
@@ -55,10 +46,7 @@ bool LearnerService::Group::Complete() const {
 LearnerService::LearnerService(const LearnerServiceOptions& o,
                                bus::Transport* t)
     : opt_(o), t_(t) {
-  char host[128] = {0};
-  gethostname(host, sizeof host - 1);
-  instance_ = std::string("learner-") + host + "-" +
-              std::to_string(::getpid()) + "-" +
+  instance_ = "learner-" + HostName() + "-" + std::to_string(::getpid()) + "-" +
               std::to_string(RandomId() % 100000);
 }
 
@@ -131,7 +119,7 @@ Status LearnerService::PublishMetric(
   m.set_source("learner");
   m.set_name(name);
   m.set_step(learner_->iteration());
-  m.set_wall_time(WallNow());
+  m.set_wall_time(WallSeconds());
   m.set_value(value);
   labels["run"] = opt_.run.run;
   labels["algo"] = opt_.train.algo;
@@ -169,7 +157,7 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
   if (h->role() != "sim") return;
   if (sims_.count(key)) return;  // a heartbeat of a known sim
   SimInfo info;
-  info.K = EnvsOf(*h);
+  info.K = static_cast<int>(h->sim().num_envs());
   if (info.K < 1) {
     spdlog::warn("learner: sim {} announced no env count; ignored", key);
     return;
@@ -235,7 +223,7 @@ Status LearnerService::MaybeStart() {
   started_once_ = true;
   running_ = true;
   start_id_ = RandomId();
-  start_time_ = Now();
+  start_time_ = MonotonicSeconds();
   last_progress_ = start_time_;
   active_.clear();
   broken_.clear();
@@ -303,7 +291,8 @@ Status LearnerService::Finish() {
       any_data = true;
   }
   if (!all_done) {
-    if (Now() - last_progress_ > opt_.iteration_timeout_s) DropSilentGroups();
+    if (MonotonicSeconds() - last_progress_ > opt_.iteration_timeout_s)
+      DropSilentGroups();
     return Status::Ok();
   }
   running_ = false;
@@ -332,7 +321,7 @@ Status LearnerService::Finish() {
     GAMATR_RETURN_IF_ERROR(rl::WriteBatchDump(
         batch, rl::BatchDumpPath(opt_.dump_batches, learner_->iteration())));
   }
-  const double collect_end = Now();
+  const double collect_end = MonotonicSeconds();
   rl::UpdateStats us;
   if (opt_.no_update) {
     learner_->SkipUpdate();
@@ -348,7 +337,7 @@ Status LearnerService::Finish() {
   r.version = learner_->version();
   r.groups = groups;
   r.sims = static_cast<int>(sims_.size());
-  r.seconds = Now() - start_time_;
+  r.seconds = MonotonicSeconds() - start_time_;
   r.collect_seconds = collect_end - start_time_;
   r.env_steps = static_cast<int64_t>(batch.T) * batch.E;
   r.samples_per_s =
@@ -372,7 +361,8 @@ Status LearnerService::PublishReport(const IterationReport& r,
   GAMATR_RETURN_IF_ERROR(
       PublishMetric("iterations", static_cast<double>(r.iteration)));
   GAMATR_RETURN_IF_ERROR(PublishMetric("connected_sims", r.sims));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("update_seconds", r.seconds - r.collect_seconds));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric("update_seconds", r.seconds - r.collect_seconds));
   GAMATR_RETURN_IF_ERROR(PublishMetric("critic_loss", us.critic_loss));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       "discarded_groups", static_cast<double>(stats_.discarded_groups)));
@@ -396,7 +386,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
         OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get())
                                : nullptr);
       } else if (m.topic == bus::kTrajectoryTopic && m.valid) {
-        last_progress_ = Now();
+        last_progress_ = MonotonicSeconds();
         OnSegment(static_cast<const msg::TrajectorySegment&>(*m.msg));
       }
     }

@@ -154,7 +154,7 @@ class Probe {
     msg::Hello h;
     h.set_role("sim");
     h.set_instance(instance);
-    h.add_capabilities("envs=" + std::to_string(K));
+    h.mutable_sim()->set_num_envs(K);
     ASSERT_TRUE(t_.Publish(bus::kHelloTopic, instance, h, 1).ok());
   }
   // The next control message of `kind` that pred accepts.

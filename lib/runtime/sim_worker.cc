@@ -14,17 +14,12 @@ namespace gamatr::runtime {
 
 namespace {
 
-double Now() { return MonotonicSeconds(); }
-double WallNow() { return WallSeconds(); }
-
 std::string MakeInstance() {
-  char host[128] = {0};
-  gethostname(host, sizeof host - 1);
   std::random_device rd;
   uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
   char buf[64];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(r));
-  return std::string("sim-") + host + "-" + std::to_string(::getpid()) + "-" +
+  return "sim-" + HostName() + "-" + std::to_string(::getpid()) + "-" +
          std::string(buf, 8);
 }
 
@@ -50,13 +45,11 @@ Status SimWorker::PublishHello() {
   h.set_role("sim");
   h.set_instance(opt_.instance);
   h.set_pid(::getpid());
-  char host[128] = {0};
-  gethostname(host, sizeof host - 1);
-  h.set_host(host);
-  h.add_capabilities("envs=" + std::to_string(opt_.num_envs));
+  h.set_host(HostName());
+  h.mutable_sim()->set_num_envs(static_cast<uint32_t>(opt_.num_envs));
   h.set_sequence(++hello_seq_);
-  h.set_start_time(WallNow());
-  last_hello_ = Now();
+  h.set_start_time(WallSeconds());
+  last_hello_ = MonotonicSeconds();
   return t_->Publish(bus::kHelloTopic, opt_.instance, h);
 }
 
@@ -77,7 +70,7 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
     for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
-    if (Now() - last_hello_ > opt_.hello_every_s)
+    if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
       GAMATR_RETURN_IF_ERROR(PublishHello());
     if (!have_start_ || !assigned_) continue;
     if (start_.start_id() == done_start_) continue;
@@ -295,10 +288,10 @@ Status SimWorker::Pump(double timeout) {
 Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
   // Pairing broadcasts are volatile: every sim of the group (this one's own
   // reader included) must have matched before the first is sent.
-  const double deadline = Now() + opt_.peer_timeout_s;
+  const double deadline = MonotonicSeconds() + opt_.peer_timeout_s;
   while (t_->Matched(bus::kPairingTopic) < params_.M) {
     if (stop) return Status::Unavailable("stopping");
-    if (Now() > deadline)
+    if (MonotonicSeconds() > deadline)
       return Status::Timeout("the group's pairing readers did not match");
     GAMATR_RETURN_IF_ERROR(Pump(0.05));
   }
@@ -307,12 +300,12 @@ Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
 
 Status SimWorker::WaitUntil(int t, const std::function<bool()>& ready,
                             const std::atomic<bool>& stop) {
-  const double deadline = Now() + opt_.peer_timeout_s;
+  const double deadline = MonotonicSeconds() + opt_.peer_timeout_s;
   for (;;) {
     ApplyDue(t);
     if (ready()) return Status::Ok();
     if (stop) return Status::Unavailable("stopping");
-    if (Now() > deadline) {
+    if (MonotonicSeconds() > deadline) {
       return Status::Timeout("no broadcast from the group for " +
                              std::to_string(opt_.peer_timeout_s) +
                              " s at step " + std::to_string(t));
@@ -473,7 +466,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
   win_.ends_episode = win_.first + win_.T == params_.T_max;
   win_.chunk_begin = 0;
   GAMATR_RETURN_IF_ERROR(WaitForGroup(stop));
-  const double t_begin = Now();
+  const double t_begin = MonotonicSeconds();
   const int K = env_->num_envs(), C = opt_.chunk_steps;
   chunk_.Resize(C, K, 1, params_.N, env_->layout().dim);
   actions_.assign(K, env::AgentAction{});
@@ -491,7 +484,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
   inbox_.EraseStart(start.start_id());
   worlds_valid_ = true;
   ++stats_.windows;
-  const double secs = Now() - t_begin;
+  const double secs = MonotonicSeconds() - t_begin;
   GAMATR_RETURN_IF_ERROR(
       PublishMetric(start, "rollout_env_steps_per_s", K * win_.T / secs, -1));
   if (win_.ends_episode) {
@@ -509,7 +502,7 @@ Status SimWorker::PublishMetric(const msg::Control& start,
   m.set_source(source);
   m.set_name(name);
   m.set_step(start.iteration());
-  m.set_wall_time(WallNow());
+  m.set_wall_time(WallSeconds());
   m.set_value(value);
   auto& lb = *m.mutable_labels();
   lb["run"] = cfg_.run;

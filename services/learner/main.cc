@@ -50,20 +50,18 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
-    gamatr::config::Config cfg;
-    gamatr::Status s;
-    if (!config_path.empty())
-      s = gamatr::config::LoadConfigFile(config_path, &cfg);
-    for (const auto& f : sets) {
-      if (s.ok()) s = gamatr::config::ApplySetFlag(f, &cfg);
-    }
+    gamatr::config::RunFlags rf;
+    rf.config_path = config_path;
+    rf.sets = sets;
+    rf.scenario = scenario;
+    rf.seed_given = app.count("--seed") > 0;
+    rf.seed = seed;
+    gamatr::config::ResolvedRun resolved;
+    gamatr::Status s = gamatr::config::ResolveRun(rf, &resolved);
+    gamatr::config::Config& cfg = resolved.config;
     opt.run.run = run;
-    opt.run.seed = seed;
-    opt.run.scenario = !scenario.empty()           ? scenario
-                       : cfg.top.count("scenario") ? cfg.top["scenario"]
-                                                   : "paper-2x8";
-    if (app.count("--seed") == 0 && cfg.top.count("seed"))
-      opt.run.seed = std::stoull(cfg.top["seed"]);
+    opt.run.seed = resolved.seed;
+    opt.run.scenario = resolved.scenario;
     opt.run.env = cfg.sections["env"];
     if (s.ok())
       s = gamatr::rl::ApplyTrainOverrides(cfg.sections["train"], &opt.train);

@@ -21,6 +21,7 @@
 
 #include "bus/bus.h"
 #include "bus/transport.h"
+#include "common/clock.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
 
@@ -35,18 +36,8 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void OnSignal(int) { g_stop = 1; }
 
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-struct Failure {
-  std::string msg;
-};
-void Check(const Status& s) {
-  if (!s.ok()) throw Failure{s.message()};
-}
+using gamatr::tool::Check;
+using gamatr::tool::Failure;
 
 struct CommonFlags {
   uint32_t domain = 0;
@@ -60,7 +51,7 @@ struct CommonFlags {
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) config = v;
     a->add_option("--domain", domain, "DDS domain id");
     a->add_option("--prefix", prefix, "topic prefix of the run");
-    a->add_option("--config", config,
+    a->add_option("--dds-config", config,
                   "Cyclone config: loopback, XML text, file://PATH, or '' for "
                   "CYCLONEDDS_URI");
   }
@@ -74,7 +65,7 @@ struct CommonFlags {
     return p;
   }
   std::vector<std::string> Args() const {
-    return {"--domain", std::to_string(domain), "--prefix", prefix, "--config",
+    return {"--domain", std::to_string(domain), "--prefix", prefix, "--dds-config",
             config};
   }
 };
@@ -103,7 +94,7 @@ const bus::TopicInfo& KnownTopic(const std::string& topic) {
     std::string known;
     for (const auto& t : bus::AllTopics())
       known += (known.empty() ? "" : ", ") + std::string(t.name);
-    throw Failure{"topic: unknown '" + topic + "' (known: " + known + ")"};
+    throw Failure{2, "topic: unknown '" + topic + "' (known: " + known + ")"};
   }
   return *info;
 }
@@ -124,10 +115,11 @@ int RunEcho(const CommonFlags& f, const std::string& topic, int count,
   std::unique_ptr<bus::DdsTransport> t = OpenTransport(f);
   Check(t->Subscribe(topic));
   int seen = 0;
-  const int64_t deadline =
-      timeout > 0 ? NowNs() + static_cast<int64_t>(timeout * 1e9) : -1;
+  const int64_t deadline = timeout > 0 ? gamatr::MonotonicNanos() +
+                                             static_cast<int64_t>(timeout * 1e9)
+                                       : -1;
   while (!g_stop && (count <= 0 || seen < count)) {
-    if (deadline > 0 && NowNs() > deadline) break;
+    if (deadline > 0 && gamatr::MonotonicNanos() > deadline) break;
     std::vector<bus::Incoming> got;
     Check(t->Receive(&got, 0.5));
     for (auto& s : got) {
@@ -158,7 +150,7 @@ int RunPublish(const CommonFlags& f, const std::string& topic,
   const bus::TopicInfo& info = KnownTopic(topic);
   std::unique_ptr<google::protobuf::Message> m(info.prototype->New());
   if (!google::protobuf::TextFormat::ParseFromString(text, m.get())) {
-    throw Failure{"--text: not a " + info.schema() + " in text format"};
+    throw Failure{2, "--text: not a " + info.schema() + " in text format"};
   }
   // Policy weights carry a checksum of their tensors: filled in unless the
   // text gives one.
@@ -169,7 +161,7 @@ int RunPublish(const CommonFlags& f, const std::string& topic,
   std::unique_ptr<bus::DdsTransport> t = OpenTransport(f);
   Check(t->Advertise(topic));
   if (wait_readers > 0 && !t->WaitMatched(topic, wait_readers, 10.0))
-    throw Failure{"publish: no reader of '" + topic + "' within 10 s"};
+    throw Failure{2, "publish: no reader of '" + topic + "' within 10 s"};
   Check(t->Publish(topic, key, *m, 10.0));
   std::printf("published: %s key=%s\n", topic.c_str(), key.c_str());
   const auto until = std::chrono::steady_clock::now() +
@@ -187,10 +179,11 @@ int RunPong(const CommonFlags& f, double timeout) {
   bus::Writer<msg::Probe> out;
   Check(in.Open(p, bus::kPingTopic));
   Check(out.Open(p, bus::kPongTopic));
-  const int64_t deadline =
-      timeout > 0 ? NowNs() + static_cast<int64_t>(timeout * 1e9) : -1;
+  const int64_t deadline = timeout > 0 ? gamatr::MonotonicNanos() +
+                                             static_cast<int64_t>(timeout * 1e9)
+                                       : -1;
   std::vector<bus::Sample<msg::Probe>> got;
-  while (!g_stop && (deadline < 0 || NowNs() < deadline)) {
+  while (!g_stop && (deadline < 0 || gamatr::MonotonicNanos() < deadline)) {
     got.clear();
     Check(in.Take(&got, 0.5));
     for (auto& s : got) {
@@ -222,7 +215,7 @@ int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
       Check(in.Take(&none, 0.05));
     }
     if (out.Matched() < 1 || in.Matched() < 1)
-      throw Failure{"ping: no pong process found on this domain/prefix"};
+      throw Failure{2, "ping: no pong process found on this domain/prefix"};
   }
   uint64_t seq = 0;
   for (int size : sizes) {
@@ -237,17 +230,17 @@ int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
     std::vector<double> rtts;
     for (int i = 0; i < warmup + count && !g_stop; ++i) {
       probe.set_sequence(++seq);
-      int64_t t0 = NowNs();
+      int64_t t0 = gamatr::MonotonicNanos();
       probe.set_send_time_ns(t0);
       Check(out.Publish("ping", probe));
       bool back = false;
       while (!back) {
         std::vector<bus::Sample<msg::Probe>> got;
         Check(in.Take(&got, 5.0));
-        if (got.empty()) throw Failure{"ping: no reply within 5 s"};
+        if (got.empty()) throw Failure{2, "ping: no reply within 5 s"};
         for (auto& s : got) back |= s.valid && s.msg.sequence() == seq;
       }
-      if (i >= warmup) rtts.push_back((NowNs() - t0) / 1e3);
+      if (i >= warmup) rtts.push_back((gamatr::MonotonicNanos() - t0) / 1e3);
     }
     std::printf("payload_bytes: %zu\n", probe.ByteSizeLong());
     std::printf("samples: %zu\n", rtts.size());
@@ -289,16 +282,17 @@ int RunThroughputReader(const CommonFlags& f, int count) {
   int got_n = 0;
   uint64_t bytes = 0;
   int64_t first = 0, last = 0;
-  const int64_t deadline = NowNs() + static_cast<int64_t>(120e9);
-  while (got_n < count && NowNs() < deadline && !g_stop) {
+  const int64_t deadline =
+      gamatr::MonotonicNanos() + static_cast<int64_t>(120e9);
+  while (got_n < count && gamatr::MonotonicNanos() < deadline && !g_stop) {
     std::vector<bus::Sample<msg::PolicyWeights>> got;
     Check(in.Take(&got, 1.0));
     for (auto& s : got) {
       if (!s.valid) continue;
-      if (got_n == 0) first = NowNs();
+      if (got_n == 0) first = gamatr::MonotonicNanos();
       ++got_n;
       bytes += s.msg.ByteSizeLong();
-      last = NowNs();
+      last = gamatr::MonotonicNanos();
     }
   }
   msg::Probe r;
@@ -324,7 +318,7 @@ int RunThroughput(const CommonFlags& f, const std::string& self, int count,
   pid_t child;
   if (posix_spawn(&child, self.c_str(), nullptr, nullptr, argv.data(),
                   environ) != 0) {
-    throw Failure{"throughput: cannot start the reader process"};
+    throw Failure{2, "throughput: cannot start the reader process"};
   }
   bus::Participant p = f.Open();
   bus::Writer<msg::PolicyWeights> out;
@@ -332,16 +326,16 @@ int RunThroughput(const CommonFlags& f, const std::string& self, int count,
   Check(out.Open(p, bus::kBulkTopic));
   Check(report.Open(p, bus::kPongTopic));
   if (!out.WaitMatched(1, 30.0))
-    throw Failure{"throughput: reader process did not appear"};
+    throw Failure{2, "throughput: reader process did not appear"};
   std::vector<msg::PolicyWeights> msgs;
   for (int v = 0; v < 4; ++v) msgs.push_back(MakeWeights(bytes, v));
-  int64_t t0 = NowNs();
+  int64_t t0 = gamatr::MonotonicNanos();
   for (int i = 0; i < count; ++i) Check(out.Publish("w", msgs[i % 4], 60.0));
-  int64_t t_written = NowNs();
+  int64_t t_written = gamatr::MonotonicNanos();
   std::vector<bus::Sample<msg::Probe>> got;
   while (got.empty()) {
     Check(report.Take(&got, 60.0));
-    if (got.empty()) throw Failure{"throughput: no report from the reader"};
+    if (got.empty()) throw Failure{2, "throughput: no report from the reader"};
   }
   int status = 0;
   waitpid(child, &status, 0);
@@ -379,9 +373,7 @@ int RunHello(const CommonFlags& f, const std::string& role, double lease) {
   h.set_role(role);
   h.set_instance(role + "-" + std::to_string(::getpid()));
   h.set_pid(::getpid());
-  char host[256] = {0};
-  gethostname(host, sizeof host - 1);
-  h.set_host(host);
+  h.set_host(gamatr::HostName());
   std::printf("hello: instance %s\n", h.instance().c_str());
   std::fflush(stdout);
   while (!g_stop) {
@@ -415,7 +407,7 @@ int RunPublishMetric(const CommonFlags& f, const std::string& source,
     for (const auto& kv : labels) {
       auto eq = kv.find('=');
       if (eq == std::string::npos)
-        throw Failure{"--label " + kv + ": expected KEY=VALUE"};
+        throw Failure{2, "--label " + kv + ": expected KEY=VALUE"};
       (*m.mutable_labels())[kv.substr(0, eq)] = kv.substr(eq + 1);
       key += "/" + kv.substr(eq + 1);
     }
@@ -543,7 +535,7 @@ int main(int argc, char** argv) {
                               m_count, m_value, m_linger);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-bus: error: %s\n", f.msg.c_str());
-    return 2;
+    return f.code;
   }
   return 0;
 }

@@ -56,24 +56,18 @@ struct EnvFlags {
   }
 
   genv::EnvParams Resolve(CLI::App* app) {
-    gamatr::config::Config cfg;
-    if (!config_path.empty())
-      Check(gamatr::config::LoadConfigFile(config_path, &cfg));
-    for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &cfg));
-    std::string preset = scenario;
-    if (app->count("--scenario") == 0 && cfg.top.count("scenario")) {
-      preset = cfg.top["scenario"];
-    }
-    if (!seed_given && cfg.top.count("seed")) {
-      try {
-        seed = std::stoull(cfg.top["seed"]);
-      } catch (...) {
-        Fail("seed: expected a non-negative integer, got '" + cfg.top["seed"] +
-             "'");
-      }
-    }
+    gamatr::config::RunFlags rf;
+    rf.config_path = config_path;
+    rf.sets = sets;
+    if (app->count("--scenario")) rf.scenario = scenario;
+    rf.default_scenario = scenario;
+    rf.seed_given = seed_given;
+    rf.seed = seed;
+    gamatr::config::ResolvedRun run;
+    Check(gamatr::config::ResolveRun(rf, &run));
+    seed = run.seed;
     genv::EnvParams p;
-    Check(genv::MakeParams(preset, cfg.sections["env"], &p));
+    Check(genv::MakeParams(run.scenario, run.config.sections["env"], &p));
     return p;
   }
 };

@@ -168,14 +168,17 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
-    gamatr::config::Config cfg;
-    if (!config_path.empty())
-      Check(gamatr::config::LoadConfigFile(config_path, &cfg));
-    for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &cfg));
-    if (app.count("--scenario") == 0 && cfg.top.count("scenario"))
-      scenario = cfg.top["scenario"];
-    if (app.count("--seed") == 0 && cfg.top.count("seed"))
-      seed = std::stoull(cfg.top["seed"]);
+    gamatr::config::RunFlags rf;
+    rf.config_path = config_path;
+    rf.sets = sets;
+    if (app.count("--scenario")) rf.scenario = scenario;
+    rf.seed_given = app.count("--seed") > 0;
+    rf.seed = seed;
+    gamatr::config::ResolvedRun run;
+    Check(gamatr::config::ResolveRun(rf, &run));
+    gamatr::config::Config& cfg = run.config;
+    scenario = run.scenario;
+    seed = run.seed;
     genv::EnvParams params;
     Check(genv::MakeParams(scenario, cfg.sections["env"], &params));
     rl::TrainOptions opts;
