@@ -1,6 +1,7 @@
 # The gamatr process set on a compose bridge network: DDS discovery by
 # unicast to the services' names (deploy/cyclonedds-lan.xml), so it also
-# works where the network has no multicast.
+# works where the network has no multicast. Restart policies, the monitor
+# and the named volume gamatr-data as in docker-compose.yml.
 #   docker compose -f deploy/docker-compose.bridge.yml up --build --scale sim=4
 version: "3.7"
 x-gamatr: &gamatr
@@ -17,8 +18,9 @@ x-gamatr: &gamatr
     CYCLONEDDS_URI: file:///opt/gamatr/deploy/cyclonedds-lan.xml
     GAMATR_DDS_PEER0: learner
     GAMATR_DDS_PEER1: sim
-    GAMATR_DDS_PEER2: learner
+    GAMATR_DDS_PEER2: monitor
   networks: [gamatr]
+  restart: on-failure
 
 services:
   learner:
@@ -28,8 +30,16 @@ services:
       --iterations ${GAMATR_ITERATIONS:-30} --seed ${GAMATR_SEED:-1}
       --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-}
     volumes:
-      - ${GAMATR_DATA:-./data}:/data
+      - gamatr-data:/data
     stop_grace_period: 60s
+  monitor:
+    <<: *gamatr
+    command: >
+      gamatr-monitor record --db /data/monitor.db --http-port ${GAMATR_HTTP_PORT:-8080}
+    ports:
+      - "${GAMATR_HTTP_PORT:-8080}:${GAMATR_HTTP_PORT:-8080}"
+    volumes:
+      - gamatr-data:/data
   sim:
     <<: *gamatr
     command: gamatr-sim --envs ${GAMATR_ENVS:-4}
@@ -37,3 +47,6 @@ services:
 
 networks:
   gamatr: {}
+
+volumes:
+  gamatr-data:

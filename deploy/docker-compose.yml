@@ -1,8 +1,12 @@
 # The gamatr process set in containers, host networking (DDS over the
 # loopback config on one machine):
 #   docker compose -f deploy/docker-compose.yml up --build --scale sim=4
-# Settings come from the environment: GAMATR_ALGO, GAMATR_SCENARIO,
-# GAMATR_ITERATIONS, GAMATR_ENVS, GAMATR_DOMAIN, GAMATR_SEED, GAMATR_SETS
+# The learner, the monitor (dashboard and /metrics on GAMATR_HTTP_PORT) and
+# the sims restart when they fail; the learner continues from the
+# checkpoint in the named volume gamatr-data, which also holds the
+# monitor's database and the learning curve. Settings come from the
+# environment: GAMATR_ALGO, GAMATR_SCENARIO, GAMATR_ITERATIONS,
+# GAMATR_ENVS, GAMATR_DOMAIN, GAMATR_SEED, GAMATR_HTTP_PORT, GAMATR_SETS
 # (extra learner flags, e.g. "--set T_max=200"), GAMATR_IMAGE, BASE.
 version: "3.7"
 x-gamatr: &gamatr
@@ -13,6 +17,7 @@ x-gamatr: &gamatr
     args:
       BASE: ${BASE:-debian:bookworm}
   network_mode: host
+  restart: on-failure
   environment:
     GAMATR_DOMAIN: ${GAMATR_DOMAIN:-42}
     GAMATR_PREFIX: ${GAMATR_PREFIX:-gamatr}
@@ -26,9 +31,18 @@ services:
       --iterations ${GAMATR_ITERATIONS:-30} --seed ${GAMATR_SEED:-1}
       --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-}
     volumes:
-      - ${GAMATR_DATA:-./data}:/data
+      - gamatr-data:/data
     stop_grace_period: 60s
+  monitor:
+    <<: *gamatr
+    command: >
+      gamatr-monitor record --db /data/monitor.db --http-port ${GAMATR_HTTP_PORT:-8080}
+    volumes:
+      - gamatr-data:/data
   sim:
     <<: *gamatr
     command: gamatr-sim --envs ${GAMATR_ENVS:-4}
     depends_on: [learner]
+
+volumes:
+  gamatr-data:

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # The compose test: builds a runtime image (the binaries built here plus the
 # runtime packages), brings the process set up with docker-compose over
-# podman's Docker API (`--scale sim=4`, paper-2x8: two workers) on host
-# networking, waits for two policy versions, and tears it down.
+# podman's Docker API (`--scale sim=4`, paper-2x8: two workers, and the
+# monitor) on host networking, waits for two policy versions, kills the
+# learner's process (SIGKILL from the host): its container restarts, the
+# learner resumes from the checkpoint in the named volume and training goes
+# on with the same sims; then it tears the set down.
 # GAMATR_COMPOSE_IMAGE=name runs an image already built instead (e.g. one
 # from deploy/Dockerfile). See docs/deploy.md. Needs root (installs podman
 # if missing).
@@ -46,25 +49,25 @@ podman system service --time=0 "unix://$sock" &
 svc=$!
 export DOCKER_HOST="unix://$sock"
 project="gamatr$$"
-data=$(mktemp -d /tmp/gamatr-compose-data-XXXX)
+
 ctx=$(mktemp -d /tmp/gamatr-compose-ctx-XXXX)
 cleanup() {
-  docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" down -t 20 >/dev/null 2>&1
+  docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" down -v -t 20 >/dev/null 2>&1
   kill "$svc" 2>/dev/null; wait "$svc" 2>/dev/null
-  rm -rf "$ctx" "$data" "$sock"
+  rm -rf "$ctx" "$sock"
 }
 trap cleanup EXIT
 for i in $(seq 50); do [[ -S $sock ]] && break; sleep 0.2; done
 
 # 4. The runtime image from the binaries built here.
 mkdir -p "$ctx/build/bin" "$ctx/scripts"
-cp "$BIN"/gamatr-learner "$BIN"/gamatr-sim "$BIN"/gamatr-bus "$ctx/build/bin/"
+cp "$BIN"/gamatr-learner "$BIN"/gamatr-sim "$BIN"/gamatr-monitor "$BIN"/gamatr-bus "$ctx/build/bin/"
 cp "$here/scripts/install-deps.sh" "$ctx/scripts/"
 cp -r "$here/deploy" "$ctx/deploy"
 export GAMATR_CONTEXT="$ctx" GAMATR_DOCKERFILE=deploy/Dockerfile.runtime \
        GAMATR_IMAGE=localhost/gamatr-runtime:test BASE=localhost/debian:bookworm \
-       GAMATR_DATA="$data" GAMATR_DOMAIN=$(( ($$ % 100) + 120 )) GAMATR_PREFIX="cmp$$" \
-       GAMATR_ITERATIONS=50 GAMATR_ENVS=2 \
+       GAMATR_DOMAIN=$(( ($$ % 100) + 120 )) GAMATR_PREFIX="cmp$$" \
+       GAMATR_ITERATIONS=400 GAMATR_ENVS=2 GAMATR_HTTP_PORT=$(( 20000 + $$ % 20000 )) \
        GAMATR_SETS="--min-workers 2 --set T_max=40 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16"
 t0=$SECONDS
 if [[ -n ${GAMATR_COMPOSE_IMAGE:-} ]]; then
@@ -87,8 +90,39 @@ done
 logs=$(docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" logs learner 2>/dev/null)
 echo "$logs" | grep -E 'iter [12]/' | sed 's/^/  /'
 echo "$logs" | grep -q 'worker 1 agent 1' || fail "the four sims did not form two workers"
-running=$(docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" ps 2>/dev/null | grep -c ' Up')
+dc() { docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" "$@"; }
+running=$(dc ps 2>/dev/null | grep -c ' Up')
 log "$running containers up"
-docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" down -t 20 >/dev/null 2>&1 || fail "down"
-[[ -s $data/checkpoint.pt ]] || fail "no checkpoint written at shutdown"
-log "PASS (two policy versions, two workers, checkpoint at shutdown) in $((SECONDS - t0)) s"
+[[ $running -eq 6 ]] || fail "expected 6 containers (learner, monitor, 4 sims), $running up"
+curl -sf "http://127.0.0.1:$GAMATR_HTTP_PORT/metrics" | grep -q '^gamatr_iterations_total{' \
+  || fail "the monitor's /metrics has no gamatr_iterations_total"
+
+# 6. The learner crashes: SIGKILL of its process from the host.
+cid=$(dc ps -q learner 2>/dev/null | head -n 1)
+lpid=$(podman inspect --format '{{.State.Pid}}' "$cid")
+killed_at=$(dc logs learner 2>/dev/null | grep -E '^.*iter [0-9]+/' | tail -n 1 | sed -E 's/.*iter ([0-9]+)\/.*/\1/')
+log "killing the learner (pid $lpid on the host) after iteration $killed_at"
+kill -9 "$lpid"
+deadline=$((SECONDS + 120))
+until dc logs learner 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt'; do
+  ((SECONDS < deadline)) || fail "the learner's container did not come back within 120 s"
+  sleep 1
+done
+target=$((killed_at + 3))
+until dc logs learner 2>/dev/null | grep -qE "iter $target/"; do
+  ((SECONDS < deadline)) || fail "no iteration $target after the restart"
+  sleep 1
+done
+restarts=$(podman inspect --format '{{.RestartCount}}' "$cid")
+[[ $restarts -ge 1 ]] || fail "learner container restart count $restarts"
+for s in $(dc ps -q sim 2>/dev/null); do
+  [[ $(podman inspect --format '{{.RestartCount}}' "$s") -eq 0 ]] || fail "a sim container restarted"
+done
+dc logs learner 2>/dev/null | grep -E 'resumed from|iter '"$target"'/' | sed 's/^/  /'
+log "learner restarted $restarts time(s); training went on to iteration $target with the same sims"
+
+dc down -t 20 >/dev/null 2>&1 || fail "down"
+vol=$(podman volume inspect "${project}_gamatr-data" --format '{{.Mountpoint}}' 2>/dev/null)
+[[ -n $vol && -s $vol/checkpoint.pt ]] || fail "no checkpoint in the named volume ($vol)"
+[[ -s $vol/monitor.db ]] || fail "no monitor database in the named volume ($vol)"
+log "PASS (two policy versions, two workers, monitor, learner crash survived, checkpoint and database in the volume) in $((SECONDS - t0)) s"

@@ -12,7 +12,7 @@ idlc_generate(TARGET gamatr_topics FILES ${PROJECT_SOURCE_DIR}/proto/gamatr_topi
 file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml GAMATR_LOOPBACK_XML)
 configure_file(loopback_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/bus/loopback_config.h @ONLY)
 
-add_library(gamatr_bus topics.cc qos.cc bus.cc transport.cc)
+add_library(gamatr_bus topics.cc qos.cc bus.cc transport.cc metrics.cc)
 target_include_directories(gamatr_bus PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gamatr_bus PUBLIC gamatr_common gamatr_proto
                       CycloneDDS::ddsc spdlog::spdlog PRIVATE gamatr_topics xxhash)

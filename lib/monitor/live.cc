@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "bus/metrics.h"
+
 namespace gamatr::monitor {
 
 std::string EscapeLabel(const std::string& v) {
@@ -32,37 +34,33 @@ std::string SanitiseMetricName(const std::string& n) {
 }
 
 void LiveState::OnMetric(const msg::Metric& m) {
-  auto label = [&](const char* k) {
-    auto it = m.labels().find(k);
-    return it == m.labels().end() ? std::string() : it->second;
-  };
-  if (m.source() == "learner") {
-    run_ = label("run");
-    algo_ = label("algo");
-    scenario_ = label("scenario");
-    if (m.name() == "mean_episode_reward") {
-      uav_reward_[std::atoi(label("uav").c_str())] = m.value();
-    } else if (m.name() == "rejected_messages") {
-      learner_rejected_[label("topic")] = m.value();
-    } else if (m.name() != "run_config") {
+  namespace mt = bus::metrics;
+  namespace lb = bus::metrics::label;
+  if (m.source() == mt::kLearner) {
+    run_ = mt::Label(m, lb::kRun);
+    algo_ = mt::Label(m, lb::kAlgo);
+    scenario_ = mt::Label(m, lb::kScenario);
+    if (m.name() == mt::kMeanEpisodeReward) {
+      uav_reward_[mt::Uav(m)] = m.value();
+    } else if (m.name() == mt::kRejectedMessages) {
+      learner_rejected_[mt::Label(m, lb::kTopic)] = m.value();
+    } else if (m.name() != mt::kRunConfig) {
       learner_[m.name()] = m.value();
     }
-  } else if (m.source() == "launcher" && m.name() == "process_restarts") {
-    restarts_[label("process")] = m.value();
-  } else if (m.source().rfind("sim/", 0) == 0) {
-    if (m.name() == "episode_reward") {
-      int uav = std::atoi(label("uav").c_str());
+  } else if (m.source() == mt::kLauncher && m.name() == mt::kProcessRestarts) {
+    restarts_[mt::Label(m, lb::kProcess)] = m.value();
+  } else if (mt::IsSimSource(m.source())) {
+    if (m.name() == mt::kEpisodeReward) {
+      const int uav = mt::Uav(m);
       auto& [step, sum] = sim_reward_[uav];
       if (m.step() > step || sim_reward_n_[uav] == 0) {
         step = m.step();
         sum = 0;
         sim_reward_n_[uav] = 0;
       }
-      if (m.step() == step) {
-        sum += m.value();
-        ++sim_reward_n_[uav];
-      }
-    } else if (m.name() == "rollout_env_steps_per_s") {
+      sum += m.value();
+      ++sim_reward_n_[uav];
+    } else if (m.name() == mt::kRolloutEnvStepsPerS) {
       sim_speed_[m.source()] = m.value();
     }
   }
@@ -96,15 +94,17 @@ std::string LiveState::Prometheus() const {
       << name << "{" << base << "} " << it->second << "\n";
   };
   gauge("gamatr_samples_per_second",
-        "UAV-steps per second of the last iteration.", "samples_per_s");
+        "UAV-steps per second of the last iteration.",
+        bus::metrics::kSamplesPerS);
   gauge("gamatr_policy_version", "Version of the policy the learner publishes.",
-        "policy_version");
-  gauge("gamatr_critic_loss", "Critic loss of the last update.", "critic_loss");
-  if (learner_.count("iterations")) {
+        bus::metrics::kPolicyVersion);
+  gauge("gamatr_critic_loss", "Critic loss of the last update.",
+        bus::metrics::kCriticLoss);
+  if (learner_.count(bus::metrics::kIterations)) {
     o << "# HELP gamatr_iterations_total Training iterations completed.\n"
       << "# TYPE gamatr_iterations_total counter\n"
-      << "gamatr_iterations_total{" << base << "} " << learner_.at("iterations")
-      << "\n";
+      << "gamatr_iterations_total{" << base << "} "
+      << learner_.at(bus::metrics::kIterations) << "\n";
   }
   o << "# HELP gamatr_connected_sims Sims alive on the bus.\n# TYPE "
        "gamatr_connected_sims gauge\n"
@@ -154,9 +154,9 @@ std::string LiveState::Text() const {
     std::snprintf(buf, sizeof buf, "%.0f", it->second);
     return buf;
   };
-  o << "iterations " << get("iterations") << "   policy version "
-    << get("policy_version") << "   samples/s " << get("samples_per_s")
-    << "   sims " << sims_.size() << "\n";
+  o << "iterations " << get(bus::metrics::kIterations) << "   policy version "
+    << get(bus::metrics::kPolicyVersion) << "   samples/s "
+    << get(bus::metrics::kSamplesPerS) << "   sims " << sims_.size() << "\n";
   o << "\n  UAV   learner mean episode reward   latest sim episode reward "
        "(mean over envs)\n";
   for (const auto& [uav, v] : uav_reward_) {

@@ -166,9 +166,8 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   EXPECT_NE(text.find("gamatr_connected_sims 1\n"), std::string::npos);
   EXPECT_NE(text.find("gamatr_rejected_messages_total{topic=\"metrics\"} 2"),
             std::string::npos);
-  EXPECT_NE(
-      text.find("gamatr_process_restarts_total{process=\"learner\"} 2\n"),
-      std::string::npos)
+  EXPECT_NE(text.find("gamatr_process_restarts_total{process=\"learner\"} 2\n"),
+            std::string::npos)
       << text;
   EXPECT_EQ(SanitiseMetricName("9a-b.c"), "_9a_b_c");
 }

@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "bus/metrics.h"
+
 namespace gamatr::monitor {
 
 namespace {
@@ -16,10 +18,9 @@ std::string LabelsText(const msg::Metric& m) {
   return out;
 }
 
-std::string Label(const msg::Metric& m, const std::string& k) {
-  auto it = m.labels().find(k);
-  return it == m.labels().end() ? "" : it->second;
-}
+using bus::metrics::Label;
+namespace mt = bus::metrics;
+namespace lb = bus::metrics::label;
 
 }  // namespace
 
@@ -101,8 +102,8 @@ Status Recorder::RecordRun(const std::string& run,
   };
   std::string all;
   for (const auto& [k, v] : cfg) all += k + "=" + v + "\n";
-  std::string algo = get("algo"), scenario = get("scenario"),
-              seed = get("seed");
+  std::string algo = get(lb::kAlgo), scenario = get(lb::kScenario),
+              seed = get(lb::kSeed);
   sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 2, algo.c_str(), -1, SQLITE_TRANSIENT);
   sqlite3_bind_text(st.s, 3, scenario.c_str(), -1, SQLITE_TRANSIENT);
@@ -124,7 +125,7 @@ Status Recorder::RecordMetric(const msg::Metric& m) {
 }
 
 Status Recorder::InsertMetric(const msg::Metric& m) {
-  const std::string run = Label(m, "run");
+  const std::string run = Label(m, lb::kRun);
   {
     Stmt st;
     GAMATR_RETURN_IF_ERROR(
@@ -140,7 +141,7 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
     sqlite3_bind_text(st.s, 5, labels.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(st.s, 6, m.wall_time());
     sqlite3_bind_double(st.s, 7, m.value());
-    const std::string uav = Label(m, "uav");
+    const std::string uav = Label(m, lb::kUav);
     if (uav.empty())
       sqlite3_bind_null(st.s, 8);
     else
@@ -150,13 +151,13 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
   }
   // Per-episode metrics of the sims also fill the episodes table.
   static const std::map<std::string, int> kEpisodeColumn = {
-      {"episode_reward", 5},
-      {"mean_rate_mbps", 6},
-      {"fairness_std_mbps", 7},
-      {"gus_served", 8}};
+      {mt::kEpisodeReward, 5},
+      {mt::kMeanRateMbps, 6},
+      {mt::kFairnessStdMbps, 7},
+      {mt::kGusServed, 8}};
   auto col = kEpisodeColumn.find(m.name());
-  if (col != kEpisodeColumn.end() && m.source().rfind("sim/", 0) == 0 &&
-      !Label(m, "env").empty()) {
+  if (col != kEpisodeColumn.end() && mt::IsSimSource(m.source()) &&
+      !Label(m, lb::kEnv).empty()) {
     static const char* kCols[] = {"",          "",
                                   "",          "",
                                   "",          "episode_reward",
@@ -170,16 +171,16 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
     Stmt st;
     GAMATR_RETURN_IF_ERROR(Prepare(sql.c_str(), &st));
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st.s, 2, std::stoll("0" + Label(m, "worker")));
-    sqlite3_bind_int64(st.s, 3, std::stoll("0" + Label(m, "env")));
+    sqlite3_bind_int64(st.s, 2, std::stoll("0" + Label(m, lb::kWorker)));
+    sqlite3_bind_int64(st.s, 3, std::stoll("0" + Label(m, lb::kEnv)));
     sqlite3_bind_int64(st.s, 4, m.step());
-    sqlite3_bind_int64(st.s, 5, std::stoll("0" + Label(m, "uav")) - 1);
+    sqlite3_bind_int64(st.s, 5, std::stoll("0" + Label(m, lb::kUav)) - 1);
     sqlite3_bind_double(st.s, 6, m.value());
     if (sqlite3_step(st.s) != SQLITE_DONE)
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
   }
-  if (!run.empty() && m.source() == "learner") {
-    if (m.name() == "run_config") {
+  if (!run.empty() && m.source() == mt::kLearner) {
+    if (m.name() == mt::kRunConfig) {
       // The full configuration replaces the summary an earlier metric made.
       std::map<std::string, std::string> cfg(m.labels().begin(),
                                              m.labels().end());
@@ -191,12 +192,13 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
       if (sqlite3_step(st.s) != SQLITE_DONE)
         return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
       GAMATR_RETURN_IF_ERROR(RecordRun(run, cfg));
-      algo_of_run_[run] = Label(m, "algo");
+      algo_of_run_[run] = Label(m, lb::kAlgo);
     } else if (!algo_of_run_.count(run)) {
-      algo_of_run_[run] = Label(m, "algo");
-      GAMATR_RETURN_IF_ERROR(RecordRun(run, {{"algo", Label(m, "algo")},
-                                             {"scenario", Label(m, "scenario")},
-                                             {"seed", Label(m, "seed")}}));
+      algo_of_run_[run] = Label(m, lb::kAlgo);
+      GAMATR_RETURN_IF_ERROR(
+          RecordRun(run, {{lb::kAlgo, Label(m, lb::kAlgo)},
+                          {lb::kScenario, Label(m, lb::kScenario)},
+                          {lb::kSeed, Label(m, lb::kSeed)}}));
     }
   }
   return Status::Ok();

@@ -7,11 +7,14 @@
 #include <random>
 #include <sstream>
 
+#include "bus/metrics.h"
 #include "common/clock.h"
 #include "env/env.h"
 #include "rl/source.h"
 
 namespace gamatr::runtime {
+
+namespace metrics = bus::metrics;
 
 namespace {
 
@@ -77,7 +80,7 @@ Status LearnerService::Init() {
       cfg["train." + line.substr(0, eq)] = line.substr(eq + 1);
   }
   GAMATR_RETURN_IF_ERROR(PublishMetric(
-      "run_config", static_cast<double>(learner_->iteration()), cfg));
+      metrics::kRunConfig, static_cast<double>(learner_->iteration()), cfg));
   return PublishAssign();
 }
 
@@ -116,19 +119,20 @@ Status LearnerService::PublishMetric(
     const std::string& name, double value,
     std::map<std::string, std::string> labels) {
   msg::Metric m;
-  m.set_source("learner");
+  m.set_source(metrics::kLearner);
   m.set_name(name);
   m.set_step(learner_->iteration());
   m.set_wall_time(WallSeconds());
   m.set_value(value);
-  labels["run"] = opt_.run.run;
-  labels["algo"] = opt_.train.algo;
-  labels["scenario"] = opt_.run.scenario;
-  labels["seed"] = std::to_string(opt_.run.seed);
-  std::string key = "learner/" + name;
+  labels[metrics::label::kRun] = opt_.run.run;
+  labels[metrics::label::kAlgo] = opt_.train.algo;
+  labels[metrics::label::kScenario] = opt_.run.scenario;
+  labels[metrics::label::kSeed] = std::to_string(opt_.run.seed);
+  std::string key = std::string(metrics::kLearner) + "/" + name;
   for (const auto& [k, v] : labels) {
     (*m.mutable_labels())[k] = v;
-    if (k == "uav" || k == "topic") key += "/" + v;
+    if (k == metrics::label::kUav || k == metrics::label::kTopic)
+      key += "/" + v;
   }
   return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
 }
@@ -351,27 +355,27 @@ Status LearnerService::Finish() {
 Status LearnerService::PublishReport(const IterationReport& r,
                                      const rl::UpdateStats& us) {
   for (int m = 0; m < params_.M; ++m) {
-    GAMATR_RETURN_IF_ERROR(PublishMetric("mean_episode_reward",
-                                         r.mean_episode_reward[m],
-                                         {{"uav", std::to_string(m + 1)}}));
+    GAMATR_RETURN_IF_ERROR(
+        PublishMetric(metrics::kMeanEpisodeReward, r.mean_episode_reward[m],
+                      {{metrics::label::kUav, std::to_string(m + 1)}}));
   }
-  GAMATR_RETURN_IF_ERROR(PublishMetric("samples_per_s", r.samples_per_s));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kSamplesPerS, r.samples_per_s));
   GAMATR_RETURN_IF_ERROR(
-      PublishMetric("policy_version", static_cast<double>(r.version)));
+      PublishMetric(metrics::kPolicyVersion, static_cast<double>(r.version)));
   GAMATR_RETURN_IF_ERROR(
-      PublishMetric("iterations", static_cast<double>(r.iteration)));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("connected_sims", r.sims));
+      PublishMetric(metrics::kIterations, static_cast<double>(r.iteration)));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kConnectedSims, r.sims));
   GAMATR_RETURN_IF_ERROR(
-      PublishMetric("update_seconds", r.seconds - r.collect_seconds));
-  GAMATR_RETURN_IF_ERROR(PublishMetric("critic_loss", us.critic_loss));
+      PublishMetric(metrics::kUpdateSeconds, r.seconds - r.collect_seconds));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kCriticLoss, us.critic_loss));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
-      "discarded_groups", static_cast<double>(stats_.discarded_groups)));
+      metrics::kDiscardedGroups, static_cast<double>(stats_.discarded_groups)));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
-      "stale_segments", static_cast<double>(stats_.stale_segments)));
+      metrics::kStaleSegments, static_cast<double>(stats_.stale_segments)));
   for (const auto& [topic, rc] : t_->Rejected()) {
-    GAMATR_RETURN_IF_ERROR(PublishMetric("rejected_messages",
+    GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kRejectedMessages,
                                          static_cast<double>(rc.total()),
-                                         {{"topic", topic}}));
+                                         {{metrics::label::kTopic, topic}}));
   }
   return Status::Ok();
 }

@@ -6,11 +6,14 @@
 #include <cstring>
 #include <random>
 
+#include "bus/metrics.h"
 #include "common/clock.h"
 #include "rl/policy.h"
 #include "runtime/trajectory.h"
 
 namespace gamatr::runtime {
+
+namespace metrics = bus::metrics;
 
 namespace {
 
@@ -485,8 +488,8 @@ Status SimWorker::RunWindow(const msg::Control& start,
   worlds_valid_ = true;
   ++stats_.windows;
   const double secs = MonotonicSeconds() - t_begin;
-  GAMATR_RETURN_IF_ERROR(
-      PublishMetric(start, "rollout_env_steps_per_s", K * win_.T / secs, -1));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(start, metrics::kRolloutEnvStepsPerS,
+                                       K * win_.T / secs, -1));
   if (win_.ends_episode) {
     ++stats_.episodes;
     GAMATR_RETURN_IF_ERROR(PublishEpisode(start));
@@ -496,8 +499,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
 
 Status SimWorker::PublishMetric(const msg::Control& start,
                                 const std::string& name, double value, int e) {
-  const std::string source =
-      "sim/" + std::to_string(worker_) + "/" + std::to_string(agent_);
+  const std::string source = metrics::SimSource(worker_, agent_);
   msg::Metric m;
   m.set_source(source);
   m.set_name(name);
@@ -505,13 +507,13 @@ Status SimWorker::PublishMetric(const msg::Control& start,
   m.set_wall_time(WallSeconds());
   m.set_value(value);
   auto& lb = *m.mutable_labels();
-  lb["run"] = cfg_.run;
-  lb["worker"] = std::to_string(worker_);
-  lb["uav"] = std::to_string(agent_ + 1);
-  lb["policy_version"] = std::to_string(start.policy_version());
+  lb[metrics::label::kRun] = cfg_.run;
+  lb[metrics::label::kWorker] = std::to_string(worker_);
+  lb[metrics::label::kUav] = std::to_string(agent_ + 1);
+  lb[metrics::label::kPolicyVersion] = std::to_string(start.policy_version());
   std::string key = source + "/" + name;
   if (e >= 0) {
-    lb["env"] = std::to_string(env_->env_id(e));
+    lb[metrics::label::kEnv] = std::to_string(env_->env_id(e));
     key += "/" + std::to_string(e);
   }
   return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
@@ -525,16 +527,16 @@ Status SimWorker::PublishEpisode(const msg::Control& start) {
   // With the system reward a sim sees only its own GUs: it reports its own
   // (paper) objective under another name; the learner reports the system
   // reward (mean_episode_reward).
-  const char* reward_name =
-      params_.system_reward() ? "own_episode_reward" : "episode_reward";
+  const char* reward_name = params_.system_reward() ? metrics::kOwnEpisodeReward
+                                                    : metrics::kEpisodeReward;
   for (int e = 0; e < env_->num_envs(); ++e) {
     GAMATR_RETURN_IF_ERROR(PublishMetric(start, reward_name, ep_reward_[e], e));
     GAMATR_RETURN_IF_ERROR(
-        PublishMetric(start, "mean_rate_mbps", ep_rate_[e] / T, e));
+        PublishMetric(start, metrics::kMeanRateMbps, ep_rate_[e] / T, e));
     GAMATR_RETURN_IF_ERROR(
-        PublishMetric(start, "fairness_std_mbps", ep_std_[e] / T, e));
+        PublishMetric(start, metrics::kFairnessStdMbps, ep_std_[e] / T, e));
     GAMATR_RETURN_IF_ERROR(
-        PublishMetric(start, "gus_served", ep_served_[e] / T, e));
+        PublishMetric(start, metrics::kGusServed, ep_served_[e] / T, e));
   }
   trace_.set_episode_reward(ep_reward_[0]);
   return t_->Publish(bus::kTraceTopic, Key(), trace_, kTracePublishTimeoutS);

@@ -1,0 +1,65 @@
+// The metrics of a run on the metrics topic, one definition for the
+// publishers (learner, sims) and the monitor: sources, names and label keys.
+// (deploy/gamatr-launch publishes kProcessRestarts through gamatr-bus.)
+// Thread safety: constants and pure functions.
+#ifndef GAMATR_BUS_METRICS_H_
+#define GAMATR_BUS_METRICS_H_
+
+#include <cstdint>
+#include <string>
+
+#include "gamatr.pb.h"
+
+namespace gamatr::bus::metrics {
+
+// Sources.
+constexpr const char* kLearner = "learner";
+constexpr const char* kLauncher = "launcher";
+// A sim's source: "sim/<worker>/<agent>".
+std::string SimSource(uint32_t worker, uint32_t agent);
+bool IsSimSource(const std::string& source);
+
+// Label keys.
+namespace label {
+constexpr const char* kRun = "run";
+constexpr const char* kAlgo = "algo";
+constexpr const char* kScenario = "scenario";
+constexpr const char* kSeed = "seed";
+constexpr const char* kUav = "uav";  // 1-based
+constexpr const char* kWorker = "worker";
+constexpr const char* kEnv = "env";  // env id
+constexpr const char* kPolicyVersion = "policy_version";
+constexpr const char* kTopic = "topic";
+constexpr const char* kProcess = "process";
+}  // namespace label
+
+// Learner metrics (labels run, algo, scenario, seed).
+constexpr const char* kRunConfig = "run_config";  // labels: the whole config
+constexpr const char* kMeanEpisodeReward = "mean_episode_reward";  // + uav
+constexpr const char* kSamplesPerS = "samples_per_s";
+constexpr const char* kPolicyVersion = "policy_version";
+constexpr const char* kIterations = "iterations";
+constexpr const char* kConnectedSims = "connected_sims";
+constexpr const char* kUpdateSeconds = "update_seconds";
+constexpr const char* kCriticLoss = "critic_loss";
+constexpr const char* kDiscardedGroups = "discarded_groups";
+constexpr const char* kStaleSegments = "stale_segments";
+constexpr const char* kRejectedMessages = "rejected_messages";  // + topic
+// Sim metrics (labels run, worker, uav, policy_version; per env: + env).
+constexpr const char* kEpisodeReward = "episode_reward";
+constexpr const char* kOwnEpisodeReward = "own_episode_reward";
+constexpr const char* kMeanRateMbps = "mean_rate_mbps";
+constexpr const char* kFairnessStdMbps = "fairness_std_mbps";
+constexpr const char* kGusServed = "gus_served";
+constexpr const char* kRolloutEnvStepsPerS = "rollout_env_steps_per_s";
+// Launcher metrics (labels run, process).
+constexpr const char* kProcessRestarts = "process_restarts";
+
+// A label's value ("" if absent), and the uav label as a number (0 if
+// absent).
+std::string Label(const msg::Metric& m, const char* key);
+int Uav(const msg::Metric& m);
+
+}  // namespace gamatr::bus::metrics
+
+#endif  // GAMATR_BUS_METRICS_H_
