@@ -108,7 +108,9 @@ until dc logs learner 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt'; 
   ((SECONDS < deadline)) || fail "the learner's container did not come back within 120 s"
   sleep 1
 done
-target=$((killed_at + 3))
+# Progress after the restart: two iterations past the one it resumed at.
+resumed=$(dc logs learner 2>/dev/null | grep -oE 'resumed from /data/checkpoint.pt at iteration [0-9]+' | tail -n 1 | grep -oE '[0-9]+$')
+target=$((resumed + 2))
 until dc logs learner 2>/dev/null | grep -qE "iter $target/"; do
   ((SECONDS < deadline)) || fail "no iteration $target after the restart"
   sleep 1
@@ -119,7 +121,7 @@ for s in $(dc ps -q sim 2>/dev/null); do
   [[ $(podman inspect --format '{{.RestartCount}}' "$s") -eq 0 ]] || fail "a sim container restarted"
 done
 dc logs learner 2>/dev/null | grep -E 'resumed from|iter '"$target"'/' | sed 's/^/  /'
-log "learner restarted $restarts time(s); training went on to iteration $target with the same sims"
+log "learner killed after iteration >= $killed_at, restarted $restarts time(s), resumed at $resumed; training went on to iteration $target with the same sims"
 
 dc down -t 20 >/dev/null 2>&1 || fail "down"
 vol=$(podman volume inspect "${project}_gamatr-data" --format '{{.Mountpoint}}' 2>/dev/null)

@@ -256,11 +256,13 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
   const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
   float* g = out + layout_.gu_base;
-  for (int n = 0; n < N; ++n, g += 4) {
-    g[0] = static_cast<float>((s.gu_pos[2 * n] - me[0]) * inv_2a);
-    g[1] = static_cast<float>((s.gu_pos[2 * n + 1] - me[1]) * inv_2a);
-    g[2] = s.taken[n] ? 0.0f : 1.0f;
-    g[3] = mine[n] ? 1.0f : 0.0f;
+  for (int n = 0; n < N; ++n, g += layout_.gu_stride) {
+    g[ObsLayout::kGuRelX] =
+        static_cast<float>((s.gu_pos[2 * n] - me[0]) * inv_2a);
+    g[ObsLayout::kGuRelY] =
+        static_cast<float>((s.gu_pos[2 * n + 1] - me[1]) * inv_2a);
+    g[ObsLayout::kGuFree] = s.taken[n] ? 0.0f : 1.0f;
+    g[ObsLayout::kGuMine] = mine[n] ? 1.0f : 0.0f;
   }
   float* o = out + layout_.other_base;
   for (int j = 0; j < M; ++j) {

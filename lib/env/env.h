@@ -49,6 +49,8 @@ struct ObsLayout {
   int own_pos = 0;
   int gu_base = 3;
   int gu_stride = 4;
+  // Fields of a GU's block, from gu_base + n * gu_stride.
+  static constexpr int kGuRelX = 0, kGuRelY = 1, kGuFree = 2, kGuMine = 3;
   int other_base = 0;
   int other_stride = 0;
   int time = 0;

@@ -112,9 +112,9 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   keep_reduced_.narrow(0, l.own_pos, 3).fill_(true);
   for (int n = 0; n < N; ++n) {
     const int g = l.gu_base + l.gu_stride * n;
-    keep_reduced_[g] = true;      // relative x
-    keep_reduced_[g + 1] = true;  // relative y
-    keep_reduced_[g + 3] = true;  // mine: the last step's pairing
+    keep_reduced_[g + env::ObsLayout::kGuRelX] = true;
+    keep_reduced_[g + env::ObsLayout::kGuRelY] = true;
+    keep_reduced_[g + env::ObsLayout::kGuMine] = true;  // the last pairing
   }
   keep_reduced_[l.time] = true;
   keep_reduced_[l.order] = true;
@@ -175,8 +175,9 @@ torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
   torch::Tensor adj = torch::zeros({B, M + N, M + N}, torch::kBool);
   adj.narrow(1, 0, M).narrow(2, 0, M).fill_(true);  // UAV-UAV, incl. self
   // mine[b, m, n]: agent m paired GU n at the last step.
-  torch::Tensor mine =
-      obs.narrow(2, l.gu_base, 4 * N).reshape({B, M, N, 4}).select(3, 3) > 0.5;
+  torch::Tensor mine = obs.narrow(2, l.gu_base, l.gu_stride * N)
+                           .reshape({B, M, N, l.gu_stride})
+                           .select(3, env::ObsLayout::kGuMine) > 0.5;
   adj.narrow(1, 0, M).narrow(2, M, N).copy_(mine);
   adj.narrow(1, M, N).narrow(2, 0, M).copy_(mine.transpose(1, 2));
   torch::Tensor eye =
@@ -230,9 +231,12 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
   const int64_t S = B / views;
   torch::Tensor o0 =
       (views == 1 ? obs : obs.slice(0, 0, B, views)).select(1, 0);
-  torch::Tensor rel = o0.narrow(1, l.gu_base, 4 * N).reshape({S, N, 4});
-  torch::Tensor gx = o0.narrow(1, l.own_pos, 1) + 2 * rel.select(2, 0);
-  torch::Tensor gy = o0.narrow(1, l.own_pos + 1, 1) + 2 * rel.select(2, 1);
+  torch::Tensor rel =
+      o0.narrow(1, l.gu_base, l.gu_stride * N).reshape({S, N, l.gu_stride});
+  torch::Tensor gx =
+      o0.narrow(1, l.own_pos, 1) + 2 * rel.select(2, env::ObsLayout::kGuRelX);
+  torch::Tensor gy = o0.narrow(1, l.own_pos + 1, 1) +
+                     2 * rel.select(2, env::ObsLayout::kGuRelY);
   torch::Tensor t = o0.narrow(1, l.time, 1).expand({S, N});
   torch::Tensor g =
       gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [S, N, d]

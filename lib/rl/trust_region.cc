@@ -24,13 +24,10 @@ torch::Tensor ConjugateGradient(
   return x;
 }
 
-torch::Tensor FlatGrad(const torch::Tensor& y,
-                       const std::vector<torch::Tensor>& params,
-                       bool create_graph, bool retain_graph) {
-  std::vector<torch::Tensor> grads =
-      torch::autograd::grad({y}, params, /*grad_outputs=*/{},
-                            retain_graph || create_graph, create_graph,
-                            /*allow_unused=*/true);
+namespace {
+// Gradients w.r.t. params as one flat vector (zeros for unused params).
+torch::Tensor Flatten(const std::vector<torch::Tensor>& grads,
+                      const std::vector<torch::Tensor>& params) {
   std::vector<torch::Tensor> flat;
   for (size_t i = 0; i < params.size(); ++i) {
     flat.push_back(grads[i].defined() ? grads[i].reshape({-1})
@@ -38,6 +35,16 @@ torch::Tensor FlatGrad(const torch::Tensor& y,
                                                      params[i].options()));
   }
   return torch::cat(flat);
+}
+}  // namespace
+
+torch::Tensor FlatGrad(const torch::Tensor& y,
+                       const std::vector<torch::Tensor>& params,
+                       bool create_graph, bool retain_graph) {
+  return Flatten(torch::autograd::grad({y}, params, /*grad_outputs=*/{},
+                                       retain_graph || create_graph,
+                                       create_graph, /*allow_unused=*/true),
+                 params);
 }
 
 torch::Tensor FlatParams(const std::vector<torch::Tensor>& params) {
@@ -97,16 +104,11 @@ torch::Tensor GaussNewtonProduct::operator()(const torch::Tensor& v) const {
   }
   // J^T (H J v): one backward pass through the graph built once.
   std::vector<torch::Tensor> w = h_(jv);
-  std::vector<torch::Tensor> grads = torch::autograd::grad(
-      outputs_, params_, w, /*retain_graph=*/true, /*create_graph=*/false,
-      /*allow_unused=*/true);
-  std::vector<torch::Tensor> flat;
-  for (size_t i = 0; i < params_.size(); ++i) {
-    flat.push_back(grads[i].defined() ? grads[i].reshape({-1})
-                                      : torch::zeros({params_[i].numel()},
-                                                     params_[i].options()));
-  }
-  return torch::cat(flat);
+  return Flatten(torch::autograd::grad(outputs_, params_, w,
+                                       /*retain_graph=*/true,
+                                       /*create_graph=*/false,
+                                       /*allow_unused=*/true),
+                 params_);
 }
 
 TrustRegionResult TrustRegionStep(const TrustRegionProblem& pb,

@@ -3,13 +3,12 @@
 #include <torch/torch.h>
 
 #include <atomic>
-#include <chrono>
 #include <cstdio>
-#include <filesystem>
 
 #include "common/process.h"
 #include "config/config.h"
 #include "runtime/learner_service.h"
+#include "runtime/progress.h"
 #include "services/common_flags.h"
 
 int main(int argc, char** argv) {
@@ -79,58 +78,14 @@ int main(int argc, char** argv) {
       return 1;
     }
     gamatr::runtime::LearnerService service(opt, transport.get());
-    bool csv_header_pending = false;
-    const auto t0 = std::chrono::steady_clock::now();
-    int64_t first_iter = -1;
-    std::FILE* csv = nullptr;
-    if (!csv_path.empty()) {
-      bool fresh = !std::filesystem::exists(csv_path);
-      csv = std::fopen(csv_path.c_str(), "a");
-      if (!csv) {
-        std::fprintf(stderr,
-                     "gamatr-learner: error: %s: cannot open for writing\n",
-                     csv_path.c_str());
-        return 1;
-      }
-      if (fresh) {
-        std::fprintf(csv,
-                     "iteration,version,groups,sims,samples_per_s,seconds,"
-                     "collect_seconds,env_steps");
-        csv_header_pending =
-            true;  // the per-UAV columns follow with the first row
-      }
+    std::unique_ptr<gamatr::runtime::ProgressLog> progress;
+    s = gamatr::runtime::ProgressLog::Open(csv_path, opt.iterations, &progress);
+    if (!s.ok()) {
+      std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
+      return 1;
     }
     service.set_on_iteration([&](const gamatr::runtime::IterationReport& r) {
-      if (csv) {
-        if (csv_header_pending) {
-          for (size_t m = 0; m < r.mean_episode_reward.size(); ++m)
-            std::fprintf(csv, ",reward_uav%zu", m + 1);
-          std::fprintf(csv, "\n");
-          csv_header_pending = false;
-        }
-        std::fprintf(csv, "%lld,%lld,%d,%d,%.1f,%.3f,%.4f,%lld",
-                     static_cast<long long>(r.iteration),
-                     static_cast<long long>(r.version), r.groups, r.sims,
-                     r.samples_per_s, r.seconds, r.collect_seconds,
-                     static_cast<long long>(r.env_steps));
-        for (double x : r.mean_episode_reward) std::fprintf(csv, ",%.3f", x);
-        std::fprintf(csv, "\n");
-        std::fflush(csv);
-      }
-      if (first_iter < 0) first_iter = r.iteration - 1;
-      double elapsed =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-              .count();
-      double per_iter = elapsed / static_cast<double>(r.iteration - first_iter);
-      double eta = per_iter * static_cast<double>(opt.iterations - r.iteration);
-      std::printf(
-          "iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  "
-          "reward",
-          static_cast<long long>(r.iteration), opt.iterations,
-          static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s);
-      for (double x : r.mean_episode_reward) std::printf(" %.1f", x);
-      std::printf("  ETA %.0fs\n", eta);
-      std::fflush(stdout);
+      progress->Record(r, stdout);
     });
     s = service.Run(stop);
     const auto& st = service.stats();
@@ -143,7 +98,6 @@ int main(int argc, char** argv) {
         static_cast<long long>(st.restarts));
     if (!opt.checkpoint.empty())
       std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
-    if (csv) std::fclose(csv);
     if (!s.ok()) {
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
       return 1;

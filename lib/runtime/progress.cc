@@ -1,0 +1,68 @@
+#include "runtime/progress.h"
+
+#include <filesystem>
+
+namespace gamatr::runtime {
+
+Status ProgressLog::Open(const std::string& csv_path, int iterations,
+                         std::unique_ptr<ProgressLog>* out) {
+  std::FILE* csv = nullptr;
+  bool fresh = false;
+  if (!csv_path.empty()) {
+    fresh = !std::filesystem::exists(csv_path) ||
+            std::filesystem::file_size(csv_path) == 0;
+    csv = std::fopen(csv_path.c_str(), "a");
+    if (!csv) return Status::IoError(csv_path + ": cannot open for writing");
+  }
+  out->reset(new ProgressLog(csv, fresh, iterations));
+  return Status::Ok();
+}
+
+ProgressLog::ProgressLog(std::FILE* csv, bool header_pending, int iterations)
+    : csv_(csv), header_pending_(header_pending), iterations_(iterations) {}
+
+ProgressLog::~ProgressLog() {
+  if (csv_) std::fclose(csv_);
+}
+
+void ProgressLog::Record(const IterationReport& r, std::FILE* out) {
+  if (csv_) {
+    if (header_pending_) {
+      std::fprintf(csv_,
+                   "iteration,version,groups,sims,samples_per_s,seconds,"
+                   "collect_seconds,env_steps");
+      for (size_t m = 0; m < r.mean_episode_reward.size(); ++m)
+        std::fprintf(csv_, ",reward_uav%zu", m + 1);
+      std::fprintf(csv_, "\n");
+      header_pending_ = false;
+    }
+    std::fprintf(csv_, "%lld,%lld,%d,%d,%.1f,%.3f,%.4f,%lld",
+                 static_cast<long long>(r.iteration),
+                 static_cast<long long>(r.version), r.groups, r.sims,
+                 r.samples_per_s, r.seconds, r.collect_seconds,
+                 static_cast<long long>(r.env_steps));
+    for (double x : r.mean_episode_reward) std::fprintf(csv_, ",%.3f", x);
+    std::fprintf(csv_, "\n");
+    std::fflush(csv_);
+  }
+  // The ETA from this process's own pace (a resumed run starts counting
+  // at its first iteration).
+  if (first_iteration_ < 0) first_iteration_ = r.iteration - 1;
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_)
+          .count();
+  const double per_iter =
+      elapsed / static_cast<double>(r.iteration - first_iteration_);
+  const double eta = per_iter * static_cast<double>(iterations_ - r.iteration);
+  std::fprintf(
+      out,
+      "iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  "
+      "reward",
+      static_cast<long long>(r.iteration), iterations_,
+      static_cast<long long>(r.version), r.groups, r.sims, r.samples_per_s);
+  for (double x : r.mean_episode_reward) std::fprintf(out, " %.1f", x);
+  std::fprintf(out, "  ETA %.0fs\n", eta);
+  std::fflush(out);
+}
+
+}  // namespace gamatr::runtime

@@ -1,0 +1,42 @@
+// ProgressLog: the learner service's per-iteration record for people and
+// scripts: one CSV row per iteration (appended; the header, with one reward
+// column per UAV, is written with the first row of a new file) and one
+// progress line with the ETA of the remaining iterations.
+// Thread safety: not thread-safe.
+#ifndef GAMATR_RUNTIME_PROGRESS_H_
+#define GAMATR_RUNTIME_PROGRESS_H_
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "common/status.h"
+#include "runtime/learner_service.h"
+
+namespace gamatr::runtime {
+
+class ProgressLog {
+ public:
+  // csv_path: empty for no CSV. iterations: the run's total, for the ETA.
+  static Status Open(const std::string& csv_path, int iterations,
+                     std::unique_ptr<ProgressLog>* out);
+  ~ProgressLog();
+  ProgressLog(const ProgressLog&) = delete;
+  ProgressLog& operator=(const ProgressLog&) = delete;
+
+  // Appends the CSV row and prints the progress line to `out`.
+  void Record(const IterationReport& r, std::FILE* out);
+
+ private:
+  ProgressLog(std::FILE* csv, bool header_pending, int iterations);
+  std::FILE* csv_;
+  bool header_pending_;
+  int iterations_;
+  int64_t first_iteration_ = -1;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace gamatr::runtime
+
+#endif  // GAMATR_RUNTIME_PROGRESS_H_

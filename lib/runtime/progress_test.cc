@@ -1,0 +1,68 @@
+#include "runtime/progress.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace gamatr::runtime {
+namespace {
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(ProgressLogTest, WritesTheHeaderOnceAndAppendsAcrossRestarts) {
+  const std::string path =
+      testing::TempDir() + "/progress_" + std::to_string(::getpid()) + ".csv";
+  std::remove(path.c_str());
+  IterationReport r;
+  r.iteration = 1;
+  r.version = 1;
+  r.groups = 2;
+  r.sims = 4;
+  r.samples_per_s = 1234.5;
+  r.seconds = 1.5;
+  r.collect_seconds = 1.25;
+  r.env_steps = 80;
+  r.mean_episode_reward = {10.5, 20.25};
+  std::FILE* sink = std::tmpfile();
+  {
+    std::unique_ptr<ProgressLog> log;
+    ASSERT_TRUE(ProgressLog::Open(path, 3, &log).ok());
+    log->Record(r, sink);
+  }
+  {
+    // A restarted learner appends to the same file, no second header.
+    std::unique_ptr<ProgressLog> log;
+    ASSERT_TRUE(ProgressLog::Open(path, 3, &log).ok());
+    r.iteration = 2;
+    r.version = 2;
+    log->Record(r, sink);
+  }
+  EXPECT_EQ(ReadAll(path),
+            "iteration,version,groups,sims,samples_per_s,seconds,"
+            "collect_seconds,env_steps,reward_uav1,reward_uav2\n"
+            "1,1,2,4,1234.5,1.500,1.2500,80,10.500,20.250\n"
+            "2,2,2,4,1234.5,1.500,1.2500,80,10.500,20.250\n");
+  std::rewind(sink);
+  char line[256];
+  ASSERT_NE(std::fgets(line, sizeof line, sink), nullptr);
+  EXPECT_EQ(std::string(line).rfind("iter 1/3  version 1  groups 2  sims 4  "
+                                    "samples/s 1234  reward 10.5 20.2  ETA ",
+                                    0),
+            0u)
+      << line;
+  std::fclose(sink);
+  std::remove(path.c_str());
+  std::unique_ptr<ProgressLog> bad;
+  Status s = ProgressLog::Open("/nonexistent-dir/x.csv", 3, &bad);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("/nonexistent-dir/x.csv"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace gamatr::runtime
