@@ -11,6 +11,7 @@
 #include "common/clock.h"
 #include "env/env.h"
 #include "rl/source.h"
+#include "runtime/protocol.h"
 
 namespace gamatr::runtime {
 
@@ -88,8 +89,9 @@ Status LearnerService::PublishWeights() {
   for (int m = 0; m < learner_->num_agents(); ++m) {
     msg::PolicyWeights w = ToWeightsMessage(
         learner_->ActorParameters(m), opt_.run.run, learner_->version(), m);
-    GAMATR_RETURN_IF_ERROR(t_->Publish(
-        bus::kWeightsTopic, opt_.run.run + "/" + std::to_string(m), w));
+    GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kWeightsTopic,
+                                       opt_.run.run + "/" + std::to_string(m),
+                                       w, kWeightsPublishTimeoutS));
   }
   return Status::Ok();
 }
@@ -112,7 +114,8 @@ Status LearnerService::PublishAssign() {
     }
   }
   assign_dirty_ = false;
-  return t_->Publish(bus::kControlTopic, opt_.run.run + "/assign", c);
+  return t_->Publish(bus::kControlTopic, opt_.run.run + "/assign", c,
+                     kControlPublishTimeoutS);
 }
 
 Status LearnerService::PublishMetric(
@@ -134,7 +137,7 @@ Status LearnerService::PublishMetric(
     if (k == metrics::label::kUav || k == metrics::label::kTopic)
       key += "/" + v;
   }
-  return t_->Publish(bus::kMetricsTopic, key, m, 5.0);
+  return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
 }
 
 void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
@@ -263,7 +266,8 @@ Status LearnerService::MaybeStart() {
       "{} worker(s){}",
       it, learner_->version(), win.episode, win.first_step,
       win.first_step + win.steps - 1, ready.size(), fresh);
-  return t_->Publish(bus::kControlTopic, opt_.run.run + "/start", c);
+  return t_->Publish(bus::kControlTopic, opt_.run.run + "/start", c,
+                     kControlPublishTimeoutS);
 }
 
 Status LearnerService::SaveCheckpoint() {

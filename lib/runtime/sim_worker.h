@@ -34,21 +34,10 @@
 #include "rl/actor.h"
 #include "rl/policy.h"
 #include "runtime/inbox.h"
+#include "runtime/protocol.h"
 #include "runtime/weights.h"
 
 namespace gamatr::runtime {
-
-// Publish timeouts (seconds) of the sims' reliable topics.
-constexpr double kTrajectoryPublishTimeoutS = 60;
-constexpr double kMetricPublishTimeoutS = 5;
-constexpr double kTracePublishTimeoutS = 10;
-
-// The env ids of worker group w: w * 65536 + 0 .. K - 1 (K <= 65536), so
-// every env of a run has its own id and random streams.
-constexpr uint32_t kEnvIdsPerWorker = 1u << 16;
-inline uint32_t FirstEnvId(uint32_t worker) {
-  return worker * kEnvIdsPerWorker;
-}
 
 struct SimOptions {
   int num_envs = 16;           // K
