@@ -100,12 +100,12 @@ Status TrainOptions::Validate() const {
   return Status::Ok();
 }
 
-int RolloutSteps(const TrainOptions& o, int T_max) {
-  return o.rollout_steps > 0 ? o.rollout_steps : T_max;
+int RolloutSteps(int rollout_steps, int T_max) {
+  return rollout_steps > 0 ? rollout_steps : T_max;
 }
 
-Status CheckRolloutSteps(const TrainOptions& o, int T_max) {
-  const int r = RolloutSteps(o, T_max);
+Status CheckRolloutSteps(int rollout_steps, int T_max) {
+  const int r = RolloutSteps(rollout_steps, T_max);
   if (r > T_max || T_max % r != 0) {
     return Bad("rollout_steps", "must divide T_max (" + std::to_string(T_max) +
                                     "), got " + std::to_string(r));

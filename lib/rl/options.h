@@ -76,8 +76,14 @@ struct TrainOptions {
 
 // The effective rollout length for episodes of `T_max` steps, and its check
 // against them (the message names train.rollout_steps).
-int RolloutSteps(const TrainOptions& o, int T_max);
-Status CheckRolloutSteps(const TrainOptions& o, int T_max);
+int RolloutSteps(int rollout_steps, int T_max);
+Status CheckRolloutSteps(int rollout_steps, int T_max);
+inline int RolloutSteps(const TrainOptions& o, int T_max) {
+  return RolloutSteps(o.rollout_steps, T_max);
+}
+inline Status CheckRolloutSteps(const TrainOptions& o, int T_max) {
+  return CheckRolloutSteps(o.rollout_steps, T_max);
+}
 
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o);

@@ -2,12 +2,13 @@
 
 #include <algorithm>
 
+#include "rl/options.h"
 #include "rl/policy.h"
 
 namespace gamatr::rl {
 
 RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max) {
-  const int r = rollout_steps > 0 ? rollout_steps : T_max;
+  const int r = RolloutSteps(rollout_steps, T_max);
   const int64_t first = iteration * r;
   RolloutWindow w;
   w.episode = static_cast<uint32_t>(first / T_max);
@@ -26,12 +27,8 @@ Status InProcessSource::Create(const Options& o, std::vector<Actor> actors,
   if (!o.builtin.empty() && static_cast<int>(o.builtin.size()) != params.M) {
     return Status::InvalidArgument("builtin: need one entry per agent");
   }
-  const int r = o.rollout_steps > 0 ? o.rollout_steps : params.T_max;
-  if (r > params.T_max || params.T_max % r != 0) {
-    return Status::InvalidArgument("rollout_steps: must divide T_max (" +
-                                   std::to_string(params.T_max) + "), got " +
-                                   std::to_string(r));
-  }
+  GAMATR_RETURN_IF_ERROR(CheckRolloutSteps(o.rollout_steps, params.T_max));
+  const int r = RolloutSteps(o.rollout_steps, params.T_max);
   env::BatchEnv::Options eo;
   eo.params = params;
   eo.seed = o.seed;

@@ -235,6 +235,11 @@ Status SimWorker::BeginWindow(const msg::Control& start) {
   const int first = static_cast<int>(start.first_step());
   const int steps = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
                                           : params_.T_max;
+  win_.start = start;
+  win_.first = first;
+  win_.T = steps;
+  win_.ends_episode = first + steps == params_.T_max;
+  win_.chunk_begin = 0;
   if (first < 0 || first + steps > params_.T_max) {
     return Status::InvalidArgument("start: window [" + std::to_string(first) +
                                    ", " + std::to_string(first + steps) +
@@ -462,12 +467,6 @@ Status SimWorker::RunWindow(const msg::Control& start,
   cur_start_ = start.start_id();
   inbox_.SetCurrent(cur_start_);  // broadcasts that came before the START too
   GAMATR_RETURN_IF_ERROR(BeginWindow(start));
-  win_.start = start;
-  win_.first = static_cast<int>(start.first_step());
-  win_.T = start.num_steps() > 0 ? static_cast<int>(start.num_steps())
-                                 : params_.T_max;
-  win_.ends_episode = win_.first + win_.T == params_.T_max;
-  win_.chunk_begin = 0;
   GAMATR_RETURN_IF_ERROR(WaitForGroup(stop));
   const double t_begin = MonotonicSeconds();
   const int K = env_->num_envs(), C = opt_.chunk_steps;

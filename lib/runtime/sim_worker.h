@@ -89,7 +89,7 @@ class SimWorker {
   // Publishes the chunk's rows up to window row `row_end`.
   Status FlushChunk(int row_end, bool final);
   std::string Key() const;  // the sample key of this sim's slot
-  // Places the envs where the window of `start` begins.
+  // Places the envs where the window of `start` begins and sets win_.
   Status BeginWindow(const msg::Control& start);
   // Zeroes the episode accumulators and env 0's trace.
   void BeginEpisode(const msg::Control& start, bool from_step_zero);

@@ -65,8 +65,8 @@ struct CommonFlags {
     return p;
   }
   std::vector<std::string> Args() const {
-    return {"--domain", std::to_string(domain), "--prefix", prefix, "--dds-config",
-            config};
+    return {"--domain", std::to_string(domain), "--prefix",
+            prefix,     "--dds-config",         config};
   }
 };
 
