@@ -63,6 +63,24 @@ check "report table" test -s "$out/report/table-paper-2x8.md"
 check "report rows" grep -qE '^\| hatrpo \| 2 \|' "$out/report/table-paper-2x8.md"
 check "report policy rows" grep -qE '^\| greedy \| 2 \|' "$out/report/table-paper-2x8.md"
 check "report curves png" bash -c "head -c 8 '$out/report/curves-paper-2x8.png' | grep -q PNG"
+check "report box png" bash -c "head -c 8 '$out/report/box-paper-2x8.png' | grep -q PNG"
+for a in hatrpo ippo; do
+  check "report trajectory png $a" bash -c "head -c 8 '$out/report/trajectory-paper-2x8-$a.png' | grep -q PNG"
+  # The last 20 steps (T_max) of one episode, M + N = 10 rows a step.
+  check "trace rows $a" test "$(rows "$runs/$a/s1/trace.csv")" -eq 200
+done
+
+# Exploitability: a best response per finished run and agent, then the table;
+# a second report trains none again.
+"$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br.log" 2>&1
+check "exploitability exit" test $? -eq 0
+check "exploitability runs" grep -q '^exploitability: 8 best-response runs (ippo, 20 episodes each)' "$work/br.log"
+for r in hatrpo/s1 hatrpo/s2 ippo/s1 ippo/s2; do
+  for m in 1 2; do check "$r br-uav$m done" test -f "$runs/$r/br-uav$m/done"; done
+done
+check "exploitability table" grep -qE '^\| hatrpo \| 2 \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \|$' "$out/report/exploitability-paper-2x8.md"
+"$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
+check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"
 
 # 3. The report by hand: three seeds whose last five rows give UAV 1 2, 4, 9
 #    and UAV 2 1, 1, 1: mean 5 +- 4.3027 sqrt(13 / 3) = 8.956785; UAV 2
@@ -77,13 +95,41 @@ for s in 1 2 3; do
   echo "1,40,80,1,1,1,1,1000,1000,1,1,0,0,5,3" >> "$d/train.csv"   # not among the last five
   for i in 2 3 4 5 6; do echo "$i,40,80,1,1,1,1,$v,1,1,1,0,0,1,7" >> "$d/train.csv"; done
 done
-"$X" report "$fake" > "$work/fake.log" 2>&1
+"$X" report "$fake" --last 5 > "$work/fake.log" 2>&1
 check "hand report exit" test $? -eq 0
 check "hand report markdown" grep -qF '| matr | 3 | 5.0 ± 9.0 | 1.0 ± 0.0 | 6.0 ± 9.0 | 1.00 ± 0.00 | 7.00 ± 0.00 |' "$fake/report/table-paper-2x8.md"
 line=$(grep '^matr,' "$fake/report/table-paper-2x8.csv")
 check "hand report csv mean" test "$(echo "$line" | cut -d, -f2-3)" = "3,5"
 check "hand report csv ci" awk -v x="$(echo "$line" | cut -d, -f4)" 'BEGIN { d = x - 8.956785; exit !(d < 1e-5 && d > -1e-5) }'
 check "missing policy runs have n 0" grep -qE '^\| random \| 0 \|' "$fake/report/table-paper-2x8.md"
+# The NE-gap table by hand: UAV 1 gains 10, 20, 30 (fractions 0.1, 0.2,
+# 0.3): 20 +- 4.3027 * 10 / sqrt(3) = 24.84; UAV 2 gains 1 (0.01) each.
+for s in 1 2 3; do
+  for m in 1 2; do
+    d="$fake/runs/paper-2x8/matr/s$s/br-uav$m"; mkdir -p "$d"; touch "$d/done"
+    g=$(( m == 1 ? 10 * s : 1 ))
+    printf 'best_response: uav %d against %s: 1.0 under the best response, 1.0 under the checkpoint (2 episodes, seed 1)\nbest_response_gain: %d.000\nbest_response_gain_fraction: %s\n' \
+      "$m" "$d/../ckpt.pt" "$g" "$(awk -v g="$g" 'BEGIN { printf "%.4f", g / 100 }')" > "$d/train.log"
+  done
+done
+"$X" report "$fake" --last 5 --exploitability > "$work/fake-br.log" 2>&1
+check "hand exploitability exit" test $? -eq 0
+check "hand exploitability row" grep -qF '| matr | 3 | 20.0 ± 24.8 | 20.0 ± 24.8 | 1.0 ± 0.0 | 1.0 ± 0.0 |' "$fake/report/exploitability-paper-2x8.md"
+
+# A distributed grid: the run goes over the launcher's process set.
+dgrid=(--scenarios paper-2x8 --algos hatrpo --seeds 1 --episodes 4 --envs 2 --distributed 1
+       --launcher "$(dirname "$0")/../deploy/gamatr-launch" --domain-base $(( 60 + $$ % 90 ))
+       --set T_max=20 --set train.actor_hidden=16 --set train.critic_hidden=16 --set train.embed=8)
+"$X" run "${dgrid[@]}" --out "$work/dist" > "$work/dist.log" 2>&1
+check "distributed exit" test $? -eq 0
+d="$work/dist/runs/paper-2x8/hatrpo/s1"
+check "distributed run done" test -f "$d/done"
+check "distributed curve rows" test "$(rows "$d/launch/learner.csv")" -eq 2
+check "distributed launcher completed" grep -q 'gamatr-launch: completed: 2 of 2 iterations' "$d/train.log"
+"$X" run "${dgrid[@]}" --out "$work/dist" > "$work/dist2.log" 2>&1
+check "distributed rerun skips" grep -q '1 runs (1 finished before), 0 jobs' "$work/dist2.log"
+"$X" report "$work/dist" > "$work/dist-report.log" 2>&1
+check "distributed report row" grep -qE '^\| hatrpo \| 1 \| [0-9.]+ \| [0-9.]+ \| [0-9.]+ \| - \| - \|$' "$work/dist/report/table-paper-2x8.md"
 
 # 4. Bad input.
 bad() {  # bad NAME SUBSTRING ARGS...
@@ -99,6 +145,8 @@ bad "unknown algo" "--algos: unknown 'mappo'" run --algos mappo --out "$work/x"
 bad "unknown scenario" "scenario paper-9x9" run --scenarios paper-9x9 --out "$work/x"
 bad "rollout_steps" "train.rollout_steps: must divide T_max (1000), got 300" run --set train.rollout_steps=300 --out "$work/x"
 bad "report no grid" "not found" report "$work/nothing"
+bad "distributed envs" "--distributed: must be >= 1 and divide --envs (4)" run --distributed 3 --out "$work/x"
+bad "br algo" "--br-algo: unknown 'x'" report "$out" --exploitability --br-algo x
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

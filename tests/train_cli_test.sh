@@ -26,6 +26,22 @@ out=$("$B" "${tiny[@]}" --algo hatrpo --iterations 1 --set reward=system --csv "
 check "system exit" test $? -eq 0
 check "system reward shared" bash -c "grep '^final_mean' <<< '$out' | awk '{ exit !(\$2 == \$3) }'"
 
+# --trace: the last 7 of 20 steps of one evaluation episode, M + N rows a
+# step, every GU served by UAV 1 or 2, every UAV at or above 5 m; the same
+# run twice writes the same file.
+for i in 1 2; do
+  out=$("$B" "${tiny[@]}" --algo hatrpo --iterations 1 --csv "$work/t.csv" \
+        --trace "$work/trace$i.csv" --trace-steps 7 2>&1)
+done
+check "trace exit" test $? -eq 0
+check "trace line" has "$out" "^trace: .*trace2.csv \(steps 14-20 of one evaluation episode, seed 1000003\)"
+check "trace header" test "$(head -1 "$work/trace2.csv")" = "step,kind,id,x,y,z,uav"
+check "trace rows" test "$(tail -n +2 "$work/trace2.csv" | wc -l)" -eq 70
+check "trace steps" test "$(tail -n +2 "$work/trace2.csv" | cut -d, -f1 | sort -un | tr '\n' ' ')" = "14 15 16 17 18 19 20 "
+check "trace gus served" awk -F, '$2 == "gu" && ($7 < 1 || $7 > 2) { bad = 1 } END { exit bad }' "$work/trace2.csv"
+check "trace uav altitude" awk -F, '$2 == "uav" && $6 < 5 { bad = 1 } END { exit bad }' "$work/trace2.csv"
+check "trace deterministic" cmp -s "$work/trace1.csv" "$work/trace2.csv"
+
 # Best response of UAV 1 against greedy: the gain line, and its fraction.
 out=$("$B" "${tiny[@]}" --algo ippo --iterations 2 --best-response 1 --against greedy \
   --eval-episodes 2 --csv "$work/br.csv" 2>&1)
@@ -60,6 +76,7 @@ bad "rollout_steps divides" "rollout_steps: must divide T_max (20), got 7" --set
 bad "rollout_steps negative" "rollout_steps: must be >= 0" --set train.rollout_steps=-2
 bad "reward value" "reward: must be paper or system (got 'x')" --set reward=x
 bad "eval episodes" "--eval-episodes: must be >= 1" --best-response 1 --against greedy --eval-episodes 0
+bad "trace steps" "--trace-steps: must be >= 1" --trace "$work/x.csv" --trace-steps 0
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

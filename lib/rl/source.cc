@@ -77,6 +77,22 @@ Status InProcessSource::ActBuiltin(int a, const std::vector<int>& envs, int t,
   return Status::Ok();
 }
 
+void InProcessSource::RecordTrace(int step) {
+  const env::BatchEnv& env = *env_;
+  const int M = env.params().M, N = env.params().N;
+  TraceStep ts;
+  ts.step = step;
+  for (int m = 0; m < M; ++m)
+    ts.uav_pos.insert(ts.uav_pos.end(), env.UavPos(0, m), env.UavPos(0, m) + 3);
+  ts.gu_uav.assign(N, -1);
+  for (int n = 0; n < N; ++n) {
+    ts.gu_pos.insert(ts.gu_pos.end(), env.GuPos(0, n), env.GuPos(0, n) + 2);
+    for (int m = 0; m < M; ++m)
+      if (env.LastPairing(0, m)[n]) ts.gu_uav[n] = m;
+  }
+  opt_.trace->push_back(std::move(ts));
+}
+
 Status InProcessSource::Collect(int64_t iteration, int64_t version,
                                 RolloutBatch* b) {
   env::BatchEnv& env = *env_;
@@ -131,6 +147,7 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         b->std_rate[s] = static_cast<float>(env.LastStep(e, m).std_mbps);
       }
     }
+    if (opt_.trace) RecordTrace(w.first_step + t);
   }
   if (p.system_reward()) ApplySystemReward(p.lambda, b);
   // Final observations, for bootstrapping at the cut.

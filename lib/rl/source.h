@@ -28,6 +28,14 @@ struct RolloutWindow {
 };
 RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max);
 
+// Env 0 after one step: where everyone is and who serves whom.
+struct TraceStep {
+  int step = 0;                 // the step's index in its episode
+  std::vector<double> uav_pos;  // M x 3 (x, y, z), after the move
+  std::vector<double> gu_pos;   // N x 2 (x, y), after the move
+  std::vector<int> gu_uav;      // N: the UAV (0-based) paired at the step
+};
+
 class RolloutSource {
  public:
   virtual ~RolloutSource() = default;
@@ -56,6 +64,8 @@ class InProcessSource : public RolloutSource {
     // Per agent: a built-in policy it plays instead of its actor, or null.
     // Empty: every agent plays its actor. Not owned; must outlive the source.
     std::vector<const env::Policy*> builtin;
+    // If set, every step of env 0 is appended here. Not owned.
+    std::vector<TraceStep>* trace = nullptr;
   };
   static Status Create(const Options& options, std::vector<Actor> actors,
                        std::unique_ptr<InProcessSource>* out);
@@ -68,6 +78,8 @@ class InProcessSource : public RolloutSource {
   // Agent a at this position in `envs` plays its built-in policy.
   Status ActBuiltin(int a, const std::vector<int>& envs, int t, RolloutBatch* b,
                     std::vector<env::AgentAction>* actions);
+  // Appends env 0's state after step `step` to opt_.trace.
+  void RecordTrace(int step);
 
   Options opt_;
   std::unique_ptr<env::BatchEnv> env_;

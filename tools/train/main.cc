@@ -32,17 +32,51 @@ using gamatr::tool::Failure;
 // of `builtin`.
 std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
                              int episodes, std::vector<rl::Actor> actors,
-                             std::vector<const genv::Policy*> builtin) {
+                             std::vector<const genv::Policy*> builtin,
+                             std::vector<rl::TraceStep>* trace = nullptr) {
   rl::InProcessSource::Options o;
   o.params = params;
   o.seed = seed;
   o.num_envs = episodes;
   o.builtin = std::move(builtin);
+  o.trace = trace;
   std::unique_ptr<rl::InProcessSource> src;
   Check(rl::InProcessSource::Create(o, std::move(actors), &src), 1);
   rl::RolloutBatch b;
   Check(src->Collect(0, 0, &b), 1);
   return b.MeanEpisodeReward();
+}
+
+// The last `steps` steps of one evaluation episode of the final policies:
+// "step,kind,id,x,y,z,uav" rows, kind uav or gu, ids and uav 1-based (uav:
+// the UAV serving the GU at that step; a UAV's own row repeats its id).
+void WriteTrace(const std::string& path, const genv::EnvParams& params,
+                uint64_t seed, std::vector<rl::Actor> actors,
+                std::vector<const genv::Policy*> builtin, int steps) {
+  std::vector<rl::TraceStep> trace;
+  Evaluate(params, seed, 1, std::move(actors), std::move(builtin), &trace);
+  std::ofstream out(path);
+  out << "step,kind,id,x,y,z,uav\n";
+  const size_t from =
+      trace.size() > static_cast<size_t>(steps) ? trace.size() - steps : 0;
+  for (size_t i = from; i < trace.size(); ++i) {
+    const rl::TraceStep& t = trace[i];
+    for (int m = 0; m < params.M; ++m) {
+      out << t.step + 1 << ",uav," << m + 1 << "," << t.uav_pos[3 * m] << ","
+          << t.uav_pos[3 * m + 1] << "," << t.uav_pos[3 * m + 2] << "," << m + 1
+          << "\n";
+    }
+    for (int n = 0; n < params.N; ++n) {
+      out << t.step + 1 << ",gu," << n + 1 << "," << t.gu_pos[2 * n] << ","
+          << t.gu_pos[2 * n + 1] << ",0," << t.gu_uav[n] + 1 << "\n";
+    }
+  }
+  out.flush();
+  if (!out) throw Failure{1, path + ": cannot write"};
+  std::printf(
+      "trace: %s (steps %zu-%zu of one evaluation episode, seed %llu)\n",
+      path.c_str(), from + 1, trace.size(),
+      static_cast<unsigned long long>(seed));
 }
 
 double Median(std::vector<double> v) {
@@ -152,7 +186,14 @@ int main(int argc, char** argv) {
   app.add_option("--eval-episodes", eval_episodes,
                  "best response: evaluation episodes (default 8)");
   app.add_option("--eval-seed", eval_seed,
-                 "best response: seed of the evaluation episodes");
+                 "best response and --trace: seed of the evaluation episodes");
+  std::string trace_path;
+  int trace_steps = 25;
+  app.add_option("--trace", trace_path,
+                 "after training, write the positions and pairing of the "
+                 "last --trace-steps steps of one evaluation episode (CSV)");
+  app.add_option("--trace-steps", trace_steps,
+                 "steps in the --trace file (default 25; at most T_max)");
   int bench_update = 0;
   app.add_option("--bench-update", bench_update,
                  "benchmark: time this many updates on one collected batch "
@@ -202,6 +243,7 @@ int main(int argc, char** argv) {
                                      : "--against: needs --best-response"};
     }
     if (eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
+    if (trace_steps < 1) throw Failure{2, "--trace-steps: must be >= 1"};
 
     std::unique_ptr<rl::Learner> learner;
     Check(rl::Learner::Create(opts, params, seed, &learner));
@@ -345,6 +387,10 @@ int main(int argc, char** argv) {
     std::printf("final_mean_episode_reward:");
     for (double r : last_reward) std::printf(" %.3f", r);
     std::printf("\n");
+    if (!trace_path.empty()) {
+      WriteTrace(trace_path, params, eval_seed, learner->actors(), builtin,
+                 trace_steps);
+    }
     if (best_response) {
       // Agent br's reward on the evaluation episodes under its best response
       // and under the policy it responds to (the checkpoint's own actor, or

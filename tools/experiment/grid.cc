@@ -1,0 +1,161 @@
+#include "grid.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "common/process.h"
+#include "config/config.h"
+
+namespace gamatr::experiment {
+
+using tool::Check;
+using tool::Failure;
+
+const std::vector<std::string> kAlgos = {
+    "ippo", "matr", "hatrpo", "graph-matr", "attention-matr", "ga-matr"};
+const std::vector<std::string> kPolicies = {"random", "nearest", "greedy",
+                                            "greedy-search"};
+
+std::string Grid::Text() const {
+  std::ostringstream o;
+  o << "scenarios=" << Join(scenarios) << "\nalgos=" << Join(algos)
+    << "\nseeds=";
+  for (size_t i = 0; i < seeds.size(); ++i) o << (i ? "," : "") << seeds[i];
+  o << "\nepisodes=" << episodes << "\nenvs=" << envs << "\n";
+  if (workers > 0) o << "workers=" << workers << "\n";
+  for (const auto& s : sets) o << "set=" << s << "\n";
+  return o.str();
+}
+
+Grid Grid::Parse(const std::string& text, const std::string& where) {
+  Grid g;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string k = line.substr(0, eq), v = line.substr(eq + 1);
+    if (k == "scenarios")
+      g.scenarios = SplitComma(v);
+    else if (k == "algos")
+      g.algos = SplitComma(v);
+    else if (k == "seeds")
+      g.seeds = ParseSeeds(v);
+    else if (k == "episodes")
+      g.episodes = std::atoi(v.c_str());
+    else if (k == "envs")
+      g.envs = std::atoi(v.c_str());
+    else if (k == "workers")
+      g.workers = std::atoi(v.c_str());
+    else if (k == "set")
+      g.sets.push_back(v);
+    else
+      throw Failure{2, where + ": unknown key '" + k + "'"};
+  }
+  if (g.scenarios.empty() || g.algos.empty())
+    throw Failure{2, where + ": not a grid file"};
+  return g;
+}
+
+ScenarioPlan Plan(const Grid& g, const std::string& scenario) {
+  config::Config cfg;
+  for (const auto& s : g.sets) Check(config::ApplySetFlag(s, &cfg));
+  ScenarioPlan p;
+  Check(env::MakeParams(scenario, cfg.sections["env"], &p.params)
+            .WithContext("scenario " + scenario));
+  const auto& train = cfg.sections["train"];
+  if (train.count("envs"))
+    throw Failure{2, "--set train.envs: use --envs (the grid records it)"};
+  auto r = train.find("rollout_steps");
+  p.rollout_steps = r == train.end() ? 0 : std::atoi(r->second.c_str());
+  const int R = p.rollout_steps > 0 ? p.rollout_steps : p.params.T_max;
+  if (R > p.params.T_max || p.params.T_max % R != 0) {
+    throw Failure{2, "train.rollout_steps: must divide T_max (" +
+                         std::to_string(p.params.T_max) + "), got " +
+                         std::to_string(R)};
+  }
+  p.window = R;
+  // episodes x T_max env-steps in all, envs x R per iteration.
+  const int64_t steps = static_cast<int64_t>(g.episodes) * p.params.T_max;
+  const int64_t per = static_cast<int64_t>(g.envs) * R;
+  p.iterations = (steps + per - 1) / per;
+  p.episodes_per_iteration = static_cast<double>(per) / p.params.T_max;
+  return p;
+}
+
+std::string RunDir(const std::string& out, const std::string& scenario,
+                   const std::string& method, uint64_t seed) {
+  return out + "/runs/" + scenario + "/" + method + "/s" + std::to_string(seed);
+}
+
+std::string CurvePath(const Grid& g, const std::string& run_dir) {
+  return run_dir + (g.workers > 0 ? "/launch/learner.csv" : "/train.csv");
+}
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string x; std::getline(ss, x, ',');)
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ",") + x;
+  return s;
+}
+
+std::vector<uint64_t> ParseSeeds(const std::string& s) {
+  std::vector<uint64_t> out;
+  for (const std::string& part : SplitComma(s)) {
+    const auto dash = part.find('-');
+    char* end = nullptr;
+    if (dash == std::string::npos) {
+      uint64_t v = std::strtoull(part.c_str(), &end, 10);
+      if (*end) throw Failure{2, "--seeds: bad seed '" + part + "'"};
+      out.push_back(v);
+      continue;
+    }
+    uint64_t a = std::strtoull(part.substr(0, dash).c_str(), &end, 10);
+    bool ok = *end == 0;
+    uint64_t b = std::strtoull(part.substr(dash + 1).c_str(), &end, 10);
+    ok = ok && *end == 0 && dash > 0 && a <= b && b - a < 1000;
+    if (!ok) throw Failure{2, "--seeds: bad range '" + part + "'"};
+    for (uint64_t v = a; v <= b; ++v) out.push_back(v);
+  }
+  if (out.empty()) throw Failure{2, "--seeds: no seed"};
+  return out;
+}
+
+int64_t CsvRows(const std::string& path) {
+  std::ifstream in(path);
+  int64_t n = -1;  // the header
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) ++n;
+  return n < 0 ? 0 : n;
+}
+
+std::vector<double> CsvColumn(const std::string& path,
+                              const std::string& name) {
+  std::ifstream in(path);
+  std::string header;
+  std::vector<double> out;
+  if (!std::getline(in, header)) return out;
+  int col = -1, i = 0;
+  std::stringstream hs(header);
+  for (std::string c; std::getline(hs, c, ','); ++i)
+    if (c == name) col = i;
+  if (col < 0) return out;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    std::stringstream ss(line);
+    std::string c;
+    for (int k = 0; k <= col && std::getline(ss, c, ','); ++k) {
+    }
+    out.push_back(std::atof(c.c_str()));
+  }
+  return out;
+}
+
+}  // namespace gamatr::experiment

@@ -1,0 +1,66 @@
+// The experiment grid of gamatr-experiment: what a grid directory holds and
+// where each run's files are.
+//
+// Layout of DIR: grid.txt (Grid::Text; a rerun must name the same grid),
+// runs/<scenario>/<method>/s<seed>/ with train.csv, train.log, ckpt.pt,
+// trace.csv and done for a learner (launch/ holding the launcher's run
+// directory when the grid is distributed), rollout.txt for a built-in
+// policy, and br-uav<m>/ for a best response to the run; report/.
+// Thread safety: plain value types and pure functions.
+#ifndef GAMATR_TOOLS_EXPERIMENT_GRID_H_
+#define GAMATR_TOOLS_EXPERIMENT_GRID_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "env/params.h"
+
+namespace gamatr::experiment {
+
+extern const std::vector<std::string> kAlgos;     // the six learners
+extern const std::vector<std::string> kPolicies;  // the built-in policies
+
+struct Grid {
+  std::vector<std::string> scenarios, algos;
+  std::vector<uint64_t> seeds;
+  int episodes = 1000;
+  int envs = 4;     // envs per iteration, in all
+  int workers = 0;  // 0: in-process trainers; W: W rollout workers each
+  std::vector<std::string> sets;  // --set flags passed to every run
+
+  std::string Text() const;
+  // Throws tool::Failure (exit 2) naming `where` on a malformed file.
+  static Grid Parse(const std::string& text, const std::string& where);
+};
+
+// The environment parameters and the iteration count of one scenario.
+struct ScenarioPlan {
+  env::EnvParams params;
+  int rollout_steps = 0;  // as set; 0: T_max
+  int window = 0;         // the effective steps per iteration
+  int64_t iterations = 0;
+  double episodes_per_iteration = 0;
+};
+// Throws tool::Failure (exit 2) on a bad scenario or rollout length.
+ScenarioPlan Plan(const Grid& g, const std::string& scenario);
+
+std::string RunDir(const std::string& out, const std::string& scenario,
+                   const std::string& method, uint64_t seed);
+// The learning curve of a learner's run (train.csv, or the launcher's
+// learner.csv for a distributed grid).
+std::string CurvePath(const Grid& g, const std::string& run_dir);
+
+std::vector<std::string> SplitComma(const std::string& s);
+std::string Join(const std::vector<std::string>& v);
+// "1-5" or "1,3,7"; throws tool::Failure naming --seeds.
+std::vector<uint64_t> ParseSeeds(const std::string& s);
+
+// Data rows of a CSV file (0 if absent).
+int64_t CsvRows(const std::string& path);
+// Column `name` of every row of a CSV file (empty if absent).
+std::vector<double> CsvColumn(const std::string& path, const std::string& name);
+
+}  // namespace gamatr::experiment
+
+#endif  // GAMATR_TOOLS_EXPERIMENT_GRID_H_
