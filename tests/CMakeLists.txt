@@ -11,6 +11,10 @@ add_test(NAME gamatr_experiment_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_test.sh)
 set_tests_properties(gamatr_experiment_cli PROPERTIES LABELS "cli" TIMEOUT 300)
+add_test(NAME bad_input_corpus
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh)
+set_tests_properties(bad_input_corpus PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME gamatr_bus_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh)

@@ -60,6 +60,8 @@ Status ParseConfig(const std::string& text, const std::string& origin,
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     const YAML::Node& v = kv.second;
+    if (cfg.top.count(key) || cfg.sections.count(key))
+      return Status::InvalidArgument(origin + ": " + key + ": duplicate key");
     if (Contains(TopScalars(), key)) {
       if (!v.IsScalar()) {
         return Status::InvalidArgument(origin + ": " + key +
@@ -67,7 +69,10 @@ Status ParseConfig(const std::string& text, const std::string& origin,
       }
       cfg.top[key] = v.as<std::string>();
     } else if (Contains(SectionNames(), key)) {
-      if (v.IsNull()) continue;
+      if (v.IsNull()) {
+        cfg.sections[key];  // present, empty
+        continue;
+      }
       if (!v.IsMap()) {
         return Status::InvalidArgument(origin + ": " + key +
                                        ": must be a mapping");
@@ -78,6 +83,10 @@ Status ParseConfig(const std::string& text, const std::string& origin,
         if (!e.second.IsScalar()) {
           return Status::InvalidArgument(origin + ": " + key + "." + k +
                                          ": must be a scalar");
+        }
+        if (sec.count(k)) {
+          return Status::InvalidArgument(origin + ": " + key + "." + k +
+                                         ": duplicate key");
         }
         sec[k] = e.second.as<std::string>();
       }
@@ -96,7 +105,10 @@ Status LoadConfigFile(const std::string& path, Config* out) {
   if (!in) return Status::IoError(path + ": cannot open config file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return ParseConfig(ss.str(), path, out);
+  GAMATR_RETURN_IF_ERROR(ParseConfig(ss.str(), path, out));
+  if (out->top.empty() && out->sections.empty())
+    return Status::InvalidArgument(path + ": empty config file");
+  return Status::Ok();
 }
 
 Status ApplySetFlag(const std::string& flag, Config* cfg) {

@@ -86,5 +86,23 @@ TEST(ConfigTest, MissingFileIsAnError) {
   EXPECT_NE(s.message().find("/nonexistent/gamatr.yaml"), std::string::npos);
 }
 
+TEST(ConfigTest, DuplicateKeysAndEmptyFilesAreErrors) {
+  Config c;
+  Status s = ParseConfig("env:\n  T_max: 5\n  T_max: 6\n", "f.yaml", &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "f.yaml: env.T_max: duplicate key");
+  s = ParseConfig("seed: 1\nseed: 2\n", "f.yaml", &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "f.yaml: seed: duplicate key");
+  const std::string path = ::testing::TempDir() + "/gamatr-empty.yaml";
+  std::ofstream(path) << "# only a comment\n";
+  s = LoadConfigFile(path, &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), path + ": empty config file");
+  std::ofstream(path) << "env:\n";  // a section with no keys is not empty
+  EXPECT_TRUE(LoadConfigFile(path, &c).ok());
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gamatr::config

@@ -406,8 +406,8 @@ Status Learner::CheckpointAlgo(const std::string& path, std::string* out) {
     for (int64_t i = 0; i < algo.numel(); ++i)
       out->push_back(static_cast<char>(algo[i].item<int64_t>()));
   } catch (const c10::Error& e) {
-    return Status::IoError(
-        path + ": cannot read checkpoint: " + e.what_without_backtrace());
+    return Status::InvalidArgument(
+        path + ": not a readable checkpoint: " + e.what_without_backtrace());
   }
   return Status::Ok();
 }
@@ -455,8 +455,8 @@ Status Learner::Load(const std::string& path) {
     version_ = meta[1].item<int64_t>();
     seed_ = static_cast<uint64_t>(meta[2].item<int64_t>());
   } catch (const c10::Error& e) {
-    return Status::IoError(
-        path + ": cannot load checkpoint: " + e.what_without_backtrace());
+    return Status::InvalidArgument(
+        path + ": not a readable checkpoint: " + e.what_without_backtrace());
   }
   return Status::Ok();
 }

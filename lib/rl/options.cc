@@ -68,7 +68,7 @@ Status Bad(const char* f, const std::string& why) {
 Status TrainOptions::Validate() const {
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(algo, &spec));
-  if (envs < 1) return Bad("envs", "must be >= 1");
+  if (envs < 1 || envs > 65536) return Bad("envs", "must be in [1, 65536]");
   if (rollout_steps < 0) return Bad("rollout_steps", "must be >= 0 (0: T_max)");
   if (threads < 1) return Bad("threads", "must be >= 1");
   if (actor_hidden < 1) return Bad("actor_hidden", "must be >= 1");

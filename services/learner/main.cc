@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdio>
 
+#include "common/paths.h"
 #include "common/process.h"
 #include "config/config.h"
 #include "runtime/learner_service.h"
@@ -66,6 +67,10 @@ int main(int argc, char** argv) {
       s = gamatr::rl::ApplyTrainOverrides(cfg.sections["train"], &opt.train);
     if (!algo.empty()) opt.train.algo = algo;
     if (s.ok()) s = opt.Validate();
+    if (s.ok() && !opt.checkpoint.empty())
+      s = gamatr::CheckWritableFile("--checkpoint", opt.checkpoint);
+    if (s.ok() && !csv_path.empty())
+      s = gamatr::CheckWritableFile("--csv", csv_path);
     if (!s.ok()) {
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
       return 2;
@@ -99,8 +104,9 @@ int main(int argc, char** argv) {
     if (!opt.checkpoint.empty())
       std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
     if (!s.ok()) {
+      // A checkpoint of another run or a garbled one is the caller's input.
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
-      return 1;
+      return s.code() == gamatr::Status::Code::kInvalidArgument ? 2 : 1;
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "gamatr-learner: error: %s\n", e.what());

@@ -1,5 +1,6 @@
 // gamatr-sim: one UAV-BS agent of a rollout worker (runtime::SimWorker over
 // DDS). Start any number; the learner groups them into workers.
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
@@ -10,6 +11,9 @@
 #include "services/common_flags.h"
 
 int main(int argc, char** argv) {
+  // Log lines, errors included, go to stderr.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("gamatr-sim"));
+  spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%l] %v");
   gamatr::TuneAllocator();
   CLI::App app{"gamatr-sim: one UAV-BS agent of a rollout worker"};
   gamatr::services::BusFlags bus_flags;

@@ -409,11 +409,14 @@ int main(int argc, char** argv) {
     if (*eval) return RunEval();
     if (*rollout) {
       genv::EnvParams p = roll_flags.Resolve(rollout);
+      if (roll_envs < 1 || roll_envs > 65536)
+        Fail("--envs: must be in [1, 65536]");
       return RunRolloutCmd(p, roll_flags.seed, policy, episodes, roll_envs);
     }
     if (*bench) {
       genv::EnvParams p = bench_flags.Resolve(bench);
-      if (bench_envs < 1) Fail("--envs: must be >= 1");
+      if (bench_envs < 1 || bench_envs > 65536)
+        Fail("--envs: must be in [1, 65536]");
       return RunBench(p, bench_flags.seed, bench_envs, seconds, !no_observe);
     }
   } catch (const InputError& e) {

@@ -29,6 +29,10 @@ std::string Grid::Text() const {
 }
 
 Grid Grid::Parse(const std::string& text, const std::string& where) {
+  for (unsigned char c : text) {
+    if (c < 0x20 && c != '\n' && c != '\t' && c != '\r')
+      throw Failure{2, where + ": not a grid file (binary content)"};
+  }
   Grid g;
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) {

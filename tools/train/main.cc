@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/paths.h"
 #include "common/process.h"
 #include "config/config.h"
 #include "env/params.h"
@@ -244,10 +245,23 @@ int main(int argc, char** argv) {
     }
     if (eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
     if (trace_steps < 1) throw Failure{2, "--trace-steps: must be >= 1"};
+    // Every file this run writes or reads, before any work.
+    const std::pair<const char*, const std::string*> outputs[] = {
+        {"--csv", &csv_path},
+        {"--checkpoint", &ckpt_path},
+        {"--trace", &trace_path},
+        {"--dump-first-batch", &dump_path}};
+    for (const auto& [flag, path] : outputs)
+      if (!path->empty()) Check(gamatr::CheckWritableFile(flag, *path));
+    if (!resume_path.empty())
+      Check(gamatr::CheckReadableFile("--resume", resume_path));
 
     std::unique_ptr<rl::Learner> learner;
     Check(rl::Learner::Create(opts, params, seed, &learner));
-    if (!resume_path.empty()) Check(learner->Load(resume_path), 1);
+    if (!resume_path.empty()) {
+      const Status s = learner->Load(resume_path).WithContext("--resume");
+      Check(s, s.code() == Status::Code::kInvalidArgument ? 2 : 1);
+    }
 
     // Best response: the others play the checkpoint's actors or a built-in
     // policy, frozen; agent br starts from the checkpoint's actor.

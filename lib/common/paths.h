@@ -1,0 +1,23 @@
+// Up-front checks of the files a tool will write or read, so that a bad
+// path is rejected (exit 2, naming the flag) before any work is done.
+// Thread safety: pure functions of the file system's state.
+#ifndef GAMATR_COMMON_PATHS_H_
+#define GAMATR_COMMON_PATHS_H_
+
+#include <string>
+
+#include "common/status.h"
+
+namespace gamatr {
+
+// OK if `path` can be created or overwritten: its directory exists and is
+// writable, and `path` is not a directory (an existing file must be
+// writable). The message starts with `field`.
+Status CheckWritableFile(const std::string& field, const std::string& path);
+
+// OK if `path` is a readable regular file that is not empty.
+Status CheckReadableFile(const std::string& field, const std::string& path);
+
+}  // namespace gamatr
+
+#endif  // GAMATR_COMMON_PATHS_H_
