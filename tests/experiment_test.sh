@@ -44,7 +44,7 @@ head_before=$(head -n 4 "$runs/hatrpo/s2/train.csv" | cut -d, -f1,8-9 | md5sum)
 # 2. Rerun the same grid: it finishes.
 "$X" run "${grid[@]}" --out "$out" > "$work/run2.log" 2>&1
 check "rerun exit 0" test $? -eq 0
-check "rerun skipped the finished run" grep -q '(1 finished before)' "$work/run2.log"
+check "rerun skipped the finished runs" grep -q '(2 finished before)' "$work/run2.log"
 check "finished run not repeated (log)" test "$(md5sum < "$runs/hatrpo/s1/train.log")" = "$done_log"
 check "finished run not repeated (csv)" test "$(md5sum < "$runs/hatrpo/s1/train.csv")" = "$done_csv"
 check "killed run resumed (second banner)" test "$(grep -c '^gamatr-train:' "$runs/hatrpo/s2/train.log")" -eq 2

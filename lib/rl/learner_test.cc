@@ -65,7 +65,7 @@ TEST(LearnerTest, EveryAlgorithmRunsAndBumpsTheVersion) {
       for (const auto& a : st.agents) {
         EXPECT_TRUE(std::isfinite(a.kl)) << algo;
         if (algo != "ippo" && a.accepted) {
-          EXPECT_LE(a.kl, 0.01 + 1e-6) << algo;
+          EXPECT_LE(a.kl, Tiny(algo).kl_threshold + 1e-6) << algo;
         }
       }
       EXPECT_TRUE(std::isfinite(st.critic_loss));

@@ -100,18 +100,6 @@ Status TrainOptions::Validate() const {
   return Status::Ok();
 }
 
-int RolloutSteps(int rollout_steps, int T_max) {
-  return rollout_steps > 0 ? rollout_steps : T_max;
-}
-
-Status CheckRolloutSteps(int rollout_steps, int T_max) {
-  const int r = RolloutSteps(rollout_steps, T_max);
-  if (r > T_max || T_max % r != 0) {
-    return Bad("rollout_steps", "must divide T_max (" + std::to_string(T_max) +
-                                    "), got " + std::to_string(r));
-  }
-  return Status::Ok();
-}
 
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o) {

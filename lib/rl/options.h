@@ -11,6 +11,7 @@
 
 #include "common/status.h"
 #include "rl/critic.h"
+#include "rl/rollout.h"
 
 namespace gamatr::rl {
 
@@ -33,11 +34,12 @@ std::vector<std::string> AlgoNames();
 struct TrainOptions {
   std::string algo = "ga-matr";
   int envs = 4;  // K environments stepped together
-  // Steps of every env per iteration; 0: T_max (one whole episode per env).
-  // Must divide T_max. Envs keep their state across iterations, so an
-  // episode spans T_max / rollout_steps iterations; the value is
-  // bootstrapped at every cut as at the time limit.
-  int rollout_steps = 0;
+  // Steps of every env per iteration, capped at T_max; 0: T_max (one whole
+  // episode per env). Must divide T_max. Envs keep their state across
+  // iterations, so an episode spans T_max / rollout_steps iterations; the
+  // value is bootstrapped at every cut as at the time limit. 100 and the
+  // KL bound 0.02: the sweep in docs/benchmarks.md.
+  int rollout_steps = kDefaultRolloutSteps;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]
   int critic_hidden = 128;
@@ -54,7 +56,7 @@ struct TrainOptions {
   double max_grad_norm = 10.0;
   // Trust region (matr, hatrpo, graph-matr, attention-matr, ga-matr).
   std::string trust_region = "kl";  // "kl" (constrained) or "penalty"
-  double kl_threshold = 0.01;
+  double kl_threshold = 0.02;
   int cg_iters = 10;
   double cg_damping = 0.1;
   double ls_coef = 0.8;
@@ -75,9 +77,7 @@ struct TrainOptions {
 };
 
 // The effective rollout length for episodes of `T_max` steps, and its check
-// against them (the message names train.rollout_steps).
-int RolloutSteps(int rollout_steps, int T_max);
-Status CheckRolloutSteps(int rollout_steps, int T_max);
+// against them (rl/rollout.h).
 inline int RolloutSteps(const TrainOptions& o, int T_max) {
   return RolloutSteps(o.rollout_steps, T_max);
 }

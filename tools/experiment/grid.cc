@@ -6,6 +6,7 @@
 
 #include "common/process.h"
 #include "config/config.h"
+#include "rl/rollout.h"
 
 namespace gamatr::experiment {
 
@@ -71,13 +72,11 @@ ScenarioPlan Plan(const Grid& g, const std::string& scenario) {
   if (train.count("envs"))
     throw Failure{2, "--set train.envs: use --envs (the grid records it)"};
   auto r = train.find("rollout_steps");
-  p.rollout_steps = r == train.end() ? 0 : std::atoi(r->second.c_str());
-  const int R = p.rollout_steps > 0 ? p.rollout_steps : p.params.T_max;
-  if (R > p.params.T_max || p.params.T_max % R != 0) {
-    throw Failure{2, "train.rollout_steps: must divide T_max (" +
-                         std::to_string(p.params.T_max) + "), got " +
-                         std::to_string(R)};
-  }
+  p.rollout_steps = r == train.end() ? rl::kDefaultRolloutSteps
+                                     : std::atoi(r->second.c_str());
+  const Status rs = rl::CheckRolloutSteps(p.rollout_steps, p.params.T_max);
+  if (!rs.ok()) throw Failure{2, "train." + rs.message()};
+  const int R = rl::RolloutSteps(p.rollout_steps, p.params.T_max);
   p.window = R;
   // episodes x T_max env-steps in all, envs x R per iteration.
   const int64_t steps = static_cast<int64_t>(g.episodes) * p.params.T_max;

@@ -37,7 +37,7 @@ struct Grid {
 // The environment parameters and the iteration count of one scenario.
 struct ScenarioPlan {
   env::EnvParams params;
-  int rollout_steps = 0;  // as set; 0: T_max
+  int rollout_steps = 0;  // as set (or the default); 0: T_max
   int window = 0;         // the effective steps per iteration
   int64_t iterations = 0;
   double episodes_per_iteration = 0;

@@ -168,8 +168,9 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
         todo.push_back(PolicyJob(g, dir, scenario, policy, seed, o));
       }
     }
-    for (const auto& algo : g.algos) {
-      for (uint64_t seed : g.seeds) {
+    // Seed by seed, so that a grid stopped part-way holds whole seeds.
+    for (uint64_t seed : g.seeds) {
+      for (const auto& algo : g.algos) {
         const std::string dir = RunDir(out, scenario, algo, seed);
         total_iters += plan.iterations;
         if (fs::exists(dir + "/done")) {
