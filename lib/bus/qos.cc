@@ -14,7 +14,9 @@ namespace gamatr::bus {
 // kLatched    reliable; transient-local; keep-last 1 per key (weights per
 //             agent, control per kind), served to late joiners from the
 //             writer's history (durability service history set to match).
-// kMetrics    reliable; transient-local; keep-last 16 per key (source/name).
+// kMetrics    reliable; transient-local; keep-last 256 per key (source/name):
+//             a monitor restarted within 256 iterations receives every
+//             sample it missed from the writers' histories.
 // kHeartbeat  reliable; transient-local keep-last 1; automatic liveliness
 //             with lease liveliness_lease_s: a killed process's instances
 //             become not-alive within the lease.
@@ -49,7 +51,7 @@ dds_qos_t* MakeQos(QosClass c, const QosOptions& o) {
       latched(1);
       break;
     case QosClass::kMetrics:
-      latched(16);
+      latched(256);
       break;
     case QosClass::kHeartbeat:
       latched(1);

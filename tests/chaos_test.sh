@@ -1,0 +1,128 @@
+#!/usr/bin/env bash
+# Chaos soak: a launcher run (paper-2x8, 2 workers) takes KILLS SIGKILLs at
+# times and of targets drawn from a seeded schedule: random sims, the
+# learner and the monitor. Supervision brings each back. Then:
+#   - the run completes its iterations, one restart per kill;
+#   - the learner's CSV holds every iteration once, in order, with strictly
+#     increasing policy versions; no iteration before the last checkpoint
+#     is lost (each resume starts at the last iteration completed);
+#   - every checkpoint the learner resumed from loads (a copy is taken
+#     before each learner kill) and so does the final one;
+#   - the monitor's database passes PRAGMA integrity_check, holds no
+#     duplicated row and has every iteration's metrics;
+#   - every group the learner discarded was broken by a sim kill (no
+#     timeouts), and no group broke without being discarded.
+# Prints one summary line. KILLS (20), SEED (1), ITERATIONS (250) and KEEP=1
+# (keep the work directory) from the environment; bench/chaos.sh runs 100.
+set -u
+BIN="${GAMATR_BIN:?}"
+here=$(cd "$(dirname "$0")/.." && pwd)
+KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-250}
+work=$(mktemp -d /tmp/gamatr-chaos-XXXX)
+run="$work/run"
+launch_pid=""
+cleanup() {
+  [[ -n $launch_pid ]] && kill -TERM "$launch_pid" 2>/dev/null
+  wait 2>/dev/null
+  [[ -f $run/pids ]] && while read -r _ p; do kill -9 "$p" 2>/dev/null; done < "$run/pids"
+  [[ -z ${KEEP:-} ]] && rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; tail -n 20 "$work/launch.out"; exit 1; }
+SETS=(--set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
+dom=$(( 10 + $$ % 200 ))
+GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 2 --envs 2 \
+  --iterations "$ITERATIONS" --max-restarts "$KILLS" --domain "$dom" --http-port 0 \
+  --run-dir "$run" "${SETS[@]}" > "$work/launch.out" 2>&1 &
+launch_pid=$!
+
+# The schedule: RANDOM seeded, a gap of 2-6 s before each kill, the target
+# one of sim0..sim3, learner, monitor (re-drawn while it is down).
+RANDOM=$SEED
+targets=(sim0 sim1 sim2 sim3 learner monitor)
+current_pid() { grep "^$1 " "$run/pids" 2>/dev/null | tail -n 1 | cut -d' ' -f2; }
+iteration() { grep -oE '^iter [0-9]+' "$run/logs/learner.log" 2>/dev/null | tail -n 1 | cut -d' ' -f2; }
+mkdir -p "$work/ckpt"
+deadline=$((SECONDS + 240))
+until grep -q '^iter 2/' "$run/logs/learner.log" 2>/dev/null; do
+  ((SECONDS < deadline)) && kill -0 "$launch_pid" 2>/dev/null || fail "the run did not start"
+  sleep 0.2
+done
+kills=0 sim_kills=0 learner_kills=0 monitor_kills=0
+killed_pids=()
+while ((kills < KILLS)); do
+  sleep "$((2 + RANDOM % 5)).$((RANDOM % 10))"
+  kill -0 "$launch_pid" 2>/dev/null || fail "the run ended after $kills kills (raise ITERATIONS)"
+  for _ in 1 2 3 4 5 6 7 8 9 10; do
+    t=${targets[RANDOM % ${#targets[@]}]}
+    p=$(current_pid "$t")
+    [[ -n $p ]] && kill -0 "$p" 2>/dev/null && break
+    p=""
+  done
+  [[ -n $p ]] || continue
+  if [[ $t == learner && -f $run/checkpoint.pt ]]; then
+    cp "$run/checkpoint.pt" "$work/ckpt/before-kill-$kills.pt"
+  fi
+  kill -9 "$p" 2>/dev/null || continue
+  kills=$((kills + 1)); killed_pids+=("$t:$p")
+  case $t in sim*) sim_kills=$((sim_kills + 1)) ;; learner) learner_kills=$((learner_kills + 1)) ;; monitor) monitor_kills=$((monitor_kills + 1)) ;; esac
+done
+wait "$launch_pid"; code=$?; launch_pid=""
+last=$(tail -n 1 "$work/launch.out")
+((code == 0)) || fail "launcher exit $code: $last"
+restarts=$(sed -nE 's/^gamatr-launch: completed: [0-9]+ of [0-9]+ iterations, ([0-9]+) restart.*/\1/p' "$work/launch.out")
+[[ $last == "gamatr-launch: completed: $ITERATIONS of $ITERATIONS iterations, "* ]] || fail "last line: $last"
+[[ $restarts == "$kills" ]] || fail "$restarts restarts for $kills kills"
+
+# The learner's records: every iteration once and in order, versions rising.
+csv="$run/learner.csv"
+rows=$(tail -n +2 "$csv" | cut -d, -f1 | tr '\n' ' ')
+[[ $rows == "$(seq -s ' ' 1 "$ITERATIONS") " ]] || fail "learner.csv iterations: $rows"
+tail -n +2 "$csv" | cut -d, -f2 | awk 'NR > 1 && $1 <= prev { exit 1 } { prev = $1 }' ||
+  fail "policy versions do not strictly increase"
+# Iterations lost: for each resume, the last iteration logged before it
+# minus the iteration it resumed at.
+lost=$(awk '/^iter [0-9]+\// { split($2, a, "/"); last = a[1] }
+            /resumed from .* at iteration/ { for (i = 1; i <= NF; ++i) if ($i == "iteration") k = $(i + 1);
+              sub(",", "", k); lost += last - k; resumes++ }
+            END { print lost + 0 }' "$run/logs/learner.log")
+resumes=$(grep -c 'resumed from .* at iteration' "$run/logs/learner.log")
+((resumes == learner_kills)) || fail "$resumes resumes for $learner_kills learner kills"
+
+# Every checkpoint loads.
+loaded=0
+for ck in "$work"/ckpt/*.pt "$run/checkpoint.pt"; do
+  [[ -f $ck ]] || continue
+  "$BIN/gamatr-train" --scenario paper-2x8 --algo hatrpo "${SETS[@]}" --resume "$ck" --until 1 \
+    --csv "$work/load.csv" > "$work/load.log" 2>&1 || fail "checkpoint $ck does not load: $(tail -n 2 "$work/load.log")"
+  loaded=$((loaded + 1))
+done
+
+# The monitor's database.
+db="$run/monitor.db"
+[[ $(sqlite3 "$db" 'PRAGMA integrity_check') == ok ]] || fail "integrity_check"
+dups=$(sqlite3 "$db" "SELECT
+  (SELECT COUNT(*) FROM (SELECT 1 FROM metrics GROUP BY run, source, name, step, labels HAVING COUNT(*) > 1)) +
+  (SELECT COUNT(*) FROM (SELECT 1 FROM episodes GROUP BY run, worker, env, episode, agent HAVING COUNT(*) > 1))")
+((dups == 0)) || fail "$dups duplicated rows"
+metric_rows=$(sqlite3 "$db" 'SELECT COUNT(*) FROM metrics')
+# Every iteration's metrics reached the database, monitor kills included.
+iter_rows=$(sqlite3 "$db" "SELECT COUNT(DISTINCT value) FROM metrics WHERE source = 'learner' AND name = 'iterations'")
+((iter_rows == ITERATIONS)) || fail "the monitor recorded $iter_rows of $ITERATIONS iterations"
+
+# Discarded groups: each follows a "sim K is gone" of a sim the schedule
+# killed, on that sim's worker; none was dropped for silence.
+discarded=$(grep -cE 'learner: worker [0-9]+ (broke|sent nothing)' "$run/logs/learner.log")
+silent=$(grep -c 'learner: worker [0-9]+ sent nothing' "$run/logs/learner.log")
+attributed=$(awk -v killed="${killed_pids[*]}" '
+  BEGIN { n = split(killed, k, " "); for (i = 1; i <= n; ++i) { split(k[i], kv, ":"); if (kv[1] ~ /^sim/) pids[kv[2]] = 1 } }
+  /learner: sim .* -> worker/ { for (i = 1; i <= NF; ++i) { if ($i == "sim") key = $(i + 1); if ($i == "worker") w = $(i + 1) } worker[key] = w }
+  /learner: sim .* is gone/ { for (i = 1; i <= NF; ++i) if ($i == "sim") gone = $(i + 1) }
+  /learner: worker [0-9]+ broke/ { for (i = 1; i <= NF; ++i) if ($i == "worker") w = $(i + 1);
+    split(gone, g, "-"); pid = g[length(g) - 1];
+    if (gone != "" && worker[gone] == w && (pid in pids)) ok++; gone = "" }
+  END { print ok + 0 }' "$run/logs/learner.log")
+((silent == 0)) || fail "$silent groups dropped for silence"
+((attributed == discarded)) || fail "$discarded groups discarded, $attributed after a killed sim of theirs"
+echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok"
+((lost == 0)) || fail "$lost iterations lost"
