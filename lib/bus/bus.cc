@@ -4,6 +4,7 @@
 #include <xxhash.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -430,6 +431,49 @@ Status CheckPairing(const msg::PairingBroadcast& b) {
 }
 
 }  // namespace
+
+Reject DecodePayload(const std::string& schema, uint32_t version,
+                     const void* payload, size_t size,
+                     google::protobuf::Message* m, std::string* why) {
+  if (m->GetDescriptor()->full_name() != schema) {
+    *why = "unknown schema '" + schema + "'";
+    return Reject::kSchema;
+  }
+  if (version != kSchemaVersion) {
+    *why = "schema version " + std::to_string(version);
+    return Reject::kVersion;
+  }
+  if (size > static_cast<size_t>(INT32_MAX) ||
+      !m->ParseFromArray(payload, static_cast<int>(size))) {
+    *why = "payload does not parse";
+    return Reject::kBytes;
+  }
+  const Status c = CheckMessage(*m);
+  if (!c.ok()) {
+    *why = c.message();
+    return Reject::kInconsistent;
+  }
+  return Reject::kNone;
+}
+
+void CountReject(Reject r, RejectCounts* c) {
+  switch (r) {
+    case Reject::kNone:
+      break;
+    case Reject::kSchema:
+      ++c->bad_schema;
+      break;
+    case Reject::kVersion:
+      ++c->bad_version;
+      break;
+    case Reject::kBytes:
+      ++c->bad_bytes;
+      break;
+    case Reject::kInconsistent:
+      ++c->inconsistent;
+      break;
+  }
+}
 
 Status CheckMessage(const google::protobuf::Message& m) {
   if (const auto* t = dynamic_cast<const msg::TrajectorySegment*>(&m))

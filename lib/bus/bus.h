@@ -189,6 +189,17 @@ void LogRejected(const std::string& topic, const std::string& why);
 // Consistency checks of received messages; the default accepts.
 Status CheckMessage(const google::protobuf::Message& m);
 
+// Why a received envelope was rejected.
+enum class Reject { kNone, kSchema, kVersion, kBytes, kInconsistent };
+// The decoder of every received envelope: its schema name and version
+// against *m's, then the payload parsed into *m and CheckMessage. On a
+// reject, *why says what was wrong. Any bytes are safe input.
+Reject DecodePayload(const std::string& schema, uint32_t version,
+                     const void* payload, size_t size,
+                     google::protobuf::Message* m, std::string* why);
+// Counts `r` in `c` (kNone is not counted).
+void CountReject(Reject r, RejectCounts* c);
+
 template <typename T>
 struct Sample {
   std::string key;
@@ -237,7 +248,6 @@ class Reader {
   // Appends the samples received within timeout_s (valid ones parsed,
   // instance notifications with valid = false); rejects are counted.
   Status Take(std::vector<Sample<T>>* out, double timeout_s) {
-    const std::string& schema = T::descriptor()->full_name();
     return raw_.TakeEach(
         [&](const RawView& r) {
           Sample<T> s;
@@ -247,28 +257,12 @@ class Reader {
           s.source_time_ns = r.source_time_ns;
           s.publication = r.publication;
           if (r.valid) {
-            if (schema != r.schema) {
-              ++rejected_.bad_schema;
-              LogRejected(raw_.topic(),
-                          std::string("unknown schema '") + r.schema + "'");
-              return;
-            }
-            if (r.version != kSchemaVersion) {
-              ++rejected_.bad_version;
-              LogRejected(raw_.topic(),
-                          "schema version " + std::to_string(r.version));
-              return;
-            }
-            if (!s.msg.ParseFromArray(r.payload,
-                                      static_cast<int>(r.payload_size))) {
-              ++rejected_.bad_bytes;
-              LogRejected(raw_.topic(), "payload does not parse");
-              return;
-            }
-            Status c = CheckMessage(s.msg);
-            if (!c.ok()) {
-              ++rejected_.inconsistent;
-              LogRejected(raw_.topic(), c.message());
+            std::string why;
+            const Reject rj = DecodePayload(r.schema, r.version, r.payload,
+                                            r.payload_size, &s.msg, &why);
+            if (rj != Reject::kNone) {
+              CountReject(rj, &rejected_);
+              LogRejected(raw_.topic(), why);
               return;
             }
           }

@@ -21,28 +21,12 @@ std::unique_ptr<google::protobuf::Message> ParseChecked(
     const std::string& schema, uint32_t version, const void* data, size_t size,
     RejectCounts* rc) {
   std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
-  if (m->GetDescriptor()->full_name() != schema) {
-    ++rc->bad_schema;
-    LogRejected(full_topic, std::string("unknown schema '") + schema + "'");
-    return nullptr;
-  }
-  if (version != kSchemaVersion) {
-    ++rc->bad_version;
-    LogRejected(full_topic, "schema version " + std::to_string(version));
-    return nullptr;
-  }
-  if (!m->ParseFromArray(data, static_cast<int>(size))) {
-    ++rc->bad_bytes;
-    LogRejected(full_topic, "payload does not parse");
-    return nullptr;
-  }
-  Status c = CheckMessage(*m);
-  if (!c.ok()) {
-    ++rc->inconsistent;
-    LogRejected(full_topic, c.message());
-    return nullptr;
-  }
-  return m;
+  std::string why;
+  const Reject r = DecodePayload(schema, version, data, size, m.get(), &why);
+  if (r == Reject::kNone) return m;
+  CountReject(r, rc);
+  LogRejected(full_topic, why);
+  return nullptr;
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
-# The environment model: pure C++ (no I/O, no DDS, no torch).
-add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc)
-target_link_libraries(gamatr_env PUBLIC gamatr_common)
+# The environment model: pure C++ (no I/O, no DDS, no torch; JSON only for
+# the eval case decoder).
+add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc
+            eval_case.cc)
+target_link_libraries(gamatr_env PUBLIC gamatr_common PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno)
 
 gamatr_test(env_test

@@ -1,3 +1,3 @@
 add_executable(gamatr-env main.cc)
 target_link_libraries(gamatr-env PRIVATE gamatr_env gamatr_config
-                      nlohmann_json::nlohmann_json CLI11::CLI11)
+                      CLI11::CLI11)
