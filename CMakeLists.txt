@@ -11,6 +11,17 @@ endif()
 
 option(GAMATR_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(GAMATR_BUILD_TESTS "Build the test suite" ON)
+option(GAMATR_FUZZ "Build the fuzz targets as libFuzzer binaries (clang; \
+implies GAMATR_SANITIZE)" OFF)
+if(GAMATR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GAMATR_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  set(GAMATR_SANITIZE ON)
+  # Coverage for libFuzzer in every library; the fuzzer's main only in the
+  # fuzz targets (gamatr_fuzz).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_compile_options(-Wall -Wextra)
 if(GAMATR_SANITIZE)
@@ -36,10 +47,12 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${GAMATR_BIN_DIR})
 
 include(cmake/gamatr.cmake)
 
-if(GAMATR_BUILD_TESTS)
+if(GAMATR_BUILD_TESTS OR GAMATR_FUZZ)
   enable_testing()
   include(GoogleTest)
 endif()
+# Every fuzz target: cmake --build BUILD --target gamatr_fuzz_all.
+add_custom_target(gamatr_fuzz_all)
 
 add_subdirectory(lib/common)
 add_subdirectory(lib/config)

@@ -24,3 +24,31 @@ function(gamatr_test name)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
                        PROPERTIES LABELS "${T_LABELS}")
 endfunction()
+
+# A fuzz target: FUZZ.cc defines LLVMFuzzerTestOneInput. With GAMATR_FUZZ
+# (clang) it is a libFuzzer binary, -fsanitize=fuzzer,address,undefined;
+# otherwise it links lib/common/fuzz_main.cc, which runs every file of its
+# committed corpus (tests/fuzz/<name>/) once, and ctest runs that as the
+# regression test of every finding.
+function(gamatr_fuzz name)
+  cmake_parse_arguments(F "" "PCH_FROM" "SOURCES;LIBS" ${ARGN})
+  if(NOT GAMATR_BUILD_TESTS AND NOT GAMATR_FUZZ)
+    return()
+  endif()
+  add_executable(${name} ${F_SOURCES})
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY
+                        ${CMAKE_BINARY_DIR}/fuzz)
+  if(F_PCH_FROM)
+    target_precompile_headers(${name} REUSE_FROM ${F_PCH_FROM})
+  endif()
+  if(GAMATR_FUZZ)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  else()
+    target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib/common/fuzz_main.cc)
+  endif()
+  add_dependencies(gamatr_fuzz_all ${name})
+  add_test(NAME fuzz_corpus_${name}
+           COMMAND ${name} ${PROJECT_SOURCE_DIR}/tests/fuzz/${name})
+  set_tests_properties(fuzz_corpus_${name} PROPERTIES LABELS "fuzz" TIMEOUT 120)
+endfunction()

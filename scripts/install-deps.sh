@@ -15,6 +15,7 @@ BUILD_PKGS=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
   libsqlite3-dev sqlite3 libxxhash-dev gnuplot-nox chromium
   procps iproute2
+  clang libclang-rt-14-dev
 )
 RUNTIME_PKGS=(
   libtorch1.13 libopenblas0-serial libddsc0debian libprotobuf32 libspdlog1.10 libfmt9

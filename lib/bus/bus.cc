@@ -399,9 +399,12 @@ Status CheckTrajectory(const msg::TrajectorySegment& s) {
 
 Status CheckWeights(const msg::PolicyWeights& w) {
   for (const auto& t : w.tensors()) {
+    // At most 2^26 elements in all (the product checked before it can
+    // overflow).
+    constexpr int64_t kMaxElements = int64_t{1} << 26;
     int64_t n = 1;
     for (int64_t d : t.shape()) {
-      if (d < 0 || d > (1 << 26))
+      if (d < 0 || (d > 0 && n > kMaxElements / d))
         return Status::InvalidArgument("weights." + t.name() + ": bad shape");
       n *= d;
     }

@@ -78,7 +78,10 @@ Status DdsTransport::Publish(const std::string& topic, const std::string& key,
 Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
   const size_t before = out->size();
   auto take_all = [&]() -> Status {
-    for (auto& [topic, reader] : readers_) {
+    for (auto& entry : readers_) {
+      // Named, not bound: a structured binding cannot be captured (C++17).
+      const std::string& topic = entry.first;
+      RawReader* reader = entry.second.get();
       RejectCounts& rc = rejected_[topic];
       const std::string& full = reader->topic();
       GAMATR_RETURN_IF_ERROR(reader->TakeEach(

@@ -58,6 +58,8 @@ Status ParseConfig(const std::string& text, const std::string& origin,
     return Status::InvalidArgument(origin + ": top level must be a mapping");
   }
   for (const auto& kv : root) {
+    if (!kv.first.IsScalar())
+      return Status::InvalidArgument(origin + ": a key must be a scalar");
     const std::string key = kv.first.as<std::string>();
     const YAML::Node& v = kv.second;
     if (cfg.top.count(key) || cfg.sections.count(key))
@@ -79,6 +81,10 @@ Status ParseConfig(const std::string& text, const std::string& origin,
       }
       Section& sec = cfg.sections[key];
       for (const auto& e : v) {
+        if (!e.first.IsScalar()) {
+          return Status::InvalidArgument(origin + ": " + key +
+                                         ": a key must be a scalar");
+        }
         const std::string k = e.first.as<std::string>();
         if (!e.second.IsScalar()) {
           return Status::InvalidArgument(origin + ": " + key + "." + k +

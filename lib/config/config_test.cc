@@ -86,6 +86,19 @@ TEST(ConfigTest, MissingFileIsAnError) {
   EXPECT_NE(s.message().find("/nonexistent/gamatr.yaml"), std::string::npos);
 }
 
+// config_fuzz found that a complex key ("? key") reached as<std::string>()
+// and threw out of ParseConfig.
+TEST(ConfigTest, ComplexKeysAreErrors) {
+  Config c;
+  Status s = ParseConfig("scenario: p\n?  lambda: 0.3\ntrain:\n  algo: x\n",
+                         "f.yaml", &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "f.yaml: a key must be a scalar");
+  s = ParseConfig("env:\n  ? [1, 2]\n  : 3\n", "f.yaml", &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), "f.yaml: env: a key must be a scalar");
+}
+
 TEST(ConfigTest, DuplicateKeysAndEmptyFilesAreErrors) {
   Config c;
   Status s = ParseConfig("env:\n  T_max: 5\n  T_max: 6\n", "f.yaml", &c);

@@ -9,3 +9,4 @@ gamatr_test(env_test
   SOURCES params_test.cc channel_test.cc pairing_test.cc env_test.cc
           policies_test.cc rng_test.cc
   LIBS gamatr_env)
+gamatr_fuzz(eval_fuzz SOURCES eval_fuzz.cc LIBS gamatr_env)

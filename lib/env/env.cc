@@ -9,7 +9,6 @@
 namespace gamatr::env {
 
 namespace {
-constexpr double kTwoPi = 6.28318530717958647692;
 
 inline double Clip(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);

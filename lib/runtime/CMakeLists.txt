@@ -9,3 +9,6 @@ gamatr_test(runtime_test SOURCES trajectory_test.cc inbox_test.cc progress_test.
             runtime_test.cc
             LIBS gamatr_runtime
             LABELS "runtime" PCH_FROM gamatr_rl)
+gamatr_fuzz(trajectory_fuzz SOURCES trajectory_fuzz.cc LIBS gamatr_runtime)
+gamatr_fuzz(weights_fuzz SOURCES weights_fuzz.cc LIBS gamatr_runtime
+            PCH_FROM gamatr_rl)
