@@ -87,7 +87,10 @@ lost=$(awk '/^iter [0-9]+\// { split($2, a, "/"); last = a[1] }
               sub(",", "", k); lost += last - k; resumes++ }
             END { print lost + 0 }' "$run/logs/learner.log")
 resumes=$(grep -c 'resumed from .* at iteration' "$run/logs/learner.log")
-((resumes == learner_kills)) || fail "$resumes resumes for $learner_kills learner kills"
+# A learner killed while it starts (before it loads the checkpoint) leaves
+# the resume to the next one: at most one resume per kill, at least one.
+((resumes <= learner_kills && (learner_kills == 0 || resumes >= 1))) ||
+  fail "$resumes resumes for $learner_kills learner kills"
 
 # Every checkpoint loads.
 loaded=0
@@ -124,5 +127,5 @@ attributed=$(awk -v killed="${killed_pids[*]}" '
   END { print ok + 0 }' "$run/logs/learner.log")
 ((silent == 0)) || fail "$silent groups dropped for silence"
 ((attributed == discarded)) || fail "$discarded groups discarded, $attributed after a killed sim of theirs"
-echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok"
+echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, learner resumes $resumes, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok"
 ((lost == 0)) || fail "$lost iterations lost"
