@@ -1,5 +1,7 @@
 #include "grid.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -84,6 +86,11 @@ ScenarioPlan Plan(const Grid& g, const std::string& scenario) {
   p.iterations = (steps + per - 1) / per;
   p.episodes_per_iteration = static_cast<double>(per) / p.params.T_max;
   return p;
+}
+
+int IterationsOfEpisodes(const ScenarioPlan& plan, int episodes) {
+  return static_cast<int>(
+      std::max(5.0, std::ceil(episodes / plan.episodes_per_iteration - 1e-9)));
 }
 
 std::string RunDir(const std::string& out, const std::string& scenario,

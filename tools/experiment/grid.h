@@ -44,6 +44,9 @@ struct ScenarioPlan {
 };
 // Throws tool::Failure (exit 2) on a bad scenario or rollout length.
 ScenarioPlan Plan(const Grid& g, const std::string& scenario);
+// The iterations that hold `episodes` episodes of a run (at least 5): the
+// report's final-reward window and the curves' smoothing window.
+int IterationsOfEpisodes(const ScenarioPlan& plan, int episodes);
 
 std::string RunDir(const std::string& out, const std::string& scenario,
                    const std::string& method, uint64_t seed);

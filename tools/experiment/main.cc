@@ -301,10 +301,9 @@ gamatr::MeanCi FiniteMeanCi(const std::vector<double>& v) {
 }
 
 // The iterations that hold the last 20 episodes of every run (at least 5):
-// 5 iterations of whole episodes in 4 envs, 25 of 200-step windows.
+// 5 iterations of whole episodes in 4 envs, 50 of 100-step windows.
 int DefaultLast(const ScenarioPlan& plan) {
-  return static_cast<int>(
-      std::max(5.0, std::ceil(20.0 / plan.episodes_per_iteration - 1e-9)));
+  return IterationsOfEpisodes(plan, 20);
 }
 
 void Table(const Grid& g, const std::string& out, const std::string& scenario,

@@ -18,6 +18,34 @@ namespace {
 
 std::string Colour(size_t i) { return std::to_string(i % 8 + 1); }
 
+// The learning curve's column of every finished run (seed) of `algo`.
+std::vector<std::vector<double>> FinishedCurves(const Grid& g,
+                                                const std::string& out,
+                                                const std::string& scenario,
+                                                const std::string& algo,
+                                                const std::string& column) {
+  std::vector<std::vector<double>> runs;
+  for (uint64_t seed : g.seeds) {
+    const std::string dir = RunDir(out, scenario, algo, seed);
+    if (!fs::exists(dir + "/done")) continue;
+    std::vector<double> v = CsvColumn(CurvePath(g, dir), column);
+    if (!v.empty()) runs.push_back(std::move(v));
+  }
+  return runs;
+}
+
+// Trailing mean over `w` values (fewer at the start).
+std::vector<double> Smooth(const std::vector<double>& v, int w) {
+  std::vector<double> out(v.size());
+  double sum = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    sum += v[i];
+    if (i >= static_cast<size_t>(w)) sum -= v[i - w];
+    out[i] = sum / std::min<size_t>(i + 1, w);
+  }
+  return out;
+}
+
 // Runs gnuplot on `script`; the script and `data` are removed on success.
 Status RunGnuplot(const std::string& out, const std::string& script_text,
                   const std::string& data) {
@@ -79,6 +107,7 @@ std::vector<TraceRow> ReadTrace(const std::string& path) {
 Status PlotCurves(const Grid& g, const std::string& out,
                   const std::string& scenario, const ScenarioPlan& plan) {
   const int M = plan.params.M;
+  const int window = IterationsOfEpisodes(plan, 20);
   const std::string dat = out + "/report/.curves-" + scenario + ".dat";
   std::ofstream d(dat);
   std::vector<std::string> plots(M);
@@ -86,17 +115,14 @@ Status PlotCurves(const Grid& g, const std::string& out,
   for (int m = 0; m < M; ++m) {
     for (size_t a = 0; a < g.algos.size(); ++a) {
       const std::string& algo = g.algos[a];
-      std::vector<std::vector<double>> seeds;
-      size_t len = SIZE_MAX;
-      for (uint64_t seed : g.seeds) {
-        std::vector<double> v =
-            CsvColumn(CurvePath(g, RunDir(out, scenario, algo, seed)),
-                      "reward_uav" + std::to_string(m + 1));
-        if (v.empty()) continue;
-        len = std::min(len, v.size());
-        seeds.push_back(std::move(v));
-      }
+      std::vector<std::vector<double>> seeds = FinishedCurves(
+          g, out, scenario, algo, "reward_uav" + std::to_string(m + 1));
       if (seeds.empty()) continue;
+      size_t len = SIZE_MAX;
+      for (auto& s : seeds) {
+        s = Smooth(s, window);
+        len = std::min(len, s.size());
+      }
       for (size_t i = 0; i < len; ++i) {
         std::vector<double> x;
         for (const auto& s : seeds) x.push_back(s[i]);
@@ -111,7 +137,7 @@ Status PlotCurves(const Grid& g, const std::string& out,
                   "lc " +
                   Colour(a) + " notitle, " + idx +
                   " using 1:2 with lines lw 2 lc " + Colour(a) + " title '" +
-                  algo + "'";
+                  algo + " (n=" + std::to_string(seeds.size()) + ")'";
       ++block;
     }
   }
@@ -122,8 +148,10 @@ Status PlotCurves(const Grid& g, const std::string& out,
      << "set key top left box opaque\nset xlabel 'episode'\n"
      << "set ylabel 'episode reward'\n";
   for (int m = 0; m < M; ++m) {
-    gp << "set title '" << scenario << ", UAV " << m + 1 << ": mean over "
-       << g.seeds.size() << " seeds, 95 % CI'\nplot " << plots[m] << "\n";
+    gp << "set title '" << scenario << ", UAV " << m + 1
+       << ": mean over the finished seeds (n), 95 % CI; each run smoothed "
+          "over 20 episodes'\nplot "
+       << plots[m] << "\n";
   }
   gp << "unset multiplot\n";
   return RunGnuplot(out, gp.str(), dat);
@@ -140,10 +168,10 @@ Status PlotBoxes(const Grid& g, const std::string& out,
   for (int m = 0; m < M; ++m) {
     for (size_t a = 0; a < g.algos.size(); ++a) {
       size_t n = 0;
-      for (uint64_t seed : g.seeds) {
-        for (double v :
-             CsvColumn(CurvePath(g, RunDir(out, scenario, g.algos[a], seed)),
-                       "reward_uav" + std::to_string(m + 1))) {
+      for (const auto& run :
+           FinishedCurves(g, out, scenario, g.algos[a],
+                          "reward_uav" + std::to_string(m + 1))) {
+        for (double v : run) {
           d << v << "\n";
           ++n;
         }
@@ -169,8 +197,8 @@ Status PlotBoxes(const Grid& g, const std::string& out,
      << "]\nset ylabel 'mean episode reward'\n";
   for (int m = 0; m < M; ++m) {
     gp << "set title '" << scenario << ", UAV " << m + 1
-       << ": every iteration of " << g.seeds.size() << " seed(s) pooled'\nplot "
-       << plots[m] << "\n";
+       << ": every iteration of the finished seeds pooled'\nplot " << plots[m]
+       << "\n";
   }
   gp << "unset multiplot\n";
   return RunGnuplot(out, gp.str(), dat);

@@ -15,12 +15,15 @@
 namespace gamatr::experiment {
 
 // report/curves-<scenario>.png: per UAV, each algorithm's mean episode
-// reward over seeds per iteration with its 95 % CI band, against episodes.
+// reward over its finished seeds (each run a trailing mean over 20
+// episodes) with its 95 % CI band, against episodes. Unfinished runs are
+// left out of every figure.
 Status PlotCurves(const Grid& g, const std::string& out,
                   const std::string& scenario, const ScenarioPlan& plan);
 
 // report/box-<scenario>.png: per UAV, the distribution of each algorithm's
-// per-iteration mean episode reward over the whole run, all seeds pooled.
+// per-iteration mean episode reward over the whole run, finished seeds
+// pooled.
 Status PlotBoxes(const Grid& g, const std::string& out,
                  const std::string& scenario, const ScenarioPlan& plan);
 
