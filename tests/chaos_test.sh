@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Chaos soak: a launcher run (paper-2x8, 2 workers) takes KILLS SIGKILLs at
-# times and of targets drawn from a seeded schedule: random sims, the
-# learner and the monitor. Supervision brings each back. Then:
+# Chaos soak: a launcher run (paper-2x8, 2 workers) takes KILLS SIGKILLs,
+# spread over its iterations, of targets drawn from a seeded schedule:
+# random sims, the learner and the monitor. Supervision brings each back. Then:
 #   - the run completes its iterations, one restart per kill;
 #   - the learner's CSV holds every iteration once, in order, with strictly
 #     increasing policy versions; no iteration before the last checkpoint
@@ -36,8 +36,10 @@ GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 2 --envs 2 
   --run-dir "$run" "${SETS[@]}" > "$work/launch.out" 2>&1 &
 launch_pid=$!
 
-# The schedule: RANDOM seeded, a gap of 2-6 s before each kill, the target
-# one of sim0..sim3, learner, monitor (re-drawn while it is down).
+# The schedule, paced by the run's progress so that it does not depend on
+# the machine's speed: kill k waits for iteration (k + 1) x ITERATIONS /
+# (KILLS + 2), then 0-1.9 s more (RANDOM, seeded); the target is one of
+# sim0..sim3, learner, monitor (re-drawn while it is down).
 RANDOM=$SEED
 targets=(sim0 sim1 sim2 sim3 learner monitor)
 current_pid() { grep "^$1 " "$run/pids" 2>/dev/null | tail -n 1 | cut -d' ' -f2; }
@@ -51,8 +53,15 @@ done
 kills=0 sim_kills=0 learner_kills=0 monitor_kills=0
 killed_pids=()
 while ((kills < KILLS)); do
-  sleep "$((2 + RANDOM % 5)).$((RANDOM % 10))"
-  kill -0 "$launch_pid" 2>/dev/null || fail "the run ended after $kills kills (raise ITERATIONS)"
+  due=$(( (kills + 1) * ITERATIONS / (KILLS + 2) ))
+  deadline=$((SECONDS + 120))
+  while (( $(iteration) < due )); do
+    ((SECONDS < deadline)) || fail "no progress to iteration $due after $kills kills"
+    kill -0 "$launch_pid" 2>/dev/null || fail "the run ended after $kills kills"
+    sleep 0.2
+  done
+  sleep "$((RANDOM % 2)).$((RANDOM % 10))"
+  kill -0 "$launch_pid" 2>/dev/null || fail "the run ended after $kills kills"
   for _ in 1 2 3 4 5 6 7 8 9 10; do
     t=${targets[RANDOM % ${#targets[@]}]}
     p=$(current_pid "$t")
