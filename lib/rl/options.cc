@@ -100,7 +100,6 @@ Status TrainOptions::Validate() const {
   return Status::Ok();
 }
 
-
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o) {
   return ApplyField(Fields(), "train.", key, value, o);
