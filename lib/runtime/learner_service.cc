@@ -279,6 +279,9 @@ void LearnerService::DropSilentGroups() {
   for (const auto& [w, a] : active_) {
     if (!broken_.count(w) && !a->Complete()) {
       broken_.insert(w);
+      // Its sims abandoned the window part-way or never ran it: their
+      // worlds are not where the next window begins.
+      groups_[w].synced_through = -1;
       ++stats_.discarded_groups;
       spdlog::warn(
           "learner: worker {} sent nothing for {} s; dropped from this "

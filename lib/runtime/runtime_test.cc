@@ -403,5 +403,109 @@ TEST(RuntimeTest, ARestartedLearnerResumesAndTheSimsResync) {
   std::filesystem::remove_all(dir);
 }
 
+// Assignments that change a sim's slot while its window runs (as when a
+// restarted learner re-assigns the slots the sims held) abandon the window
+// and are taken once it has unwound; training goes on afterwards.
+TEST(RuntimeTest, ReassignmentsDuringWindowsAreTakenWhenTheWindowUnwinds) {
+  Cluster c;
+  Probe p(c.hub());
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(1000), 60);
+  msg::Control real;
+  ASSERT_TRUE(p.Next(
+      msg::Control::ASSIGN, [](const msg::Control& m) { return m.slots_size() == 2; },
+      &real));
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
+  msg::Control impostor = real;
+  impostor.set_learner("impostor-learner");
+  const std::string key = real.run() + "/assign";
+  constexpr int kToggles = 12;
+  for (int i = 0; i < kToggles; ++i) {
+    const msg::Control& m = i % 2 == 0 ? impostor : real;
+    ASSERT_TRUE(p.transport()->Publish(bus::kControlTopic, key, m, 1).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(40 + 15 * i));
+  }
+  // The last one published is the real learner's: the run goes on.
+  const int before = l->reported();
+  EXPECT_TRUE(WaitFor([&] { return l->reported() >= before + 3; }, 30));
+  l->stop = true;
+  Cluster::Join(l.get());
+  EXPECT_TRUE(l->result.ok()) << l->result.message();
+  c.Stop(a, false);
+  c.Stop(b, false);
+  int64_t aborted = 0;
+  for (SimProc* s : {a, b}) {
+    ASSERT_TRUE(s->result.ok()) << s->result.message();
+    // Every change of learner was taken, at once or after the window.
+    EXPECT_GE(s->worker->stats().assignments, 3);
+    EXPECT_LE(s->worker->stats().assignments, 1 + kToggles);
+    aborted += s->worker->stats().aborted;
+  }
+  EXPECT_GE(aborted, 1);  // some came mid-window
+}
+
+// A group that goes silent part-way through an episode (its sims alive but
+// their windows abandoned) has no worlds to continue: the iteration's next
+// start puts it on fresh worlds.
+TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
+  Cluster c;
+  Probe probe(c.hub());
+  probe.Hello("p0", 2);
+  probe.Hello("p1", 2);
+  LearnerServiceOptions o = SmallRun(2);
+  o.iteration_timeout_s = 1;
+  auto l = c.StartLearner(o);
+  // Iteration 0 (steps 0-9 of episode 0) from the probe's two "sims".
+  msg::Control start;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::START_ITERATION,
+      [](const msg::Control& m) { return m.iteration() == 0; }, &start));
+  const int K = 2, N = 8, D = env::ObservationDim(2, 8), T = 10;
+  rl::RolloutBatch chunk;
+  chunk.Resize(T, K, 1, N, D);
+  // Every step: all GUs allowed, GU 0 taken, a count window of [1, 1].
+  std::fill(chunk.allowed.begin(), chunk.allowed.end(), 1);
+  for (int i = 0; i < T * K; ++i) {
+    chunk.pairing[i * N] = 1;
+    chunk.count_lo[i] = chunk.count_hi[i] = 1;
+  }
+  for (uint32_t agent = 0; agent < 2; ++agent) {
+    SegmentMeta meta;
+    meta.run = "rt";
+    meta.worker = 0;
+    meta.agent = agent;
+    meta.policy_version = start.policy_version();
+    meta.iteration = start.iteration();
+    meta.start_id = start.start_id();
+    meta.final = true;
+    meta.env_ids = {FirstEnvId(0), FirstEnvId(0) + 1};
+    msg::TrajectorySegment s;
+    EncodeSegment(meta, chunk, T, &s);
+    ASSERT_TRUE(probe.transport()
+                    ->Publish(bus::kTrajectoryTopic,
+                              "rt/0/" + std::to_string(agent), s, 1)
+                    .ok());
+  }
+  // Iteration 1 continues those worlds; the probe lets it time out.
+  msg::Control first, again;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::START_ITERATION,
+      [](const msg::Control& m) { return m.iteration() == 1; }, &first));
+  EXPECT_EQ(first.first_step(), 10u);
+  EXPECT_EQ(first.fresh_workers_size(), 0);
+  ASSERT_TRUE(probe.Next(
+      msg::Control::START_ITERATION,
+      [&](const msg::Control& m) { return m.start_id() != first.start_id(); },
+      &again));
+  EXPECT_EQ(again.iteration(), 1);
+  EXPECT_EQ(again.fresh_workers_size(), 1);
+  if (again.fresh_workers_size() == 1) EXPECT_EQ(again.fresh_workers(0), 0u);
+  l->stop = true;
+  Cluster::Join(l.get());
+  EXPECT_TRUE(l->result.ok()) << l->result.message();
+  EXPECT_GE(l->service->stats().discarded_groups, 1);
+}
+
 }  // namespace
 }  // namespace gamatr::runtime

@@ -26,6 +26,20 @@ std::string MakeInstance() {
          std::string(buf, 8);
 }
 
+// Whether the START `c` names worker group `worker`.
+bool Names(const msg::Control& c, uint32_t worker) {
+  for (uint32_t w : c.workers())
+    if (w == worker) return true;
+  return false;
+}
+
+// The worker group `assign` gives `instance`, or -1.
+int64_t WorkerOf(const msg::Control& assign, const std::string& instance) {
+  for (const auto& slot : assign.slots())
+    if (slot.instance() == instance) return slot.worker();
+  return -1;
+}
+
 }  // namespace
 
 Status SimOptions::Validate() const {
@@ -73,6 +87,7 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
     for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+    GAMATR_RETURN_IF_ERROR(TakePendingAssign());
     if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
       GAMATR_RETURN_IF_ERROR(PublishHello());
     if (!have_start_ || !assigned_) continue;
@@ -89,7 +104,22 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
       spdlog::warn("sim {}: window of iteration {} abandoned: {}",
                    opt_.instance, start.iteration(), s.message());
     }
+    GAMATR_RETURN_IF_ERROR(TakePendingAssign());
   }
+  return Status::Ok();
+}
+
+Status SimWorker::TakePendingAssign() {
+  if (!assign_pending_ || cur_start_ != 0) return Status::Ok();
+  const msg::Control assign = pending_assign_;
+  GAMATR_RETURN_IF_ERROR(Configure(assign));  // keeps the START kept for it
+  assign_pending_ = false;
+  if (start_pending_ && assigned_ && pending_start_.learner() == learner_ &&
+      Names(pending_start_, worker_)) {
+    start_ = pending_start_;
+    have_start_ = true;
+  }
+  start_pending_ = false;
   return Status::Ok();
 }
 
@@ -99,12 +129,16 @@ Status SimWorker::Handle(bus::Incoming& in) {
     const auto& c = static_cast<const msg::Control&>(*in.msg);
     if (c.kind() == msg::Control::ASSIGN) return Configure(c);
     if (c.kind() == msg::Control::START_ITERATION && assigned_ &&
-        c.learner() == learner_) {
-      for (uint32_t w : c.workers()) {
-        if (w == worker_) {
-          start_ = c;
-          have_start_ = true;
-        }
+        c.learner() == learner_ && Names(c, worker_)) {
+      start_ = c;
+      have_start_ = true;
+    }
+    if (c.kind() == msg::Control::START_ITERATION && assign_pending_ &&
+        c.learner() == pending_assign_.learner()) {
+      const int64_t w = WorkerOf(pending_assign_, opt_.instance);
+      if (w >= 0 && Names(c, static_cast<uint32_t>(w))) {
+        pending_start_ = c;
+        start_pending_ = true;
       }
     }
     if (c.kind() == msg::Control::STOP) {
@@ -141,7 +175,20 @@ Status SimWorker::Configure(const msg::Control& c) {
     const bool same = assigned_ && learner_ == c.learner() &&
                       worker_ == slot.worker() && agent_ == slot.agent() &&
                       cfg.run == cfg_.run;
+    // This assignment supersedes any deferred one (and the START kept for
+    // it, unless both come from the same learner).
+    if (!assign_pending_ || pending_assign_.learner() != c.learner())
+      start_pending_ = false;
+    assign_pending_ = false;
     if (same) return Status::Ok();
+    if (cur_start_ != 0) {
+      // The window in progress holds references into env_ and actor_:
+      // abandon it (Pump sees the pending assignment) and take the slot
+      // once it has unwound. A later assignment replaces this one.
+      pending_assign_ = c;
+      assign_pending_ = true;
+      return Status::Ok();
+    }
     learner_ = c.learner();
     worker_ = slot.worker();
     agent_ = slot.agent();
@@ -159,7 +206,9 @@ Status SimWorker::Configure(const msg::Control& c) {
     ao.hidden = {cfg.actor_hidden, cfg.actor_hidden};
     actor_ = rl::Actor(ao);
     have_start_ = false;
+    worlds_valid_ = false;  // new envs: a window that continues is refused
     assigned_ = true;
+    ++stats_.assignments;
     stats_.last_applied_version = -1;
     spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})",
                  opt_.instance, worker_, agent_, params.M, params.N,
@@ -172,6 +221,7 @@ Status SimWorker::Configure(const msg::Control& c) {
     assigned_ = false;
     have_start_ = false;
   }
+  assign_pending_ = false;  // superseded by this assignment
   return Status::Ok();
 }
 
@@ -284,8 +334,8 @@ Status SimWorker::Pump(double timeout) {
   std::vector<bus::Incoming> in;
   GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
   for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
-  if (!assigned_ || cur_start_ != win_.start.start_id()) {
-    return Status::Unavailable("reassigned during the episode");
+  if (!assigned_ || assign_pending_ || cur_start_ != win_.start.start_id()) {
+    return Status::Unavailable("reassigned during the window");
   }
   if (have_start_ && start_.start_id() != win_.start.start_id()) {
     return Status::Unavailable("a new iteration started");

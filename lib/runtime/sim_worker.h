@@ -16,7 +16,9 @@
 // per-episode metrics and env 0's trace when an episode ends. New weights
 // are taken only at iteration starts. If a peer stops answering the window
 // is abandoned (the learner discards the group's data and starts the group
-// on fresh worlds) and the sim waits for the next start.
+// on fresh worlds) and the sim waits for the next start. An assignment that
+// changes the slot while a window runs abandons the window and is taken
+// when it has unwound (the envs and actor the window uses live until then).
 // Thread safety: Run is called from one thread; `stop` may be set anywhere.
 #ifndef GAMATR_RUNTIME_SIM_WORKER_H_
 #define GAMATR_RUNTIME_SIM_WORKER_H_
@@ -53,6 +55,7 @@ struct SimStats {
   int64_t episodes = 0;  // episodes completed
   int64_t windows = 0;   // iterations' windows completed
   int64_t aborted = 0;
+  int64_t assignments = 0;  // slots taken (a re-assignment counts again)
   int64_t env_steps = 0;
   int64_t last_applied_version = -1;
   std::vector<int64_t> applied_versions;  // in order, one per episode run
@@ -68,6 +71,8 @@ class SimWorker {
  private:
   Status Handle(bus::Incoming& in);
   Status Configure(const msg::Control& assign);
+  // Takes a deferred assignment once no window is in progress.
+  Status TakePendingAssign();
   // The window of `start`: weights, placement, the group's readers, then
   // per step this agent's turns and the advance, in chunks.
   Status RunWindow(const msg::Control& start, const std::atomic<bool>& stop);
@@ -116,6 +121,12 @@ class SimWorker {
   env::EnvParams params_;
   std::unique_ptr<env::BatchEnv> env_;
   rl::Actor actor_{nullptr};
+  // An assignment that came while a window ran (taken when it has unwound).
+  bool assign_pending_ = false;
+  msg::Control pending_assign_;
+  // The pending assignment's learner's latest START for the pending slot.
+  bool start_pending_ = false;
+  msg::Control pending_start_;
 
   // The episode in progress, across windows.
   bool worlds_valid_ = false;   // envs are where the last window left them
