@@ -203,6 +203,15 @@ bool RawWriter::WaitMatched(int n, double timeout_s) const {
   }
 }
 
+Status RawWriter::WaitForAcks(double timeout_s) const {
+  dds_return_t rc = dds_wait_for_acks(writer_.get(), ToDuration(timeout_s));
+  if (rc == DDS_RETCODE_TIMEOUT)
+    return Status::Timeout(topic_ + ": readers did not acknowledge in time");
+  if (rc != DDS_RETCODE_OK)
+    return Status::Unavailable(topic_ + ": wait for acks: " + DdsError(rc));
+  return Status::Ok();
+}
+
 Status RawReader::Open(Participant& p, const std::string& base) {
   dds_entity_t topic;
   GAMATR_RETURN_IF_ERROR(p.GetTopic(base, &topic));

@@ -121,6 +121,9 @@ class RawWriter {
   int Matched() const;
   // Waits until at least n readers match or the timeout passes.
   bool WaitMatched(int n, double timeout_s) const;
+  // Waits until every matched reliable reader has acknowledged every sample
+  // written so far; Timeout status if that does not happen in timeout_s.
+  Status WaitForAcks(double timeout_s) const;
   const std::string& topic() const { return topic_; }
 
  private:

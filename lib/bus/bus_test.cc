@@ -9,6 +9,7 @@
 #include <chrono>
 #include <thread>
 
+#include "bus/transport.h"
 #include "gamatr.pb.h"
 
 extern char** environ;
@@ -205,6 +206,49 @@ TEST(BusTest, LateJoinerGetsLatestWeightsAndControl) {
   for (auto& s : w) EXPECT_EQ(s.msg.version(), 3);  // only the latest per agent
   ASSERT_EQ(c.size(), 1u);
   EXPECT_EQ(c[0].msg.iteration(), 3);
+}
+
+// Drain: it names a topic not advertised, times out with no reader, and
+// returns once a matched reader has acknowledged what was published.
+TEST(BusTest, DrainWaitsForTheMatchedReadersToAcknowledge) {
+  BusOptions o = TestOptions("drain");
+  std::unique_ptr<DdsTransport> pub;
+  ASSERT_TRUE(DdsTransport::Open(o, &pub).ok());
+  EXPECT_EQ(pub->Drain(kMetricsTopic, 0.1).code(),
+            Status::Code::kInvalidArgument);  // not advertised
+  ASSERT_TRUE(pub->Advertise(kMetricsTopic).ok());
+  auto publish = [&](int from, int to) {
+    for (int i = from; i < to; ++i) {
+      msg::Metric m;
+      m.set_source("learner");
+      m.set_name("iterations");
+      m.set_step(i);
+      m.set_value(i);
+      ASSERT_TRUE(pub->Publish(kMetricsTopic, "learner/iterations", m, 1).ok());
+    }
+  };
+  publish(0, 10);
+  const double t0 = Now();
+  EXPECT_EQ(pub->Drain(kMetricsTopic, 0.3).code(), Status::Code::kTimeout);
+  EXPECT_GE(Now() - t0, 0.25);
+  std::unique_ptr<DdsTransport> sub;
+  ASSERT_TRUE(DdsTransport::Open(o, &sub).ok());
+  ASSERT_TRUE(sub->Subscribe(kMetricsTopic).ok());
+  ASSERT_TRUE(pub->WaitMatched(kMetricsTopic, 1, 10));
+  publish(10, 200);
+  ASSERT_TRUE(pub->Drain(kMetricsTopic, 10).ok());
+  pub.reset();  // the writer is gone: what was acknowledged is delivered
+  std::vector<Incoming> in;
+  int64_t last = -1;
+  const double deadline = Now() + 5;
+  while (last < 199 && Now() < deadline) {
+    in.clear();
+    ASSERT_TRUE(sub->Receive(&in, 0.2).ok());
+    for (const auto& m : in) {
+      if (m.valid) last = static_cast<const msg::Metric&>(*m.msg).step();
+    }
+  }
+  EXPECT_EQ(last, 199);
 }
 
 TEST(BusTest, TwoMegabytePayloadArrivesIntact) {

@@ -1,7 +1,9 @@
 #include "bus/transport.h"
 
+#include <algorithm>
 #include <chrono>
 
+#include "common/clock.h"
 #include "gamatr.pb.h"
 
 namespace gamatr::bus {
@@ -116,6 +118,27 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
 int DdsTransport::Matched(const std::string& topic) const {
   auto it = writers_.find(topic);
   return it == writers_.end() ? 0 : it->second->Matched();
+}
+
+Status DdsTransport::Drain(const std::string& topic, double timeout_s) {
+  auto it = writers_.find(topic);
+  if (it == writers_.end())
+    return Status::InvalidArgument("drain: topic '" + topic + "' not advertised");
+  const RawWriter& w = *it->second;
+  const double deadline = MonotonicSeconds() + timeout_s;
+  // A reader that dies is matched until its lease expires; once it is
+  // unmatched, "every matched reader acknowledged" holds trivially. So the
+  // wait is over only when a reader is still matched after its acks.
+  for (;;) {
+    const double left = deadline - MonotonicSeconds();
+    if (left <= 0 || !w.WaitMatched(1, left)) {
+      return Status::Timeout(topic + ": no reader acknowledged in " +
+                             std::to_string(timeout_s) + " s");
+    }
+    Status s = w.WaitForAcks(std::max(0.0, deadline - MonotonicSeconds()));
+    if (!s.ok()) return s;
+    if (w.Matched() >= 1) return Status::Ok();
+  }
 }
 
 bool DdsTransport::WaitMatched(const std::string& topic, int n,

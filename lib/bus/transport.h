@@ -47,6 +47,14 @@ class Transport {
   virtual std::map<std::string, RejectCounts> Rejected() const = 0;
   // Readers matched on a published topic (0 if unknown).
   virtual int Matched(const std::string& topic) const = 0;
+  // Waits until at least one reader of the advertised `topic` has matched
+  // and every matched reader has acknowledged all samples published so far;
+  // Timeout status after timeout_s. Called before exiting so that nothing
+  // published is lost with the writer. A reader that matched after a sample
+  // was written is not waited for on it (DDS counts its acknowledgements
+  // from the match on): the latched history a late joiner is served needs
+  // an end-to-end receipt (the monitor's Hello, for metrics).
+  virtual Status Drain(const std::string& topic, double timeout_s) = 0;
 };
 
 // A new, empty message of the schema carried on `topic` (nullptr if none).
@@ -66,6 +74,7 @@ class DdsTransport : public Transport {
     return rejected_;
   }
   int Matched(const std::string& topic) const override;
+  Status Drain(const std::string& topic, double timeout_s) override;
   // Waits (on the writer's WaitSet) until `n` readers of an advertised
   // topic match; false on timeout or if the topic is not advertised.
   bool WaitMatched(const std::string& topic, int n, double timeout_s) const;
@@ -118,6 +127,8 @@ class LocalTransport : public Transport {
     return rejected_;
   }
   int Matched(const std::string&) const override { return 1 << 20; }
+  // Delivery into the hub's queues is synchronous: nothing to wait for.
+  Status Drain(const std::string&, double) override { return Status::Ok(); }
 
  private:
   LocalHub* hub_;

@@ -108,6 +108,36 @@ TEST(MonitorTest, RestartedRecorderDoesNotDuplicate) {
   EXPECT_EQ(r.Count("episodes"), 1);
 }
 
+// A batch is recorded as one transaction and, like single metrics, never
+// twice; the episodes table fills from the sims' metrics in the batch, and
+// the receipt holds the highest learner iteration committed.
+TEST(MonitorTest, ABatchOfMetricsIsRecordedOnceInOneTransaction) {
+  const std::string db = TempDb("batch");
+  std::vector<msg::Metric> ms;
+  for (int s = 1; s <= 300; ++s) ms.push_back(Learner(s, 1 + s % 2, s));
+  for (int e = 0; e < 50; ++e) ms.push_back(SimEpisode(3, e, 1, e));
+  for (int it : {7, 5}) {  // the receipt: the highest one committed
+    msg::Metric m = Learner(it, 1, it);
+    m.set_name("iterations");
+    ms.push_back(m);
+  }
+  std::vector<const msg::Metric*> batch;
+  for (const auto& m : ms) batch.push_back(&m);
+  for (int pass = 0; pass < 2; ++pass) {
+    Recorder r;
+    ASSERT_TRUE(Recorder::Open(db, &r).ok());
+    EXPECT_TRUE(r.recorded_iterations().empty());
+    ASSERT_TRUE(r.RecordMetrics(batch).ok());
+    ASSERT_TRUE(r.RecordMetrics({}).ok());
+    ASSERT_EQ(r.recorded_iterations().size(), 1u);
+    EXPECT_EQ(r.recorded_iterations().at("r1"), 7);
+  }
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(db, &r).ok());
+  EXPECT_EQ(r.Count("metrics"), 352);
+  EXPECT_EQ(r.Count("episodes"), 50);
+}
+
 TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   LiveState s;
   for (int u = 1; u <= 2; ++u) s.OnMetric(Learner(3, u, 12.5 * u));

@@ -1,5 +1,6 @@
 #include "monitor/recorder.h"
 
+#include <algorithm>
 #include <string>
 
 #include "bus/metrics.h"
@@ -115,13 +116,36 @@ Status Recorder::RecordRun(const std::string& run,
 }
 
 Status Recorder::RecordMetric(const msg::Metric& m) {
+  return RecordMetrics({&m});
+}
+
+Status Recorder::RecordMetrics(const std::vector<const msg::Metric*>& ms) {
+  if (ms.empty()) return Status::Ok();
   GAMATR_RETURN_IF_ERROR(Exec("BEGIN"));
-  Status s = InsertMetric(m);
-  if (!s.ok()) {
-    Exec("ROLLBACK");
-    return s;
+  Status first;
+  std::map<std::string, int64_t> receipt;  // taken once committed
+  for (const msg::Metric* m : ms) {
+    Status s = Exec("SAVEPOINT metric");
+    if (s.ok()) s = InsertMetric(*m);
+    if (!s.ok()) {
+      Exec("ROLLBACK TO metric");
+      if (first.ok()) first = s;
+    } else if (m->source() == mt::kLearner && m->name() == mt::kIterations) {
+      int64_t& r = receipt[Label(*m, lb::kRun)];
+      r = std::max(r, static_cast<int64_t>(m->value()));  // completed
+    }
+    Exec("RELEASE metric");
   }
-  return Exec("COMMIT");
+  Status c = Exec("COMMIT");
+  if (!c.ok()) {
+    Exec("ROLLBACK");
+    return c;
+  }
+  for (const auto& [run, it] : receipt) {
+    auto [pos, added] = recorded_iterations_.emplace(run, it);
+    if (!added) pos->second = std::max(pos->second, it);
+  }
+  return first;
 }
 
 Status Recorder::InsertMetric(const msg::Metric& m) {

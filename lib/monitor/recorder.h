@@ -12,7 +12,8 @@
 //   traces(run, worker, agent, iteration, env, episode_reward, trace)
 //          PK (run, worker, agent): the last episode of each worker, the
 //          trace column holding the serialised msg::EpisodeTrace
-// Each message is one transaction; after SIGKILL the file is consistent.
+// Each call is one transaction (RecordMetrics: the whole batch, a metric
+// that fails rolled back alone); after SIGKILL the file is consistent.
 // Thread safety: one thread per Recorder.
 #ifndef GAMATR_MONITOR_RECORDER_H_
 #define GAMATR_MONITOR_RECORDER_H_
@@ -46,6 +47,14 @@ class Recorder {
   ~Recorder();
   static Status Open(const std::string& path, Recorder* out);
   Status RecordMetric(const msg::Metric& m);
+  // All of `ms` in one transaction; returns the first failure (the others
+  // are recorded).
+  Status RecordMetrics(const std::vector<const msg::Metric*>& ms);
+  // Per run, the highest learner iteration whose "iterations" metric this
+  // Recorder committed (the receipt the monitor's Hello carries).
+  const std::map<std::string, int64_t>& recorded_iterations() const {
+    return recorded_iterations_;
+  }
   Status RecordTrace(const msg::EpisodeTrace& t);
   Status RecordRun(const std::string& run,
                    const std::map<std::string, std::string>& config);
@@ -80,6 +89,7 @@ class Recorder {
   Status InsertMetric(const msg::Metric& m);
   sqlite3* db_ = nullptr;
   std::map<std::string, std::string> algo_of_run_;
+  std::map<std::string, int64_t> recorded_iterations_;
 };
 
 }  // namespace gamatr::monitor

@@ -37,13 +37,18 @@ Status LearnerServiceOptions::Validate() const {
     return Status::InvalidArgument("iteration_timeout: must be > 0");
   if (min_workers < 1)
     return Status::InvalidArgument("min_workers: must be >= 1");
+  if (!(metrics_drain_s >= 0) || metrics_drain_s > 86400)
+    return Status::InvalidArgument("metrics_drain: must be in [0, 86400] s");
   env::EnvParams p;
   return env::MakeParams(run.scenario, run.env, &p);
 }
 
-bool LearnerService::Group::Complete() const {
-  for (const auto& s : slots)
-    if (s.empty()) return false;
+bool LearnerService::Ready(const Group& g) const {
+  for (const auto& key : g.slots) {
+    if (key.empty()) return false;
+    auto it = sims_.find(key);
+    if (it == sims_.end() || !it->second.confirmed) return false;
+  }
   return true;
 }
 
@@ -161,8 +166,21 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     }
     return;
   }
+  if (h->role() == "monitor") {
+    auto it = h->monitor().recorded_iterations().find(opt_.run.run);
+    if (it != h->monitor().recorded_iterations().end())
+      monitor_recorded_ = std::max(monitor_recorded_, it->second);
+    return;
+  }
   if (h->role() != "sim") return;
-  if (sims_.count(key)) return;  // a heartbeat of a known sim
+  if (auto known = sims_.find(key); known != sims_.end()) {
+    // A heartbeat: has the sim taken the slot this learner gave it?
+    SimInfo& info = known->second;
+    info.confirmed = h->slot().learner() == instance_ && info.worker >= 0 &&
+                     h->slot().worker() == static_cast<uint32_t>(info.worker) &&
+                     h->slot().agent() == static_cast<uint32_t>(info.agent);
+    return;
+  }
   SimInfo info;
   info.K = static_cast<int>(h->sim().num_envs());
   if (info.K < 1) {
@@ -223,7 +241,7 @@ Status LearnerService::MaybeStart() {
   if (running_) return Status::Ok();
   std::vector<int> ready;
   for (const auto& [w, g] : groups_)
-    if (g.Complete()) ready.push_back(w);
+    if (Ready(g)) ready.push_back(w);
   if (ready.empty()) return Status::Ok();
   if (!started_once_ && static_cast<int>(ready.size()) < opt_.min_workers)
     return Status::Ok();
@@ -369,8 +387,6 @@ Status LearnerService::PublishReport(const IterationReport& r,
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kSamplesPerS, r.samples_per_s));
   GAMATR_RETURN_IF_ERROR(
       PublishMetric(metrics::kPolicyVersion, static_cast<double>(r.version)));
-  GAMATR_RETURN_IF_ERROR(
-      PublishMetric(metrics::kIterations, static_cast<double>(r.iteration)));
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kConnectedSims, r.sims));
   GAMATR_RETURN_IF_ERROR(
       PublishMetric(metrics::kUpdateSeconds, r.seconds - r.collect_seconds));
@@ -384,7 +400,8 @@ Status LearnerService::PublishReport(const IterationReport& r,
                                          static_cast<double>(rc.total()),
                                          {{metrics::label::kTopic, topic}}));
   }
-  return Status::Ok();
+  // Last: a monitor's receipt of it covers the whole iteration.
+  return PublishMetric(metrics::kIterations, static_cast<double>(r.iteration));
 }
 
 Status LearnerService::Run(const std::atomic<bool>& stop) {
@@ -405,8 +422,36 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     GAMATR_RETURN_IF_ERROR(Finish());
     if (learner_->iteration() < opt_.iterations)
       GAMATR_RETURN_IF_ERROR(MaybeStart());
+    metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
   }
   GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  return DrainMetrics();
+}
+
+Status LearnerService::DrainMetrics() {
+  if (!metrics_reader_seen_ || opt_.metrics_drain_s <= 0) return Status::Ok();
+  // The writer's history goes with this process: a monitor that is down
+  // (restarting) is served it only while the learner is still here. The
+  // monitor's Hello says what it has committed.
+  const int64_t want = learner_->iteration();
+  const double t0 = MonotonicSeconds();
+  while (monitor_recorded_ < want) {
+    if (MonotonicSeconds() - t0 > opt_.metrics_drain_s) {
+      spdlog::warn(
+          "learner: no monitor recorded iteration {} in {} s (it has {}); "
+          "exiting",
+          want, opt_.metrics_drain_s, monitor_recorded_);
+      return Status::Ok();
+    }
+    std::vector<bus::Incoming> in;
+    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.2));
+    for (auto& m : in) {
+      if (m.topic == bus::kHelloTopic && m.valid)
+        OnHello(m.key, static_cast<const msg::Hello*>(m.msg.get()));
+    }
+  }
+  spdlog::info("learner: the monitor recorded iteration {} ({:.2f} s)", want,
+               MonotonicSeconds() - t0);
   return Status::Ok();
 }
 

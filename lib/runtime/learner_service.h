@@ -43,6 +43,10 @@ struct LearnerServiceOptions {
       30;                  // a started group silent this long is dropped
   int min_workers = 1;     // complete groups needed before the first start
   bool no_update = false;  // collect only (benchmarks): the policy stays fixed
+  // On completion, wait up to this long for a monitor (possibly
+  // restarting) to report in its Hello that it recorded the final
+  // iteration; only if a metrics reader was ever matched. 0: exit at once.
+  double metrics_drain_s = 0;
   Status Validate() const;
 };
 
@@ -84,6 +88,7 @@ class LearnerService {
     int K = 0;
     int worker = -1;
     int agent = -1;
+    bool confirmed = false;  // its Hello reports this learner's slot
   };
   struct Group {
     int K = 0;
@@ -91,8 +96,9 @@ class LearnerService {
     // The last iteration whose window this group delivered with its current
     // members: its sims' worlds are where the next window begins. -1: none.
     int64_t synced_through = -1;
-    bool Complete() const;
   };
+  // Every slot of group `g` filled by a sim that has taken it.
+  bool Ready(const Group& g) const;
 
   Status Init();
   Status PublishAssign();
@@ -108,6 +114,8 @@ class LearnerService {
   void OnHello(const std::string& key, const msg::Hello* h);
   void OnSegment(const msg::TrajectorySegment& s);
   Status SaveCheckpoint();
+  // Waits for the metrics readers before exit (options.metrics_drain_s).
+  Status DrainMetrics();
 
   LearnerServiceOptions opt_;
   bus::Transport* t_;
@@ -123,6 +131,8 @@ class LearnerService {
 
   bool running_ = false;
   bool started_once_ = false;
+  bool metrics_reader_seen_ = false;  // a metrics reader matched at some point
+  int64_t monitor_recorded_ = -1;     // a monitor's receipt (its Hello)
   uint64_t start_id_ = 0;
   double start_time_ = 0;
   double last_progress_ = 0;

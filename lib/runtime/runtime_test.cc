@@ -150,11 +150,19 @@ class Probe {
   explicit Probe(bus::LocalHub* hub) : t_(hub) {
     EXPECT_TRUE(t_.Subscribe(bus::kControlTopic).ok());
   }
-  void Hello(const std::string& instance, int K) {
+  // A sim's Hello; with `assign`, reporting the slot it gives `instance`.
+  void Hello(const std::string& instance, int K,
+             const msg::Control* assign = nullptr) {
     msg::Hello h;
     h.set_role("sim");
     h.set_instance(instance);
     h.mutable_sim()->set_num_envs(K);
+    for (int i = 0; assign && i < assign->slots_size(); ++i) {
+      if (assign->slots(i).instance() != instance) continue;
+      h.mutable_slot()->set_learner(assign->learner());
+      h.mutable_slot()->set_worker(assign->slots(i).worker());
+      h.mutable_slot()->set_agent(assign->slots(i).agent());
+    }
     ASSERT_TRUE(t_.Publish(bus::kHelloTopic, instance, h, 1).ok());
   }
   // The next control message of `kind` that pred accepts.
@@ -289,6 +297,8 @@ TEST(RuntimeTest, AGroupThatBreaksIsDiscardedWhileTheOthersGoOn) {
   uint32_t fake_worker = 0;
   for (const auto& s : assign.slots())
     if (s.instance() == "fake-a") fake_worker = s.worker();
+  probe.Hello("fake-a", 3, &assign);  // the slots are taken
+  probe.Hello("fake-b", 3, &assign);
   ASSERT_TRUE(probe.Next(
       msg::Control::START_ITERATION,
       [&](const msg::Control& m) {
@@ -445,9 +455,10 @@ TEST(RuntimeTest, ReassignmentsDuringWindowsAreTakenWhenTheWindowUnwinds) {
   EXPECT_GE(aborted, 1);  // some came mid-window
 }
 
-// A group that goes silent part-way through an episode (its sims alive but
-// their windows abandoned) has no worlds to continue: the iteration's next
-// start puts it on fresh worlds.
+// A group starts only once each sim reports the slot taken. A group that
+// goes silent part-way through an episode (its sims alive but their windows
+// abandoned) has no worlds to continue: the iteration's next start puts it
+// on fresh worlds.
 TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
   Cluster c;
   Probe probe(c.hub());
@@ -456,6 +467,20 @@ TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
   LearnerServiceOptions o = SmallRun(2);
   o.iteration_timeout_s = 1;
   auto l = c.StartLearner(o);
+  msg::Control assign;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::ASSIGN,
+      [](const msg::Control& m) { return m.slots_size() == 2; }, &assign));
+  // No start before both sims report their slots taken.
+  msg::Control early;
+  EXPECT_FALSE(probe.Next(
+      msg::Control::START_ITERATION, [](const msg::Control&) { return true; },
+      &early, 0.5));
+  probe.Hello("p0", 2, &assign);
+  EXPECT_FALSE(probe.Next(
+      msg::Control::START_ITERATION, [](const msg::Control&) { return true; },
+      &early, 0.5));
+  probe.Hello("p1", 2, &assign);
   // Iteration 0 (steps 0-9 of episode 0) from the probe's two "sims".
   msg::Control start;
   ASSERT_TRUE(probe.Next(
@@ -500,7 +525,9 @@ TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
       &again));
   EXPECT_EQ(again.iteration(), 1);
   EXPECT_EQ(again.fresh_workers_size(), 1);
-  if (again.fresh_workers_size() == 1) EXPECT_EQ(again.fresh_workers(0), 0u);
+  if (again.fresh_workers_size() == 1) {
+    EXPECT_EQ(again.fresh_workers(0), 0u);
+  }
   l->stop = true;
   Cluster::Join(l.get());
   EXPECT_TRUE(l->result.ok()) << l->result.message();

@@ -50,6 +50,8 @@ Status SimOptions::Validate() const {
   if (chunk_steps < 1)
     return Status::InvalidArgument("chunk_steps: must be >= 1");
   if (threads < 1) return Status::InvalidArgument("threads: must be >= 1");
+  if (!(metrics_drain_s >= 0) || metrics_drain_s > 3600)
+    return Status::InvalidArgument("metrics_drain: must be in [0, 3600] s");
   return Status::Ok();
 }
 
@@ -64,6 +66,11 @@ Status SimWorker::PublishHello() {
   h.set_pid(::getpid());
   h.set_host(HostName());
   h.mutable_sim()->set_num_envs(static_cast<uint32_t>(opt_.num_envs));
+  if (assigned_) {
+    h.mutable_slot()->set_learner(learner_);
+    h.mutable_slot()->set_worker(worker_);
+    h.mutable_slot()->set_agent(agent_);
+  }
   h.set_sequence(++hello_seq_);
   h.set_start_time(WallSeconds());
   last_hello_ = MonotonicSeconds();
@@ -88,6 +95,7 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
     for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
     GAMATR_RETURN_IF_ERROR(TakePendingAssign());
+    metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
     if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
       GAMATR_RETURN_IF_ERROR(PublishHello());
     if (!have_start_ || !assigned_) continue;
@@ -105,6 +113,12 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
                    opt_.instance, start.iteration(), s.message());
     }
     GAMATR_RETURN_IF_ERROR(TakePendingAssign());
+  }
+  if (metrics_reader_seen_ && opt_.metrics_drain_s > 0) {
+    Status s = t_->Drain(bus::kMetricsTopic, opt_.metrics_drain_s);
+    if (!s.ok())
+      spdlog::warn("sim {}: metrics not acknowledged: {}", opt_.instance,
+                   s.message());
   }
   return Status::Ok();
 }
@@ -213,13 +227,16 @@ Status SimWorker::Configure(const msg::Control& c) {
     spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})",
                  opt_.instance, worker_, agent_, params.M, params.N,
                  opt_.num_envs);
-    // Re-subscribing replays the latched weights for the new slot.
-    return Status::Ok();
+    // The Hello tells the learner the slot is taken: it starts the group
+    // only then.
+    return PublishHello();
   }
   if (assigned_ && c.learner() != learner_) {
     // A new learner that has not placed us (yet): drop the old slot.
     assigned_ = false;
     have_start_ = false;
+    assign_pending_ = false;
+    return PublishHello();
   }
   assign_pending_ = false;  // superseded by this assignment
   return Status::Ok();

@@ -48,6 +48,9 @@ struct SimOptions {
   double hello_every_s = 2.0;  // heartbeat period (liveliness is automatic)
   int chunk_steps = 100;       // trajectory chunk length
   int threads = 1;             // torch intra-op threads
+  // On stop, wait up to this long for the metrics readers (the monitor) to
+  // acknowledge every metric published; only if one was ever matched.
+  double metrics_drain_s = 5;
   Status Validate() const;
 };
 
@@ -111,6 +114,7 @@ class SimWorker {
   bus::Transport* t_;
   SimStats stats_;
   uint64_t hello_seq_ = 0;
+  bool metrics_reader_seen_ = false;
   double last_hello_ = 0;
 
   // Assignment and run config.

@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
                  "drop a silent group after S seconds");
   app.add_option("--min-workers", opt.min_workers,
                  "complete worker groups to wait for before starting");
+  opt.metrics_drain_s = 30;
+  app.add_option("--metrics-drain", opt.metrics_drain_s,
+                 "on completion wait up to S s for a monitor to record the "
+                 "final iteration (default 30; 0: exit at once)");
   app.add_flag("--no-update", opt.no_update,
                "collect only; the policy stays fixed (benchmarks)");
   std::string csv_path;

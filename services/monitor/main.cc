@@ -9,8 +9,12 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <map>
+
+#include <unistd.h>
 
 #include "bus/transport.h"
+#include "common/clock.h"
 #include "common/process.h"
 #include "monitor/dashboard.h"
 #include "monitor/http.h"
@@ -39,6 +43,7 @@ Status Subscribe(bus::Transport* t) {
 
 void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live,
           mon::Recorder* rec, bus::Transport* t) {
+  std::vector<const gamatr::msg::Metric*> metrics;  // one transaction
   for (auto& m : in) {
     if (m.topic == bus::kHelloTopic) {
       live->OnHello(
@@ -47,15 +52,16 @@ void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live,
     } else if (m.topic == bus::kMetricsTopic && m.valid) {
       const auto& metric = static_cast<const gamatr::msg::Metric&>(*m.msg);
       live->OnMetric(metric);
-      if (rec) {
-        Status s = rec->RecordMetric(metric);
-        if (!s.ok()) spdlog::error("monitor: {}", s.message());
-      }
+      metrics.push_back(&metric);
     } else if (m.topic == bus::kTraceTopic && m.valid && rec) {
       Status s = rec->RecordTrace(
           static_cast<const gamatr::msg::EpisodeTrace&>(*m.msg));
       if (!s.ok()) spdlog::error("monitor: {}", s.message());
     }
+  }
+  if (rec) {
+    Status s = rec->RecordMetrics(metrics);
+    if (!s.ok()) spdlog::error("monitor: {}", s.message());
   }
   for (const auto& [topic, rc] : t->Rejected())
     live->SetRejected(topic, rc.total());
@@ -157,12 +163,47 @@ int main(int argc, char** argv) {
       db.c_str(), http_host.c_str(), http.port(), http_host.c_str(),
       http.port());
   std::fflush(stdout);
+  // The monitor's Hello is its receipt: what it has committed, per run.
+  s = t->Advertise(bus::kHelloTopic);
+  if (!s.ok()) return Fail(s);
+  gamatr::msg::Hello hello;
+  hello.set_role("monitor");
+  hello.set_instance("monitor-" + gamatr::HostName() + "-" +
+                     std::to_string(::getpid()));
+  hello.set_pid(::getpid());
+  hello.set_host(gamatr::HostName());
+  hello.set_start_time(gamatr::WallSeconds());
+  double last_hello = -1;
+  auto say_hello = [&]() -> Status {
+    const auto& recorded = rec.recorded_iterations();
+    auto* out = hello.mutable_monitor()->mutable_recorded_iterations();
+    const std::map<std::string, int64_t> sent(out->begin(), out->end());
+    const bool changed = sent != recorded;
+    const double now = gamatr::MonotonicSeconds();
+    if (!changed && now - last_hello < 2.0) return Status::Ok();
+    for (const auto& [run, it] : recorded) (*out)[run] = it;
+    hello.set_sequence(hello.sequence() + 1);
+    last_hello = now;
+    return t->Publish(bus::kHelloTopic, hello.instance(), hello, 1.0);
+  };
   while (!stop) {
     std::vector<bus::Incoming> in;
     s = t->Receive(&in, 0.05);
     if (!s.ok()) return Fail(s);
     Feed(in, &live, &rec, t.get());
+    s = say_hello();
+    if (!s.ok()) return Fail(s);
     http.Poll(0.02);
+  }
+  // What the bus has delivered (and acknowledged to its writers, which may
+  // be gone by now) is recorded before exit.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (;;) {
+    std::vector<bus::Incoming> in;
+    s = t->Receive(&in, 0.1);
+    if (!s.ok()) return Fail(s);
+    if (in.empty() || std::chrono::steady_clock::now() > until) break;
+    Feed(in, &live, &rec, t.get());
   }
   return 0;
 }
