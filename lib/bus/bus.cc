@@ -146,10 +146,20 @@ Status RawWriter::Open(Participant& p, const std::string& base) {
 Status RawWriter::Write(const std::string& key, const std::string& schema,
                         uint32_t version, const std::string& payload,
                         double timeout_s) {
+  return WriteWithHash(key, schema, version,
+                       PayloadHash(payload.data(), payload.size()), payload,
+                       timeout_s);
+}
+
+Status RawWriter::WriteWithHash(const std::string& key,
+                                const std::string& schema, uint32_t version,
+                                uint64_t hash, const std::string& payload,
+                                double timeout_s) {
   gamatr_bus_Envelope s;
   s.key = const_cast<char*>(key.c_str());
   s.schema = const_cast<char*>(schema.c_str());
   s.version = version;
+  s.payload_hash = hash;
   s.payload._maximum = static_cast<uint32_t>(payload.size());
   s.payload._length = static_cast<uint32_t>(payload.size());
   s.payload._buffer =
@@ -266,6 +276,7 @@ Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
       if (v.valid) {
         v.schema = env->schema ? env->schema : "";
         v.version = env->version;
+        v.hash = env->payload_hash;
         v.payload = env->payload._buffer;
         v.payload_size = env->payload._length;
       }
@@ -292,6 +303,7 @@ Status RawReader::Take(std::vector<RawSample>* out, double timeout_s) {
         s.key = v.key;
         s.schema = v.schema;
         s.version = v.version;
+        s.hash = v.hash;
         if (v.payload)
           s.payload.assign(reinterpret_cast<const char*>(v.payload),
                            v.payload_size);
@@ -428,6 +440,20 @@ Status CheckWeights(const msg::PolicyWeights& w) {
   return Status::Ok();
 }
 
+Status CheckTrace(const msg::EpisodeTrace& t) {
+  if (t.uav_xyz_size() % 3 != 0)
+    return Status::InvalidArgument("trace.uav_xyz: not 3 per step");
+  const uint64_t steps = static_cast<uint64_t>(t.uav_xyz_size()) / 3;
+  if (static_cast<uint64_t>(t.gu_xy_size()) != steps * t.num_gus() * 2)
+    return Status::InvalidArgument("trace.gu_xy: not steps x num_gus x 2");
+  for (const auto* list : {&t.pairing_start(), &t.pairing_end()}) {
+    for (uint32_t g : *list)
+      if (g >= t.num_gus())
+        return Status::InvalidArgument("trace.pairing: GU index >= num_gus");
+  }
+  return Status::Ok();
+}
+
 Status CheckPairing(const msg::PairingBroadcast& b) {
   for (const auto& e : b.envs()) {
     if (!std::isfinite(e.x()) || !std::isfinite(e.y()) ||
@@ -444,7 +470,40 @@ Status CheckPairing(const msg::PairingBroadcast& b) {
 
 }  // namespace
 
-Reject DecodePayload(const std::string& schema, uint32_t version,
+uint64_t PayloadHash(const void* data, size_t size) {
+  return XXH3_64bits(data, size);
+}
+
+const std::vector<RejectReason>& RejectReasons() {
+  static const std::vector<RejectReason> k = {
+      {Reject::kSchema, "schema"},
+      {Reject::kVersion, "version"},
+      {Reject::kChecksum, "checksum"},
+      {Reject::kBytes, "bytes"},
+      {Reject::kInconsistent, "inconsistent"},
+  };
+  return k;
+}
+
+uint64_t RejectCounts::of(Reject r) const {
+  switch (r) {
+    case Reject::kNone:
+      return 0;
+    case Reject::kSchema:
+      return bad_schema;
+    case Reject::kVersion:
+      return bad_version;
+    case Reject::kChecksum:
+      return bad_checksum;
+    case Reject::kBytes:
+      return bad_bytes;
+    case Reject::kInconsistent:
+      return inconsistent;
+  }
+  return 0;
+}
+
+Reject DecodePayload(const std::string& schema, uint32_t version, uint64_t hash,
                      const void* payload, size_t size,
                      google::protobuf::Message* m, std::string* why) {
   if (m->GetDescriptor()->full_name() != schema) {
@@ -454,6 +513,10 @@ Reject DecodePayload(const std::string& schema, uint32_t version,
   if (version != kSchemaVersion) {
     *why = "schema version " + std::to_string(version);
     return Reject::kVersion;
+  }
+  if (PayloadHash(payload, size) != hash) {
+    *why = "payload hash mismatch (" + std::to_string(size) + " bytes)";
+    return Reject::kChecksum;
   }
   if (size > static_cast<size_t>(INT32_MAX) ||
       !m->ParseFromArray(payload, static_cast<int>(size))) {
@@ -478,6 +541,9 @@ void CountReject(Reject r, RejectCounts* c) {
     case Reject::kVersion:
       ++c->bad_version;
       break;
+    case Reject::kChecksum:
+      ++c->bad_checksum;
+      break;
     case Reject::kBytes:
       ++c->bad_bytes;
       break;
@@ -497,6 +563,17 @@ Status CheckMessage(const google::protobuf::Message& m) {
   if (const auto* x = dynamic_cast<const msg::Metric*>(&m)) {
     if (x->name().empty()) return Status::InvalidArgument("metric: empty name");
   }
+  if (const auto* c = dynamic_cast<const msg::Control*>(&m)) {
+    if (!msg::Control::Kind_IsValid(c->kind()))
+      return Status::InvalidArgument("control: unknown kind " +
+                                     std::to_string(c->kind()));
+  }
+  if (const auto* h = dynamic_cast<const msg::Hello*>(&m)) {
+    if (h->instance().empty())
+      return Status::InvalidArgument("hello: empty instance");
+  }
+  if (const auto* t = dynamic_cast<const msg::EpisodeTrace*>(&m))
+    return CheckTrace(*t);
   return Status::Ok();
 }
 

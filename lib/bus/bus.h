@@ -94,16 +94,32 @@ class Participant {
   std::vector<std::pair<std::string, std::shared_ptr<Entity>>> topics_;
 };
 
+// Why a received sample was dropped. kNone: it was not.
+enum class Reject { kNone, kSchema, kVersion, kChecksum, kBytes, kInconsistent };
+
 // Per-topic counts of samples dropped on receipt.
 struct RejectCounts {
   uint64_t bad_schema = 0;    // unknown schema name
   uint64_t bad_version = 0;   // unknown schema version
+  uint64_t bad_checksum = 0;  // payload bytes differ from the writer's hash
   uint64_t bad_bytes = 0;     // payload does not parse
   uint64_t inconsistent = 0;  // parsed, but sizes / fields inconsistent
   uint64_t total() const {
-    return bad_schema + bad_version + bad_bytes + inconsistent;
+    return bad_schema + bad_version + bad_checksum + bad_bytes + inconsistent;
   }
+  uint64_t of(Reject r) const;
 };
+
+// The reasons in order with their label (the `reason` label of the
+// rejected_messages metric): schema, version, checksum, bytes, inconsistent.
+struct RejectReason {
+  Reject reason;
+  const char* label;
+};
+const std::vector<RejectReason>& RejectReasons();
+
+// The hash of a payload (XXH3-64) the writer puts in the envelope.
+uint64_t PayloadHash(const void* data, size_t size);
 
 enum class InstanceState { kAlive, kDisposed, kNoWriters };
 
@@ -115,6 +131,11 @@ class RawWriter {
   // until `timeout_s` (< 0: forever); Timeout status if it never went out.
   Status Write(const std::string& key, const std::string& schema,
                uint32_t version, const std::string& payload, double timeout_s);
+  // Write with the envelope's payload hash given, not computed (fault
+  // injection).
+  Status WriteWithHash(const std::string& key, const std::string& schema,
+                       uint32_t version, uint64_t hash,
+                       const std::string& payload, double timeout_s);
   // Disposes the instance of `key` (readers see kDisposed).
   Status Dispose(const std::string& key);
   // Matched readers now.
@@ -136,6 +157,7 @@ struct RawSample {
   std::string key;
   std::string schema;
   uint32_t version = 0;
+  uint64_t hash = 0;  // the envelope's payload hash
   std::string payload;
   bool valid = false;  // false: an instance-state notification
   InstanceState state = InstanceState::kAlive;
@@ -153,6 +175,7 @@ struct RawView {
   const char* key = "";
   const char* schema = "";
   uint32_t version = 0;
+  uint64_t hash = 0;  // the envelope's payload hash
   const uint8_t* payload = nullptr;
   size_t payload_size = 0;
   bool valid = false;
@@ -193,11 +216,11 @@ void LogRejected(const std::string& topic, const std::string& why);
 Status CheckMessage(const google::protobuf::Message& m);
 
 // Why a received envelope was rejected.
-enum class Reject { kNone, kSchema, kVersion, kBytes, kInconsistent };
 // The decoder of every received envelope: its schema name and version
-// against *m's, then the payload parsed into *m and CheckMessage. On a
-// reject, *why says what was wrong. Any bytes are safe input.
-Reject DecodePayload(const std::string& schema, uint32_t version,
+// against *m's, the payload against the envelope's hash, then the payload
+// parsed into *m and CheckMessage. On a reject, *why says what was wrong.
+// Any bytes are safe input.
+Reject DecodePayload(const std::string& schema, uint32_t version, uint64_t hash,
                      const void* payload, size_t size,
                      google::protobuf::Message* m, std::string* why);
 // Counts `r` in `c` (kNone is not counted).
@@ -261,8 +284,9 @@ class Reader {
           s.publication = r.publication;
           if (r.valid) {
             std::string why;
-            const Reject rj = DecodePayload(r.schema, r.version, r.payload,
-                                            r.payload_size, &s.msg, &why);
+            const Reject rj =
+                DecodePayload(r.schema, r.version, r.hash, r.payload,
+                              r.payload_size, &s.msg, &why);
             if (rj != Reject::kNone) {
               CountReject(rj, &rejected_);
               LogRejected(raw_.topic(), why);

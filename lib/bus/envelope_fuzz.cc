@@ -1,8 +1,9 @@
 // Fuzz target: the decoder of every received envelope (bus::DecodePayload)
 // for every topic of the table. Byte 0 picks the topic; byte 1 bit 0 names
 // another topic's schema instead of the topic's own, bit 1 takes the
-// schema version from bytes 2-5; the rest is the payload. An accepted
-// payload is serialised again.
+// schema version from the next 4 bytes, bit 2 the payload hash from the
+// next 8 (else it is the payload's own, so the parser is reached); the
+// rest is the payload. An accepted payload is serialised again.
 #include <google/protobuf/stubs/logging.h>
 
 #include <cstdint>
@@ -31,14 +32,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                                   : topic.schema();
   uint32_t version = gamatr::bus::kSchemaVersion;
   size_t offset = 2;
-  if ((data[1] & 2) && size >= 6) {
-    std::memcpy(&version, data + 2, sizeof version);
-    offset = 6;
+  if ((data[1] & 2) && size >= offset + 4) {
+    std::memcpy(&version, data + offset, sizeof version);
+    offset += 4;
   }
+  uint64_t hash = 0;
+  const bool given_hash = (data[1] & 4) && size >= offset + 8;
+  if (given_hash) {
+    std::memcpy(&hash, data + offset, sizeof hash);
+    offset += 8;
+  }
+  if (!given_hash) hash = gamatr::bus::PayloadHash(data + offset, size - offset);
   std::unique_ptr<google::protobuf::Message> m(topic.prototype->New());
   std::string why;
   const gamatr::bus::Reject r = gamatr::bus::DecodePayload(
-      schema, version, data + offset, size - offset, m.get(), &why);
+      schema, version, hash, data + offset, size - offset, m.get(), &why);
   if (r == gamatr::bus::Reject::kNone) m->SerializeAsString();
   return 0;
 }

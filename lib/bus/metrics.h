@@ -31,6 +31,7 @@ constexpr const char* kEnv = "env";  // env id
 constexpr const char* kPolicyVersion = "policy_version";
 constexpr const char* kTopic = "topic";
 constexpr const char* kProcess = "process";
+constexpr const char* kReason = "reason";  // bus::RejectReasons() labels
 }  // namespace label
 
 // Learner metrics (labels run, algo, scenario, seed).
@@ -44,7 +45,8 @@ constexpr const char* kUpdateSeconds = "update_seconds";
 constexpr const char* kCriticLoss = "critic_loss";
 constexpr const char* kDiscardedGroups = "discarded_groups";
 constexpr const char* kStaleSegments = "stale_segments";
-constexpr const char* kRejectedMessages = "rejected_messages";  // + topic
+// Samples dropped on receipt (learner and sims), labels topic and reason.
+constexpr const char* kRejectedMessages = "rejected_messages";
 // Sim metrics (labels run, worker, uav, policy_version; per env: + env).
 constexpr const char* kEpisodeReward = "episode_reward";
 constexpr const char* kOwnEpisodeReward = "own_episode_reward";

@@ -20,11 +20,12 @@ namespace {
 // Parses and checks one payload; counts and logs a rejection.
 std::unique_ptr<google::protobuf::Message> ParseChecked(
     const std::string& topic, const std::string& full_topic,
-    const std::string& schema, uint32_t version, const void* data, size_t size,
-    RejectCounts* rc) {
+    const std::string& schema, uint32_t version, uint64_t hash,
+    const void* data, size_t size, RejectCounts* rc) {
   std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
   std::string why;
-  const Reject r = DecodePayload(schema, version, data, size, m.get(), &why);
+  const Reject r =
+      DecodePayload(schema, version, hash, data, size, m.get(), &why);
   if (r == Reject::kNone) return m;
   CountReject(r, rc);
   LogRejected(full_topic, why);
@@ -94,8 +95,8 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
             in.valid = v.valid;
             in.state = v.state;
             if (v.valid) {
-              in.msg = ParseChecked(topic, full, v.schema, v.version, v.payload,
-                                    v.payload_size, &rc);
+              in.msg = ParseChecked(topic, full, v.schema, v.version, v.hash,
+                                    v.payload, v.payload_size, &rc);
               if (!in.msg) return;
             }
             out->push_back(std::move(in));
@@ -235,9 +236,11 @@ Status LocalTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
     in.state = item.valid ? InstanceState::kAlive : InstanceState::kNoWriters;
     if (item.valid) {
       const TopicInfo* info = FindTopic(item.topic);
-      in.msg = ParseChecked(item.topic, item.topic, info->schema(),
-                            kSchemaVersion, item.bytes.data(),
-                            item.bytes.size(), &rejected_[item.topic]);
+      // In-process bytes cannot be corrupted: their hash is taken here.
+      in.msg = ParseChecked(
+          item.topic, item.topic, info->schema(), kSchemaVersion,
+          PayloadHash(item.bytes.data(), item.bytes.size()), item.bytes.data(),
+          item.bytes.size(), &rejected_[item.topic]);
       if (!in.msg) continue;
     }
     out->push_back(std::move(in));

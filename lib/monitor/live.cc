@@ -43,7 +43,8 @@ void LiveState::OnMetric(const msg::Metric& m) {
     if (m.name() == mt::kMeanEpisodeReward) {
       uav_reward_[mt::Uav(m)] = m.value();
     } else if (m.name() == mt::kRejectedMessages) {
-      learner_rejected_[mt::Label(m, lb::kTopic)] = m.value();
+      rejected_[{m.source(), mt::Label(m, lb::kTopic),
+                 mt::Label(m, lb::kReason)}] = m.value();
     } else if (m.name() != mt::kRunConfig) {
       learner_[m.name()] = m.value();
     }
@@ -62,6 +63,9 @@ void LiveState::OnMetric(const msg::Metric& m) {
       ++sim_reward_n_[uav];
     } else if (m.name() == mt::kRolloutEnvStepsPerS) {
       sim_speed_[m.source()] = m.value();
+    } else if (m.name() == mt::kRejectedMessages) {
+      rejected_[{m.source(), mt::Label(m, lb::kTopic),
+                 mt::Label(m, lb::kReason)}] = m.value();
     }
   }
 }
@@ -125,19 +129,14 @@ std::string LiveState::Prometheus() const {
         << "\"} " << n << "\n";
     }
   }
-  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt by "
-       "this monitor, per topic.\n"
+  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt, "
+       "per receiving process, topic and reason.\n"
     << "# TYPE gamatr_rejected_messages_total counter\n";
-  for (const auto& [topic, n] : rejected_) {
-    o << "gamatr_rejected_messages_total{topic=\"" << EscapeLabel(topic)
-      << "\"} " << n << "\n";
-  }
-  o << "# HELP gamatr_learner_rejected_messages_total Samples the learner "
-       "dropped on receipt, per topic.\n"
-       "# TYPE gamatr_learner_rejected_messages_total counter\n";
-  for (const auto& [topic, n] : learner_rejected_) {
-    o << "gamatr_learner_rejected_messages_total{topic=\"" << EscapeLabel(topic)
-      << "\"} " << n << "\n";
+  for (const auto& [k, n] : rejected_) {
+    const auto& [process, topic, reason] = k;
+    o << "gamatr_rejected_messages_total{process=\"" << EscapeLabel(process)
+      << "\",topic=\"" << EscapeLabel(topic) << "\",reason=\""
+      << EscapeLabel(reason) << "\"} " << n << "\n";
   }
   return o.str();
 }
@@ -171,9 +170,10 @@ std::string LiveState::Text() const {
                   sim.c_str());
     o << buf;
   }
-  uint64_t rej = 0;
-  for (const auto& [t, n] : rejected_) rej += n;
-  o << "\nrejected messages " << rej << "\n";
+  double rej = 0;
+  for (const auto& [k, n] : rejected_) rej += n;
+  std::snprintf(buf, sizeof buf, "%.0f", rej);
+  o << "\nrejected messages " << buf << " (all processes)\n";
   return o.str();
 }
 

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <tuple>
 
 #include "gamatr.pb.h"
 
@@ -16,8 +17,10 @@ class LiveState {
  public:
   void OnMetric(const msg::Metric& m);
   void OnHello(const std::string& key, const msg::Hello* hello);  // null: gone
-  void SetRejected(const std::string& topic, uint64_t n) {
-    rejected_[topic] = n;
+  // This monitor's own count of samples of `topic` dropped for `reason`.
+  void SetRejected(const std::string& topic, const std::string& reason,
+                   uint64_t n) {
+    rejected_[{"monitor", topic, reason}] = static_cast<double>(n);
   }
 
   // Prometheus text format 0.0.4.
@@ -33,8 +36,10 @@ class LiveState {
   std::map<std::string, double> sim_speed_;  // source -> env-steps/s
   std::map<std::string, double> restarts_;   // process -> launcher restarts
   std::set<std::string> sims_;
-  std::map<std::string, uint64_t> rejected_;
-  std::map<std::string, double> learner_rejected_;  // topic -> count
+  // (process, topic, reason) -> samples dropped on receipt; process is
+  // "monitor", "learner" or a sim's source.
+  std::map<std::tuple<std::string, std::string, std::string>, double>
+      rejected_;
   std::string run_, algo_, scenario_;
 };
 

@@ -155,7 +155,14 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   s.OnHello("sim-a", &h);
   s.OnHello("sim-b", &h);
   s.OnHello("sim-a", nullptr);
-  s.SetRejected("metrics", 2);
+  s.SetRejected("metrics", "checksum", 2);
+  msg::Metric learner_rejected;
+  learner_rejected.set_source("learner");
+  learner_rejected.set_name("rejected_messages");
+  learner_rejected.set_value(5);
+  (*learner_rejected.mutable_labels())["topic"] = "trajectory";
+  (*learner_rejected.mutable_labels())["reason"] = "inconsistent";
+  s.OnMetric(learner_rejected);
   msg::Metric restart;
   restart.set_source("launcher");
   restart.set_name("process_restarts");
@@ -194,8 +201,14 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   EXPECT_NE(text.find("run=\"we\\\"ird\\\\run\\nname\""), std::string::npos)
       << text;
   EXPECT_NE(text.find("gamatr_connected_sims 1\n"), std::string::npos);
-  EXPECT_NE(text.find("gamatr_rejected_messages_total{topic=\"metrics\"} 2"),
-            std::string::npos);
+  EXPECT_NE(text.find("gamatr_rejected_messages_total{process=\"monitor\","
+                      "topic=\"metrics\",reason=\"checksum\"} 2\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("gamatr_rejected_messages_total{process=\"learner\","
+                      "topic=\"trajectory\",reason=\"inconsistent\"} 5\n"),
+            std::string::npos)
+      << text;
   EXPECT_NE(text.find("gamatr_process_restarts_total{process=\"learner\"} 2\n"),
             std::string::npos)
       << text;

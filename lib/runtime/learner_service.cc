@@ -396,9 +396,12 @@ Status LearnerService::PublishReport(const IterationReport& r,
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       metrics::kStaleSegments, static_cast<double>(stats_.stale_segments)));
   for (const auto& [topic, rc] : t_->Rejected()) {
-    GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kRejectedMessages,
-                                         static_cast<double>(rc.total()),
-                                         {{metrics::label::kTopic, topic}}));
+    for (const bus::RejectReason& r : bus::RejectReasons()) {
+      GAMATR_RETURN_IF_ERROR(PublishMetric(
+          metrics::kRejectedMessages, static_cast<double>(rc.of(r.reason)),
+          {{metrics::label::kTopic, topic},
+           {metrics::label::kReason, r.label}}));
+    }
   }
   // Last: a monitor's receipt of it covers the whole iteration.
   return PublishMetric(metrics::kIterations, static_cast<double>(r.iteration));

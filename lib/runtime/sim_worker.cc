@@ -556,6 +556,7 @@ Status SimWorker::RunWindow(const msg::Control& start,
   const double secs = MonotonicSeconds() - t_begin;
   GAMATR_RETURN_IF_ERROR(PublishMetric(start, metrics::kRolloutEnvStepsPerS,
                                        K * win_.T / secs, -1));
+  GAMATR_RETURN_IF_ERROR(PublishRejected(start));
   if (win_.ends_episode) {
     ++stats_.episodes;
     GAMATR_RETURN_IF_ERROR(PublishEpisode(start));
@@ -583,6 +584,35 @@ Status SimWorker::PublishMetric(const msg::Control& start,
     key += "/" + std::to_string(e);
   }
   return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
+}
+
+Status SimWorker::PublishRejected(const msg::Control& start) {
+  for (const auto& [topic, rc] : t_->Rejected()) {
+    for (const bus::RejectReason& r : bus::RejectReasons()) {
+      const uint64_t n = rc.of(r.reason);
+      uint64_t& sent = rejected_sent_[topic + "/" + r.label];
+      if (n == sent) continue;
+      sent = n;
+      const std::string source = metrics::SimSource(worker_, agent_);
+      msg::Metric m;
+      m.set_source(source);
+      m.set_name(metrics::kRejectedMessages);
+      m.set_step(start.iteration());
+      m.set_wall_time(WallSeconds());
+      m.set_value(static_cast<double>(n));
+      auto& lb = *m.mutable_labels();
+      lb[metrics::label::kRun] = cfg_.run;
+      lb[metrics::label::kWorker] = std::to_string(worker_);
+      lb[metrics::label::kUav] = std::to_string(agent_ + 1);
+      lb[metrics::label::kTopic] = topic;
+      lb[metrics::label::kReason] = r.label;
+      GAMATR_RETURN_IF_ERROR(t_->Publish(
+          bus::kMetricsTopic,
+          source + "/" + metrics::kRejectedMessages + "/" + topic + "/" + r.label,
+          m, kMetricPublishTimeoutS));
+    }
+  }
+  return Status::Ok();
 }
 
 Status SimWorker::PublishEpisode(const msg::Control& start) {

@@ -107,6 +107,8 @@ class SimWorker {
   Status PublishMetric(const msg::Control& start, const std::string& name,
                        double value, int e);
   Status PublishHello();
+  // rejected_messages per topic and reason, those that changed since last.
+  Status PublishRejected(const msg::Control& start);
   // Applies the buffered broadcasts of step t that are due, in order.
   void ApplyDue(int t);
 
@@ -115,6 +117,7 @@ class SimWorker {
   SimStats stats_;
   uint64_t hello_seq_ = 0;
   bool metrics_reader_seen_ = false;
+  std::map<std::string, uint64_t> rejected_sent_;  // "topic/reason" -> n
   double last_hello_ = 0;
 
   // Assignment and run config.

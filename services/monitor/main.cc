@@ -63,8 +63,10 @@ void Feed(std::vector<bus::Incoming>& in, mon::LiveState* live,
     Status s = rec->RecordMetrics(metrics);
     if (!s.ok()) spdlog::error("monitor: {}", s.message());
   }
-  for (const auto& [topic, rc] : t->Rejected())
-    live->SetRejected(topic, rc.total());
+  for (const auto& [topic, rc] : t->Rejected()) {
+    for (const bus::RejectReason& r : bus::RejectReasons())
+      live->SetRejected(topic, r.label, rc.of(r.reason));
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 //   throughput          1 MB policy-weight messages, one writer and one
 //                       reader process (the reader is started by the writer)
 //   hello               publish heartbeats until killed (liveliness tests)
+//   garble              garbled samples into the topics a run receives
 #include <google/protobuf/text_format.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -15,6 +16,8 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,6 +27,7 @@
 #include "common/clock.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
+#include "garble.h"
 
 using gamatr::Status;
 namespace bus = gamatr::bus;
@@ -423,6 +427,63 @@ int RunPublishMetric(const CommonFlags& f, const std::string& source,
   return 0;
 }
 
+// ---- garble -----------------------------------------------------------------
+
+// `count` garbled samples into each topic, in bursts of `burst` (unique
+// keys; after each burst the matched readers' acknowledgements are awaited
+// and the burst's instances disposed, so no reader history overwrites one
+// before it is taken). Prints per topic the count each receiver must have
+// rejected, by reason.
+int RunGarble(const CommonFlags& f, const std::vector<std::string>& topics,
+              int64_t count, int burst, uint64_t seed, double settle_s) {
+  if (count < 0) throw Failure{2, "--count: must be >= 0"};
+  if (burst < 1) throw Failure{2, "--burst: must be >= 1"};
+  bus::Participant p = f.Open();
+  int failures = 0;
+  for (const std::string& topic : topics) {
+    std::unique_ptr<gamatr::tool::Garbler> g;
+    Status s = gamatr::tool::Garbler::Create(topic, seed, &g);
+    if (!s.ok()) throw Failure{2, "--topics: " + s.message()};
+    bus::RawWriter w;
+    Check(w.Open(p, topic));
+    // Every receiver matched: at least one, and no new one for settle_s.
+    if (!w.WaitMatched(1, 30))
+      throw Failure{1, topic + ": no reader matched in 30 s"};
+    for (int last = -1; last != w.Matched();) {
+      last = w.Matched();
+      std::this_thread::sleep_for(std::chrono::duration<double>(settle_s));
+    }
+    const int readers = w.Matched();
+    std::map<bus::Reject, int64_t> expect;
+    const double t0 = gamatr::MonotonicSeconds();
+    std::vector<std::string> keys;
+    for (int64_t i = 0; i < count && !g_stop; ++i) {
+      const gamatr::tool::GarbledSample x = g->Make(static_cast<uint64_t>(i));
+      ++expect[x.expect];
+      keys.push_back("garble/" + topic + "/" + std::to_string(i));
+      Check(w.WriteWithHash(keys.back(), x.schema, x.version, x.hash,
+                            x.payload, 30));
+      if (static_cast<int>(keys.size()) == burst || i + 1 == count) {
+        Check(w.WaitForAcks(60));
+        for (const auto& k : keys) Check(w.Dispose(k));
+        keys.clear();
+      }
+    }
+    Check(w.WaitForAcks(60));
+    const double secs = gamatr::MonotonicSeconds() - t0;
+    std::printf("garble: %s: %lld samples to %d reader(s) in %.1f s;", topic.c_str(),
+                static_cast<long long>(count), readers, secs);
+    for (const bus::RejectReason& r : bus::RejectReasons())
+      std::printf(" %s %lld", r.label, static_cast<long long>(expect[r.reason]));
+    std::printf(" accepted %lld\n",
+                static_cast<long long>(expect[bus::Reject::kNone]));
+    std::fflush(stdout);
+    failures += expect[bus::Reject::kNone] > 0;
+  }
+  // The writers stay until the disposals are acknowledged, then go.
+  return failures == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -436,6 +497,28 @@ int main(int argc, char** argv) {
   std::string topic;
   int echo_count = 0;
   double echo_timeout = 0;
+  std::vector<std::string> garble_topics = {
+      bus::kPairingTopic, bus::kTrajectoryTopic, bus::kWeightsTopic,
+      bus::kControlTopic, bus::kMetricsTopic,    bus::kHelloTopic,
+      bus::kTraceTopic};
+  int64_t garble_count = 600;
+  int garble_burst = 1000;
+  uint64_t garble_seed = 1;
+  double garble_settle = 1.0;
+  CLI::App* garble = app.add_subcommand(
+      "garble", "garbled samples (truncated, bit-flipped, wrong schema or "
+                "version, inconsistent, huge declared size) into topics");
+  garble->add_option("--topics", garble_topics,
+                     "topics (default: all a run receives)")
+      ->delimiter(',');
+  garble->add_option("--count", garble_count, "samples per topic (600)");
+  garble->add_option("--burst", garble_burst,
+                     "samples between acknowledgement waits (1000)");
+  garble->add_option("--seed", garble_seed, "seed of the garbling (1)");
+  garble->add_option("--settle", garble_settle,
+                     "seconds with no new reader before writing (1)");
+  common.Add(garble);
+
   CLI::App* echo = app.add_subcommand("echo", "print live samples of a topic");
   echo->add_option("topic", topic,
                    "pairing, trajectory, weights, control, metrics, hello, ...")
@@ -530,6 +613,9 @@ int main(int argc, char** argv) {
       return RunThroughput(common, "/proc/self/exe", tput_count, tput_bytes);
     }
     if (*hello) return RunHello(common, role, lease);
+    if (*garble)
+      return RunGarble(common, garble_topics, garble_count, garble_burst,
+                       garble_seed, garble_settle);
     if (*pub)
       return RunPublishMetric(common, m_source, m_name, m_labels, m_step,
                               m_count, m_value, m_linger);
