@@ -6,7 +6,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
-# The chaos soak (label chaos) runs on its own, `ctest -L chaos`: it found a
-# sim crash (SIGSEGV after a slot re-assignment) that is not fixed yet.
-ctest --test-dir "${GAMATR_BUILD_DIR:-build}" --output-on-failure -j "$(nproc)" -LE chaos
+ctest --test-dir "${GAMATR_BUILD_DIR:-build}" --output-on-failure -j "$(nproc)"
 scripts/fuzz.sh --seconds "${GAMATR_FUZZ_SECONDS:-20}"

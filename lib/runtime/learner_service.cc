@@ -37,6 +37,8 @@ Status LearnerServiceOptions::Validate() const {
     return Status::InvalidArgument("iteration_timeout: must be > 0");
   if (min_workers < 1)
     return Status::InvalidArgument("min_workers: must be >= 1");
+  if (!(sim_timeout_s > 0))
+    return Status::InvalidArgument("sim_timeout: must be > 0");
   if (!(metrics_drain_s >= 0) || metrics_drain_s > 86400)
     return Status::InvalidArgument("metrics_drain: must be in [0, 86400] s");
   env::EnvParams p;
@@ -176,6 +178,7 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
   if (auto known = sims_.find(key); known != sims_.end()) {
     // A heartbeat: has the sim taken the slot this learner gave it?
     SimInfo& info = known->second;
+    info.last_seen = MonotonicSeconds();
     info.confirmed = h->slot().learner() == instance_ && info.worker >= 0 &&
                      h->slot().worker() == static_cast<uint32_t>(info.worker) &&
                      h->slot().agent() == static_cast<uint32_t>(info.agent);
@@ -212,6 +215,7 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     info.worker = w;
     info.agent = 0;
   }
+  info.last_seen = MonotonicSeconds();
   sims_[key] = info;
   assign_dirty_ = true;
   spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key, info.worker,
@@ -407,11 +411,24 @@ Status LearnerService::PublishReport(const IterationReport& r,
   return PublishMetric(metrics::kIterations, static_cast<double>(r.iteration));
 }
 
+void LearnerService::ExpireSilentSims() {
+  const double now = MonotonicSeconds();
+  std::vector<std::string> silent;
+  for (const auto& [key, info] : sims_)
+    if (now - info.last_seen > opt_.sim_timeout_s) silent.push_back(key);
+  for (const auto& key : silent) {
+    spdlog::warn("learner: sim {} sent no heartbeat for {} s", key,
+                 opt_.sim_timeout_s);
+    OnHello(key, nullptr);
+  }
+}
+
 Status LearnerService::Run(const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(Init());
   while (!stop && learner_->iteration() < opt_.iterations) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
+    ExpireSilentSims();
     for (auto& m : in) {
       if (m.topic == bus::kHelloTopic) {
         OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get())

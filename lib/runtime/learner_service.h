@@ -42,6 +42,10 @@ struct LearnerServiceOptions {
   double iteration_timeout_s =
       30;                  // a started group silent this long is dropped
   int min_workers = 1;     // complete groups needed before the first start
+  // A sim whose heartbeat (Hello, every 2 s) has not come for this long is
+  // taken as gone, as when its liveliness is lost (the backstop for a
+  // liveliness notification that does not arrive).
+  double sim_timeout_s = 10;
   bool no_update = false;  // collect only (benchmarks): the policy stays fixed
   // On completion, wait up to this long for a monitor (possibly
   // restarting) to report in its Hello that it recorded the final
@@ -89,7 +93,10 @@ class LearnerService {
     int worker = -1;
     int agent = -1;
     bool confirmed = false;  // its Hello reports this learner's slot
+    double last_seen = 0;    // MonotonicSeconds of its last Hello
   };
+  // Sims silent for options.sim_timeout_s, as if their liveliness was lost.
+  void ExpireSilentSims();
   struct Group {
     int K = 0;
     std::vector<std::string> slots;  // instance per agent, "" if vacant

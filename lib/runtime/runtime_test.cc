@@ -534,5 +534,30 @@ TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
   EXPECT_GE(l->service->stats().discarded_groups, 1);
 }
 
+// A sim whose heartbeats stop is taken as gone after sim_timeout_s even if
+// no liveliness notification comes: its slot is vacated.
+TEST(RuntimeTest, ASimWithoutHeartbeatsIsTakenAsGone) {
+  Cluster c;
+  Probe probe(c.hub());
+  probe.Hello("ghost", 2);  // never again
+  LearnerServiceOptions o = SmallRun(1000);
+  o.sim_timeout_s = 1;
+  auto l = c.StartLearner(o, 10);
+  msg::Control with, without;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::ASSIGN,
+      [](const msg::Control& m) { return m.slots_size() == 1; }, &with));
+  const auto t0 = steady_clock::now();
+  EXPECT_TRUE(probe.Next(
+      msg::Control::ASSIGN,
+      [](const msg::Control& m) { return m.slots_size() == 0; }, &without, 5));
+  const double waited =
+      std::chrono::duration<double>(steady_clock::now() - t0).count();
+  EXPECT_GE(waited, 0.5);
+  l->stop = true;
+  Cluster::Join(l.get());
+  EXPECT_TRUE(l->result.ok()) << l->result.message();
+}
+
 }  // namespace
 }  // namespace gamatr::runtime

@@ -348,6 +348,8 @@ Status SimWorker::ApplyStartWeights(const msg::Control& start) {
 }
 
 Status SimWorker::Pump(double timeout) {
+  if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
+    GAMATR_RETURN_IF_ERROR(PublishHello());  // the heartbeat, mid-window too
   std::vector<bus::Incoming> in;
   GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
   for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
