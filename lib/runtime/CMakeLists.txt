@@ -1,11 +1,12 @@
 # The distributed runtime's logic (sim worker, learner service), written
 # against the bus::Transport seam so it runs over DDS or in one process.
 add_library(gamatr_runtime weights.cc trajectory.cc inbox.cc assembly.cc
-            sim_worker.cc learner_service.cc progress.cc)
+            sim_worker.cc learner_service.cc progress.cc metric_journal.cc)
 target_link_libraries(gamatr_runtime PUBLIC gamatr_rl gamatr_bus)
 target_precompile_headers(gamatr_runtime REUSE_FROM gamatr_rl)
 
 gamatr_test(runtime_test SOURCES trajectory_test.cc inbox_test.cc progress_test.cc
+            metric_journal_test.cc
             runtime_test.cc
             LIBS gamatr_runtime
             LABELS "runtime" PCH_FROM gamatr_rl)

@@ -73,6 +73,11 @@ Status LearnerService::Init() {
     spdlog::info("learner: resumed from {} at iteration {}, policy version {}",
                  opt_.checkpoint, learner_->iteration(), learner_->version());
   }
+  if (!opt_.checkpoint.empty()) {
+    GAMATR_RETURN_IF_ERROR(
+        MetricJournal::Open(opt_.checkpoint + ".metrics", 256, &journal_));
+  }
+  started_ = MonotonicSeconds();
   for (const char* topic : {bus::kHelloTopic, bus::kTrajectoryTopic}) {
     GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
   }
@@ -141,10 +146,31 @@ Status LearnerService::PublishMetric(
   std::string key = std::string(metrics::kLearner) + "/" + name;
   for (const auto& [k, v] : labels) {
     (*m.mutable_labels())[k] = v;
-    if (k == metrics::label::kUav || k == metrics::label::kTopic)
+    if (k == metrics::label::kUav || k == metrics::label::kTopic ||
+        k == metrics::label::kReason)
       key += "/" + v;
   }
+  if (journal_) GAMATR_RETURN_IF_ERROR(journal_->Append(key, m));
   return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
+}
+
+Status LearnerService::MaybeReplay() {
+  if (replayed_ || !journal_) return Status::Ok();
+  if (monitor_recorded_ < 0 && MonotonicSeconds() - started_ < 2.0)
+    return Status::Ok();
+  replayed_ = true;
+  const auto records = journal_->Since(monitor_recorded_);
+  for (const MetricJournal::Record* r : records) {
+    GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kMetricsTopic, r->key, r->metric,
+                                       kMetricPublishTimeoutS));
+  }
+  if (!records.empty()) {
+    spdlog::info(
+        "learner: published again {} metrics of iterations after {} (the "
+        "monitor's receipt) from the journal",
+        records.size(), monitor_recorded_);
+  }
+  return Status::Ok();
 }
 
 void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
@@ -429,6 +455,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
     ExpireSilentSims();
+    GAMATR_RETURN_IF_ERROR(MaybeReplay());
     for (auto& m : in) {
       if (m.topic == bus::kHelloTopic) {
         OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get())

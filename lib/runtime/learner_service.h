@@ -27,6 +27,7 @@
 #include "bus/transport.h"
 #include "rl/learner.h"
 #include "runtime/assembly.h"
+#include "runtime/metric_journal.h"
 #include "runtime/weights.h"
 
 namespace gamatr::runtime {
@@ -35,7 +36,8 @@ struct LearnerServiceOptions {
   RunConfig run;
   rl::TrainOptions train;
   int iterations = 10;     // stop after this many (total, incl. resumed)
-  std::string checkpoint;  // path; empty: no checkpoints
+  // Path; empty: no checkpoints. The metrics journal is <checkpoint>.metrics.
+  std::string checkpoint;
   int checkpoint_every = 1;
   std::string dump_first_batch;  // write the first collected batch here
   std::string dump_batches;      // dir: every batch as batch-<iter>.bin
@@ -139,6 +141,14 @@ class LearnerService {
   bool running_ = false;
   bool started_once_ = false;
   bool metrics_reader_seen_ = false;  // a metrics reader matched at some point
+  // The metrics journal beside the checkpoint, and whether what it held
+  // at start has been published again.
+  std::unique_ptr<MetricJournal> journal_;
+  bool replayed_ = false;
+  double started_ = 0;
+  // Publishes again the journal's metrics no monitor has a receipt for,
+  // once a receipt came or 2 s after start.
+  Status MaybeReplay();
   int64_t monitor_recorded_ = -1;     // a monitor's receipt (its Hello)
   uint64_t start_id_ = 0;
   double start_time_ = 0;
