@@ -95,7 +95,14 @@ class Participant {
 };
 
 // Why a received sample was dropped. kNone: it was not.
-enum class Reject { kNone, kSchema, kVersion, kChecksum, kBytes, kInconsistent };
+enum class Reject {
+  kNone,
+  kSchema,
+  kVersion,
+  kChecksum,
+  kBytes,
+  kInconsistent
+};
 
 // Per-topic counts of samples dropped on receipt.
 struct RejectCounts {

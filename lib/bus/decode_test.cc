@@ -58,9 +58,9 @@ TEST(DecodeTest, EachReasonIsReportedAndCounted) {
       Reject::kInconsistent);
   EXPECT_EQ(why, "metric: empty name");
   RejectCounts c;
-  for (Reject r : {Reject::kNone, Reject::kSchema, Reject::kVersion,
-                   Reject::kChecksum, Reject::kBytes, Reject::kBytes,
-                   Reject::kInconsistent})
+  for (Reject r :
+       {Reject::kNone, Reject::kSchema, Reject::kVersion, Reject::kChecksum,
+        Reject::kBytes, Reject::kBytes, Reject::kInconsistent})
     CountReject(r, &c);
   EXPECT_EQ(c.bad_schema, 1u);
   EXPECT_EQ(c.bad_version, 1u);

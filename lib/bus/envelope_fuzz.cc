@@ -42,7 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::memcpy(&hash, data + offset, sizeof hash);
     offset += 8;
   }
-  if (!given_hash) hash = gamatr::bus::PayloadHash(data + offset, size - offset);
+  if (!given_hash)
+    hash = gamatr::bus::PayloadHash(data + offset, size - offset);
   std::unique_ptr<google::protobuf::Message> m(topic.prototype->New());
   std::string why;
   const gamatr::bus::Reject r = gamatr::bus::DecodePayload(

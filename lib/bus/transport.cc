@@ -124,7 +124,8 @@ int DdsTransport::Matched(const std::string& topic) const {
 Status DdsTransport::Drain(const std::string& topic, double timeout_s) {
   auto it = writers_.find(topic);
   if (it == writers_.end())
-    return Status::InvalidArgument("drain: topic '" + topic + "' not advertised");
+    return Status::InvalidArgument("drain: topic '" + topic +
+                                   "' not advertised");
   const RawWriter& w = *it->second;
   const double deadline = MonotonicSeconds() + timeout_s;
   // A reader that dies is matched until its lease expires; once it is

@@ -38,8 +38,7 @@ class LiveState {
   std::set<std::string> sims_;
   // (process, topic, reason) -> samples dropped on receipt; process is
   // "monitor", "learner" or a sim's source.
-  std::map<std::tuple<std::string, std::string, std::string>, double>
-      rejected_;
+  std::map<std::tuple<std::string, std::string, std::string>, double> rejected_;
   std::string run_, algo_, scenario_;
 };
 

@@ -116,7 +116,7 @@ TEST(MonitorTest, ABatchOfMetricsIsRecordedOnceInOneTransaction) {
   std::vector<msg::Metric> ms;
   for (int s = 1; s <= 300; ++s) ms.push_back(Learner(s, 1 + s % 2, s));
   for (int e = 0; e < 50; ++e) ms.push_back(SimEpisode(3, e, 1, e));
-  for (int it : {7, 5}) {  // the receipt: the highest one committed
+  for (int it : {7, 5, 9, 6}) {  // the receipt: 5-7 (8 is missing)
     msg::Metric m = Learner(it, 1, it);
     m.set_name("iterations");
     ms.push_back(m);
@@ -126,7 +126,8 @@ TEST(MonitorTest, ABatchOfMetricsIsRecordedOnceInOneTransaction) {
   for (int pass = 0; pass < 2; ++pass) {
     Recorder r;
     ASSERT_TRUE(Recorder::Open(db, &r).ok());
-    EXPECT_TRUE(r.recorded_iterations().empty());
+    // A reopened database knows its receipt before anything arrives.
+    EXPECT_EQ(r.recorded_iterations().empty(), pass == 0);
     ASSERT_TRUE(r.RecordMetrics(batch).ok());
     ASSERT_TRUE(r.RecordMetrics({}).ok());
     ASSERT_EQ(r.recorded_iterations().size(), 1u);
@@ -134,7 +135,12 @@ TEST(MonitorTest, ABatchOfMetricsIsRecordedOnceInOneTransaction) {
   }
   Recorder r;
   ASSERT_TRUE(Recorder::Open(db, &r).ok());
-  EXPECT_EQ(r.Count("metrics"), 352);
+  EXPECT_EQ(r.recorded_iterations().at("r1"), 7);
+  msg::Metric eight = Learner(8, 1, 8);
+  eight.set_name("iterations");
+  ASSERT_TRUE(r.RecordMetric(eight).ok());  // the gap filled
+  EXPECT_EQ(r.recorded_iterations().at("r1"), 9);
+  EXPECT_EQ(r.Count("metrics"), 355);
   EXPECT_EQ(r.Count("episodes"), 50);
 }
 
@@ -160,6 +166,7 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   learner_rejected.set_source("learner");
   learner_rejected.set_name("rejected_messages");
   learner_rejected.set_value(5);
+  (*learner_rejected.mutable_labels())["run"] = "we\"ird\\run\nname";
   (*learner_rejected.mutable_labels())["topic"] = "trajectory";
   (*learner_rejected.mutable_labels())["reason"] = "inconsistent";
   s.OnMetric(learner_rejected);

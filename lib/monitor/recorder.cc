@@ -1,6 +1,8 @@
 #include "monitor/recorder.h"
 
 #include <algorithm>
+#include <iterator>
+#include <set>
 #include <string>
 
 #include "bus/metrics.h"
@@ -74,7 +76,35 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
       "INTEGER, iteration INTEGER,"
       " env INTEGER, episode_reward REAL, trace BLOB, PRIMARY KEY(run, worker, "
       "agent));"));
-  return out->Migrate();
+  GAMATR_RETURN_IF_ERROR(out->Migrate());
+  return out->LoadReceipts();
+}
+
+Status Recorder::LoadReceipts() {
+  Stmt st;
+  GAMATR_RETURN_IF_ERROR(
+      Prepare("SELECT DISTINCT run, CAST(value AS INTEGER) FROM metrics "
+              "WHERE source = ? AND name = ?",
+              &st));
+  sqlite3_bind_text(st.s, 1, mt::kLearner, -1, SQLITE_STATIC);
+  sqlite3_bind_text(st.s, 2, mt::kIterations, -1, SQLITE_STATIC);
+  std::set<std::string> runs;
+  while (sqlite3_step(st.s) == SQLITE_ROW) {
+    const char* run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
+    iterations_seen_[run ? run : ""].insert(sqlite3_column_int64(st.s, 1));
+    runs.insert(run ? run : "");
+  }
+  for (const auto& run : runs) UpdateReceipt(run);
+  return Status::Ok();
+}
+
+void Recorder::UpdateReceipt(const std::string& run) {
+  const std::set<int64_t>& seen = iterations_seen_[run];
+  if (seen.empty()) return;
+  int64_t r = *seen.begin();
+  for (auto it = std::next(seen.begin()); it != seen.end() && *it == r + 1; ++it)
+    r = *it;
+  recorded_iterations_[run] = r;
 }
 
 Status Recorder::Migrate() {
@@ -123,7 +153,7 @@ Status Recorder::RecordMetrics(const std::vector<const msg::Metric*>& ms) {
   if (ms.empty()) return Status::Ok();
   GAMATR_RETURN_IF_ERROR(Exec("BEGIN"));
   Status first;
-  std::map<std::string, int64_t> receipt;  // taken once committed
+  std::map<std::string, std::vector<int64_t>> receipt;  // once committed
   for (const msg::Metric* m : ms) {
     Status s = Exec("SAVEPOINT metric");
     if (s.ok()) s = InsertMetric(*m);
@@ -131,8 +161,8 @@ Status Recorder::RecordMetrics(const std::vector<const msg::Metric*>& ms) {
       Exec("ROLLBACK TO metric");
       if (first.ok()) first = s;
     } else if (m->source() == mt::kLearner && m->name() == mt::kIterations) {
-      int64_t& r = receipt[Label(*m, lb::kRun)];
-      r = std::max(r, static_cast<int64_t>(m->value()));  // completed
+      receipt[Label(*m, lb::kRun)].push_back(
+          static_cast<int64_t>(m->value()));  // iterations completed
     }
     Exec("RELEASE metric");
   }
@@ -141,9 +171,9 @@ Status Recorder::RecordMetrics(const std::vector<const msg::Metric*>& ms) {
     Exec("ROLLBACK");
     return c;
   }
-  for (const auto& [run, it] : receipt) {
-    auto [pos, added] = recorded_iterations_.emplace(run, it);
-    if (!added) pos->second = std::max(pos->second, it);
+  for (const auto& [run, its] : receipt) {
+    iterations_seen_[run].insert(its.begin(), its.end());
+    UpdateReceipt(run);
   }
   return first;
 }

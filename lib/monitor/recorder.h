@@ -21,6 +21,7 @@
 #include <sqlite3.h>
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -50,8 +51,11 @@ class Recorder {
   // All of `ms` in one transaction; returns the first failure (the others
   // are recorded).
   Status RecordMetrics(const std::vector<const msg::Metric*>& ms);
-  // Per run, the highest learner iteration whose "iterations" metric this
-  // Recorder committed (the receipt the monitor's Hello carries).
+  // Per run, the receipt the monitor's Hello carries: the highest learner
+  // iteration n such that the "iterations" metric of every iteration from
+  // the run's first in the database up to n is committed (a gap left by a
+  // learner that died with unrecorded metrics holds it back until the
+  // restarted learner publishes them again).
   const std::map<std::string, int64_t>& recorded_iterations() const {
     return recorded_iterations_;
   }
@@ -90,6 +94,9 @@ class Recorder {
   sqlite3* db_ = nullptr;
   std::map<std::string, std::string> algo_of_run_;
   std::map<std::string, int64_t> recorded_iterations_;
+  std::map<std::string, std::set<int64_t>> iterations_seen_;  // per run
+  Status LoadReceipts();
+  void UpdateReceipt(const std::string& run);
 };
 
 }  // namespace gamatr::monitor

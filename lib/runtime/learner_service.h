@@ -35,15 +35,15 @@ namespace gamatr::runtime {
 struct LearnerServiceOptions {
   RunConfig run;
   rl::TrainOptions train;
-  int iterations = 10;     // stop after this many (total, incl. resumed)
+  int iterations = 10;  // stop after this many (total, incl. resumed)
   // Path; empty: no checkpoints. The metrics journal is <checkpoint>.metrics.
   std::string checkpoint;
   int checkpoint_every = 1;
   std::string dump_first_batch;  // write the first collected batch here
   std::string dump_batches;      // dir: every batch as batch-<iter>.bin
   double iteration_timeout_s =
-      30;                  // a started group silent this long is dropped
-  int min_workers = 1;     // complete groups needed before the first start
+      30;               // a started group silent this long is dropped
+  int min_workers = 1;  // complete groups needed before the first start
   // A sim whose heartbeat (Hello, every 2 s) has not come for this long is
   // taken as gone, as when its liveliness is lost (the backstop for a
   // liveliness notification that does not arrive).
@@ -149,7 +149,7 @@ class LearnerService {
   // Publishes again the journal's metrics no monitor has a receipt for,
   // once a receipt came or 2 s after start.
   Status MaybeReplay();
-  int64_t monitor_recorded_ = -1;     // a monitor's receipt (its Hello)
+  int64_t monitor_recorded_ = -1;  // a monitor's receipt (its Hello)
   uint64_t start_id_ = 0;
   double start_time_ = 0;
   double last_progress_ = 0;

@@ -424,8 +424,8 @@ TEST(RuntimeTest, ReassignmentsDuringWindowsAreTakenWhenTheWindowUnwinds) {
   auto l = c.StartLearner(SmallRun(1000), 60);
   msg::Control real;
   ASSERT_TRUE(p.Next(
-      msg::Control::ASSIGN, [](const msg::Control& m) { return m.slots_size() == 2; },
-      &real));
+      msg::Control::ASSIGN,
+      [](const msg::Control& m) { return m.slots_size() == 2; }, &real));
   ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
   msg::Control impostor = real;
   impostor.set_learner("impostor-learner");

@@ -608,10 +608,11 @@ Status SimWorker::PublishRejected(const msg::Control& start) {
       lb[metrics::label::kUav] = std::to_string(agent_ + 1);
       lb[metrics::label::kTopic] = topic;
       lb[metrics::label::kReason] = r.label;
-      GAMATR_RETURN_IF_ERROR(t_->Publish(
-          bus::kMetricsTopic,
-          source + "/" + metrics::kRejectedMessages + "/" + topic + "/" + r.label,
-          m, kMetricPublishTimeoutS));
+      GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kMetricsTopic,
+                                         source + "/" +
+                                             metrics::kRejectedMessages + "/" +
+                                             topic + "/" + r.label,
+                                         m, kMetricPublishTimeoutS));
     }
   }
   return Status::Ok();

@@ -4,14 +4,13 @@
 //   follow  a live terminal view, no database
 //   report  the paper's table and figures from a recorded database
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <map>
-
-#include <unistd.h>
 
 #include "bus/transport.h"
 #include "common/clock.h"
@@ -199,7 +198,8 @@ int main(int argc, char** argv) {
   }
   // What the bus has delivered (and acknowledged to its writers, which may
   // be gone by now) is recorded before exit.
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::seconds(30);
   for (;;) {
     std::vector<bus::Incoming> in;
     s = t->Receive(&in, 0.1);

@@ -461,8 +461,8 @@ int RunGarble(const CommonFlags& f, const std::vector<std::string>& topics,
       const gamatr::tool::GarbledSample x = g->Make(static_cast<uint64_t>(i));
       ++expect[x.expect];
       keys.push_back("garble/" + topic + "/" + std::to_string(i));
-      Check(w.WriteWithHash(keys.back(), x.schema, x.version, x.hash,
-                            x.payload, 30));
+      Check(w.WriteWithHash(keys.back(), x.schema, x.version, x.hash, x.payload,
+                            30));
       if (static_cast<int>(keys.size()) == burst || i + 1 == count) {
         Check(w.WaitForAcks(60));
         for (const auto& k : keys) Check(w.Dispose(k));
@@ -471,10 +471,11 @@ int RunGarble(const CommonFlags& f, const std::vector<std::string>& topics,
     }
     Check(w.WaitForAcks(60));
     const double secs = gamatr::MonotonicSeconds() - t0;
-    std::printf("garble: %s: %lld samples to %d reader(s) in %.1f s;", topic.c_str(),
-                static_cast<long long>(count), readers, secs);
+    std::printf("garble: %s: %lld samples to %d reader(s) in %.1f s;",
+                topic.c_str(), static_cast<long long>(count), readers, secs);
     for (const bus::RejectReason& r : bus::RejectReasons())
-      std::printf(" %s %lld", r.label, static_cast<long long>(expect[r.reason]));
+      std::printf(" %s %lld", r.label,
+                  static_cast<long long>(expect[r.reason]));
     std::printf(" accepted %lld\n",
                 static_cast<long long>(expect[bus::Reject::kNone]));
     std::fflush(stdout);
@@ -506,10 +507,12 @@ int main(int argc, char** argv) {
   uint64_t garble_seed = 1;
   double garble_settle = 1.0;
   CLI::App* garble = app.add_subcommand(
-      "garble", "garbled samples (truncated, bit-flipped, wrong schema or "
-                "version, inconsistent, huge declared size) into topics");
-  garble->add_option("--topics", garble_topics,
-                     "topics (default: all a run receives)")
+      "garble",
+      "garbled samples (truncated, bit-flipped, wrong schema or "
+      "version, inconsistent, huge declared size) into topics");
+  garble
+      ->add_option("--topics", garble_topics,
+                   "topics (default: all a run receives)")
       ->delimiter(',');
   garble->add_option("--count", garble_count, "samples per topic (600)");
   garble->add_option("--burst", garble_burst,
