@@ -17,6 +17,5 @@ out=$(bash "$here/tests/garble_test.sh")
 echo "$out"
 dir=$(ls -dt /tmp/gamatr-garble-* | head -n 1)
 cat "$dir/garble.out"
-grep -E 'VmHWM|rss' /dev/null || true
 rm -rf "$dir"
 [[ $out == garble:* ]]

@@ -90,7 +90,8 @@ Status Recorder::LoadReceipts() {
   sqlite3_bind_text(st.s, 2, mt::kIterations, -1, SQLITE_STATIC);
   std::set<std::string> runs;
   while (sqlite3_step(st.s) == SQLITE_ROW) {
-    const char* run = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
+    const char* run =
+        reinterpret_cast<const char*>(sqlite3_column_text(st.s, 0));
     iterations_seen_[run ? run : ""].insert(sqlite3_column_int64(st.s, 1));
     runs.insert(run ? run : "");
   }
@@ -102,7 +103,8 @@ void Recorder::UpdateReceipt(const std::string& run) {
   const std::set<int64_t>& seen = iterations_seen_[run];
   if (seen.empty()) return;
   int64_t r = *seen.begin();
-  for (auto it = std::next(seen.begin()); it != seen.end() && *it == r + 1; ++it)
+  for (auto it = std::next(seen.begin()); it != seen.end() && *it == r + 1;
+       ++it)
     r = *it;
   recorded_iterations_[run] = r;
 }
