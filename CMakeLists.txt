@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(GAMATR_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(GAMATR_TSAN "Build with -fsanitize=thread (not with GAMATR_SANITIZE)" OFF)
 option(GAMATR_BUILD_TESTS "Build the test suite" ON)
 option(GAMATR_FUZZ "Build the fuzz targets as libFuzzer binaries (clang; \
 implies GAMATR_SANITIZE)" OFF)
@@ -24,9 +25,16 @@ if(GAMATR_FUZZ)
 endif()
 
 add_compile_options(-Wall -Wextra)
+if(GAMATR_SANITIZE AND GAMATR_TSAN)
+  message(FATAL_ERROR "GAMATR_TSAN and GAMATR_SANITIZE (or GAMATR_FUZZ) exclude each other")
+endif()
 if(GAMATR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(GAMATR_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # Packages of the design card, all from Debian 12.

@@ -48,7 +48,11 @@ function(gamatr_fuzz name)
     target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/lib/common/fuzz_main.cc)
   endif()
   add_dependencies(gamatr_fuzz_all ${name})
+  # A libFuzzer binary given -runs=0 runs its corpus once and exits.
+  if(GAMATR_FUZZ)
+    set(once -runs=0)
+  endif()
   add_test(NAME fuzz_corpus_${name}
-           COMMAND ${name} ${PROJECT_SOURCE_DIR}/tests/fuzz/${name})
+           COMMAND ${name} ${once} ${PROJECT_SOURCE_DIR}/tests/fuzz/${name})
   set_tests_properties(fuzz_corpus_${name} PROPERTIES LABELS "fuzz" TIMEOUT 120)
 endfunction()

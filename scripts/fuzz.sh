@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, -fsanitize=fuzzer,address,undefined)
-# into ${GAMATR_FUZZ_BUILD_DIR:-build-fuzz} and runs each from its
+# into ${GAMATR_ASAN_BUILD_DIR:-build-asan} and runs each from its
 # committed corpus (tests/fuzz/<target>/) for --seconds S or --runs N
 # executions, whichever ends first. A finding is written as
 # tests/fuzz/<target>/crash-* (or leak-*, timeout-*) and fails the run; new
@@ -20,11 +20,9 @@ while (($#)); do
   esac
 done
 ((${#targets[@]})) || targets=(envelope_fuzz trajectory_fuzz weights_fuzz eval_fuzz config_fuzz)
-dir=${GAMATR_FUZZ_BUILD_DIR:-build-fuzz}
-if [[ ! -f $dir/build.ninja ]]; then
-  cmake -S . -B "$dir" -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGAMATR_FUZZ=ON -DGAMATR_BUILD_TESTS=OFF > /dev/null
-fi
+# The ASan+UBSan build of scripts/sanitize.sh: one build of the libraries
+# serves the fuzz targets and the sanitized tests.
+dir=$(scripts/sanitize.sh configure asan)
 cmake --build "$dir" -j "$(nproc)" --target gamatr_fuzz_all
 scratch=$(mktemp -d /tmp/gamatr-fuzz-XXXX)
 trap 'rm -rf "$scratch"' EXIT

@@ -98,6 +98,8 @@ env rollout episodes 0 | episodes: must be >= 1 | gamatr-env rollout --episodes 
 env bench envs 1e9 | --envs: must be in [1, 65536] | gamatr-env bench --envs 1000000000
 env bench T_max 0 | T_max: must be >= 1 | gamatr-env bench --set T_max=0
 experiment seeds | --seeds: bad range '5-1' | gamatr-experiment run --seeds 5-1 --out $W/g
+experiment seed negative | --seeds: bad seed '-3' | gamatr-experiment run --seeds 1,-3 --out $W/g
+experiment seed overflow | --seeds: bad seed '99999999999999999999' | gamatr-experiment run --seeds 99999999999999999999 --out $W/g
 experiment algos | --algos: unknown 'mappo' | gamatr-experiment run --algos mappo --out $W/g
 experiment episodes 0 | --episodes: must be >= 1 | gamatr-experiment run --episodes 0 --out $W/g
 experiment report no grid | not found | gamatr-experiment report $W/nothing

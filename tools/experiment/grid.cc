@@ -1,6 +1,7 @@
 #include "grid.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -116,21 +117,35 @@ std::string Join(const std::vector<std::string>& v) {
   return s;
 }
 
+namespace {
+
+// A seed: decimal digits only (no sign, no spaces), within uint64_t.
+bool ParseSeed(const std::string& text, uint64_t* v) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+    return false;
+  errno = 0;
+  char* end = nullptr;
+  *v = std::strtoull(text.c_str(), &end, 10);
+  return errno == 0 && *end == 0;
+}
+
+}  // namespace
+
 std::vector<uint64_t> ParseSeeds(const std::string& s) {
   std::vector<uint64_t> out;
   for (const std::string& part : SplitComma(s)) {
     const auto dash = part.find('-');
-    char* end = nullptr;
-    if (dash == std::string::npos) {
-      uint64_t v = std::strtoull(part.c_str(), &end, 10);
-      if (*end) throw Failure{2, "--seeds: bad seed '" + part + "'"};
+    if (dash == std::string::npos || dash == 0) {
+      uint64_t v = 0;
+      if (!ParseSeed(part, &v))
+        throw Failure{2, "--seeds: bad seed '" + part + "'"};
       out.push_back(v);
       continue;
     }
-    uint64_t a = std::strtoull(part.substr(0, dash).c_str(), &end, 10);
-    bool ok = *end == 0;
-    uint64_t b = std::strtoull(part.substr(dash + 1).c_str(), &end, 10);
-    ok = ok && *end == 0 && dash > 0 && a <= b && b - a < 1000;
+    uint64_t a = 0, b = 0;
+    const bool ok = ParseSeed(part.substr(0, dash), &a) &&
+                    ParseSeed(part.substr(dash + 1), &b) && a <= b &&
+                    b - a < 1000;
     if (!ok) throw Failure{2, "--seeds: bad range '" + part + "'"};
     for (uint64_t v = a; v <= b; ++v) out.push_back(v);
   }
