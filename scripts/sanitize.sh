@@ -58,9 +58,13 @@ case $mode in
     # bus_test spawns gamatr-bus.
     cmake --build "$dir" -j "$jobs" --target bus_test runtime_test gamatr-bus
     # One intra-op thread: libtorch's OpenMP pool is not instrumented, and
-    # TSan cannot see its barriers.
+    # TSan cannot see its barriers. ignore_noninstrumented_modules: memory
+    # accesses that Cyclone DDS's own (uninstrumented, lock-free) code makes
+    # through intercepted calls (free, memcpy, sendmsg, mutex destroy) are
+    # not checked; its locks still order ours, and every access of gamatr's
+    # code is checked.
     export OMP_NUM_THREADS=1
-    export TSAN_OPTIONS=halt_on_error=0:exitcode=66:second_deadlock_stack=1:suppressions=$supp/tsan.supp
+    export TSAN_OPTIONS=halt_on_error=0:exitcode=66:ignore_noninstrumented_modules=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp
     failed=0
     for t in bus_test runtime_test; do
       echo "tsan: $t"
