@@ -1,88 +1,117 @@
 #include "monitor/http.h"
 
 #include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
+#include <httplib.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
+#include <cerrno>
 #include <cstring>
+#include <memory>
 
 namespace gamatr::monitor {
 
-HttpServer::~HttpServer() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-Status HttpServer::Listen(const std::string& host, int port, Handler handler) {
-  handler_ = std::move(handler);
-  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) return Status::IoError("http: socket failed");
-  int one = 1;
-  ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) {
-    return Status::InvalidArgument("http_host: not an IPv4 address: " + host);
-  }
-  if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    return Status::Unavailable("http_port: cannot bind " + host + ":" +
-                               std::to_string(port) + ": " +
-                               std::strerror(errno));
-  }
-  ::listen(fd_, 64);
-  socklen_t len = sizeof addr;
-  ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
-  port_ = ntohs(addr.sin_port);
+Status HttpOptions::Validate() const {
+  if (threads < 1 || threads > 4096)
+    return Status::InvalidArgument("http threads: must be in [1, 4096]");
+  if (keep_alive_s < 1)
+    return Status::InvalidArgument("http keep_alive_s: must be >= 1");
+  if (keep_alive_max_requests < 1)
+    return Status::InvalidArgument(
+        "http keep_alive_max_requests: must be >= 1");
   return Status::Ok();
 }
 
-void HttpServer::Poll(double timeout_s) {
-  if (fd_ < 0) return;
-  pollfd p{fd_, POLLIN, 0};
-  int ms = static_cast<int>(timeout_s * 1000);
-  while (::poll(&p, 1, ms) > 0) {
-    ms = 0;
-    int c = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
-    if (c < 0) return;
-    timeval tv{2, 0};
-    ::setsockopt(c, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    std::string req;
-    char buf[4096];
-    while (req.find("\r\n\r\n") == std::string::npos && req.size() < 65536) {
-      ssize_t n = ::recv(c, buf, sizeof buf, 0);
-      if (n <= 0) break;
-      req.append(buf, static_cast<size_t>(n));
+HttpServer::HttpServer() = default;
+
+HttpServer::~HttpServer() { Stop(); }
+
+Status HttpServer::Listen(const std::string& host, int port, Handler handler,
+                          const HttpOptions& options) {
+  GAMATR_RETURN_IF_ERROR(options.Validate());
+  if (server_) return Status::FailedPrecondition("http: already listening");
+  in_addr a{};
+  if (::inet_pton(AF_INET, host.c_str(), &a) != 1)
+    return Status::InvalidArgument("http_host: not an IPv4 address: " + host);
+  if (port < 0 || port > 65535)
+    return Status::InvalidArgument("http_port: must be in [0, 65535]");
+  auto server = std::make_unique<httplib::Server>();
+  const int threads = options.threads;
+  server->new_task_queue = [threads] {
+    return new httplib::ThreadPool(static_cast<size_t>(threads));
+  };
+  server->set_keep_alive_timeout(options.keep_alive_s);
+  server->set_keep_alive_max_count(
+      static_cast<size_t>(options.keep_alive_max_requests));
+  server->set_payload_max_length(64 * 1024);
+  server->set_tcp_nodelay(true);
+  // SO_REUSEADDR only: the library's default adds SO_REUSEPORT, which lets
+  // a second server bind the same port and take half its connections.
+  auto listen_fd = std::make_shared<int>(-1);
+  server->set_socket_options([listen_fd](int sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    *listen_fd = sock;
+  });
+  server->set_default_headers({{"Cache-Control", "no-store"}});
+  server->Get(".*", [handler = std::move(handler)](const httplib::Request& req,
+                                                   httplib::Response& res) {
+    HttpResponse r = handler(req.path);
+    res.status = r.status;
+    res.set_content(std::move(r.body), r.content_type.c_str());
+  });
+  const auto not_allowed = [](const httplib::Request&, httplib::Response& res) {
+    res.status = 405;
+    res.set_header("Allow", "GET, HEAD");
+    res.set_content("only GET and HEAD\n", "text/plain; charset=utf-8");
+  };
+  server->Post(".*", not_allowed);
+  server->Put(".*", not_allowed);
+  server->Patch(".*", not_allowed);
+  server->Delete(".*", not_allowed);
+  server->Options(".*", not_allowed);
+  errno = 0;
+  if (port == 0) {
+    port_ = server->bind_to_any_port(host);
+    if (port_ <= 0) {
+      return Status::Unavailable("http_port: cannot bind " + host +
+                                 " to any port: " + std::strerror(errno));
     }
-    HttpResponse r;
-    std::string path;
-    if (req.rfind("GET ", 0) != 0) {
-      r.status = 405;
-      r.body = "only GET\n";
-    } else {
-      size_t sp = req.find(' ', 4);
-      path =
-          req.substr(4, sp == std::string::npos ? std::string::npos : sp - 4);
-      r = handler_(path);
+  } else {
+    if (!server->bind_to_port(host, port)) {
+      return Status::Unavailable("http_port: cannot bind " + host + ":" +
+                                 std::to_string(port) + ": " +
+                                 std::strerror(errno));
     }
-    const char* reason = r.status == 200   ? "OK"
-                         : r.status == 404 ? "Not Found"
-                                           : "Error";
-    std::string head =
-        "HTTP/1.0 " + std::to_string(r.status) + " " + reason +
-        "\r\nContent-Type: " + r.content_type +
-        "\r\nContent-Length: " + std::to_string(r.body.size()) +
-        "\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n";
-    std::string out = head + r.body;
-    size_t off = 0;
-    while (off < out.size()) {
-      ssize_t n = ::send(c, out.data() + off, out.size() - off, MSG_NOSIGNAL);
-      if (n <= 0) break;
-      off += static_cast<size_t>(n);
-    }
-    ::close(c);
+    port_ = port;
   }
+  // The library listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG,
+  // fixed when Debian built it): 50 clients connecting at once overflow it
+  // and wait out a 1 s SYN retry. listen() again sets the backlog.
+  if (*listen_fd >= 0) ::listen(*listen_fd, SOMAXCONN);
+  server_ = std::move(server);
+  httplib::Server* s = server_.get();
+  finished_ = false;
+  thread_ = std::thread([this, s] {
+    s->listen_after_bind();
+    finished_ = true;
+  });
+  // Until the server runs, stop() would be lost (and Stop() would wait
+  // forever); the wait is the thread's first few instructions.
+  while (!s->is_running() && !finished_) std::this_thread::yield();
+  if (finished_) {
+    thread_.join();
+    server_.reset();
+    return Status::Unavailable("http_port: the server on " + host + ":" +
+                               std::to_string(port_) + " did not start");
+  }
+  return Status::Ok();
+}
+
+void HttpServer::Stop() {
+  if (!server_) return;
+  server_->stop();
+  if (thread_.joinable()) thread_.join();
+  server_.reset();
 }
 
 }  // namespace gamatr::monitor

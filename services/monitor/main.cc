@@ -11,12 +11,14 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <mutex>
 
 #include "bus/transport.h"
 #include "common/clock.h"
 #include "common/process.h"
 #include "monitor/dashboard.h"
 #include "monitor/http.h"
+#include "monitor/http_bench.h"
 #include "monitor/live.h"
 #include "monitor/recorder.h"
 #include "monitor/views.h"
@@ -92,7 +94,29 @@ int main(int argc, char** argv) {
       app.add_subcommand("report", "the paper's table and figures");
   report->add_option("--db", db, "SQLite file")->required();
   report->add_option("--out", out_dir, "output folder");
+  mon::HttpBenchOptions hb;
+  CLI::App* bench_http = app.add_subcommand(
+      "bench-http", "load a running monitor's HTTP views; latency percentiles");
+  bench_http->add_option("--host", hb.host, "monitor address");
+  bench_http->add_option("--port", hb.port, "monitor HTTP port");
+  bench_http->add_option("--path", hb.path, "path to GET");
+  bench_http->add_option("--clients", hb.clients, "connections at once");
+  bench_http->add_option("--requests", hb.requests, "GETs per connection");
   CLI11_PARSE(app, argc, argv);
+  if (*bench_http) {
+    mon::HttpBenchResult r;
+    Status s = mon::RunHttpBench(hb, &r);
+    if (!s.ok()) return Fail(s, 2);
+    std::printf(
+        "bench-http: %s, %d clients x %d requests: %lld served, %lld failed, "
+        "%.0f requests/s, %.0f B per response, latency ms p50 %.2f p90 %.2f "
+        "p99 %.2f max %.2f\n",
+        hb.path.c_str(), hb.clients, hb.requests,
+        static_cast<long long>(r.served), static_cast<long long>(r.failed),
+        static_cast<double>(r.served) / r.seconds, r.bytes_per_response,
+        r.p50_ms, r.p90_ms, r.p99_ms, r.max_ms);
+    return r.failed == 0 ? 0 : 1;
+  }
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
 
   if (*report) {
@@ -131,24 +155,39 @@ int main(int argc, char** argv) {
   mon::Recorder rec;
   s = mon::Recorder::Open(db, &rec);
   if (!s.ok()) return Fail(s, 2);
+  // The HTTP threads read what this thread records: both under state_mu.
+  // A JSON view is computed once per change of the database (generation
+  // counts the batches recorded) however many dashboards poll it.
+  std::mutex state_mu;
+  uint64_t generation = 0;
+  struct CachedView {
+    uint64_t generation = 0;
+    std::string body;
+  };
+  std::map<std::string, CachedView> views;
+  const std::map<std::string, std::string (*)(const mon::Recorder&)>
+      json_views = {{"/api/curves", &mon::CurvesJson},
+                    {"/api/box", &mon::BoxJson},
+                    {"/api/trace", &mon::TraceJson}};
   mon::HttpServer http;
   s = http.Listen(http_host, http_port, [&](const std::string& path) {
     mon::HttpResponse r;
+    std::lock_guard<std::mutex> lock(state_mu);
     if (path == "/metrics") {
       r.content_type = "text/plain; version=0.0.4; charset=utf-8";
       r.body = live.Prometheus();
     } else if (path == "/" || path == "/index.html") {
       r.content_type = "text/html; charset=utf-8";
       r.body = kDashboardHtml;
-    } else if (path == "/api/curves") {
+    } else if (auto v = json_views.find(path); v != json_views.end()) {
       r.content_type = "application/json";
-      r.body = mon::CurvesJson(rec);
-    } else if (path == "/api/box") {
-      r.content_type = "application/json";
-      r.body = mon::BoxJson(rec);
-    } else if (path == "/api/trace") {
-      r.content_type = "application/json";
-      r.body = mon::TraceJson(rec);
+      auto it = views.find(path);
+      if (it == views.end() || it->second.generation != generation) {
+        it =
+            views.insert_or_assign(path, CachedView{generation, v->second(rec)})
+                .first;
+      }
+      r.body = it->second.body;
     } else if (path == "/api/live") {
       r.body = live.Text();
     } else {
@@ -191,11 +230,13 @@ int main(int argc, char** argv) {
     std::vector<bus::Incoming> in;
     s = t->Receive(&in, 0.05);
     if (!s.ok()) return Fail(s);
+    std::lock_guard<std::mutex> lock(state_mu);
+    if (!in.empty()) ++generation;
     Feed(in, &live, &rec, t.get());
     s = say_hello();
     if (!s.ok()) return Fail(s);
-    http.Poll(0.02);
   }
+  http.Stop();
   // What the bus has delivered (and acknowledged to its writers, which may
   // be gone by now) is recorded before exit.
   const auto until =
