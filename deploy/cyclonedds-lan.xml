@@ -4,7 +4,9 @@
      the network has it, and unicast to up to three peers named by the
      environment variables GAMATR_DDS_PEER0..2 (host names or addresses,
      e.g. compose service names; Cyclone expands ${VAR:-default} in its
-     configuration) on the participant-index ports.
+     configuration) on the participant-index ports. GAMATR_DDS_MULTICAST
+     (default, true, false, spdp) sets AllowMulticast; false leaves
+     discovery to the peers alone.
      Fragment and buffer sizes as in the loopback config, for 1 MB samples;
      MaxMessageSize stays below a common 9000 B jumbo MTU minus headers. -->
 <CycloneDDS xmlns="https://cdds.io/config">
@@ -13,7 +15,7 @@
       <Interfaces>
         <NetworkInterface autodetermine="true"/>
       </Interfaces>
-      <AllowMulticast>default</AllowMulticast>
+      <AllowMulticast>${GAMATR_DDS_MULTICAST:-default}</AllowMulticast>
       <MaxMessageSize>8900B</MaxMessageSize>
       <FragmentSize>8800B</FragmentSize>
     </General>

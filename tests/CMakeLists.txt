@@ -49,3 +49,8 @@ foreach(t sigkill dashboard)
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.sh ${t})
   set_tests_properties(monitor_${t} PROPERTIES LABELS "monitor;integration" TIMEOUT 300)
 endforeach()
+add_test(NAME multihost_namespaces
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh)
+set_tests_properties(multihost_namespaces PROPERTIES LABELS "multihost" TIMEOUT 600
+                     SKIP_RETURN_CODE 77)
