@@ -1,7 +1,11 @@
-# The gamatr process set on a compose bridge network: DDS discovery by
-# unicast to the services' names (deploy/cyclonedds-lan.xml), so it also
-# works where the network has no multicast. Restart policies, the monitor
-# and the named volume gamatr-data as in docker-compose.yml.
+# The gamatr process set on a compose bridge network with the LAN config
+# (deploy/cyclonedds-lan.xml): DDS discovery by multicast on the bridge and
+# by unicast to the services' names. A scaled service's name resolves to
+# one of its containers, so the sims of a worker find each other by
+# multicast; on a network without it, name every host as a peer
+# (GAMATR_DDS_PEER0..2, GAMATR_DDS_MULTICAST=false; docs/deploy.md).
+# Restart policies, the monitor and the named volume gamatr-data as in
+# docker-compose.yml.
 #   docker compose -f deploy/docker-compose.bridge.yml up --build --scale sim=4
 version: "3.7"
 x-gamatr: &gamatr
@@ -35,7 +39,8 @@ services:
   monitor:
     <<: *gamatr
     command: >
-      gamatr-monitor record --db /data/monitor.db --http-port ${GAMATR_HTTP_PORT:-8080}
+      gamatr-monitor record --db /data/monitor.db --http-host 0.0.0.0
+      --http-port ${GAMATR_HTTP_PORT:-8080}
     ports:
       - "${GAMATR_HTTP_PORT:-8080}:${GAMATR_HTTP_PORT:-8080}"
     volumes:

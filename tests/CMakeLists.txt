@@ -42,6 +42,11 @@ add_test(NAME compose_two_workers
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
 set_tests_properties(compose_two_workers PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)
+add_test(NAME compose_bridge
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 GAMATR_COMPOSE_FILE=deploy/docker-compose.bridge.yml
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
+set_tests_properties(compose_bridge PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)
 foreach(t sigkill dashboard)
   add_test(NAME monitor_${t}
            COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}

@@ -2,7 +2,8 @@
 # The compose test: builds a runtime image (the binaries built here plus the
 # runtime packages), brings the process set up with docker-compose over
 # podman's Docker API (`--scale sim=4`, paper-2x8: two workers, and the
-# monitor) on host networking, waits for two policy versions, kills the
+# monitor) on host networking or a bridge network (GAMATR_COMPOSE_FILE),
+# waits for two policy versions, kills the
 # learner's process (SIGKILL from the host): its container restarts, the
 # learner resumes from the checkpoint in the named volume and training goes
 # on with the same sims; then it tears the set down.
@@ -11,13 +12,18 @@
 # if missing).
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
+# GAMATR_COMPOSE_FILE: deploy/docker-compose.yml (host networking, the
+# loopback config) or deploy/docker-compose.bridge.yml (a podman bridge
+# network, the LAN config with unicast peers by service name).
+compose="$here/${GAMATR_COMPOSE_FILE:-deploy/docker-compose.yml}"
+[[ -f $compose ]] || { echo "compose_test: no compose file $compose"; exit 1; }
 BIN="${GAMATR_BIN:-$here/build/bin}"
 log() { echo "compose_test: $*"; }
-fail() { log "FAIL: $*"; [[ -n ${DOCKER_HOST:-} ]] && docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" logs --tail 20 2>/dev/null; exit 1; }
+fail() { log "FAIL: $*"; [[ -n ${DOCKER_HOST:-} ]] && docker-compose -f "$compose" -p "$project" logs --tail 20 2>/dev/null; exit 1; }
 
 # 1. Host set-up (idempotent).
 need=()
-for p in podman runc debootstrap docker-compose uidmap; do
+for p in podman runc debootstrap docker-compose uidmap golang-github-containernetworking-plugin-dnsname; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || need+=("$p")
 done
 if ((${#need[@]})); then
@@ -52,7 +58,7 @@ project="gamatr$$"
 
 ctx=$(mktemp -d /tmp/gamatr-compose-ctx-XXXX)
 cleanup() {
-  docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" down -v -t 20 >/dev/null 2>&1
+  docker-compose -f "$compose" -p "$project" down -v -t 20 >/dev/null 2>&1
   kill "$svc" 2>/dev/null; wait "$svc" 2>/dev/null
   rm -rf "$ctx" "$sock"
 }
@@ -75,22 +81,22 @@ if [[ -n ${GAMATR_COMPOSE_IMAGE:-} ]]; then
   export GAMATR_IMAGE="$GAMATR_COMPOSE_IMAGE"
   log "using the image $GAMATR_IMAGE"
 else
-  docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
+  docker-compose -f "$compose" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
     || { tail -20 /tmp/gamatr-compose-build-$$.log; fail "image build"; }
   log "image built in $((SECONDS - t0)) s"
 fi
 
 # 5. Up with four sims: two workers of M = 2.
-docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
+docker-compose -f "$compose" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
 deadline=$((SECONDS + 180))
-until docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" logs learner 2>/dev/null | grep -q 'iter 2/.*version 2  groups 2'; do
+until docker-compose -f "$compose" -p "$project" logs learner 2>/dev/null | grep -q 'iter 2/.*version 2  groups 2'; do
   ((SECONDS < deadline)) || fail "no policy version 2 within 180 s"
   sleep 1
 done
-logs=$(docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" logs learner 2>/dev/null)
+logs=$(docker-compose -f "$compose" -p "$project" logs learner 2>/dev/null)
 echo "$logs" | grep -E 'iter [12]/' | sed 's/^/  /'
 echo "$logs" | grep -q 'worker 1 agent 1' || fail "the four sims did not form two workers"
-dc() { docker-compose -f "$here/deploy/docker-compose.yml" -p "$project" "$@"; }
+dc() { docker-compose -f "$compose" -p "$project" "$@"; }
 running=$(dc ps 2>/dev/null | grep -c ' Up')
 log "$running containers up"
 [[ $running -eq 6 ]] || fail "expected 6 containers (learner, monitor, 4 sims), $running up"
