@@ -18,17 +18,8 @@ set -u
 BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-250}
-work=$(mktemp -d /tmp/gamatr-chaos-XXXX)
-run="$work/run"
-launch_pid=""
-cleanup() {
-  [[ -n $launch_pid ]] && kill -TERM "$launch_pid" 2>/dev/null
-  wait 2>/dev/null
-  [[ -f $run/pids ]] && while read -r _ p; do kill -9 "$p" 2>/dev/null; done < "$run/pids"
-  [[ -z ${KEEP:-} ]] && rm -rf "$work"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; tail -n 20 "$work/launch.out"; exit 1; }
+. "$here/tests/launcher_run.sh"
+launcher_run chaos 20
 SETS=(--set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
 dom=$(( 10 + $$ % 200 ))
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 2 --envs 2 \

@@ -13,17 +13,8 @@ set -u
 BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 COUNT=${COUNT:-600}
-work=$(mktemp -d /tmp/gamatr-garble-XXXX)
-run="$work/run"
-launch_pid=""
-cleanup() {
-  [[ -n $launch_pid ]] && kill -TERM "$launch_pid" 2>/dev/null
-  wait 2>/dev/null
-  [[ -f $run/pids ]] && while read -r _ p; do kill -9 "$p" 2>/dev/null; done < "$run/pids"
-  [[ -z ${KEEP:-} ]] && rm -rf "$work"
-}
-trap cleanup EXIT
-fail() { echo "FAIL: $*"; tail -n 5 "$work/launch.out"; exit 1; }
+. "$here/tests/launcher_run.sh"
+launcher_run garble 5
 dom=$(( 10 + ($$ + 97) % 200 ))
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 1 --envs 2 \
   --iterations 100000 --max-restarts 0 --domain "$dom" --http-port 0 --run-dir "$run" \
