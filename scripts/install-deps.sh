@@ -14,12 +14,13 @@ BUILD_PKGS=(
   libgtest-dev libgmock-dev
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
   libsqlite3-dev sqlite3 libxxhash-dev gnuplot-nox chromium libcpp-httplib-dev
+  prometheus-cpp-dev libjs-chart.js prometheus curl jq
   procps iproute2
   clang libclang-rt-14-dev
 )
 RUNTIME_PKGS=(
   libtorch1.13 libopenblas0-serial libddsc0debian libprotobuf32 libspdlog1.10 libfmt9
-  libyaml-cpp0.7 libsqlite3-0 libxxhash0 libcpp-httplib0.11 gnuplot-nox cyclonedds-tools procps
+  libyaml-cpp0.7 libsqlite3-0 libxxhash0 libcpp-httplib0.11 libprometheus-cpp-core1.0 gnuplot-nox cyclonedds-tools procps
 )
 
 pkgs=("${BUILD_PKGS[@]}")

@@ -33,6 +33,8 @@ head -c 2000 /dev/urandom > "$W/random.pt"
 : > "$W/zero.pt"
 touch "$W/file"
 mkdir -p "$W/dir.csv"
+mkdir -p "$W/badgrid/runs/paper-2x8/matr/s1"
+printf 'iteration,reward_uav1\n1,oops\n' > "$W/badgrid/runs/paper-2x8/matr/s1/train.csv"
 
 # name | expected text | tool and arguments ($W, $BIN and ${tiny[@]} expand).
 cases=$(cat <<'CASES'
@@ -115,6 +117,8 @@ sim envs 0 | envs: must be in [1, 65536] | gamatr-sim --envs 0
 sim envs 1e9 | envs: must be in [1, 65536] | gamatr-sim --envs 1000000000
 monitor db under a file | cannot open database | gamatr-monitor record --db $W/file/m.db
 monitor report empty db | no learner curves | gamatr-monitor report --db $W/empty.db --out $W/r
+monitor import no grid | --grid: | gamatr-monitor import --grid $W/nothing --db $W/i.db
+monitor import bad cell | train.csv:2: reward_uav1 'oops' is not a number | gamatr-monitor import --grid $W/badgrid --db $W/i.db
 bus unknown topic | topic: unknown 'nosuchtopic' | gamatr-bus echo nosuchtopic
 bus publish bad text | --text: not a gamatr.msg.TrajectorySegment | gamatr-bus publish trajectory --text 'no such field: 1'
 bus domain | domain | gamatr-bus echo pairing --domain 999 --timeout 1

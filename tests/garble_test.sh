@@ -16,19 +16,7 @@ COUNT=${COUNT:-600}
 . "$here/tests/launcher_run.sh"
 launcher_run garble 5
 dom=$(( 10 + ($$ + 97) % 200 ))
-GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 1 --envs 2 \
-  --iterations 100000 --max-restarts 0 --domain "$dom" --http-port 0 --run-dir "$run" \
-  --set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
-  > "$work/launch.out" 2>&1 &
-launch_pid=$!
-iteration() { local k; k=$(grep -oE "^iter [0-9]+" "$run/logs/learner.log" 2>/dev/null | tail -n 1 | cut -d" " -f2); echo "${k:-0}"; }
-wait_iteration() {  # wait_iteration N
-  local deadline=$((SECONDS + 180))
-  until (( $(iteration) >= $1 )); do
-    ((SECONDS < deadline)) && kill -0 "$launch_pid" 2>/dev/null || fail "no iteration $1"
-    sleep 0.2
-  done
-}
+launch_small "$dom"
 wait_iteration 3
 before=$(iteration)
 "$BIN/gamatr-bus" garble --domain "$dom" --prefix "g$dom" --count "$COUNT" > "$work/garble.out" 2>&1 ||
@@ -36,7 +24,7 @@ before=$(iteration)
 # Training goes on; the sims report their counts at their next window ends.
 after=$(iteration)
 wait_iteration $((after + 5))
-port=$(grep -oE 'dashboard http://127.0.0.1:[0-9]+' "$run/logs/monitor.log" | tail -n 1 | sed 's/.*://')
+port=$(monitor_port)
 [[ -n $port ]] || fail "no monitor port"
 exec 3<>"/dev/tcp/127.0.0.1/$port"
 printf 'GET /metrics HTTP/1.0\r\nHost: localhost\r\n\r\n' >&3
@@ -57,7 +45,7 @@ done < <(grep '^garble: ' "$work/garble.out")
 checked=0
 check() {  # check PROCESS TOPIC
   for r in schema version checksum bytes inconsistent; do
-    got=$(echo "$metrics" | grep -F "gamatr_rejected_messages_total{process=\"$1\",topic=\"$2\",reason=\"$r\"}" | awk '{ print $2 }')
+    got=$(echo "$metrics" | grep -F "gamatr_rejected_messages_total{process=\"$1\",reason=\"$r\",topic=\"$2\"}" | awk '{ print $2 }')
     [[ ${got:-0} == "${want[$2/$r]}" ]] || fail "$1 $2 $r: counted ${got:-0}, sent ${want[$2/$r]}"
     checked=$((checked + 1))
   done

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Process-level tests of gamatr-monitor: live /metrics, integrity after
 # SIGKILL mid-write and restart without duplicates, the dashboard in
-# headless Chromium (N published samples -> N points; screenshot saved).
+# headless Chromium (three seeds of N iterations -> N mean points and one
+# CI band; a 100-step trace -> the last 25 steps shown; screenshot saved).
 #   monitor_test.sh sigkill|dashboard
 set -u
 BIN="${GAMATR_BIN:?}"
@@ -49,18 +50,39 @@ sigkill)
 dashboard)
   monitor m1
   N=25
-  "$BIN/gamatr-bus" publish-metric --source learner --name mean_episode_reward --label uav=1 "${labels[@]}" \
-    --count $N --value 100 > "$work/pub.log" 2>&1 || fail "publish"
-  for i in $(seq 100); do [[ $(count mean_episode_reward) -ge $N ]] && break; sleep 0.1; done
+  # Three seeds of one (scenario, algo) group: a mean curve and a CI band.
+  for seed in 1 2 3; do
+    "$BIN/gamatr-bus" publish-metric --source learner --name mean_episode_reward --label uav=1 \
+      --label run=mt-s$seed --label algo=ga-matr --label scenario=paper-2x8 --label seed=$seed \
+      --count $N --value $((100 * seed)) > "$work/pub.log" 2>&1 || fail "publish"
+  done
+  # A 100-step episode trace of 2 UAVs and 3 GUs, per-step pairing included.
+  for agent in 0 1; do
+    text=$(awk -v a=$agent 'BEGIN {
+      printf "run: \"mt-s1\" worker: 0 agent: %d iteration: 4 num_gus: 3 episode_reward: 1 ", a
+      for (s = 0; s < 100; s++) printf "uav_xyz: %f uav_xyz: %f uav_xyz: 50 ", -80 + s * 1.2 + a * 20, 40 * sin(s / 15) - a * 30
+      for (s = 0; s < 100; s++) for (g = 0; g < 3; g++) printf "gu_xy: %f gu_xy: %f ", -60 + g * 50 + s * 0.2, -50 + g * 40
+      printf "pairing: \""
+      for (s = 0; s < 100; s++) for (g = 0; g < 3; g++) printf "%s", (g % 2 == a && s >= 50) ? "\\001" : "\\000"
+      printf "\" pairing_start: 0 pairing_end: %d", a }')
+    "$BIN/gamatr-bus" publish trace --key "trace/$agent" --text "$text" > "$work/pub.log" 2>&1 || fail "publish trace: $(cat "$work/pub.log")"
+  done
+  for i in $(seq 100); do [[ $(count mean_episode_reward) -ge $((3 * N)) ]] && break; sleep 0.1; done
+  for i in $(seq 100); do [[ $(sqlite3 "$work/m.db" 'SELECT COUNT(*) FROM traces') -ge 2 ]] && break; sleep 0.1; done
+  [[ $(sqlite3 "$work/m.db" 'SELECT COUNT(*) FROM traces') -eq 2 ]] || fail "traces not recorded"
+  curl -sf "http://127.0.0.1:$port/chart.js" | head -c 200 | grep -q 'Chart.js v3' || fail "/chart.js is not Chart.js 3"
   flags=(--headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking
          --disable-component-update --disable-sync --user-data-dir="$work/chrome" --virtual-time-budget=8000)
   dom=$(timeout 60 chromium "${flags[@]}" --dump-dom "http://127.0.0.1:$port/" 2>"$work/chrome.log")
-  pts=$(echo "$dom" | grep -oE 'data-points="[0-9]+"' | head -1 | grep -oE '[0-9]+')
-  [[ "$pts" == "$N" ]] || fail "dashboard shows '$pts' points, expected $N"
-  circles=$(echo "$dom" | grep -o 'class="pt"' | wc -l)
-  [[ $circles -eq $N ]] || fail "$circles point markers, expected $N"
+  attr() { echo "$dom" | grep -oE "$1=\"[0-9]+\"" | head -1 | grep -oE '[0-9]+'; }
+  [[ "$(attr data-points)" == "$N" ]] || fail "dashboard shows '$(attr data-points)' mean points, expected $N"
+  [[ "$(attr data-bands)" == 1 ]] || fail "dashboard shows '$(attr data-bands)' CI bands, expected 1"
+  [[ "$(attr data-trace-steps)" == 25 ]] || fail "trajectory shows '$(attr data-trace-steps)' steps, expected the last 25"
+  canvases=$(echo "$dom" | grep -o '<canvas' | wc -l)
+  ((canvases >= 2)) || fail "$canvases charts drawn"
+  echo "dashboard: $N mean points, 1 CI band, 25 trajectory steps, $canvases charts"
   mkdir -p "$ART"
-  timeout 60 chromium "${flags[@]}" --window-size=1300,1100 --screenshot="$ART/dashboard.png" \
+  timeout 60 chromium "${flags[@]}" --window-size=1400,1200 --screenshot="$ART/dashboard.png" \
     "http://127.0.0.1:$port/" 2>>"$work/chrome.log" >/dev/null
   [[ -s $ART/dashboard.png ]] || fail "no screenshot"
   echo "screenshot: $ART/dashboard.png"

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "gamatr.pb.h"
 
@@ -41,7 +42,10 @@ constexpr const char* kSamplesPerS = "samples_per_s";
 constexpr const char* kPolicyVersion = "policy_version";
 constexpr const char* kIterations = "iterations";
 constexpr const char* kConnectedSims = "connected_sims";
-constexpr const char* kUpdateSeconds = "update_seconds";
+constexpr const char* kUpdateSeconds = "update_seconds";  // histogram
+// Trajectory segment publish-to-receive time (histogram; the publisher's
+// and the learner's wall clocks, so across hosts it includes their skew).
+constexpr const char* kTrajectoryLatencySeconds = "trajectory_latency_seconds";
 constexpr const char* kCriticLoss = "critic_loss";
 constexpr const char* kDiscardedGroups = "discarded_groups";
 constexpr const char* kStaleSegments = "stale_segments";
@@ -54,8 +58,49 @@ constexpr const char* kMeanRateMbps = "mean_rate_mbps";
 constexpr const char* kFairnessStdMbps = "fairness_std_mbps";
 constexpr const char* kGusServed = "gus_served";
 constexpr const char* kRolloutEnvStepsPerS = "rollout_env_steps_per_s";
+// One lockstep step of the sim's agent: its turns plus the env step, waits
+// for the other agents' pairings included (histogram).
+constexpr const char* kStepSeconds = "step_seconds";
 // Launcher metrics (labels run, process).
 constexpr const char* kProcessRestarts = "process_restarts";
+
+// How a metric of the topic is exposed to Prometheus by the monitor.
+enum class Kind { kGauge, kCounter, kHistogram };
+struct Definition {
+  const char* name;     // on the metrics topic
+  const char* exposed;  // Prometheus family name; null: not exposed
+  Kind kind;
+  const char* help;
+  std::vector<const char*> labels;  // label keys copied onto the series
+  // The Prometheus label that carries the sample's source; null: none.
+  const char* source_label;
+  std::vector<double> bounds;  // histogram bucket upper bounds, ascending
+};
+// Every metric of the topic, in publishing order of sources.
+const std::vector<Definition>& Definitions();
+// The definition of `name`, or null.
+const Definition* Find(const std::string& name);
+
+// Families the monitor derives itself (not from the metrics topic).
+constexpr const char* kExposedConnectedSims = "gamatr_connected_sims";
+
+// A publisher's histogram of one metric: cumulative since construction.
+// Thread safety: not thread-safe.
+class Histogram {
+ public:
+  explicit Histogram(const char* name);  // name must have a histogram entry
+  void Observe(double v);
+  // Fills m's histogram and sets m's value to the mean of the observations
+  // since the previous Fill (the last mean if there were none).
+  void Fill(msg::Metric* m);
+  uint64_t count() const { return count_; }
+
+ private:
+  const Definition* def_;
+  std::vector<uint64_t> counts_;
+  double sum_ = 0, window_sum_ = 0, last_mean_ = 0;
+  uint64_t count_ = 0, window_count_ = 0;
+};
 
 // A label's value ("" if absent), and the uav label as a number (0 if
 // absent).

@@ -33,6 +33,13 @@ inline int64_t MonotonicNanos() {
       .count();
 }
 
+// Nanoseconds since the Unix epoch (timestamps compared across processes).
+inline int64_t WallNanos() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
 // This machine's host name ("" if unknown).
 inline std::string HostName() {
   char host[256] = {0};

@@ -1,41 +1,115 @@
 #include "monitor/live.h"
 
+#include <prometheus/counter.h>
+#include <prometheus/gauge.h>
+#include <prometheus/histogram.h>
+#include <prometheus/registry.h>
+#include <prometheus/text_serializer.h>
+
 #include <cstdio>
 #include <sstream>
+#include <vector>
 
 #include "bus/metrics.h"
 
 namespace gamatr::monitor {
 
-std::string EscapeLabel(const std::string& v) {
-  std::string out;
-  for (char c : v) {
-    if (c == '\\')
-      out += "\\\\";
-    else if (c == '"')
-      out += "\\\"";
-    else if (c == '\n')
-      out += "\\n";
-    else
-      out += c;
-  }
-  return out;
-}
+namespace mt = bus::metrics;
+namespace lb = bus::metrics::label;
 
-std::string SanitiseMetricName(const std::string& n) {
-  std::string out;
-  for (char c : n) {
-    bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
-              (c >= '0' && c <= '9') || c == '_' || c == ':';
-    out += ok ? c : '_';
+struct LiveState::Exposition {
+  prometheus::Registry registry;
+  std::map<std::string, prometheus::Family<prometheus::Gauge>*> gauges;
+  std::map<std::string, prometheus::Family<prometheus::Counter>*> counters;
+  std::map<std::string, prometheus::Family<prometheus::Histogram>*> histograms;
+  prometheus::Gauge* connected_sims = nullptr;
+
+  Exposition() {
+    for (const mt::Definition& d : mt::Definitions()) {
+      if (!d.exposed) continue;
+      switch (d.kind) {
+        case mt::Kind::kGauge:
+          gauges[d.name] =
+              &prometheus::BuildGauge().Name(d.exposed).Help(d.help).Register(
+                  registry);
+          break;
+        case mt::Kind::kCounter:
+          counters[d.name] =
+              &prometheus::BuildCounter().Name(d.exposed).Help(d.help).Register(
+                  registry);
+          break;
+        case mt::Kind::kHistogram:
+          histograms[d.name] = &prometheus::BuildHistogram()
+                                    .Name(d.exposed)
+                                    .Help(d.help)
+                                    .Register(registry);
+          break;
+      }
+    }
+    connected_sims = &prometheus::BuildGauge()
+                          .Name(mt::kExposedConnectedSims)
+                          .Help("Sims alive on the bus.")
+                          .Register(registry)
+                          .Add({});
   }
-  if (out.empty() || (out[0] >= '0' && out[0] <= '9')) out = "_" + out;
-  return out;
+
+  // A published total: counters only go up, so a smaller total (its
+  // publisher restarted) starts the series again.
+  void SetCounter(const std::string& name, const prometheus::Labels& labels,
+                  double total) {
+    auto& fam = *counters.at(name);
+    prometheus::Counter* c = &fam.Add(labels);
+    if (total < c->Value()) {
+      fam.Remove(c);
+      c = &fam.Add(labels);
+    }
+    c->Increment(total - c->Value());
+  }
+
+  // A publisher's counts since it started replace the series.
+  void SetHistogram(const mt::Definition& d, const prometheus::Labels& labels,
+                    const msg::HistogramCounts& h) {
+    if (static_cast<size_t>(h.counts_size()) != d.bounds.size() + 1) return;
+    auto& fam = *histograms.at(d.name);
+    fam.Remove(&fam.Add(labels, d.bounds));
+    std::vector<double> counts(h.counts().begin(), h.counts().end());
+    fam.Add(labels, d.bounds).ObserveMultiple(counts, h.sum());
+  }
+
+  void OnMetric(const msg::Metric& m) {
+    const mt::Definition* d = mt::Find(m.name());
+    if (!d || !d->exposed) return;
+    prometheus::Labels labels;
+    for (const char* key : d->labels) labels[key] = mt::Label(m, key);
+    if (d->source_label) labels[d->source_label] = m.source();
+    switch (d->kind) {
+      case mt::Kind::kGauge:
+        gauges.at(d->name)->Add(labels).Set(m.value());
+        break;
+      case mt::Kind::kCounter:
+        SetCounter(d->name, labels, m.value());
+        break;
+      case mt::Kind::kHistogram:
+        if (m.has_histogram()) SetHistogram(*d, labels, m.histogram());
+        break;
+    }
+  }
+};
+
+LiveState::LiveState() : prom_(new Exposition) {}
+LiveState::~LiveState() = default;
+
+void LiveState::SetRejected(const std::string& topic, const std::string& reason,
+                            uint64_t n) {
+  rejected_[{"monitor", topic, reason}] = static_cast<double>(n);
+  prom_->SetCounter(
+      mt::kRejectedMessages,
+      {{lb::kProcess, "monitor"}, {lb::kTopic, topic}, {lb::kReason, reason}},
+      static_cast<double>(n));
 }
 
 void LiveState::OnMetric(const msg::Metric& m) {
-  namespace mt = bus::metrics;
-  namespace lb = bus::metrics::label;
+  prom_->OnMetric(m);
   if (m.source() == mt::kLearner) {
     run_ = mt::Label(m, lb::kRun);
     algo_ = mt::Label(m, lb::kAlgo);
@@ -48,8 +122,6 @@ void LiveState::OnMetric(const msg::Metric& m) {
     } else if (m.name() != mt::kRunConfig) {
       learner_[m.name()] = m.value();
     }
-  } else if (m.source() == mt::kLauncher && m.name() == mt::kProcessRestarts) {
-    restarts_[mt::Label(m, lb::kProcess)] = m.value();
   } else if (mt::IsSimSource(m.source())) {
     if (m.name() == mt::kEpisodeReward) {
       const int uav = mt::Uav(m);
@@ -61,8 +133,6 @@ void LiveState::OnMetric(const msg::Metric& m) {
       }
       sum += m.value();
       ++sim_reward_n_[uav];
-    } else if (m.name() == mt::kRolloutEnvStepsPerS) {
-      sim_speed_[m.source()] = m.value();
     } else if (m.name() == mt::kRejectedMessages) {
       rejected_[{m.source(), mt::Label(m, lb::kTopic),
                  mt::Label(m, lb::kReason)}] = m.value();
@@ -76,69 +146,11 @@ void LiveState::OnHello(const std::string& key, const msg::Hello* h) {
   } else if (h->role() == "sim") {
     sims_.insert(key);
   }
+  prom_->connected_sims->Set(static_cast<double>(sims_.size()));
 }
 
 std::string LiveState::Prometheus() const {
-  std::ostringstream o;
-  o.precision(17);
-  const std::string base = "run=\"" + EscapeLabel(run_) + "\",algo=\"" +
-                           EscapeLabel(algo_) + "\",scenario=\"" +
-                           EscapeLabel(scenario_) + "\"";
-  o << "# HELP gamatr_mean_episode_reward Mean episode reward per UAV of the "
-       "last iteration.\n"
-    << "# TYPE gamatr_mean_episode_reward gauge\n";
-  for (const auto& [uav, v] : uav_reward_) {
-    o << "gamatr_mean_episode_reward{" << base << ",uav=\"" << uav << "\"} "
-      << v << "\n";
-  }
-  auto gauge = [&](const char* name, const char* help, const std::string& key) {
-    auto it = learner_.find(key);
-    if (it == learner_.end()) return;
-    o << "# HELP " << name << " " << help << "\n# TYPE " << name << " gauge\n"
-      << name << "{" << base << "} " << it->second << "\n";
-  };
-  gauge("gamatr_samples_per_second",
-        "UAV-steps per second of the last iteration.",
-        bus::metrics::kSamplesPerS);
-  gauge("gamatr_policy_version", "Version of the policy the learner publishes.",
-        bus::metrics::kPolicyVersion);
-  gauge("gamatr_critic_loss", "Critic loss of the last update.",
-        bus::metrics::kCriticLoss);
-  if (learner_.count(bus::metrics::kIterations)) {
-    o << "# HELP gamatr_iterations_total Training iterations completed.\n"
-      << "# TYPE gamatr_iterations_total counter\n"
-      << "gamatr_iterations_total{" << base << "} "
-      << learner_.at(bus::metrics::kIterations) << "\n";
-  }
-  o << "# HELP gamatr_connected_sims Sims alive on the bus.\n# TYPE "
-       "gamatr_connected_sims gauge\n"
-    << "gamatr_connected_sims " << sims_.size() << "\n";
-  o << "# HELP gamatr_sim_env_steps_per_second Rollout speed of each sim's "
-       "last episode.\n"
-    << "# TYPE gamatr_sim_env_steps_per_second gauge\n";
-  for (const auto& [src, v] : sim_speed_) {
-    o << "gamatr_sim_env_steps_per_second{source=\"" << EscapeLabel(src)
-      << "\"} " << v << "\n";
-  }
-  if (!restarts_.empty()) {
-    o << "# HELP gamatr_process_restarts_total Restarts of a crashed process "
-         "by the launcher.\n"
-      << "# TYPE gamatr_process_restarts_total counter\n";
-    for (const auto& [process, n] : restarts_) {
-      o << "gamatr_process_restarts_total{process=\"" << EscapeLabel(process)
-        << "\"} " << n << "\n";
-    }
-  }
-  o << "# HELP gamatr_rejected_messages_total Samples dropped on receipt, "
-       "per receiving process, topic and reason.\n"
-    << "# TYPE gamatr_rejected_messages_total counter\n";
-  for (const auto& [k, n] : rejected_) {
-    const auto& [process, topic, reason] = k;
-    o << "gamatr_rejected_messages_total{process=\"" << EscapeLabel(process)
-      << "\",topic=\"" << EscapeLabel(topic) << "\",reason=\""
-      << EscapeLabel(reason) << "\"} " << n << "\n";
-  }
-  return o.str();
+  return prometheus::TextSerializer().Serialize(prom_->registry.Collect());
 }
 
 std::string LiveState::Text() const {

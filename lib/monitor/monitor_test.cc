@@ -1,12 +1,16 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
 
+#include "bus/metrics.h"
+#include "monitor/import.h"
 #include "monitor/live.h"
 #include "monitor/recorder.h"
 #include "monitor/views.h"
@@ -176,6 +180,16 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
   (*restart.mutable_labels())["process"] = "learner";
   restart.set_value(2);
   s.OnMetric(restart);
+  msg::Metric step;  // a sim's lockstep step histogram
+  step.set_source("sim/0/1");
+  step.set_name("step_seconds");
+  (*step.mutable_labels())["run"] = "r1";
+  (*step.mutable_labels())["worker"] = "0";
+  (*step.mutable_labels())["uav"] = "2";
+  bus::metrics::Histogram steps("step_seconds");
+  for (double v : {0.0002, 0.0008, 0.0009, 0.003, 5.0}) steps.Observe(v);
+  steps.Fill(&step);
+  s.OnMetric(step);
   const std::string text = s.Prometheus();
   std::istringstream in(text);
   std::string line;
@@ -183,7 +197,7 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
       R"(^([a-zA-Z_:][a-zA-Z0-9_:]*)(\{([a-zA-Z_][a-zA-Z0-9_]*="([^"\\\n]|\\["\\n])*")(,[a-zA-Z_][a-zA-Z0-9_]*="([^"\\\n]|\\["\\n])*")*\})? [-+0-9.eE]+(inf|Inf|NaN)?$)");
   const std::regex help(R"(^# HELP [a-zA-Z_:][a-zA-Z0-9_:]* .+$)");
   const std::regex type(
-      R"(^# TYPE ([a-zA-Z_:][a-zA-Z0-9_:]*) (gauge|counter)$)");
+      R"(^# TYPE ([a-zA-Z_:][a-zA-Z0-9_:]*) (gauge|counter|histogram)$)");
   std::set<std::string> typed;
   int samples = 0;
   while (std::getline(in, line)) {
@@ -199,7 +213,10 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
     ASSERT_TRUE(std::regex_match(line, mt, sample))
         << "bad sample line: " << line;
     std::string name = mt[1];
-    EXPECT_TRUE(typed.count(name)) << "sample before its TYPE: " << line;
+    const std::regex part("(_bucket|_sum|_count)$");
+    EXPECT_TRUE(typed.count(name) ||
+                typed.count(std::regex_replace(name, part, "")))
+        << "sample before its TYPE: " << line;
     ++samples;
   }
   EXPECT_GE(samples, 6);
@@ -209,17 +226,180 @@ TEST(MonitorTest, PrometheusExpositionFollowsTheFormat) {
       << text;
   EXPECT_NE(text.find("gamatr_connected_sims 1\n"), std::string::npos);
   EXPECT_NE(text.find("gamatr_rejected_messages_total{process=\"monitor\","
-                      "topic=\"metrics\",reason=\"checksum\"} 2\n"),
+                      "reason=\"checksum\",topic=\"metrics\"} 2\n"),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("gamatr_rejected_messages_total{process=\"learner\","
-                      "topic=\"trajectory\",reason=\"inconsistent\"} 5\n"),
+                      "reason=\"inconsistent\",topic=\"trajectory\"} 5\n"),
             std::string::npos)
       << text;
   EXPECT_NE(text.find("gamatr_process_restarts_total{process=\"learner\"} 2\n"),
             std::string::npos)
       << text;
-  EXPECT_EQ(SanitiseMetricName("9a-b.c"), "_9a_b_c");
+  // Cumulative buckets with le labels, the +Inf bucket equal to _count.
+  EXPECT_NE(text.find("gamatr_step_seconds_bucket{run=\"r1\",uav=\"2\","
+                      "worker=\"0\",le=\"0.001\"} 3\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("le=\"+Inf\"} 5\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("gamatr_step_seconds_count{run=\"r1\",uav=\"2\","
+                      "worker=\"0\"} 5\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("# TYPE gamatr_step_seconds histogram"),
+            std::string::npos);
+}
+
+TEST(MonitorTest, HistogramSamplesReplaceTheSeriesAndCountersRestart) {
+  LiveState s;
+  bus::metrics::Histogram h("update_seconds");
+  msg::Metric m;
+  m.set_source("learner");
+  m.set_name("update_seconds");
+  (*m.mutable_labels())["run"] = "r";
+  h.Observe(0.3);
+  h.Fill(&m);
+  EXPECT_DOUBLE_EQ(m.value(), 0.3);
+  s.OnMetric(m);
+  h.Observe(0.7);
+  h.Observe(0.9);
+  h.Fill(&m);
+  EXPECT_DOUBLE_EQ(m.value(), 0.8);  // the mean since the last sample
+  s.OnMetric(m);
+  s.OnMetric(m);  // the same sample again (a replayed history) counts once
+  std::string text = s.Prometheus();
+  EXPECT_NE(text.find("gamatr_update_seconds_count{algo=\"\",run=\"r\","
+                      "scenario=\"\"} 3\n"),
+            std::string::npos)
+      << text;
+  // A histogram of the wrong size is ignored.
+  m.mutable_histogram()->add_counts(1);
+  s.OnMetric(m);
+  EXPECT_EQ(s.Prometheus(), text);
+  // A total that goes down (its publisher restarted) restarts the counter.
+  msg::Metric it;
+  it.set_source("learner");
+  it.set_name("iterations");
+  (*it.mutable_labels())["run"] = "r";
+  it.set_value(7);
+  s.OnMetric(it);
+  it.set_value(2);
+  s.OnMetric(it);
+  text = s.Prometheus();
+  EXPECT_NE(text.find("gamatr_iterations_total{algo=\"\",run=\"r\","
+                      "scenario=\"\"} 2\n"),
+            std::string::npos)
+      << text;
+  EXPECT_THROW(bus::metrics::Histogram("iterations"), std::logic_error);
+}
+
+TEST(MonitorTest, GroupsAverageTheSeedsOfAnAlgorithmWithACi) {
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(TempDb("groups"), &r).ok());
+  // Three runs of one group; the third stops after iteration 1.
+  const double reward[3][2] = {{10, 20}, {12, 26}, {14, 0}};
+  for (int run = 0; run < 3; ++run) {
+    for (int it = 0; it < (run == 2 ? 1 : 2); ++it) {
+      msg::Metric m = Learner(it, 1, reward[run][it]);
+      (*m.mutable_labels())["run"] = "r" + std::to_string(run);
+      ASSERT_TRUE(r.RecordMetric(m).ok());
+    }
+  }
+  msg::Metric other = Learner(0, 1, 99);  // another algorithm: its own group
+  (*other.mutable_labels())["run"] = "x";
+  (*other.mutable_labels())["algo"] = "ippo";
+  ASSERT_TRUE(r.RecordMetric(other).ok());
+  const auto j = nlohmann::json::parse(GroupsJson(r));
+  ASSERT_EQ(j.size(), 2u);
+  const auto& g = j[0]["algo"] == "ga-matr" ? j[0] : j[1];
+  EXPECT_EQ(g["scenario"], "paper-2x8");
+  EXPECT_EQ(g["runs"].size(), 3u);
+  ASSERT_EQ(g["points"].size(), 2u);
+  // Iteration 0: 10, 12, 14: mean 12, s = 2, t(0.975, 2) = 4.303.
+  const auto& p0 = g["points"][0];
+  EXPECT_EQ(p0[0], 0);
+  EXPECT_DOUBLE_EQ(p0[1].get<double>(), 12);
+  EXPECT_NEAR(p0[2].get<double>(), 12 - 4.303 * 2 / std::sqrt(3.0), 1e-3);
+  EXPECT_NEAR(p0[3].get<double>(), 12 + 4.303 * 2 / std::sqrt(3.0), 1e-3);
+  EXPECT_EQ(p0[4], 3);
+  const auto& p1 = g["points"][1];  // two runs reached iteration 1
+  EXPECT_DOUBLE_EQ(p1[1].get<double>(), 23);
+  EXPECT_EQ(p1[4], 2);
+  EXPECT_EQ(g["curves"][2].size(), 1u);
+  const auto& o = j[0]["algo"] == "ippo" ? j[0] : j[1];
+  EXPECT_DOUBLE_EQ(o["points"][0][2].get<double>(), 99);  // one run: lo = mean
+}
+
+TEST(MonitorTest, TraceViewHasTheOwnerOfEveryGuAtEveryStep) {
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(TempDb("trace"), &r).ok());
+  const int T = 3, N = 2;
+  for (uint32_t a = 0; a < 2; ++a) {
+    msg::EpisodeTrace t;
+    t.set_run("r1");
+    t.set_agent(a);
+    t.set_iteration(5);
+    t.set_num_gus(N);
+    for (int i = 0; i < 3 * T; ++i) t.add_uav_xyz(static_cast<float>(i));
+    for (int i = 0; i < 2 * T * N; ++i) t.add_gu_xy(static_cast<float>(i));
+    // Agent 0 serves GU 0 at steps 0-1, agent 1 serves it at step 2 and
+    // GU 1 at every step.
+    const char pairing[2][T * N] = {{1, 0, 1, 0, 0, 0}, {0, 1, 0, 1, 1, 1}};
+    t.set_pairing(std::string(pairing[a], T * N));
+    ASSERT_TRUE(r.RecordTrace(t).ok());
+  }
+  const auto j = nlohmann::json::parse(TraceJson(r));
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["steps"], T);
+  const auto& owner = j[0]["owner"];
+  ASSERT_EQ(owner.size(), static_cast<size_t>(T));
+  EXPECT_EQ(owner[0], nlohmann::json({0, 1}));
+  EXPECT_EQ(owner[1], nlohmann::json({0, 1}));
+  EXPECT_EQ(owner[2], nlohmann::json({1, 1}));
+}
+
+TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
+  namespace fs = std::filesystem;
+  const fs::path grid =
+      "/tmp/gamatr_mon_" + std::to_string(::getpid()) + "_grid";
+  fs::remove_all(grid);
+  auto write = [&](const std::string& rel, const std::string& text) {
+    fs::create_directories((grid / rel).parent_path());
+    std::ofstream(grid / rel) << text;
+  };
+  const std::string header = "iteration,env_steps,reward_uav1,reward_uav2\n";
+  write("runs/paper-2x8/matr/s1/train.csv",
+        header + "1,400,10,20\n2,800,11,21\n");
+  write("runs/paper-2x8/matr/s2/train.csv", header + "1,400,12,22\n");
+  write("runs/paper-2x8/greedy/s1/rollout.txt", "a built-in policy\n");
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(TempDb("import"), &r).ok());
+  ImportStats st;
+  ASSERT_TRUE(ImportGrid(grid.string(), &r, &st).ok());
+  EXPECT_EQ(st.runs, 2);
+  EXPECT_EQ(st.metrics, 6);
+  ASSERT_TRUE(ImportGrid(grid.string(), &r, &st).ok());  // again: no dups
+  EXPECT_EQ(r.Count("metrics"), 6);
+  const auto j = nlohmann::json::parse(GroupsJson(r));
+  ASSERT_EQ(j.size(), 2u);  // matr UAV 1 and 2
+  EXPECT_EQ(j[0]["algo"], "matr");
+  EXPECT_EQ(j[0]["runs"],
+            nlohmann::json({"paper-2x8/matr/s1", "paper-2x8/matr/s2"}));
+  EXPECT_DOUBLE_EQ(j[0]["points"][0][1].get<double>(), 11);
+
+  write("runs/paper-2x8/matr/s3/train.csv", header + "1,400,x,22\n");
+  Status s = ImportGrid(grid.string(), &r, &st);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("s3/train.csv:2: reward_uav1 'x'"),
+            std::string::npos)
+      << s.message();
+  write("runs/paper-2x8/matr/s3/train.csv", "it,reward_uav1\n1,2\n");
+  s = ImportGrid(grid.string(), &r, &st);
+  EXPECT_NE(s.message().find("no 'iteration' column"), std::string::npos)
+      << s.message();
+  s = ImportGrid((grid / "nope").string(), &r, &st);
+  EXPECT_NE(s.message().find("--grid"), std::string::npos) << s.message();
+  fs::remove_all(grid);
 }
 
 TEST(MonitorTest, FollowTextShowsUnseenValuesAsDashes) {

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "bus/metrics.h"
 
@@ -19,6 +21,16 @@ std::string LabelsText(const msg::Metric& m) {
   for (const auto& [k, v] : sorted)
     out += (out.empty() ? "" : ",") + k + "=" + v;
   return out;
+}
+
+// {"counts":[...],"sum":x} of a histogram metric, "" without one.
+std::string HistogramText(const msg::Metric& m) {
+  if (!m.has_histogram()) return "";
+  nlohmann::json j;
+  j["counts"] = std::vector<uint64_t>(m.histogram().counts().begin(),
+                                      m.histogram().counts().end());
+  j["sum"] = m.histogram().sum();
+  return j.dump();
 }
 
 using bus::metrics::Label;
@@ -65,7 +77,7 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
       " config TEXT, start_time REAL);"
       "CREATE TABLE IF NOT EXISTS metrics(run TEXT, source TEXT, name TEXT, "
       "step INTEGER,"
-      " labels TEXT, wall_time REAL, value REAL, uav INTEGER,"
+      " labels TEXT, wall_time REAL, value REAL, uav INTEGER, histogram TEXT,"
       " PRIMARY KEY(run, source, name, step, labels));"
       "CREATE TABLE IF NOT EXISTS episodes(run TEXT, worker INTEGER, env "
       "INTEGER, episode INTEGER,"
@@ -110,15 +122,30 @@ void Recorder::UpdateReceipt(const std::string& run) {
 }
 
 Status Recorder::Migrate() {
-  // Databases written before the uav column: add it and fill it.
-  Stmt st;
-  GAMATR_RETURN_IF_ERROR(Prepare(
-      "SELECT 1 FROM pragma_table_info('metrics') WHERE name = 'uav'", &st));
-  if (sqlite3_step(st.s) == SQLITE_ROW) return Status::Ok();
-  return Exec(
-      "ALTER TABLE metrics ADD COLUMN uav INTEGER;"
-      "UPDATE metrics SET uav = CAST(substr(labels, instr(labels, 'uav=') + 4)"
-      " AS INTEGER) WHERE instr(labels, 'uav=') > 0;");
+  // Databases written before a column: add it (uav: and fill it).
+  auto has = [&](const char* column, bool* out) {
+    Stmt st;
+    GAMATR_RETURN_IF_ERROR(Prepare(
+        std::string(
+            "SELECT 1 FROM pragma_table_info('metrics') WHERE name = '") +
+            column + "'",
+        &st));
+    *out = sqlite3_step(st.s) == SQLITE_ROW;
+    return Status::Ok();
+  };
+  bool uav = false, histogram = false;
+  GAMATR_RETURN_IF_ERROR(has("uav", &uav));
+  if (!uav) {
+    GAMATR_RETURN_IF_ERROR(Exec(
+        "ALTER TABLE metrics ADD COLUMN uav INTEGER;"
+        "UPDATE metrics SET uav = CAST(substr(labels, instr(labels, 'uav=') + "
+        "4) AS INTEGER) WHERE instr(labels, 'uav=') > 0;"));
+  }
+  GAMATR_RETURN_IF_ERROR(has("histogram", &histogram));
+  if (!histogram)
+    GAMATR_RETURN_IF_ERROR(
+        Exec("ALTER TABLE metrics ADD COLUMN histogram TEXT;"));
+  return Status::Ok();
 }
 
 Status Recorder::RecordRun(const std::string& run,
@@ -186,8 +213,8 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
     Stmt st;
     GAMATR_RETURN_IF_ERROR(
         Prepare("INSERT OR IGNORE INTO metrics(run, source, name, step, "
-                "labels, wall_time, value, uav)"
-                " VALUES(?, ?, ?, ?, ?, ?, ?, ?)",
+                "labels, wall_time, value, uav, histogram)"
+                " VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 &st));
     const std::string labels = LabelsText(m);
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
@@ -202,6 +229,11 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
       sqlite3_bind_null(st.s, 8);
     else
       sqlite3_bind_int64(st.s, 8, std::atoll(uav.c_str()));
+    const std::string hist = HistogramText(m);
+    if (hist.empty())
+      sqlite3_bind_null(st.s, 9);
+    else
+      sqlite3_bind_text(st.s, 9, hist.c_str(), -1, SQLITE_TRANSIENT);
     if (sqlite3_step(st.s) != SQLITE_DONE)
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
   }
@@ -289,7 +321,7 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
   Stmt st;
   GAMATR_RETURN_IF_ERROR(
       Prepare("SELECT m.run, IFNULL(r.algo, ''), IFNULL(m.uav, 0), m.step, "
-              "m.value FROM "
+              "m.value, IFNULL(r.scenario, '') FROM "
               "metrics m"
               " LEFT JOIN runs r ON r.run = m.run"
               " WHERE m.source = 'learner' AND m.name = 'mean_episode_reward'"
@@ -302,6 +334,7 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
     p.uav = static_cast<int>(sqlite3_column_int64(st.s, 2));
     p.step = sqlite3_column_int64(st.s, 3);
     p.value = sqlite3_column_double(st.s, 4);
+    p.scenario = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 5));
     out->push_back(p);
   }
   return Status::Ok();
@@ -310,8 +343,9 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
 Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
   Stmt st;
   GAMATR_RETURN_IF_ERROR(Prepare(
-      "SELECT e.run, IFNULL(r.algo, ''), e.agent, e.episode, e.episode_reward"
-      " FROM episodes e LEFT JOIN runs r ON r.run = e.run"
+      "SELECT e.run, IFNULL(r.algo, ''), e.agent, e.episode, e.episode_reward,"
+      " IFNULL(r.scenario, '') FROM episodes e LEFT JOIN runs r ON r.run = "
+      "e.run"
       " WHERE e.episode_reward IS NOT NULL ORDER BY e.run, e.agent, e.episode",
       &st));
   while (sqlite3_step(st.s) == SQLITE_ROW) {
@@ -321,6 +355,7 @@ Status Recorder::Episodes(std::vector<EpisodeRow>* out) const {
     r.uav = static_cast<int>(sqlite3_column_int64(st.s, 2)) + 1;
     r.episode = sqlite3_column_int64(st.s, 3);
     r.reward = sqlite3_column_double(st.s, 4);
+    r.scenario = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 5));
     out->push_back(r);
   }
   return Status::Ok();

@@ -3,10 +3,12 @@
 // Tables (idempotent keys, so a restarted monitor that is served the same
 // transient-local history again inserts nothing twice):
 //   runs(run PK, algo, scenario, seed, config, start_time)
-//   metrics(run, source, name, step, labels, wall_time, value, uav)
+//   metrics(run, source, name, step, labels, wall_time, value, uav,
+//           histogram)
 //           PK (run, source, name, step, labels); labels: the sorted
 //           "key=value,..." text of the message's labels, uav: its uav
-//           label as a number (NULL without one)
+//           label as a number (NULL without one), histogram: a histogram
+//           metric's {"counts": [...], "sum": s} (NULL for others)
 //   episodes(run, worker, env, episode, agent, episode_reward, mean_rate,
 //            fairness_std, gus_served) PK (run, worker, env, episode, agent)
 //   traces(run, worker, agent, iteration, env, episode_reward, trace)
@@ -65,7 +67,7 @@ class Recorder {
 
   // Queries for the views and the report.
   struct CurvePoint {
-    std::string run, algo;
+    std::string run, algo, scenario;
     int uav = 0;
     int64_t step = 0;
     double value = 0;
@@ -73,7 +75,7 @@ class Recorder {
   // Learner mean episode reward per UAV and iteration, all runs.
   Status Curves(std::vector<CurvePoint>* out) const;
   struct EpisodeRow {
-    std::string run, algo;
+    std::string run, algo, scenario;
     int uav = 0;
     int64_t episode = 0;
     double reward = 0;

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/stats.h"
+
 namespace gamatr::monitor {
 
 using nlohmann::json;
@@ -28,16 +30,53 @@ std::string CurvesJson(const Recorder& r) {
   return out.dump();
 }
 
+std::string GroupsJson(const Recorder& r) {
+  std::vector<Recorder::CurvePoint> pts;
+  r.Curves(&pts);
+  struct Group {
+    std::vector<std::string> runs;
+    std::map<std::string, json> curves;                   // run -> points
+    std::map<int64_t, std::vector<double>> by_iteration;  // over runs
+  };
+  // (scenario, algo, uav) -> group
+  std::map<std::tuple<std::string, std::string, int>, Group> groups;
+  for (const auto& p : pts) {
+    Group& g = groups[{p.scenario, p.algo, p.uav}];
+    if (!g.curves.count(p.run)) g.runs.push_back(p.run);
+    g.curves[p.run].push_back({p.step, p.value});
+    g.by_iteration[p.step].push_back(p.value);
+  }
+  json out = json::array();
+  for (auto& [k, g] : groups) {
+    json points = json::array(), curves = json::array();
+    for (const auto& [it, values] : g.by_iteration) {
+      const MeanCi ci = MeanWithCi95(values);
+      points.push_back({it, ci.mean, ci.mean - ci.half_width,
+                        ci.mean + ci.half_width, ci.n});
+    }
+    for (const std::string& run : g.runs) curves.push_back(g.curves[run]);
+    out.push_back({{"scenario", std::get<0>(k)},
+                   {"algo", std::get<1>(k)},
+                   {"uav", std::get<2>(k)},
+                   {"runs", g.runs},
+                   {"points", points},
+                   {"curves", curves}});
+  }
+  return out.dump();
+}
+
 std::string BoxJson(const Recorder& r) {
   std::vector<Recorder::EpisodeRow> rows;
   r.Episodes(&rows);
-  std::map<std::tuple<std::string, std::string, int>, json> by;
-  for (const auto& e : rows) by[{e.run, e.algo, e.uav}].push_back(e.reward);
+  std::map<std::tuple<std::string, std::string, int, std::string>, json> by;
+  for (const auto& e : rows)
+    by[{e.run, e.algo, e.uav, e.scenario}].push_back(e.reward);
   json out = json::array();
   for (auto& [k, v] : by) {
     out.push_back({{"run", std::get<0>(k)},
                    {"algo", std::get<1>(k)},
                    {"uav", std::get<2>(k)},
+                   {"scenario", std::get<3>(k)},
                    {"rewards", v}});
   }
   return out.dump();
@@ -82,7 +121,18 @@ std::string TraceJson(const Recorder& r) {
     const int N =
         w.agents.empty() ? 0 : static_cast<int>(w.agents[0]->num_gus());
     std::vector<int> start(N, -1), end(N, -1);
+    // Per-step owners, when every agent's trace has its T x N pairing.
+    const int T = w.agents.empty() ? 0 : w.agents[0]->uav_xyz_size() / 3;
+    bool per_step = N > 0 && T > 0;
+    for (const auto* t : w.agents)
+      per_step = per_step && t->pairing().size() == static_cast<size_t>(T) * N;
+    std::vector<std::vector<int>> owner(per_step ? T : 0,
+                                        std::vector<int>(N, -1));
     for (const auto* t : w.agents) {
+      for (int s = 0; per_step && s < T; ++s)
+        for (int g = 0; g < N; ++g)
+          if (t->pairing()[static_cast<size_t>(s) * N + g])
+            owner[s][g] = static_cast<int>(t->agent());
       json path = json::array();
       for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3)
         path.push_back({t->uav_xyz(i), t->uav_xyz(i + 1)});
@@ -95,10 +145,10 @@ std::string TraceJson(const Recorder& r) {
     }
     if (!w.agents.empty()) {
       const auto* t = w.agents[0];
-      const int T = N > 0 ? t->gu_xy_size() / (2 * N) : 0;
+      const int gu_steps = N > 0 ? t->gu_xy_size() / (2 * N) : 0;
       for (int g = 0; g < N; ++g) {
         json path = json::array();
-        for (int s = 0; s < T; ++s)
+        for (int s = 0; s < gu_steps; ++s)
           path.push_back(
               {t->gu_xy((s * N + g) * 2), t->gu_xy((s * N + g) * 2 + 1)});
         gus.push_back(path);
@@ -107,10 +157,12 @@ std::string TraceJson(const Recorder& r) {
     out.push_back({{"run", w.run},
                    {"worker", w.worker},
                    {"iteration", w.iteration},
+                   {"steps", T},
                    {"uavs", uavs},
                    {"gus", gus},
                    {"start_owner", start},
-                   {"end_owner", end}});
+                   {"end_owner", end},
+                   {"owner", owner}});
   }
   return out.dump();
 }

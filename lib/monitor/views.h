@@ -12,10 +12,19 @@ namespace gamatr::monitor {
 
 // /api/curves: [{run, algo, uav, points: [[iteration, reward], ...]}]
 std::string CurvesJson(const Recorder& r);
-// /api/box: [{run, algo, uav, rewards: [...]}]
+// /api/groups: the runs of one (scenario, algo) are the seeds of a group;
+// per UAV and iteration the mean over the runs that reached it and its
+// 95 % confidence interval (common/stats.h; lo = hi = mean for one run):
+// [{scenario, algo, uav, runs: [run, ...],
+//   points: [[iteration, mean, lo, hi, n], ...],
+//   curves: [[[iteration, reward], ...] per run]}]
+std::string GroupsJson(const Recorder& r);
+// /api/box: [{run, algo, uav, scenario, rewards: [...]}]
 std::string BoxJson(const Recorder& r);
-// /api/trace: [{run, worker, iteration, uavs: [{agent, path}], gus: [path],
-//              start_owner: [agent per GU], end_owner: [...]}]
+// /api/trace: [{run, worker, iteration, steps, uavs: [{agent, path}],
+//              gus: [path], start_owner: [agent per GU], end_owner: [...],
+//              owner: [[agent or -1 per GU] per step]}]  (owner: [] for
+//              traces recorded without per-step pairing)
 std::string TraceJson(const Recorder& r);
 
 // Writes table.md / table.csv (final mean episode reward per UAV and

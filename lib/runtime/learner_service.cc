@@ -130,15 +130,16 @@ Status LearnerService::PublishAssign() {
                      kControlPublishTimeoutS);
 }
 
-Status LearnerService::PublishMetric(
-    const std::string& name, double value,
-    std::map<std::string, std::string> labels) {
+Status LearnerService::PublishMetric(const std::string& name, double value,
+                                     std::map<std::string, std::string> labels,
+                                     metrics::Histogram* hist) {
   msg::Metric m;
   m.set_source(metrics::kLearner);
   m.set_name(name);
   m.set_step(learner_->iteration());
   m.set_wall_time(WallSeconds());
   m.set_value(value);
+  if (hist) hist->Fill(&m);
   labels[metrics::label::kRun] = opt_.run.run;
   labels[metrics::label::kAlgo] = opt_.train.algo;
   labels[metrics::label::kScenario] = opt_.run.scenario;
@@ -249,6 +250,10 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
 }
 
 void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
+  if (s.send_time_ns() > 0) {
+    latency_.Observe(std::max<int64_t>(0, WallNanos() - s.send_time_ns()) *
+                     1e-9);
+  }
   if (!running_ || s.start_id() != start_id_ || s.run() != opt_.run.run) {
     ++stats_.foreign_segments;
     return;
@@ -418,8 +423,11 @@ Status LearnerService::PublishReport(const IterationReport& r,
   GAMATR_RETURN_IF_ERROR(
       PublishMetric(metrics::kPolicyVersion, static_cast<double>(r.version)));
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kConnectedSims, r.sims));
+  update_seconds_.Observe(r.seconds - r.collect_seconds);
   GAMATR_RETURN_IF_ERROR(
-      PublishMetric(metrics::kUpdateSeconds, r.seconds - r.collect_seconds));
+      PublishMetric(metrics::kUpdateSeconds, 0, {}, &update_seconds_));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric(metrics::kTrajectoryLatencySeconds, 0, {}, &latency_));
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kCriticLoss, us.critic_loss));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       metrics::kDiscardedGroups, static_cast<double>(stats_.discarded_groups)));

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/metrics.h"
 #include "bus/transport.h"
 #include "rl/learner.h"
 #include "runtime/assembly.h"
@@ -112,8 +113,10 @@ class LearnerService {
   Status Init();
   Status PublishAssign();
   Status PublishWeights();
+  // hist: attach its counts (and its window mean as the value).
   Status PublishMetric(const std::string& name, double value,
-                       std::map<std::string, std::string> labels = {});
+                       std::map<std::string, std::string> labels = {},
+                       bus::metrics::Histogram* hist = nullptr);
   Status MaybeStart();
   // Ends the iteration once every started group delivered or broke: the
   // update, the checkpoint, the next weights and the report.
@@ -132,6 +135,8 @@ class LearnerService {
   env::EnvParams params_;
   std::unique_ptr<rl::Learner> learner_;
   LearnerServiceStats stats_;
+  bus::metrics::Histogram update_seconds_{bus::metrics::kUpdateSeconds};
+  bus::metrics::Histogram latency_{bus::metrics::kTrajectoryLatencySeconds};
   std::function<void(const IterationReport&)> on_iter_;
 
   std::map<std::string, SimInfo> sims_;

@@ -494,6 +494,8 @@ void SimWorker::RecordTrace(bool first_step, bool last_step) {
     trace_.add_gu_xy(static_cast<float>(env.GuPos(0, g)[1]));
   }
   const uint8_t* pr = env.LastPairing(0, me);
+  std::string& steps = *trace_.mutable_pairing();
+  for (int g = 0; g < N; ++g) steps.push_back(pr[g] ? 1 : 0);
   for (int g = 0; g < N; ++g) {
     if (!pr[g]) continue;
     if (first_step) trace_.add_pairing_start(static_cast<uint32_t>(g));
@@ -525,6 +527,7 @@ Status SimWorker::FlushChunk(int row_end, bool final) {
   }
   msg::TrajectorySegment s;
   EncodeSegment(meta, chunk_, n, &s);
+  s.set_send_time_ns(WallNanos());
   win_.chunk_begin = row_end;
   return t_->Publish(bus::kTrajectoryTopic, Key(), s,
                      kTrajectoryPublishTimeoutS);
@@ -542,8 +545,10 @@ Status SimWorker::RunWindow(const msg::Control& start,
   chunk_.Resize(C, K, 1, params_.N, env_->layout().dim);
   actions_.assign(K, env::AgentAction{});
   for (int row = 0; row < win_.T; ++row) {
+    const double t_row = MonotonicSeconds();
     GAMATR_RETURN_IF_ERROR(TakeTurns(row, stop));
     GAMATR_RETURN_IF_ERROR(AdvanceStep(row, stop));
+    step_seconds_.Observe(MonotonicSeconds() - t_row);
     if (row + 1 == win_.T) {
       GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, true));
     } else if (row + 1 - win_.chunk_begin == C) {
@@ -558,6 +563,8 @@ Status SimWorker::RunWindow(const msg::Control& start,
   const double secs = MonotonicSeconds() - t_begin;
   GAMATR_RETURN_IF_ERROR(PublishMetric(start, metrics::kRolloutEnvStepsPerS,
                                        K * win_.T / secs, -1));
+  GAMATR_RETURN_IF_ERROR(
+      PublishMetric(start, metrics::kStepSeconds, 0, -1, &step_seconds_));
   GAMATR_RETURN_IF_ERROR(PublishRejected(start));
   if (win_.ends_episode) {
     ++stats_.episodes;
@@ -567,7 +574,8 @@ Status SimWorker::RunWindow(const msg::Control& start,
 }
 
 Status SimWorker::PublishMetric(const msg::Control& start,
-                                const std::string& name, double value, int e) {
+                                const std::string& name, double value, int e,
+                                bus::metrics::Histogram* hist) {
   const std::string source = metrics::SimSource(worker_, agent_);
   msg::Metric m;
   m.set_source(source);
@@ -575,6 +583,7 @@ Status SimWorker::PublishMetric(const msg::Control& start,
   m.set_step(start.iteration());
   m.set_wall_time(WallSeconds());
   m.set_value(value);
+  if (hist) hist->Fill(&m);
   auto& lb = *m.mutable_labels();
   lb[metrics::label::kRun] = cfg_.run;
   lb[metrics::label::kWorker] = std::to_string(worker_);

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/metrics.h"
 #include "bus/transport.h"
 #include "env/env.h"
 #include "gamatr.pb.h"
@@ -104,8 +105,10 @@ class SimWorker {
   // Per-episode metrics of every env and env 0's trace.
   Status PublishEpisode(const msg::Control& start);
   // One metric of this sim (of env e, or of the sim if e < 0).
+  // hist: attach its counts (and its window mean as the value).
   Status PublishMetric(const msg::Control& start, const std::string& name,
-                       double value, int e);
+                       double value, int e,
+                       bus::metrics::Histogram* hist = nullptr);
   Status PublishHello();
   // rejected_messages per topic and reason, those that changed since last.
   Status PublishRejected(const msg::Control& start);
@@ -118,6 +121,7 @@ class SimWorker {
   uint64_t hello_seq_ = 0;
   bool metrics_reader_seen_ = false;
   std::map<std::string, uint64_t> rejected_sent_;  // "topic/reason" -> n
+  bus::metrics::Histogram step_seconds_{bus::metrics::kStepSeconds};
   double last_hello_ = 0;
 
   // Assignment and run config.

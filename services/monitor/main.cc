@@ -3,6 +3,7 @@
 //           localhost: /metrics (Prometheus), / (dashboard), /api/...
 //   follow  a live terminal view, no database
 //   report  the paper's table and figures from a recorded database
+//   import  an experiment grid's records into a database (monitor/import.h)
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -16,9 +17,11 @@
 #include "bus/transport.h"
 #include "common/clock.h"
 #include "common/process.h"
+#include "monitor/chartjs.h"
 #include "monitor/dashboard.h"
 #include "monitor/http.h"
 #include "monitor/http_bench.h"
+#include "monitor/import.h"
 #include "monitor/live.h"
 #include "monitor/recorder.h"
 #include "monitor/views.h"
@@ -94,6 +97,12 @@ int main(int argc, char** argv) {
       app.add_subcommand("report", "the paper's table and figures");
   report->add_option("--db", db, "SQLite file")->required();
   report->add_option("--out", out_dir, "output folder");
+  std::string grid;
+  CLI::App* import = app.add_subcommand(
+      "import", "an experiment grid's records into a database");
+  import->add_option("--grid", grid, "gamatr-experiment run --out folder")
+      ->required();
+  import->add_option("--db", db, "SQLite file (appended to)")->required();
   mon::HttpBenchOptions hb;
   CLI::App* bench_http = app.add_subcommand(
       "bench-http", "load a running monitor's HTTP views; latency percentiles");
@@ -116,6 +125,17 @@ int main(int argc, char** argv) {
         static_cast<double>(r.served) / r.seconds, r.bytes_per_response,
         r.p50_ms, r.p90_ms, r.p99_ms, r.max_ms);
     return r.failed == 0 ? 0 : 1;
+  }
+  if (*import) {
+    mon::Recorder rec;
+    mon::ImportStats st;
+    Status s = mon::Recorder::Open(db, &rec);
+    if (s.ok()) s = mon::ImportGrid(grid, &rec, &st);
+    if (!s.ok()) return Fail(s, 2);
+    std::printf("import: %d runs, %lld reward samples from %s into %s\n",
+                st.runs, static_cast<long long>(st.metrics), grid.c_str(),
+                db.c_str());
+    return 0;
   }
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
 
@@ -167,6 +187,7 @@ int main(int argc, char** argv) {
   std::map<std::string, CachedView> views;
   const std::map<std::string, std::string (*)(const mon::Recorder&)>
       json_views = {{"/api/curves", &mon::CurvesJson},
+                    {"/api/groups", &mon::GroupsJson},
                     {"/api/box", &mon::BoxJson},
                     {"/api/trace", &mon::TraceJson}};
   mon::HttpServer http;
@@ -179,6 +200,9 @@ int main(int argc, char** argv) {
     } else if (path == "/" || path == "/index.html") {
       r.content_type = "text/html; charset=utf-8";
       r.body = kDashboardHtml;
+    } else if (path == "/chart.js") {
+      r.content_type = "application/javascript; charset=utf-8";
+      r.body = kChartJs;
     } else if (auto v = json_views.find(path); v != json_views.end()) {
       r.content_type = "application/json";
       auto it = views.find(path);
