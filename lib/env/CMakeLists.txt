@@ -1,9 +1,12 @@
 # The environment model: pure C++ (no I/O, no DDS, no torch; JSON only for
 # the eval case decoder).
-add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc
+add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc digest.cc
             eval_case.cc)
-target_link_libraries(gamatr_env PUBLIC gamatr_common PRIVATE nlohmann_json::nlohmann_json)
-target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno)
+target_link_libraries(gamatr_env PUBLIC gamatr_common PRIVATE nlohmann_json::nlohmann_json
+                      Eigen3::Eigen)
+# -ffp-contract=off: no fused multiply-add, so every build and clone
+# (env/simd.h) rounds the same way.
+target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno -ffp-contract=off)
 
 gamatr_test(env_test
   SOURCES params_test.cc channel_test.cc pairing_test.cc env_test.cc

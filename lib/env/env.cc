@@ -1,69 +1,69 @@
 #include "env/env.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "env/rng.h"
+#include "env/simd.h"
 
 namespace gamatr::env {
 
 namespace {
 
+using Array = Eigen::Map<Eigen::ArrayXd>;
+using ConstArray = Eigen::Map<const Eigen::ArrayXd>;
+
 inline double Clip(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
-// sin and cos of 2 pi t for t in [0, 1), by quadrant reduction and Taylor
-// polynomials on [-pi/4, pi/4] (|error| < 1e-15): plain arithmetic, so the
-// same bits on every machine, and cheaper than the libm call.
-inline void SinCosTurns(double t, double* s, double* c) {
+// sin and cos of 2 pi t[i] for t[i] in [0, 1), i < n: quadrant reduction and
+// Taylor polynomials on [-pi/4, pi/4] (|error| < 1e-15). Plain arithmetic,
+// so the same bits on every machine, and cheaper than the libm call. The
+// quadrant is selected by comparisons rather than a branch, so the loop
+// vectorises; each lane's operations are the scalar ones in the same order.
+GAMATR_ENV_CLONES void SinCosTurns(int n, const double* t, double* s,
+                                   double* c) {
   constexpr double kHalfPi = 1.57079632679489661923;
   constexpr double kInvSqrt2 = 0.70710678118654752440;
-  double x = t * 4.0;
-  int q = static_cast<int>(x);
-  double f = (x - q - 0.5) * kHalfPi;  // in [-pi/4, pi/4)
-  double f2 = f * f;
-  double sp =
-      f *
-      (1 +
-       f2 * (-1.0 / 6 +
-             f2 * (1.0 / 120 +
-                   f2 * (-1.0 / 5040 +
-                         f2 * (1.0 / 362880 +
-                               f2 * (-1.0 / 39916800 +
-                                     f2 * (1.0 / 6227020800.0 +
-                                           f2 * (-1.0 / 1307674368000.0))))))));
-  double cp =
-      1 +
-      f2 * (-0.5 +
-            f2 * (1.0 / 24 +
-                  f2 * (-1.0 / 720 +
-                        f2 * (1.0 / 40320 +
-                              f2 * (-1.0 / 3628800 +
-                                    f2 * (1.0 / 479001600.0 +
-                                          f2 * (-1.0 / 87178291200.0 +
-                                                f2 * (1.0 /
-                                                      20922789888000.0))))))));
-  // Angle of the quadrant's middle, pi/4: rotate.
-  double s0 = (sp + cp) * kInvSqrt2, c0 = (cp - sp) * kInvSqrt2;
-  switch (q & 3) {
-    case 0:
-      *s = s0;
-      *c = c0;
-      break;
-    case 1:
-      *s = c0;
-      *c = -s0;
-      break;
-    case 2:
-      *s = -s0;
-      *c = -c0;
-      break;
-    default:
-      *s = -c0;
-      *c = s0;
-      break;
+  for (int i = 0; i < n; ++i) {
+    const double x = t[i] * 4.0;
+    // q = floor(x) in {0, 1, 2, 3}.
+    const double q = (x >= 1.0 ? 1.0 : 0.0) + (x >= 2.0 ? 1.0 : 0.0) +
+                     (x >= 3.0 ? 1.0 : 0.0);
+    const double f = (x - q - 0.5) * kHalfPi;  // in [-pi/4, pi/4)
+    const double f2 = f * f;
+    const double sp =
+        f *
+        (1 + f2 * (-1.0 / 6 +
+                   f2 * (1.0 / 120 +
+                         f2 * (-1.0 / 5040 +
+                               f2 * (1.0 / 362880 +
+                                     f2 * (-1.0 / 39916800 +
+                                           f2 * (1.0 / 6227020800.0 +
+                                                 f2 * (-1.0 /
+                                                       1307674368000.0))))))));
+    const double cp =
+        1 +
+        f2 *
+            (-0.5 +
+             f2 * (1.0 / 24 +
+                   f2 * (-1.0 / 720 +
+                         f2 * (1.0 / 40320 +
+                               f2 * (-1.0 / 3628800 +
+                                     f2 * (1.0 / 479001600.0 +
+                                           f2 * (-1.0 / 87178291200.0 +
+                                                 f2 * (1.0 /
+                                                       20922789888000.0))))))));
+    // Angle of the quadrant's middle, pi/4: rotate; quadrant q turns by
+    // q x 90 degrees: odd q swaps (s, c) -> (c, -s), q >= 2 negates both.
+    const double s0 = (sp + cp) * kInvSqrt2, c0 = (cp - sp) * kInvSqrt2;
+    const bool odd = q == 1.0 || q == 3.0, neg = q >= 2.0;
+    const double so = odd ? c0 : s0, co = odd ? -s0 : c0;
+    s[i] = neg ? -so : so;
+    c[i] = neg ? -co : co;
   }
 }
 }  // namespace
@@ -96,7 +96,8 @@ BatchEnv::BatchEnv(const Options& o)
   st_.resize(num_envs_);
   for (EnvState& s : st_) {
     s.uav_pos.assign(3 * M, 0.0);
-    s.gu_pos.assign(2 * N, 0.0);
+    s.gu_x.assign(N, 0.0);
+    s.gu_y.assign(N, 0.0);
     s.order.assign(M, 0);
     s.order_pos.assign(M, 0);
     s.taken.assign(N, 0);
@@ -117,6 +118,8 @@ BatchEnv::BatchEnv(const Options& o)
   sys_std_.assign(M, 0.0);
   sys_count_.assign(M, 0);
   rates_.assign(N, 0.0);
+  sin_.assign(N, 0.0);
+  cos_.assign(N, 0.0);
   idx_.assign(N, 0);
   moved_.assign(M, 0);
   for (int e = 0; e < num_envs_; ++e) Reset(e, 0);
@@ -161,8 +164,8 @@ void BatchEnv::Reset(int e, uint32_t episode) {
     c.entity = static_cast<uint32_t>(n);
     c.purpose = Purpose::kGuInit;
     Uniform2 xy = Uniforms(seed_, c);
-    s.gu_pos[2 * n + 0] = -a + 2 * a * xy.a;
-    s.gu_pos[2 * n + 1] = -a + 2 * a * xy.b;
+    s.gu_x[n] = -a + 2 * a * xy.a;
+    s.gu_y[n] = -a + 2 * a * xy.b;
   }
   // Before the first broadcast every agent knows the others' start positions
   // (they are counter-derived) and no pairing.
@@ -254,14 +257,17 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   out[1] = static_cast<float>(me[1] * inv_a);
   out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
   const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
+  const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
+  const double mx = me[0], my = me[1];
+  const uint8_t* taken = s.taken.data();
+  const int stride = layout_.gu_stride;
   float* g = out + layout_.gu_base;
-  for (int n = 0; n < N; ++n, g += layout_.gu_stride) {
-    g[ObsLayout::kGuRelX] =
-        static_cast<float>((s.gu_pos[2 * n] - me[0]) * inv_2a);
-    g[ObsLayout::kGuRelY] =
-        static_cast<float>((s.gu_pos[2 * n + 1] - me[1]) * inv_2a);
-    g[ObsLayout::kGuFree] = s.taken[n] ? 0.0f : 1.0f;
-    g[ObsLayout::kGuMine] = mine[n] ? 1.0f : 0.0f;
+  for (int n = 0; n < N; ++n, g += stride) {
+    g[ObsLayout::kGuRelX] = static_cast<float>((gx[n] - mx) * inv_2a);
+    g[ObsLayout::kGuRelY] = static_cast<float>((gy[n] - my) * inv_2a);
+    // taken and pairings hold 0 / 1: converted, not branched on.
+    g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
+    g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);
   }
   float* o = out + layout_.other_base;
   for (int j = 0; j < M; ++j) {
@@ -274,7 +280,7 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
     o[1] = static_cast<float>(pos[1] * inv_a);
     o[2] = static_cast<float>((pos[2] - z_mid) * inv_zh);
     o[3] = fresh ? 1.0f : 0.0f;
-    for (int n = 0; n < N; ++n) o[4 + n] = pair[n] ? 1.0f : 0.0f;
+    for (int n = 0; n < N; ++n) o[4 + n] = static_cast<float>(pair[n]);
     o += layout_.other_stride;
   }
   out[layout_.time] =
@@ -401,12 +407,16 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
   double* hu = u_b_.data();  // heading draws
   Uniforms4OverEntities(seed_, c, N, su, hu, share_p_.data(), share_b_.data());
   const double dv = p_.v_gu_max - p_.v_gu_min;
-  for (int n = 0; n < N; ++n) {
-    double dist = (p_.v_gu_min + dv * su[n]) * T;
-    double sn, cs;
-    SinCosTurns(hu[n], &sn, &cs);
-    s.gu_pos[2 * n] = Clip(s.gu_pos[2 * n] + dist * cs, -a, a);
-    s.gu_pos[2 * n + 1] = Clip(s.gu_pos[2 * n + 1] + dist * sn, -a, a);
+  double* sn = sin_.data();
+  double* cs = cos_.data();
+  SinCosTurns(N, hu, sn, cs);
+  {
+    // x += d cos, y += d sin, each clipped to [-a, a] (finite values: max
+    // then min is the scalar Clip).
+    const auto dist = (p_.v_gu_min + dv * ConstArray(su, N)) * T;
+    Array gx(s.gu_x.data(), N), gy(s.gu_y.data(), N);
+    gx = (gx + dist * ConstArray(cs, N)).max(-a).min(a);
+    gy = (gy + dist * ConstArray(sn, N)).max(-a).min(a);
   }
 
   std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
@@ -417,20 +427,20 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
     const uint8_t* pair = &s.cur_pairing[static_cast<size_t>(m) * N];
     const AllocOption po = static_cast<AllocOption>(act.power_option);
     const AllocOption bo = static_cast<AllocOption>(act.bandwidth_option);
-    const bool need_u = po == AllocOption::kRandom ||
-                        po == AllocOption::kMixed ||
-                        bo == AllocOption::kRandom || bo == AllocOption::kMixed;
+    // Compaction of the paired GUs without a branch on the (random)
+    // pairing: every GU is written at the next slot, which advances only
+    // for a paired one (pairings hold 0 / 1).
     int cnt = 0;
+    const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
+    int* idx = idx_.data();
+    double *gxy = gu_xy_.data(), *up = u_p_.data(), *ub = u_b_.data();
     for (int n = 0; n < N; ++n) {
-      if (!pair[n]) continue;
-      idx_[cnt] = n;
-      gu_xy_[2 * cnt] = s.gu_pos[2 * n];
-      gu_xy_[2 * cnt + 1] = s.gu_pos[2 * n + 1];
-      if (need_u) {
-        u_p_[cnt] = share_p_[n];
-        u_b_[cnt] = share_b_[n];
-      }
-      ++cnt;
+      idx[cnt] = n;
+      gxy[2 * cnt] = gx[n];
+      gxy[2 * cnt + 1] = gy[n];
+      up[cnt] = share_p_[n];
+      ub[cnt] = share_b_[n];
+      cnt += pair[n];
     }
     UavRatesResult r =
         UavRates(p_, consts_, &s.uav_pos[3 * m], gu_xy_.data(), cnt, po, bo,

@@ -20,6 +20,7 @@
 #ifndef GAMATR_ENV_ENV_H_
 #define GAMATR_ENV_ENV_H_
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -162,7 +163,12 @@ class BatchEnv {
   const double* UavPos(int e, int agent) const {
     return &st_[e].uav_pos[3 * agent];
   }
-  const double* GuPos(int e, int n) const { return &st_[e].gu_pos[2 * n]; }
+  std::array<double, 2> GuPos(int e, int n) const {
+    return {st_[e].gu_x[n], st_[e].gu_y[n]};
+  }
+  // Every GU's x (N doubles) and y, structure-of-arrays.
+  const double* GuX(int e) const { return st_[e].gu_x.data(); }
+  const double* GuY(int e) const { return st_[e].gu_y.data(); }
 
  private:
   struct EnvState {
@@ -170,7 +176,7 @@ class BatchEnv {
     int step = 0;
     int num_bcast = 0;
     std::vector<double> uav_pos;        // M x 3
-    std::vector<double> gu_pos;         // N x 2
+    std::vector<double> gu_x, gu_y;     // N each
     std::vector<int> order;             // M
     std::vector<int> order_pos;         // M
     std::vector<uint8_t> taken;         // N, this step
@@ -199,6 +205,7 @@ class BatchEnv {
   std::vector<double> gu_xy_, u_p_, u_b_, share_p_, share_b_, work_, rates_;
   std::vector<int> idx_;
   std::vector<uint8_t> moved_;
+  std::vector<double> sin_, cos_;           // GU headings
   std::vector<double> sys_mean_, sys_std_;  // system reward: per-UAV parts
   std::vector<int> sys_count_;
 };

@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "env/digest.h"
 #include "env/policies.h"
 
 namespace gamatr::env {
@@ -449,6 +450,46 @@ TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
     EXPECT_EQ(single->GuPos(0, n)[0], batch->GuPos(2, n)[0]);
   }
   EXPECT_EQ(single->LastStep(0, 1).reward, batch->LastStep(2, 1).reward);
+}
+
+// The kernel's arithmetic, pinned: every observation, reward, rate and
+// position of 3 envs x 1200 steps (an episode boundary included) under the
+// random policy hashes to these values. A change to the env's math that
+// moves any bit fails here; one that is meant to must say so and re-pin.
+TEST(EnvTest, RolloutDigestIsPinned) {
+  struct Case {
+    const char* scenario;
+    bool random_order_system;
+    uint64_t digest;
+  };
+  const Case cases[] = {
+      {"paper-2x8", false, 0x5c03df17e098ed0cull},
+      {"paper-2x8", true, 0xf2ba2c4a8440e08aull},
+      {"paper-3x9", false, 0xbe9914e4f6323234ull},
+      {"paper-3x9", true, 0x8d7fe2b356baa8c3ull},
+      {"paper-4x16", false, 0x5fb4619b6ab20fddull},
+      {"paper-4x16", true, 0x0780b44e0e6c49e0ull},
+  };
+  for (const Case& c : cases) {
+    DigestOptions o;
+    o.params = c.random_order_system
+                   ? Preset(c.scenario,
+                            {{"random_order", "true"}, {"reward", "system"}})
+                   : Preset(c.scenario);
+    o.seed = 1;
+    o.num_envs = 3;
+    o.steps = 1200;
+    uint64_t h = 0;
+    ASSERT_TRUE(RolloutDigest(o, &h).ok());
+    EXPECT_EQ(h, c.digest) << c.scenario << " random_order+system "
+                           << c.random_order_system << std::hex << " got 0x"
+                           << h;
+  }
+  DigestOptions bad;
+  bad.params = Preset("paper-2x8");
+  bad.steps = 0;
+  uint64_t h = 0;
+  EXPECT_NE(RolloutDigest(bad, &h).message().find("steps"), std::string::npos);
 }
 
 }  // namespace

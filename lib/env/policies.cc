@@ -91,7 +91,7 @@ class NearestPolicy : public Policy {
     const int* order = env.Order(e);
     const double* me = env.UavPos(e, agent);
     auto dist2 = [&](const double* u, int n) {
-      const double* g = env.GuPos(e, n);
+      const auto g = env.GuPos(e, n);
       double dx = u[0] - g[0], dy = u[1] - g[1];
       return dx * dx + dy * dy + u[2] * u[2];
     };
@@ -145,7 +145,7 @@ class GreedyPolicy : public Policy {
     for (int n = 0; n < N; ++n) {
       pairing[n] = 0;
       if (!mask.allowed[n]) continue;
-      const double* g = env.GuPos(e, n);
+      const auto g = env.GuPos(e, n);
       double dx = me[0] - g[0], dy = me[1] - g[1];
       cand.emplace_back(dx * dx + dy * dy, n);
     }

@@ -1,10 +1,15 @@
 #include "env/rng.h"
 
+#include "env/simd.h"
+
 namespace gamatr::env {
 
-// Integer-only: the same bits on every machine and compiler.
-void Uniforms4OverEntities(uint64_t seed, Counter c, int count, double* a,
-                           double* b, double* d, double* e) {
+// Integer-only: the same bits on every machine and compiler, and in each
+// clone: AVX2 where the CPU has it (8 lanes of 32-bit products), else the
+// x86-64 baseline.
+GAMATR_ENV_CLONES void Uniforms4OverEntities(uint64_t seed, Counter c,
+                                             int count, double* a, double* b,
+                                             double* d, double* e) {
   constexpr uint32_t kM0 = 0xD2511F53u, kM1 = 0xCD9E8D57u;
   constexpr uint32_t kW0 = 0x9E3779B9u, kW1 = 0xBB67AE85u;
   constexpr int kLanes = 8;

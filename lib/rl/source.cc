@@ -86,7 +86,8 @@ void InProcessSource::RecordTrace(int step) {
     ts.uav_pos.insert(ts.uav_pos.end(), env.UavPos(0, m), env.UavPos(0, m) + 3);
   ts.gu_uav.assign(N, -1);
   for (int n = 0; n < N; ++n) {
-    ts.gu_pos.insert(ts.gu_pos.end(), env.GuPos(0, n), env.GuPos(0, n) + 2);
+    const auto g = env.GuPos(0, n);
+    ts.gu_pos.insert(ts.gu_pos.end(), g.begin(), g.end());
     for (int m = 0; m < M; ++m)
       if (env.LastPairing(0, m)[n]) ts.gu_uav[n] = m;
   }

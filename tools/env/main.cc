@@ -14,6 +14,7 @@
 
 #include "config/config.h"
 #include "env/channel.h"
+#include "env/digest.h"
 #include "env/env.h"
 #include "env/eval_case.h"
 #include "env/params.h"
@@ -218,6 +219,14 @@ int main(int argc, char** argv) {
   bench->add_option("--seconds", seconds, "duration");
   bench->add_flag("--no-observe", no_observe, "skip building observations");
 
+  EnvFlags digest_flags;
+  genv::DigestOptions digest;
+  CLI::App* digest_cmd = app.add_subcommand(
+      "digest", "hash of every value of a random-policy rollout");
+  digest_flags.Add(digest_cmd);
+  digest_cmd->add_option("--envs", digest.num_envs, "environments (K)");
+  digest_cmd->add_option("--steps", digest.steps, "steps per env");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -236,6 +245,16 @@ int main(int argc, char** argv) {
       if (bench_envs < 1 || bench_envs > 65536)
         Fail("--envs: must be in [1, 65536]");
       return RunBench(p, bench_flags.seed, bench_envs, seconds, !no_observe);
+    }
+    if (*digest_cmd) {
+      digest.params = digest_flags.Resolve(digest_cmd);
+      digest.seed = digest_flags.seed;
+      if (digest.num_envs < 1 || digest.num_envs > 65536)
+        Fail("--envs: must be in [1, 65536]");
+      uint64_t h = 0;
+      Check(genv::RolloutDigest(digest, &h));
+      std::printf("digest: %016llx\n", static_cast<unsigned long long>(h));
+      return 0;
     }
   } catch (const InputError& e) {
     std::fprintf(stderr, "gamatr-env: error: %s\n", e.msg.c_str());

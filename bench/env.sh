@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Env kernel benchmark (not a test): `gamatr-env bench` (random feasible
+# joint actions, observations built) on one core, as UAV-steps per second
+# and ns per UAV-step, median of --reps runs of --seconds each:
+#   - paper-4x16 at K = 1, 16, 64, 1024 envs;
+#   - M x N from 2 x 8 to 64 x 1024 at K = 16 (K = 1 from 16 x 256 up);
+# With --baseline BIN (a gamatr-env built from another commit) every row
+# alternates the baseline and this build and adds their ratio; before that,
+# both builds' digests (gamatr-env digest) are compared on three scenarios,
+# which says whether the two kernels compute the same bits.
+#
+#   bench/env.sh [--baseline BIN] [--reps 3] [--seconds 2] [--quick]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${GAMATR_BIN:-build/bin}/gamatr-env
+baseline="" reps=3 seconds=2 quick=0
+while (($#)); do
+  case $1 in
+    --baseline) baseline=$2; shift 2 ;;
+    --reps) reps=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --quick) quick=1; shift ;;
+    *) echo "env.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+[[ -x $bin ]] || { echo "env.sh: $bin not built" >&2; exit 2; }
+[[ -z $baseline || -x $baseline ]] || { echo "env.sh: --baseline $baseline is not executable" >&2; exit 2; }
+median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+rate() {  # rate BIN ARGS... -> UAV-steps/s
+  local b=$1; shift
+  taskset -c 0 "$b" bench --seconds "$seconds" "$@" | awk '/^uav_steps_per_s:/ { print $2 }'
+}
+if [[ -n $baseline ]]; then
+  for s in "--scenario paper-2x8" "--scenario paper-4x16" \
+           "--scenario paper-4x16 --set random_order=true --set reward=system"; do
+    # shellcheck disable=SC2086
+    a=$("$baseline" digest $s --envs 3 --steps 1200 2>/dev/null || echo "digest: (none)")
+    # shellcheck disable=SC2086
+    b=$("$bin" digest $s --envs 3 --steps 1200)
+    echo "digest [$s]: baseline ${a#digest: } this ${b#digest: } $([[ $a == "$b" ]] && echo same || echo DIFFERENT)"
+  done
+fi
+rows=("paper-4x16 K=1|--scenario paper-4x16 --envs 1"
+      "paper-4x16 K=16|--scenario paper-4x16 --envs 16"
+      "paper-4x16 K=64|--scenario paper-4x16 --envs 64"
+      "paper-4x16 K=1024|--scenario paper-4x16 --envs 1024"
+      "2x8 K=16|--scenario paper-2x8 --envs 16"
+      "8x64 K=16|--scenario paper-4x16 --set M=8 --set N=64 --envs 16"
+      "16x256 K=1|--scenario paper-4x16 --set M=16 --set N=256 --envs 1"
+      "64x1024 K=1|--scenario paper-4x16 --set M=64 --set N=1024 --envs 1")
+((quick)) && rows=("${rows[1]}")
+if [[ -n $baseline ]]; then
+  printf '| case | baseline UAV-steps/s | this UAV-steps/s | this ns/UAV-step | this / baseline |\n|---|---|---|---|---|\n'
+else
+  printf '| case | UAV-steps/s | ns/UAV-step |\n|---|---|---|\n'
+fi
+for row in "${rows[@]}"; do
+  name=${row%%|*} args=${row#*|}
+  this=() base=()
+  for _ in $(seq "$reps"); do
+    # shellcheck disable=SC2086
+    [[ -n $baseline ]] && base+=("$(rate "$baseline" $args)")
+    # shellcheck disable=SC2086
+    this+=("$(rate "$bin" $args)")
+  done
+  t=$(printf '%s\n' "${this[@]}" | median)
+  ns=$(awk -v r="$t" 'BEGIN { printf "%.0f", 1e9 / r }')
+  if [[ -n $baseline ]]; then
+    b=$(printf '%s\n' "${base[@]}" | median)
+    printf '| %s | %.0f | %.0f | %s | %.2f |\n' "$name" "$b" "$t" "$ns" "$(awk -v t="$t" -v b="$b" 'BEGIN { print t / b }')"
+  else
+    printf '| %s | %.0f | %s |\n' "$name" "$t" "$ns"
+  fi
+done

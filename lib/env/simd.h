@@ -1,0 +1,26 @@
+// GAMATR_ENV_CLONES: compiles a hot kernel function twice, for AVX2 and for
+// the x86-64 baseline, and picks the clone once at load time from the CPU
+// (GCC/Clang target_clones). AVX2 here means wider lanes only: FMA is not
+// enabled, and floating-point contraction is off for lib/env, so every
+// clone computes the same bits (the digest test pins them).
+// Elsewhere (other architectures, sanitizer builds) it expands to nothing.
+#ifndef GAMATR_ENV_SIMD_H_
+#define GAMATR_ENV_SIMD_H_
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define GAMATR_ENV_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define GAMATR_ENV_SANITIZED 1
+#endif
+
+#if defined(__x86_64__) && !defined(GAMATR_ENV_SANITIZED) && \
+    !defined(GAMATR_NO_CLONES)
+#define GAMATR_ENV_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GAMATR_ENV_CLONES
+#endif
+
+#endif  // GAMATR_ENV_SIMD_H_
