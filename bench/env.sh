@@ -10,9 +10,11 @@
 # which says whether the two kernels compute the same bits.
 #
 #   bench/env.sh [--baseline BIN] [--reps 3] [--seconds 2] [--quick]
+# Every run is pinned to one core (GAMATR_BENCH_CPU, default the last).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}/gamatr-env
+cpu=${GAMATR_BENCH_CPU:-$(( $(nproc) - 1 ))}  # the core every run is pinned to
 baseline="" reps=3 seconds=2 quick=0
 while (($#)); do
   case $1 in
@@ -28,7 +30,7 @@ done
 median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 rate() {  # rate BIN ARGS... -> UAV-steps/s
   local b=$1; shift
-  taskset -c 0 "$b" bench --seconds "$seconds" "$@" | awk '/^uav_steps_per_s:/ { print $2 }'
+  taskset -c "$cpu" "$b" bench --seconds "$seconds" "$@" | awk '/^uav_steps_per_s:/ { print $2 }'
 }
 if [[ -n $baseline ]]; then
   for s in "--scenario paper-2x8" "--scenario paper-4x16" \
