@@ -2,7 +2,8 @@
 # Process-level tests of gamatr-monitor: live /metrics, integrity after
 # SIGKILL mid-write and restart without duplicates, the dashboard in
 # headless Chromium (three seeds of N iterations -> N mean points and one
-# CI band; a 100-step trace -> the last 25 steps shown; screenshot saved).
+# CI band; a 100-step trace -> the last 25 steps shown; a synthetic drag
+# zooms the reward chart; screenshot saved).
 #   monitor_test.sh sigkill|dashboard
 set -u
 BIN="${GAMATR_BIN:?}"
@@ -81,6 +82,13 @@ dashboard)
   canvases=$(echo "$dom" | grep -o '<canvas' | wc -l)
   ((canvases >= 2)) || fail "$canvases charts drawn"
   echo "dashboard: $N mean points, 1 CI band, 25 trajectory steps, $canvases charts"
+  # Drag zoom: a drag across the middle half of the iteration axis (0-24)
+  # zooms to about 6-18.
+  dom=$(timeout 60 chromium "${flags[@]}" --window-size=1400,1200 --dump-dom "http://127.0.0.1:$port/#zoomtest" 2>>"$work/chrome.log")
+  zoom=$(echo "$dom" | grep -oE 'data-zoom="[^"]*"' | head -1 | sed -E 's/data-zoom="(.*)"/\1/')
+  awk -v z="$zoom" 'BEGIN { n = split(z, v, ":"); exit !(n == 2 && v[1] > 3 && v[1] < 9 && v[2] > 15 && v[2] < 21) }' ||
+    fail "drag zoom gave x range '$zoom', expected about 6:18"
+  echo "dashboard: drag zoom to x range $zoom"
   mkdir -p "$ART"
   timeout 60 chromium "${flags[@]}" --window-size=1400,1200 --screenshot="$ART/dashboard.png" \
     "http://127.0.0.1:$port/" 2>>"$work/chrome.log" >/dev/null
