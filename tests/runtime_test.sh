@@ -103,8 +103,10 @@ kill_learner)
   v=$(grep '^iter ' "$work/learner1.log" | tail -1 | sed -E 's/^iter ([0-9]+).*/\1/')
   learner learner2 --iterations $((v + 3)) --checkpoint "$ck"
   wait_exit "$learner_pid" 120 || fail "restarted learner did not finish"
-  grep -qE "resumed from .* at iteration ($v|$((v - 1))), policy version ($v|$((v - 1)))" "$work/learner2.log" \
-    || fail "did not resume at the checkpointed version"
+  # The checkpoint of an iteration is written before its "iter" line, so a
+  # kill between the two resumes one past the last line.
+  grep -qE "resumed from .* at iteration ($((v - 1))|$v|$((v + 1))), policy version ($((v - 1))|$v|$((v + 1)))" \
+    "$work/learner2.log" || fail "did not resume at the checkpointed version"
   grep -q "^iter $((v + 3))/" "$work/learner2.log" || fail "restarted learner made no progress"
   kill -0 "$pid_a" && kill -0 "$pid_b" || fail "a sim died"
   [[ $(grep -c 'waiting for a slot' "$work/a.log") -eq 1 ]] || fail "sim restarted"
