@@ -81,10 +81,12 @@ rows=$(tail -n +2 "$csv" | cut -d, -f1 | tr '\n' ' ')
 tail -n +2 "$csv" | cut -d, -f2 | awk 'NR > 1 && $1 <= prev { exit 1 } { prev = $1 }' ||
   fail "policy versions do not strictly increase"
 # Iterations lost: for each resume, the last iteration logged before it
-# minus the iteration it resumed at.
+# minus the iteration it resumed at (a checkpoint is written before its
+# iteration's log line, so a resume may also be one past the last line:
+# nothing lost).
 lost=$(awk '/^iter [0-9]+\// { split($2, a, "/"); last = a[1] }
             /resumed from .* at iteration/ { for (i = 1; i <= NF; ++i) if ($i == "iteration") k = $(i + 1);
-              sub(",", "", k); lost += last - k; resumes++ }
+              sub(",", "", k); if (last > k) lost += last - k; resumes++ }
             END { print lost + 0 }' "$run/logs/learner.log")
 resumes=$(grep -c 'resumed from .* at iteration' "$run/logs/learner.log")
 # A learner killed while it starts (before it loads the checkpoint) leaves

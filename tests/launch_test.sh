@@ -44,7 +44,9 @@ echo "$out" | grep -q "learner (pid $learner_pid) died (killed by signal 9); res
 echo "$out" | grep -q '^gamatr-launch: learner restarted (pid [0-9]*)$' || fail "restart pid not logged"
 echo "$out" | tail -n 1 | grep -qx 'gamatr-launch: completed: 5 of 5 iterations, 1 restart(s) (learner 1)' || fail "last line: $(echo "$out" | tail -n 1)"
 grep -q '^iter 5/5' "$work/run/logs/learner.log" || fail "learner did not reach iteration 5"
-grep -qE 'resumed from .* at iteration [12]' "$work/run/logs/learner.log" || fail "learner did not resume from its checkpoint"
+# Killed after "iter 2": the checkpoint of 1 or 2, or of 3 when the kill fell
+# between iteration 3's checkpoint and its log line.
+grep -qE 'resumed from .* at iteration [123]' "$work/run/logs/learner.log" || fail "learner did not resume from its checkpoint"
 [[ "$(grep '^sim' "$work/run/pids" | sort)" == "$sims_before" ]] || fail "a sim was restarted: $(cat "$work/run/pids")"
 [[ $(grep -c 'waiting for a slot' "$work/run/logs/sim-0.log") -eq 1 ]] || fail "sim 0 started twice"
 n=$(sqlite3 "$work/run/monitor.db" "SELECT MAX(value) FROM metrics WHERE name = 'process_restarts'")
