@@ -17,7 +17,7 @@ target_include_directories(gamatr_bus PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gamatr_bus PUBLIC gamatr_common gamatr_proto
                       CycloneDDS::ddsc spdlog::spdlog PRIVATE gamatr_topics xxhash)
 
-gamatr_test(decode_test SOURCES decode_test.cc LIBS gamatr_bus)
+gamatr_test(decode_test SOURCES decode_test.cc metrics_test.cc LIBS gamatr_bus)
 gamatr_test(bus_test SOURCES bus_test.cc LIBS gamatr_bus LABELS "bus"
             DEFINES GAMATR_BIN_DIR="${GAMATR_BIN_DIR}")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
