@@ -250,7 +250,9 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
 }
 
 void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
-  if (s.send_time_ns() > 0) {
+  // Transit time of this run's segments (another run's on the same bus
+  // is not ours to report).
+  if (s.run() == opt_.run.run && s.send_time_ns() > 0) {
     latency_.Observe(std::max<int64_t>(0, WallNanos() - s.send_time_ns()) *
                      1e-9);
   }
