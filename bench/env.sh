@@ -36,9 +36,9 @@ if [[ -n $baseline ]]; then
   for s in "--scenario paper-2x8" "--scenario paper-4x16" \
            "--scenario paper-4x16 --set random_order=true --set reward=system"; do
     # shellcheck disable=SC2086
-    a=$("$baseline" digest $s --envs 3 --steps 1200 2>/dev/null || echo "digest: (none)")
+    a=$("$baseline" digest $s --envs 3 --steps 1200 2>/dev/null | grep '^digest:' || echo "digest: (none)")
     # shellcheck disable=SC2086
-    b=$("$bin" digest $s --envs 3 --steps 1200)
+    b=$("$bin" digest $s --envs 3 --steps 1200 | grep '^digest:')
     echo "digest [$s]: baseline ${a#digest: } this ${b#digest: } $([[ $a == "$b" ]] && echo same || echo DIFFERENT)"
   done
 fi

@@ -20,15 +20,11 @@ struct Fnv1a {
       h *= 0x100000001b3ull;
     }
   }
-  template <typename T>
-  void Value(T v) {
-    Bytes(&v, sizeof v);
-  }
 };
 
 }  // namespace
 
-Status RolloutDigest(const DigestOptions& o, uint64_t* digest) {
+Status RolloutDigest(const DigestOptions& o, RolloutDigests* digest) {
   if (o.steps < 1)
     return Status::InvalidArgument("steps: must be >= 1 (got " +
                                    std::to_string(o.steps) + ")");
@@ -45,7 +41,16 @@ Status RolloutDigest(const DigestOptions& o, uint64_t* digest) {
   std::vector<uint8_t> allowed(N), pairing(N);
   std::vector<AgentAction> actions(M);
   std::vector<uint32_t> episode(K, 0);
-  Fnv1a f;
+  Fnv1a all, state, seen;
+  // Bytes of the dynamics (st) or of an observation (ob), also into `all`.
+  auto st = [&](const void* p, size_t n) {
+    all.Bytes(p, n);
+    state.Bytes(p, n);
+  };
+  auto ob = [&](const void* p, size_t n) {
+    all.Bytes(p, n);
+    seen.Bytes(p, n);
+  };
   for (int t = 0; t < o.steps; ++t) {
     for (int e = 0; e < K; ++e) {
       for (int k = 0; k < M; ++k) {
@@ -54,7 +59,7 @@ Status RolloutDigest(const DigestOptions& o, uint64_t* digest) {
         mask.allowed = allowed.data();
         GAMATR_RETURN_IF_ERROR(env->Mask(e, agent, &mask));
         env->Observe(e, agent, obs.data());
-        f.Bytes(obs.data(), obs.size() * sizeof(float));
+        ob(obs.data(), obs.size() * sizeof(float));
         policy->Decide(*env, e, agent, mask, pairing.data(), &actions[k]);
         actions[k].agent = agent;
         GAMATR_RETURN_IF_ERROR(env->SubmitPairing(e, agent, pairing.data()));
@@ -62,21 +67,23 @@ Status RolloutDigest(const DigestOptions& o, uint64_t* digest) {
       GAMATR_RETURN_IF_ERROR(env->Advance(e, actions.data(), M));
       for (int m = 0; m < M; ++m) {
         const AgentStep& r = env->LastStep(e, m);
-        f.Value(r.reward);
-        f.Value(r.mean_mbps);
-        f.Value(r.std_mbps);
-        f.Value(r.num_paired);
-        f.Bytes(env->UavPos(e, m), 3 * sizeof(double));
+        st(&r.reward, sizeof r.reward);
+        st(&r.mean_mbps, sizeof r.mean_mbps);
+        st(&r.std_mbps, sizeof r.std_mbps);
+        st(&r.num_paired, sizeof r.num_paired);
+        st(env->UavPos(e, m), 3 * sizeof(double));
       }
-      f.Bytes(env->LastGuRates(e), N * sizeof(double));
+      st(env->LastGuRates(e), N * sizeof(double));
       for (int n = 0; n < N; ++n) {
         const auto g = env->GuPos(e, n);
-        f.Bytes(g.data(), sizeof g);
+        st(g.data(), sizeof g);
       }
       if (env->Done(e)) env->Reset(e, ++episode[e]);
     }
   }
-  *digest = f.h;
+  digest->all = all.h;
+  digest->state = state.h;
+  digest->observations = seen.h;
   return Status::Ok();
 }
 

@@ -2,6 +2,9 @@
 // of steps under the built-in random policy, every observation, reward, rate
 // and position hashed bit for bit (FNV-1a, 64 bits). Two builds of the
 // kernel that compute the same bits give the same digest; a test pins it.
+// Two partial digests split the same bytes: `state` (rewards, rates and
+// positions: the dynamics) and `observations` (what the agents see), so a
+// change of the observation layout shows that it leaves the dynamics alone.
 // Thread safety: pure function.
 #ifndef GAMATR_ENV_DIGEST_H_
 #define GAMATR_ENV_DIGEST_H_
@@ -20,7 +23,13 @@ struct DigestOptions {
   int steps = 250;   // per env; episodes reset when done
 };
 
-Status RolloutDigest(const DigestOptions& o, uint64_t* digest);
+struct RolloutDigests {
+  uint64_t all = 0;           // every value, in stepping order
+  uint64_t state = 0;         // rewards, rates, UAV and GU positions
+  uint64_t observations = 0;  // every observation taken
+};
+
+Status RolloutDigest(const DigestOptions& o, RolloutDigests* digest);
 
 }  // namespace gamatr::env
 

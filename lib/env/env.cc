@@ -73,8 +73,8 @@ ObsLayout MakeObsLayout(int M, int N) {
   l.M = M;
   l.N = N;
   l.own_pos = 0;
-  l.gu_base = 3;
-  l.gu_stride = 4;
+  l.gu_base = ObsLayout::kOwnDim;
+  l.gu_stride = 6;
   l.other_base = l.gu_base + l.gu_stride * N;
   l.other_stride = 4 + N;
   l.time = l.other_base + l.other_stride * (M - 1);
@@ -256,6 +256,9 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   out[0] = static_cast<float>(me[0] * inv_a);
   out[1] = static_cast<float>(me[1] * inv_a);
   out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
+  const double reach = p_.v_uav_max * p_.decision_interval_s;
+  const double inv_r = reach > 0 ? 1.0 / reach : 0.0;
+  out[3] = static_cast<float>(std::tanh((me[2] - p_.z_min_m) * inv_r));
   const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
   const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
   const double mx = me[0], my = me[1];
@@ -263,8 +266,11 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   const int stride = layout_.gu_stride;
   float* g = out + layout_.gu_base;
   for (int n = 0; n < N; ++n, g += stride) {
-    g[ObsLayout::kGuRelX] = static_cast<float>((gx[n] - mx) * inv_2a);
-    g[ObsLayout::kGuRelY] = static_cast<float>((gy[n] - my) * inv_2a);
+    const double dx = gx[n] - mx, dy = gy[n] - my;
+    g[ObsLayout::kGuRelX] = static_cast<float>(dx * inv_2a);
+    g[ObsLayout::kGuRelY] = static_cast<float>(dy * inv_2a);
+    g[ObsLayout::kGuNearX] = static_cast<float>(std::tanh(dx * inv_r));
+    g[ObsLayout::kGuNearY] = static_cast<float>(std::tanh(dy * inv_r));
     // taken and pairings hold 0 / 1: converted, not branched on.
     g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
     g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);

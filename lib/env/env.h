@@ -33,25 +33,33 @@
 namespace gamatr::env {
 
 // Observation layout of agent m (floats, all about [-1, 1]):
-//   [own_pos, +3)          own x / a, y / a, (z - z_mid) / z_half
-//   [gu_base, +4 N)        per GU n: (x_n - x_m) / 2a, (y_n - y_m) / 2a,
+//   [own_pos, +4)          own x / a, y / a, (z - z_mid) / z_half,
+//                          tanh((z - z_min) / r)
+//   [gu_base, +6 N)        per GU n: (x_n - x_m) / 2a, (y_n - y_m) / 2a,
 //                          free (1 if no earlier agent took it this step),
-//                          mine (1 if m paired it at the previous step)
+//                          mine (1 if m paired it at the previous step),
+//                          tanh((x_n - x_m) / r), tanh((y_n - y_m) / r)
 //   [other_base, +(4+N)(M-1))  per other agent j (index order, m skipped):
 //                          x / a, y / a, (z - z_mid) / z_half of its last
 //                          broadcast, fresh (1 if broadcast this step),
 //                          then N bits of that broadcast's pairing
 //   [time]                 t / T_max
 //   [order]                order position / max(1, M - 1)
-// a = area_half_m; z_mid, z_half: centre and half-range of [z_min, z_max].
+// a = area_half_m; z_mid, z_half: centre and half-range of [z_min, z_max];
+// r = v_uav_max * decision_interval_s, the farthest a UAV flies along an
+// axis in one step. The area-scaled fields locate far GUs; the tanh fields
+// resolve the last few metres, where the rate changes fastest (a GU 16 m
+// off is 0.08 in area units and 0.67 in reach units).
 struct ObsLayout {
   int M = 0;
   int N = 0;
   int own_pos = 0;
-  int gu_base = 3;
-  int gu_stride = 4;
+  static constexpr int kOwnDim = 4;
+  int gu_base = kOwnDim;
+  int gu_stride = 6;
   // Fields of a GU's block, from gu_base + n * gu_stride.
-  static constexpr int kGuRelX = 0, kGuRelY = 1, kGuFree = 2, kGuMine = 3;
+  static constexpr int kGuRelX = 0, kGuRelY = 1, kGuFree = 2, kGuMine = 3,
+                       kGuNearX = 4, kGuNearY = 5;
   int other_base = 0;
   int other_stride = 0;
   int time = 0;
@@ -59,7 +67,7 @@ struct ObsLayout {
   int dim = 0;
 };
 ObsLayout MakeObsLayout(int M, int N);
-// = 3 + 4 N + (M - 1)(4 + N) + 2
+// = 4 + 6 N + (M - 1)(4 + N) + 2
 int ObservationDim(int M, int N);
 
 // The non-pairing part of an agent's action.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <random>
@@ -35,11 +36,11 @@ EnvParams Preset(const char* name, std::map<std::string, std::string> kv = {}) {
 }
 
 TEST(EnvTest, ObservationDimension) {
-  EXPECT_EQ(ObservationDim(2, 8), 3 + 32 + 12 + 2);
-  EXPECT_EQ(ObservationDim(4, 16), 3 + 64 + 3 * 20 + 2);
-  EXPECT_EQ(ObservationDim(1, 1), 3 + 4 + 2);
+  EXPECT_EQ(ObservationDim(2, 8), 4 + 48 + 12 + 2);
+  EXPECT_EQ(ObservationDim(4, 16), 4 + 96 + 3 * 20 + 2);
+  EXPECT_EQ(ObservationDim(1, 1), 4 + 6 + 2);
   ObsLayout l = MakeObsLayout(3, 9);
-  EXPECT_EQ(l.other_base, 3 + 36);
+  EXPECT_EQ(l.other_base, 4 + 54);
   EXPECT_EQ(l.order, l.dim - 1);
 }
 
@@ -413,12 +414,18 @@ TEST(EnvTest, ObservationFollowsLayout) {
   const double* me = env->UavPos(0, 1);
   EXPECT_FLOAT_EQ(obs[0], static_cast<float>(me[0] / 100));
   EXPECT_FLOAT_EQ(obs[2], static_cast<float>((me[2] - 55) / 45));
+  // Altitude above z_min in units of one step's reach (20 m).
+  EXPECT_FLOAT_EQ(obs[3], static_cast<float>(std::tanh((me[2] - 10) / 20)));
   for (int n = 0; n < 9; ++n) {
-    const float* g = &obs[l.gu_base + 4 * n];
-    EXPECT_FLOAT_EQ(g[0],
-                    static_cast<float>((env->GuPos(0, n)[0] - me[0]) / 200));
+    const float* g = &obs[l.gu_base + 6 * n];
+    const double dx = env->GuPos(0, n)[0] - me[0];
+    const double dy = env->GuPos(0, n)[1] - me[1];
+    EXPECT_FLOAT_EQ(g[0], static_cast<float>(dx / 200));
+    EXPECT_FLOAT_EQ(g[1], static_cast<float>(dy / 200));
     EXPECT_EQ(g[2], n == 0 ? 0.0f : 1.0f);  // free
     EXPECT_EQ(g[3], n == 1 ? 1.0f : 0.0f);  // mine last step
+    EXPECT_FLOAT_EQ(g[4], static_cast<float>(std::tanh(dx / 20)));
+    EXPECT_FLOAT_EQ(g[5], static_cast<float>(std::tanh(dy / 20)));
   }
   const float* o0 = &obs[l.other_base];  // agent 0, fresh
   EXPECT_EQ(o0[3], 1.0f);
@@ -456,19 +463,23 @@ TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
 // position of 3 envs x 1200 steps (an episode boundary included) under the
 // random policy hashes to these values. A change to the env's math that
 // moves any bit fails here; one that is meant to must say so and re-pin.
+// `state` covers the dynamics alone (rewards, rates, positions): it was
+// pinned before the observation gained its reach-scaled fields and is the
+// same after.
 TEST(EnvTest, RolloutDigestIsPinned) {
   struct Case {
     const char* scenario;
     bool random_order_system;
     uint64_t digest;
+    uint64_t state;
   };
   const Case cases[] = {
-      {"paper-2x8", false, 0x5c03df17e098ed0cull},
-      {"paper-2x8", true, 0xf2ba2c4a8440e08aull},
-      {"paper-3x9", false, 0xbe9914e4f6323234ull},
-      {"paper-3x9", true, 0x8d7fe2b356baa8c3ull},
-      {"paper-4x16", false, 0x5fb4619b6ab20fddull},
-      {"paper-4x16", true, 0x0780b44e0e6c49e0ull},
+      {"paper-2x8", false, 0x4623c9f83560d189ull, 0xb4c4ab8853d9e621ull},
+      {"paper-2x8", true, 0xe9739329f2af1b15ull, 0x27f735f445e21762ull},
+      {"paper-3x9", false, 0x406092e89a5e9bf4ull, 0x86b0c0e0ceb622e7ull},
+      {"paper-3x9", true, 0x0e6ce8fc1f5ef782ull, 0x278008c3a4164578ull},
+      {"paper-4x16", false, 0x753c3e097a9b503full, 0xfff588dc088e5436ull},
+      {"paper-4x16", true, 0x05614bd3f0a7072cull, 0x2a25ea81f1b68c6cull},
   };
   for (const Case& c : cases) {
     DigestOptions o;
@@ -479,16 +490,20 @@ TEST(EnvTest, RolloutDigestIsPinned) {
     o.seed = 1;
     o.num_envs = 3;
     o.steps = 1200;
-    uint64_t h = 0;
+    RolloutDigests h;
     ASSERT_TRUE(RolloutDigest(o, &h).ok());
-    EXPECT_EQ(h, c.digest) << c.scenario << " random_order+system "
-                           << c.random_order_system << std::hex << " got 0x"
-                           << h;
+    EXPECT_EQ(h.all, c.digest)
+        << c.scenario << " random_order+system " << c.random_order_system
+        << std::hex << " got 0x" << h.all;
+    EXPECT_EQ(h.state, c.state)
+        << c.scenario << " random_order+system " << c.random_order_system
+        << std::hex << " got 0x" << h.state;
+    EXPECT_NE(h.observations, h.state);
   }
   DigestOptions bad;
   bad.params = Preset("paper-2x8");
   bad.steps = 0;
-  uint64_t h = 0;
+  RolloutDigests h;
   EXPECT_NE(RolloutDigest(bad, &h).message().find("steps"), std::string::npos);
 }
 

@@ -109,11 +109,13 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   const env::ObsLayout l =
       env::MakeObsLayout(static_cast<int>(M), static_cast<int>(N));
   keep_reduced_ = torch::zeros({D}, torch::kBool);
-  keep_reduced_.narrow(0, l.own_pos, 3).fill_(true);
+  keep_reduced_.narrow(0, l.own_pos, env::ObsLayout::kOwnDim).fill_(true);
   for (int n = 0; n < N; ++n) {
     const int g = l.gu_base + l.gu_stride * n;
     keep_reduced_[g + env::ObsLayout::kGuRelX] = true;
     keep_reduced_[g + env::ObsLayout::kGuRelY] = true;
+    keep_reduced_[g + env::ObsLayout::kGuNearX] = true;
+    keep_reduced_[g + env::ObsLayout::kGuNearY] = true;
     keep_reduced_[g + env::ObsLayout::kGuMine] = true;  // the last pairing
   }
   keep_reduced_[l.time] = true;

@@ -32,7 +32,7 @@ torch::Tensor GraphObs(int B, int M, int N) {
   for (int m = 0; m < M; ++m)
     for (int n = 0; n < N; ++n)
       obs.select(1, m)
-          .select(1, l.gu_base + 4 * n + 3)
+          .select(1, l.gu_base + l.gu_stride * n + env::ObsLayout::kGuMine)
           .fill_(n % M == m ? 1.0 : 0.0);
   return obs;
 }

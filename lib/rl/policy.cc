@@ -103,7 +103,7 @@ void Act(Actor& actor, const ActRequest& r, ActResult* out) {
 
 Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
                  const std::vector<int>& envs, int agent, uint64_t seed,
-                 EnvActs* out) {
+                 EnvActs* out, bool deterministic) {
   const int n = static_cast<int>(envs.size());
   const int N = env.params().N, D = env.layout().dim;
   out->obs.resize(static_cast<size_t>(n) * D);
@@ -135,6 +135,7 @@ Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
   req.env_ids = ids.data();
   req.episodes = eps.data();
   req.steps = steps.data();
+  req.deterministic = deterministic;
   Act(actor, req, &out->result);
   return Status::Ok();
 }
@@ -142,7 +143,8 @@ Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
 Status TakeTurn(Actor& actor, env::BatchEnv& env, const std::vector<int>& envs,
                 int agent, uint64_t seed, const TurnRecord& rec,
                 EnvActs* acts) {
-  GAMATR_RETURN_IF_ERROR(ActInEnvs(actor, env, envs, agent, seed, acts));
+  GAMATR_RETURN_IF_ERROR(
+      ActInEnvs(actor, env, envs, agent, seed, acts, rec.deterministic));
   RolloutBatch& b = *rec.batch;
   const int N = b.N, D = b.D;
   const ActResult& res = acts->result;

@@ -49,10 +49,11 @@ struct EnvActs {
 };
 
 // Observes `agent` in `envs` (it must be next in each env's pairing order),
-// builds the masks and counters, and samples its actions with Act.
+// builds the masks and counters, and samples its actions with Act (or takes
+// the modes of its distribution if `deterministic`).
 Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
                  const std::vector<int>& envs, int agent, uint64_t seed,
-                 EnvActs* out);
+                 EnvActs* out, bool deterministic = false);
 
 // Where one agent's turn is recorded: rows StepIndex(t, e, slot) of `batch`
 // for every env e of the turn, and e's action at actions[e * stride + slot].
@@ -64,6 +65,7 @@ struct TurnRecord {
   int slot = 0;
   env::AgentAction* actions = nullptr;
   int stride = 1;
+  bool deterministic = false;  // act on the modes (evaluation), not samples
 };
 
 // One agent's turn at its position of the pairing order in `envs`: acts

@@ -134,6 +134,7 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         rec.slot = a;
         rec.actions = actions.data();
         rec.stride = M;
+        rec.deterministic = opt_.deterministic;
         GAMATR_RETURN_IF_ERROR(
             TakeTurn(actors_[a], env, envs, a, opt_.seed, rec, &acts));
       }

@@ -66,6 +66,9 @@ class InProcessSource : public RolloutSource {
     std::vector<const env::Policy*> builtin;
     // If set, every step of env 0 is appended here. Not owned.
     std::vector<TraceStep>* trace = nullptr;
+    // Actors play the modes of their distributions (evaluation) instead of
+    // samples.
+    bool deterministic = false;
   };
   static Status Create(const Options& options, std::vector<Actor> actors,
                        std::unique_ptr<InProcessSource>* out);

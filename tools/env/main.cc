@@ -251,9 +251,13 @@ int main(int argc, char** argv) {
       digest.seed = digest_flags.seed;
       if (digest.num_envs < 1 || digest.num_envs > 65536)
         Fail("--envs: must be in [1, 65536]");
-      uint64_t h = 0;
+      genv::RolloutDigests h;
       Check(genv::RolloutDigest(digest, &h));
-      std::printf("digest: %016llx\n", static_cast<unsigned long long>(h));
+      std::printf("digest: %016llx\n", static_cast<unsigned long long>(h.all));
+      std::printf("digest_state: %016llx\n",
+                  static_cast<unsigned long long>(h.state));
+      std::printf("digest_observations: %016llx\n",
+                  static_cast<unsigned long long>(h.observations));
       return 0;
     }
   } catch (const InputError& e) {

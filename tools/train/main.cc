@@ -29,13 +29,15 @@ using gamatr::tool::Check;
 using gamatr::tool::Failure;
 
 // Mean episode reward per agent over `episodes` whole episodes (one per
-// env) of the evaluation seed, every agent playing its actor or its entry
-// of `builtin`.
+// env) of the evaluation seed, every agent playing its actor (sampled, or
+// its modes if `deterministic`) or its entry of `builtin`.
 std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
                              int episodes, std::vector<rl::Actor> actors,
                              std::vector<const genv::Policy*> builtin,
-                             std::vector<rl::TraceStep>* trace = nullptr) {
+                             std::vector<rl::TraceStep>* trace = nullptr,
+                             bool deterministic = false) {
   rl::InProcessSource::Options o;
+  o.deterministic = deterministic;
   o.params = params;
   o.seed = seed;
   o.num_envs = episodes;
@@ -195,6 +197,10 @@ int main(int argc, char** argv) {
                  "last --trace-steps steps of one evaluation episode (CSV)");
   app.add_option("--trace-steps", trace_steps,
                  "steps in the --trace file (default 25; at most T_max)");
+  bool evaluate = false;
+  app.add_flag("--evaluate", evaluate,
+               "evaluate the --resume checkpoint on --eval-episodes episodes "
+               "of --eval-seed, sampled and deterministic, and exit");
   int bench_update = 0;
   app.add_option("--bench-update", bench_update,
                  "benchmark: time this many updates on one collected batch "
@@ -305,6 +311,19 @@ int main(int argc, char** argv) {
       so.rollout_steps = opts.rollout_steps;
       so.builtin = builtin;
       Check(rl::InProcessSource::Create(so, learner->actors(), &source));
+    }
+
+    if (evaluate) {
+      if (resume_path.empty()) throw Failure{2, "--evaluate: needs --resume"};
+      for (const bool det : {false, true}) {
+        const std::vector<double> r =
+            Evaluate(params, eval_seed, eval_episodes, learner->actors(),
+                     builtin, nullptr, det);
+        std::printf("eval_%s:", det ? "deterministic" : "sampled");
+        for (double v : r) std::printf(" %.1f", v);
+        std::printf("\n");
+      }
+      return 0;
     }
 
     if (app.count("--bench-update")) {
