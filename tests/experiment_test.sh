@@ -74,10 +74,16 @@ done
 # a second report trains none again.
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br.log" 2>&1
 check "exploitability exit" test $? -eq 0
-check "exploitability runs" grep -q '^exploitability: 8 best-response runs (ippo, 20 episodes each)' "$work/br.log"
+check "exploitability runs" grep -q '^exploitability: 8 best-response runs (own, 20 episodes each)' "$work/br.log"
 for r in hatrpo/s1 hatrpo/s2 ippo/s1 ippo/s2; do
   for m in 1 2; do check "$r br-uav$m done" test -f "$runs/$r/br-uav$m/done"; done
 done
+# "own": the run's algorithm continues from its checkpoint, so the best
+# response's first iteration follows the run's last.
+last_it=$(tail -n 1 "$runs/hatrpo/s1/train.csv" | cut -d, -f1)
+first_br=$(sed -n 2p "$runs/hatrpo/s1/br-uav1/train.csv" | cut -d, -f1)
+check "own best response resumes the run ($last_it -> $first_br)" test "$first_br" -eq $((last_it + 1))
+check "own best response is the run's algorithm" grep -q '^gamatr-train: algo=hatrpo ' "$runs/hatrpo/s1/br-uav1/train.log"
 check "exploitability table" grep -qE '^\| hatrpo \| 2 \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \|$' "$out/report/exploitability-paper-2x8.md"
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
 check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"

@@ -378,8 +378,12 @@ void Table(const Grid& g, const std::string& out, const std::string& scenario,
 
 struct BrOptions {
   bool enabled = false;
-  std::string algo = "ippo";  // the best-response learner
-  int episodes = 100;         // its budget, episodes of T_max steps
+  // The best-response learner: "own" continues the run's own algorithm from
+  // its checkpoint (actor, critic and schedule), the others frozen; an
+  // algorithm name starts that learner from the run's actor with a fresh
+  // critic.
+  std::string algo = "own";
+  int episodes = 100;  // its budget, episodes of T_max steps
   int eval_episodes = 8;
 };
 
@@ -414,7 +418,7 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
                     "--scenario",
                     scenario,
                     "--algo",
-                    br.algo,
+                    br.algo == "own" ? algo : br.algo,
                     "--seed",
                     std::to_string(seed),
                     "--envs",
@@ -429,6 +433,10 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
                     std::to_string(br.eval_episodes),
                     "--csv",
                     j.curve};
+          if (br.algo == "own") {
+            j.argv.push_back("--resume");
+            j.argv.push_back(Checkpoint(g, run));
+          }
           AppendSets(g, &j.argv);
           todo.push_back(j);
         }
@@ -612,7 +620,10 @@ int main(int argc, char** argv) {
   rep->add_flag("--exploitability", br.enabled,
                 "first train a best response to every finished run and agent, "
                 "then add the NE-gap table");
-  rep->add_option("--br-algo", br.algo, "best-response learner (default ippo)");
+  rep->add_option("--br-algo", br.algo,
+                  "best-response learner: own (default: the run's algorithm, "
+                  "resumed from its checkpoint with its critic) or an "
+                  "algorithm started from the run's actor");
   rep->add_option("--br-episodes", br.episodes,
                   "best-response budget in episodes (default 100)");
   rep->add_option("--eval-episodes", br.eval_episodes,
@@ -662,7 +673,8 @@ int main(int argc, char** argv) {
       throw Failure{2, "--last: must be >= 1"};
     if (br.episodes < 1) throw Failure{2, "--br-episodes: must be >= 1"};
     if (br.eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
-    if (std::find(kAlgos.begin(), kAlgos.end(), br.algo) == kAlgos.end())
+    if (br.algo != "own" &&
+        std::find(kAlgos.begin(), kAlgos.end(), br.algo) == kAlgos.end())
       throw Failure{2, "--br-algo: unknown '" + br.algo + "'"};
     return Report(dir, last, br, ro);
   } catch (const Failure& f) {
