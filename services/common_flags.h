@@ -18,6 +18,7 @@ struct BusFlags {
   std::string prefix = "gamatr";
   std::string dds_config = "loopback";
   double lease_s = 2.0;
+  std::string secure_dir;
 
   void Add(CLI::App* app) {
     app->add_option("--domain", domain,
@@ -29,10 +30,14 @@ struct BusFlags {
         "Cyclone config: loopback, file://PATH, XML, or '' for CYCLONEDDS_URI "
         "(env GAMATR_DDS_CONFIG)");
     app->add_option("--lease", lease_s, "liveliness lease, seconds");
+    app->add_option("--secure", secure_dir,
+                    "DDS Security: credentials directory of this identity "
+                    "(deploy/pki.sh; env GAMATR_DDS_SECURITY)");
     if (const char* v = std::getenv("GAMATR_DOMAIN"))
       domain = static_cast<uint32_t>(std::atoi(v));
     if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) dds_config = v;
+    if (const char* v = std::getenv("GAMATR_DDS_SECURITY")) secure_dir = v;
   }
   bus::BusOptions Options() const {
     bus::BusOptions o;
@@ -40,6 +45,7 @@ struct BusFlags {
     o.topic_prefix = prefix;
     o.config = dds_config;
     o.qos.liveliness_lease_s = lease_s;
+    o.security_dir = secure_dir;
     return o;
   }
 };

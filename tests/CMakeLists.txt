@@ -34,6 +34,10 @@ add_test(NAME garble_live
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/garble_test.sh)
 set_tests_properties(garble_live PROPERTIES LABELS "integration" TIMEOUT 300)
+add_test(NAME dds_security
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/security_test.sh)
+set_tests_properties(dds_security PROPERTIES LABELS "security;integration" TIMEOUT 300)
 add_test(NAME monitor_prometheus
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/prometheus_test.sh)

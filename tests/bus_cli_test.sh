@@ -21,7 +21,7 @@ err=$("$B" echo nosuch --domain $dom --prefix $pre 2>&1); code=$?
 
 # Every topic of the table: a sample published with `publish` is printed by
 # `echo` with its schema's fields. A new schema needs a line here.
-while read -r name qos schema; do
+while read -r name qos schema writers; do
   case $schema in
     gamatr.msg.PairingBroadcast|gamatr.msg.PolicyWeights|gamatr.msg.Control|gamatr.msg.EpisodeTrace)
       text="run: \"echo-$name\""; want="run: \"echo-$name\"" ;;
@@ -44,6 +44,7 @@ while read -r name qos schema; do
   topics_seen=$((topics_seen + 1))
 done < <("$B" topics)
 [ "$topics_seen" -ge 10 ] && ok || bad "topics listed: $topics_seen"
+[ "$("$B" topics | awk '$4 == "learner" { print $1 }' | tr '\n' ' ')" = "weights control " ] && ok || bad "learner-only topics: $("$B" topics)"
 err=$("$B" publish control --text "bogus_field: 1" --domain $dom --prefix $pre 2>&1); code=$?
 [ $code -eq 2 ] && echo "$err" | grep -q "^gamatr-bus: error: --text: not a gamatr.msg.Control" && ok || bad "publish bad text: $code $err"
 

@@ -4,8 +4,8 @@
 # cleanup (the launcher, then every process it started; the work directory
 # unless KEEP is set) and fail MESSAGE (prints it and the last TAIL lines
 # of $work/launch.out, exits 1). The test sets launch_pid when it starts
-# the launcher. `launch_small DOMAIN` starts a small endless run in the
-# background (hatrpo, paper-2x8 at T_max 100, 1 worker x 2 sims, small nets,
+# the launcher. `launch_small DOMAIN [ARGS...]` starts a small endless run
+# in the background (ARGS go to the launcher) (hatrpo, paper-2x8 at T_max 100, 1 worker x 2 sims, small nets,
 # no restarts, monitor on any port); `iteration` prints the learner's last
 # iteration, `wait_iteration N` waits up to 180 s for it to reach N, and
 # `monitor_port` prints the monitor's HTTP port.
@@ -27,7 +27,7 @@ launch_small() {
   GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 1 --envs 2 \
     --iterations 100000 --max-restarts 0 --domain "$1" --http-port 0 --run-dir "$run" \
     --set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
-    > "$work/launch.out" 2>&1 &
+    "${@:2}" > "$work/launch.out" 2>&1 &
   launch_pid=$!
 }
 iteration() { local k; k=$(grep -oE "^iter [0-9]+" "$run/logs/learner.log" 2>/dev/null | tail -n 1 | cut -d" " -f2); echo "${k:-0}"; }

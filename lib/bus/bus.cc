@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "bus/loopback_config.h"
+#include "bus/security.h"
 #include "common/clock.h"
 #include "gamatr.pb.h"
 #include "gamatr_topics.h"
@@ -57,6 +58,8 @@ Status BusOptions::Validate() const {
   }
   if (!(qos.liveliness_lease_s > 0))
     return Status::InvalidArgument("liveliness_lease_s: must be > 0");
+  if (!security_dir.empty())
+    GAMATR_RETURN_IF_ERROR(CheckSecurityDir(security_dir));
   return Status::Ok();
 }
 
@@ -83,11 +86,26 @@ Status Participant::Open(const BusOptions& o, Participant* out) {
       }
     }
   }
-  dds_entity_t pp = dds_create_participant(o.domain_id, nullptr, nullptr);
+  dds_qos_t* pq = nullptr;
+  if (!o.security_dir.empty()) {
+    pq = dds_create_qos();
+    const Status s = SetSecurityQos(o.security_dir, pq);
+    if (!s.ok()) {
+      dds_delete_qos(pq);
+      return s;
+    }
+  }
+  dds_entity_t pp = dds_create_participant(o.domain_id, pq, nullptr);
+  if (pq) dds_delete_qos(pq);
   if (pp < 0) {
-    return Status::Unavailable("bus: cannot create participant on domain " +
-                               std::to_string(o.domain_id) + ": " +
-                               DdsError(pp));
+    return Status::Unavailable(
+        "bus: cannot create participant on domain " +
+        std::to_string(o.domain_id) + ": " + DdsError(pp) +
+        (o.security_dir.empty()
+             ? std::string()
+             : " (secure " + o.security_dir +
+                   ": the credentials were refused; Cyclone's log above says "
+                   "why, e.g. an expired certificate)"));
   }
   p.participant_ = Entity(pp);
   *out = std::move(p);
@@ -125,6 +143,11 @@ Status RawWriter::Open(Participant& p, const std::string& base) {
   dds_qos_t* q = MakeQos(info->qos, p.options().qos);
   dds_entity_t w = dds_create_writer(p.handle(), topic, q, nullptr);
   dds_delete_qos(q);
+  if (w == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+    return Status::FailedPrecondition(
+        "writer " + base + ": not allowed by the permissions of this " +
+        "identity (secure " + p.options().security_dir + "): " + DdsError(w));
+  }
   if (w < 0) return Status::Unavailable("writer " + base + ": " + DdsError(w));
   writer_ = Entity(w);
   topic_ = p.TopicName(base);

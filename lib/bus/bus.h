@@ -41,6 +41,10 @@ struct BusOptions {
   // environment (CYCLONEDDS_URI) / Cyclone defaults.
   std::string config = "loopback";
   std::string topic_prefix = "gamatr";  // letters, digits, '_'
+  // DDS Security: a credentials directory (bus/security.h), or empty for
+  // none. A secured participant talks only to participants whose identity
+  // the same CA signed, within what its permissions allow.
+  std::string security_dir;
   QosOptions qos;
   Status Validate() const;
 };

@@ -35,6 +35,10 @@ struct TopicInfo {
   QosClass qos;
   // The schema: the default instance of the protobuf message carried.
   const google::protobuf::Message* prototype;
+  // Only the learner writes it (policy weights, run control): the DDS
+  // Security permissions of every other identity deny its publication
+  // (deploy/pki.sh reads this from `gamatr-bus topics`).
+  bool learner_only = false;
   // The schema's protobuf full name.
   const std::string& schema() const;
 };

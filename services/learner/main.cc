@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
     s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
     if (!s.ok()) {
       std::fprintf(stderr, "gamatr-learner: error: %s\n", s.message().c_str());
-      return 1;
+      return s.code() == gamatr::Status::Code::kInvalidArgument ? 2 : 1;
     }
     gamatr::runtime::LearnerService service(opt, transport.get());
     std::unique_ptr<gamatr::runtime::ProgressLog> progress;

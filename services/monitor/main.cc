@@ -153,7 +153,9 @@ int main(int argc, char** argv) {
   }
   std::unique_ptr<bus::DdsTransport> t;
   Status s = bus::DdsTransport::Open(bus_flags.Options(), &t);
-  if (s.ok()) s = Subscribe(t.get());
+  if (!s.ok())
+    return Fail(s, s.code() == Status::Code::kInvalidArgument ? 2 : 1);
+  s = Subscribe(t.get());
   if (!s.ok()) return Fail(s);
   mon::LiveState live;
   if (*follow) {

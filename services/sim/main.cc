@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
     if (!s.ok()) {
       spdlog::error("gamatr-sim: {}", s.message());
-      return 1;
+      return s.code() == gamatr::Status::Code::kInvalidArgument ? 2 : 1;
     }
     gamatr::runtime::SimWorker sim(opt, transport.get());
     s = sim.Run(stop);

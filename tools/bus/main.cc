@@ -53,24 +53,39 @@ struct CommonFlags {
       domain = static_cast<uint32_t>(std::atoi(v));
     if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) config = v;
+    if (const char* v = std::getenv("GAMATR_DDS_SECURITY")) secure = v;
     a->add_option("--domain", domain, "DDS domain id");
     a->add_option("--prefix", prefix, "topic prefix of the run");
     a->add_option("--dds-config", config,
                   "Cyclone config: loopback, XML text, file://PATH, or '' for "
                   "CYCLONEDDS_URI");
+    a->add_option("--secure", secure,
+                  "DDS Security: credentials directory of this identity "
+                  "(deploy/pki.sh; env GAMATR_DDS_SECURITY)");
   }
-  bus::Participant Open() const {
+  std::string secure;
+  bus::BusOptions Options() const {
     bus::BusOptions o;
     o.domain_id = domain;
     o.topic_prefix = prefix;
     o.config = config;
+    o.security_dir = secure;
+    return o;
+  }
+  bus::Participant Open() const {
     bus::Participant p;
-    Check(bus::Participant::Open(o, &p));
+    Check(bus::Participant::Open(Options(), &p));
     return p;
   }
   std::vector<std::string> Args() const {
-    return {"--domain", std::to_string(domain), "--prefix",
-            prefix,     "--dds-config",         config};
+    std::vector<std::string> a = {"--domain",     std::to_string(domain),
+                                  "--prefix",     prefix,
+                                  "--dds-config", config};
+    if (!secure.empty()) {
+      a.push_back("--secure");
+      a.push_back(secure);
+    }
+    return a;
   }
 };
 
@@ -83,10 +98,7 @@ std::string Abbrev(const google::protobuf::Message& m, size_t limit) {
 
 // Opens a transport of the flags' domain, prefix and config.
 std::unique_ptr<bus::DdsTransport> OpenTransport(const CommonFlags& f) {
-  bus::BusOptions o;
-  o.domain_id = f.domain;
-  o.topic_prefix = f.prefix;
-  o.config = f.config;
+  const bus::BusOptions o = f.Options();
   std::unique_ptr<bus::DdsTransport> t;
   Check(bus::DdsTransport::Open(o, &t));
   return t;
@@ -106,8 +118,8 @@ const bus::TopicInfo& KnownTopic(const std::string& topic) {
 // The topic table: name, QoS class and schema per line.
 int RunTopics() {
   for (const auto& t : bus::AllTopics()) {
-    std::printf("%s %s %s\n", t.name, bus::QosClassName(t.qos),
-                t.schema().c_str());
+    std::printf("%s %s %s %s\n", t.name, bus::QosClassName(t.qos),
+                t.schema().c_str(), t.learner_only ? "learner" : "any");
   }
   return 0;
 }
@@ -364,10 +376,7 @@ int RunThroughput(const CommonFlags& f, const std::string& self, int count,
 // --------------------------------------------------------------------
 
 int RunHello(const CommonFlags& f, const std::string& role, double lease) {
-  bus::BusOptions o;
-  o.domain_id = f.domain;
-  o.topic_prefix = f.prefix;
-  o.config = f.config;
+  bus::BusOptions o = f.Options();
   o.qos.liveliness_lease_s = lease;
   bus::Participant p;
   Check(bus::Participant::Open(o, &p));
@@ -530,8 +539,9 @@ int main(int argc, char** argv) {
   echo->add_option("--timeout", echo_timeout, "stop after S seconds");
   common.Add(echo);
 
-  CLI::App* topics =
-      app.add_subcommand("topics", "list the topics: name, QoS class, schema");
+  CLI::App* topics = app.add_subcommand(
+      "topics",
+      "list the topics: name, QoS class, schema, writers (learner or any)");
 
   CLI::App* publish =
       app.add_subcommand("publish", "publish one sample of any topic");
