@@ -15,7 +15,7 @@ BUILD_PKGS=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
   libsqlite3-dev sqlite3 libxxhash-dev gnuplot-nox chromium libcpp-httplib-dev
   prometheus-cpp-dev libjs-chart.js prometheus curl jq
-  procps iproute2
+  procps iproute2 openssl
   clang libclang-rt-14-dev
 )
 RUNTIME_PKGS=(

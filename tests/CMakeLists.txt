@@ -55,6 +55,12 @@ add_test(NAME compose_bridge
                  GAMATR_COMPOSE_FILE=deploy/docker-compose.bridge.yml
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
 set_tests_properties(compose_bridge PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)
+add_test(NAME k8s_podman_play
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/k8s_test.sh)
+# After the compose test, which builds the Debian base image it reuses.
+set_tests_properties(k8s_podman_play PROPERTIES LABELS "compose;k8s" TIMEOUT 600
+                     RUN_SERIAL TRUE DEPENDS compose_two_workers)
 foreach(t sigkill dashboard)
   add_test(NAME monitor_${t}
            COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}

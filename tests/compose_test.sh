@@ -17,9 +17,13 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 # network, the LAN config with unicast peers by service name).
 compose="$here/${GAMATR_COMPOSE_FILE:-deploy/docker-compose.yml}"
 [[ -f $compose ]] || { echo "compose_test: no compose file $compose"; exit 1; }
+# GAMATR_COMPOSE_SECURE=1 adds deploy/docker-compose.secure.yml: DDS
+# Security, each service with its role's credentials (deploy/pki.sh).
+files=(-f "$compose")
+[[ -n ${GAMATR_COMPOSE_SECURE:-} ]] && files+=(-f "$here/deploy/docker-compose.secure.yml")
 BIN="${GAMATR_BIN:-$here/build/bin}"
 log() { echo "compose_test: $*"; }
-fail() { log "FAIL: $*"; [[ -n ${DOCKER_HOST:-} ]] && docker-compose -f "$compose" -p "$project" logs --tail 20 2>/dev/null; exit 1; }
+fail() { log "FAIL: $*"; [[ -n ${DOCKER_HOST:-} ]] && docker-compose "${files[@]}" -p "$project" logs --tail 20 2>/dev/null; exit 1; }
 
 # 1. Host set-up (idempotent).
 need=()
@@ -58,7 +62,7 @@ project="gamatr$$"
 
 ctx=$(mktemp -d /tmp/gamatr-compose-ctx-XXXX)
 cleanup() {
-  docker-compose -f "$compose" -p "$project" down -v -t 20 >/dev/null 2>&1
+  docker-compose "${files[@]}" -p "$project" down -v -t 20 >/dev/null 2>&1
   kill "$svc" 2>/dev/null; wait "$svc" 2>/dev/null
   rm -rf "$ctx" "$sock"
 }
@@ -70,6 +74,10 @@ mkdir -p "$ctx/build/bin" "$ctx/scripts"
 cp "$BIN"/gamatr-learner "$BIN"/gamatr-sim "$BIN"/gamatr-monitor "$BIN"/gamatr-bus "$ctx/build/bin/"
 cp "$here/scripts/install-deps.sh" "$ctx/scripts/"
 cp -r "$here/deploy" "$ctx/deploy"
+if [[ -n ${GAMATR_COMPOSE_SECURE:-} ]]; then
+  "$here/deploy/pki.sh" "$ctx/pki" --bin "$BIN" > /dev/null || fail "pki.sh"
+  export GAMATR_PKI="$ctx/pki"
+fi
 export GAMATR_CONTEXT="$ctx" GAMATR_DOCKERFILE=deploy/Dockerfile.runtime \
        GAMATR_IMAGE=localhost/gamatr-runtime:test BASE=localhost/debian:bookworm \
        GAMATR_DOMAIN=$(( ($$ % 100) + 120 )) GAMATR_PREFIX="cmp$$" \
@@ -81,27 +89,35 @@ if [[ -n ${GAMATR_COMPOSE_IMAGE:-} ]]; then
   export GAMATR_IMAGE="$GAMATR_COMPOSE_IMAGE"
   log "using the image $GAMATR_IMAGE"
 else
-  docker-compose -f "$compose" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
+  docker-compose "${files[@]}" -p "$project" build >/tmp/gamatr-compose-build-$$.log 2>&1 \
     || { tail -20 /tmp/gamatr-compose-build-$$.log; fail "image build"; }
   log "image built in $((SECONDS - t0)) s"
 fi
 
 # 5. Up with four sims: two workers of M = 2.
-docker-compose -f "$compose" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
+docker-compose "${files[@]}" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
 deadline=$((SECONDS + 180))
-until docker-compose -f "$compose" -p "$project" logs learner 2>/dev/null | grep -q 'iter 2/.*version 2  groups 2'; do
+until docker-compose "${files[@]}" -p "$project" logs learner 2>/dev/null | grep -q 'iter 2/.*version 2  groups 2'; do
   ((SECONDS < deadline)) || fail "no policy version 2 within 180 s"
   sleep 1
 done
-logs=$(docker-compose -f "$compose" -p "$project" logs learner 2>/dev/null)
+logs=$(docker-compose "${files[@]}" -p "$project" logs learner 2>/dev/null)
 echo "$logs" | grep -E 'iter [12]/' | sed 's/^/  /'
 echo "$logs" | grep -q 'worker 1 agent 1' || fail "the four sims did not form two workers"
-dc() { docker-compose -f "$compose" -p "$project" "$@"; }
+dc() { docker-compose "${files[@]}" -p "$project" "$@"; }
 running=$(dc ps 2>/dev/null | grep -c ' Up')
 log "$running containers up"
 [[ $running -eq 6 ]] || fail "expected 6 containers (learner, monitor, 4 sims), $running up"
 curl -sf "http://127.0.0.1:$GAMATR_HTTP_PORT/metrics" | grep -q '^gamatr_iterations_total{' \
   || fail "the monitor's /metrics has no gamatr_iterations_total"
+if [[ -n ${GAMATR_COMPOSE_SECURE:-} ]]; then
+  # The run's heartbeats: read with the monitor's credentials, not without.
+  seen=$("$BIN/gamatr-bus" echo hello --count 1 --timeout 20 --secure "$GAMATR_PKI/monitor" 2>&1 | grep '^echo:')
+  [[ $seen == "echo: 1 samples, 0 rejected" ]] || fail "a secure reader on the host: $seen"
+  seen=$("$BIN/gamatr-bus" echo hello --timeout 5 2>&1 | grep '^echo:')
+  [[ $seen == "echo: 0 samples, 0 rejected" ]] || fail "a reader without credentials: $seen"
+  log "secure: the host reads the run's heartbeats with the monitor's credentials, 0 samples without"
+fi
 
 # 6. The learner crashes: SIGKILL of its process from the host.
 cid=$(dc ps -q learner 2>/dev/null | head -n 1)
