@@ -23,6 +23,7 @@ fail() { log "FAIL: $*"; for p in learner monitor sim-a sim-b; do podman logs "$
 cleanup() {
   for f in "$work"/play-*.yaml; do [[ -f $f ]] && podman kube down "$f" > /dev/null 2>&1; done
   podman volume rm -f "$tag-checkpoints" "$tag-monitor-db" > /dev/null 2>&1
+  [[ -z ${GAMATR_K8S_IMAGE:-} ]] && podman rmi -f "localhost/gamatr-runtime:$tag" > /dev/null 2>&1
   [[ -z ${KEEP:-} ]] && rm -rf "$work"
 }
 trap cleanup EXIT
@@ -33,7 +34,9 @@ diff <("$k8s/make-configmap.sh") "$k8s/configmap.yaml" > /dev/null || fail "depl
 need=()
 for p in podman runc catatonit; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || need+=("$p"); done
 if ((${#need[@]})); then
-  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" > /dev/null || fail "cannot install ${need[*]}"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" > /dev/null \
+    || { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" > /dev/null; } \
+    || fail "cannot install ${need[*]}"
 fi
 
 # 2. The image: the binaries built here on the runtime packages.
