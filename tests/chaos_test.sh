@@ -5,7 +5,8 @@
 #   - the run completes its iterations, one restart per kill;
 #   - the learner's CSV holds every iteration once, in order, with strictly
 #     increasing policy versions; no iteration before the last checkpoint
-#     is lost (each resume starts at the last iteration completed);
+#     is lost (each resume starts at the last iteration checkpointed, at
+#     most one before the last one logged);
 #   - every checkpoint the learner resumed from loads (a copy is taken
 #     before each learner kill) and so does the final one;
 #   - the monitor's database passes PRAGMA integrity_check, holds no
@@ -80,13 +81,14 @@ rows=$(tail -n +2 "$csv" | cut -d, -f1 | tr '\n' ' ')
 [[ $rows == "$(seq -s ' ' 1 "$ITERATIONS") " ]] || fail "learner.csv iterations: $rows"
 tail -n +2 "$csv" | cut -d, -f2 | awk 'NR > 1 && $1 <= prev { exit 1 } { prev = $1 }' ||
   fail "policy versions do not strictly increase"
-# Iterations lost: for each resume, the last iteration logged before it
-# minus the iteration it resumed at (a checkpoint is written before its
-# iteration's log line, so a resume may also be one past the last line:
-# nothing lost).
+# Iterations lost: for each resume at iteration k (k completed), the
+# iterations logged before it past k + 1. An iteration's records go out
+# before its checkpoint, so a kill between the two makes the resume redo
+# that one iteration (its CSV row is replaced, above); more than one would
+# mean a checkpoint was lost.
 lost=$(awk '/^iter [0-9]+\// { split($2, a, "/"); last = a[1] }
             /resumed from .* at iteration/ { for (i = 1; i <= NF; ++i) if ($i == "iteration") k = $(i + 1);
-              sub(",", "", k); if (last > k) lost += last - k; resumes++ }
+              sub(",", "", k); if (last > k + 1) lost += last - k - 1; resumes++ }
             END { print lost + 0 }' "$run/logs/learner.log")
 resumes=$(grep -c 'resumed from .* at iteration' "$run/logs/learner.log")
 # A learner killed while it starts (before it loads the checkpoint) leaves

@@ -395,9 +395,6 @@ Status LearnerService::Finish() {
     GAMATR_RETURN_IF_ERROR(learner_->Update(batch, &us));
   }
   ++stats_.iterations_done;
-  if (learner_->iteration() % opt_.checkpoint_every == 0)
-    GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
-  if (!opt_.no_update) GAMATR_RETURN_IF_ERROR(PublishWeights());
   IterationReport r;
   r.iteration = learner_->iteration();
   r.version = learner_->version();
@@ -410,7 +407,10 @@ Status LearnerService::Finish() {
       static_cast<double>(batch.T) * batch.E * batch.M / r.seconds;
   r.mean_episode_reward = batch.MeanEpisodeReward();
   GAMATR_RETURN_IF_ERROR(PublishReport(r, us));
-  if (on_iter_) on_iter_(r);
+  if (on_iter_) GAMATR_RETURN_IF_ERROR(on_iter_(r));
+  if (learner_->iteration() % opt_.checkpoint_every == 0)
+    GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  if (!opt_.no_update) GAMATR_RETURN_IF_ERROR(PublishWeights());
   return Status::Ok();
 }
 

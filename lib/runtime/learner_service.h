@@ -11,7 +11,10 @@
 // group's partial data is discarded and counted, the others go on. Chunks of
 // another start or of a stale policy version are rejected and counted.
 // With a checkpoint path it resumes from the checkpoint at start, writes one
-// every `checkpoint_every` iterations and at shutdown.
+// every `checkpoint_every` iterations and at shutdown. Each iteration's
+// records (metrics, then the on_iteration callback) go out before its
+// checkpoint, so a kill never loses a record: a resume redoes at most the
+// iterations after the last checkpoint.
 // Thread safety: Run is called from one thread; `stop` may be set anywhere.
 #ifndef GAMATR_RUNTIME_LEARNER_SERVICE_H_
 #define GAMATR_RUNTIME_LEARNER_SERVICE_H_
@@ -85,7 +88,8 @@ class LearnerService {
                  bus::Transport* transport);
   Status Run(const std::atomic<bool>& stop);
   const LearnerServiceStats& stats() const { return stats_; }
-  void set_on_iteration(std::function<void(const IterationReport&)> f) {
+  // Called once per iteration, before its checkpoint; an error stops Run.
+  void set_on_iteration(std::function<Status(const IterationReport&)> f) {
     on_iter_ = std::move(f);
   }
   const std::string& instance() const { return instance_; }
@@ -137,7 +141,7 @@ class LearnerService {
   LearnerServiceStats stats_;
   bus::metrics::Histogram update_seconds_{bus::metrics::kUpdateSeconds};
   bus::metrics::Histogram latency_{bus::metrics::kTrajectoryLatencySeconds};
-  std::function<void(const IterationReport&)> on_iter_;
+  std::function<Status(const IterationReport&)> on_iter_;
 
   std::map<std::string, SimInfo> sims_;
   std::map<int, Group> groups_;  // by worker id

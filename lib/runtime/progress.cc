@@ -2,6 +2,8 @@
 
 #include <filesystem>
 
+#include "common/csv_rows.h"
+
 namespace gamatr::runtime {
 
 Status ProgressLog::Open(const std::string& csv_path, int iterations,
@@ -14,18 +16,29 @@ Status ProgressLog::Open(const std::string& csv_path, int iterations,
     csv = std::fopen(csv_path.c_str(), "a");
     if (!csv) return Status::IoError(csv_path + ": cannot open for writing");
   }
-  out->reset(new ProgressLog(csv, fresh, iterations));
+  out->reset(new ProgressLog(csv_path, csv, fresh, iterations));
   return Status::Ok();
 }
 
-ProgressLog::ProgressLog(std::FILE* csv, bool header_pending, int iterations)
-    : csv_(csv), header_pending_(header_pending), iterations_(iterations) {}
+ProgressLog::ProgressLog(std::string path, std::FILE* csv, bool header_pending,
+                         int iterations)
+    : path_(std::move(path)),
+      csv_(csv),
+      header_pending_(header_pending),
+      iterations_(iterations) {}
 
 ProgressLog::~ProgressLog() {
   if (csv_) std::fclose(csv_);
 }
 
-void ProgressLog::Record(const IterationReport& r, std::FILE* out) {
+Status ProgressLog::Record(const IterationReport& r, std::FILE* out) {
+  if (csv_ && first_iteration_ < 0 && !header_pending_) {
+    std::fclose(csv_);
+    csv_ = nullptr;
+    GAMATR_RETURN_IF_ERROR(TrimCsvRows(path_, r.iteration - 1, nullptr));
+    csv_ = std::fopen(path_.c_str(), "a");
+    if (!csv_) return Status::IoError(path_ + ": cannot open for writing");
+  }
   if (csv_) {
     if (header_pending_) {
       std::fprintf(csv_,
@@ -43,7 +56,8 @@ void ProgressLog::Record(const IterationReport& r, std::FILE* out) {
                  static_cast<long long>(r.env_steps));
     for (double x : r.mean_episode_reward) std::fprintf(csv_, ",%.3f", x);
     std::fprintf(csv_, "\n");
-    std::fflush(csv_);
+    if (std::fflush(csv_) != 0 || std::ferror(csv_))
+      return Status::IoError(path_ + ": write failed");
   }
   // The ETA from this process's own pace (a resumed run starts counting
   // at its first iteration).
@@ -63,6 +77,7 @@ void ProgressLog::Record(const IterationReport& r, std::FILE* out) {
   for (double x : r.mean_episode_reward) std::fprintf(out, " %.1f", x);
   std::fprintf(out, "  ETA %.0fs\n", eta);
   std::fflush(out);
+  return Status::Ok();
 }
 
 }  // namespace gamatr::runtime

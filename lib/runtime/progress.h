@@ -1,7 +1,10 @@
 // ProgressLog: the learner service's per-iteration record for people and
 // scripts: one CSV row per iteration (appended; the header, with one reward
 // column per UAV, is written with the first row of a new file) and one
-// progress line with the ETA of the remaining iterations.
+// progress line with the ETA of the remaining iterations. A resumed
+// learner's first row drops the rows of that iteration and later ones (a
+// learner killed between its row and its checkpoint writes them again), so
+// the file holds every iteration once.
 // Thread safety: not thread-safe.
 #ifndef GAMATR_RUNTIME_PROGRESS_H_
 #define GAMATR_RUNTIME_PROGRESS_H_
@@ -26,10 +29,12 @@ class ProgressLog {
   ProgressLog& operator=(const ProgressLog&) = delete;
 
   // Appends the CSV row and prints the progress line to `out`.
-  void Record(const IterationReport& r, std::FILE* out);
+  Status Record(const IterationReport& r, std::FILE* out);
 
  private:
-  ProgressLog(std::FILE* csv, bool header_pending, int iterations);
+  ProgressLog(std::string path, std::FILE* csv, bool header_pending,
+              int iterations);
+  std::string path_;
   std::FILE* csv_;
   bool header_pending_;
   int iterations_;

@@ -33,7 +33,7 @@ TEST(ProgressLogTest, WritesTheHeaderOnceAndAppendsAcrossRestarts) {
   {
     std::unique_ptr<ProgressLog> log;
     ASSERT_TRUE(ProgressLog::Open(path, 3, &log).ok());
-    log->Record(r, sink);
+    ASSERT_TRUE(log->Record(r, sink).ok());
   }
   {
     // A restarted learner appends to the same file, no second header.
@@ -41,7 +41,7 @@ TEST(ProgressLogTest, WritesTheHeaderOnceAndAppendsAcrossRestarts) {
     ASSERT_TRUE(ProgressLog::Open(path, 3, &log).ok());
     r.iteration = 2;
     r.version = 2;
-    log->Record(r, sink);
+    ASSERT_TRUE(log->Record(r, sink).ok());
   }
   EXPECT_EQ(ReadAll(path),
             "iteration,version,groups,sims,samples_per_s,seconds,"
@@ -62,6 +62,45 @@ TEST(ProgressLogTest, WritesTheHeaderOnceAndAppendsAcrossRestarts) {
   Status s = ProgressLog::Open("/nonexistent-dir/x.csv", 3, &bad);
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("/nonexistent-dir/x.csv"), std::string::npos);
+}
+
+TEST(ProgressLogTest, AResumeDropsTheRowsItWritesAgain) {
+  const std::string path = testing::TempDir() + "/progress_resume_" +
+                           std::to_string(::getpid()) + ".csv";
+  std::remove(path.c_str());
+  IterationReport r;
+  r.mean_episode_reward = {1.0};
+  std::FILE* sink = std::tmpfile();
+  {
+    std::unique_ptr<ProgressLog> log;
+    ASSERT_TRUE(ProgressLog::Open(path, 9, &log).ok());
+    for (int i = 1; i <= 4; ++i) {
+      r.iteration = r.version = i;
+      ASSERT_TRUE(log->Record(r, sink).ok());
+    }
+  }
+  {
+    // Killed after row 4 and before its checkpoint: the resume redoes 3
+    // and 4 (checkpoint at 2), with new values.
+    std::unique_ptr<ProgressLog> log;
+    ASSERT_TRUE(ProgressLog::Open(path, 9, &log).ok());
+    r.groups = 7;
+    for (int i = 3; i <= 5; ++i) {
+      r.iteration = r.version = i;
+      ASSERT_TRUE(log->Record(r, sink).ok());
+    }
+  }
+  std::stringstream rows(ReadAll(path));
+  std::string line, iterations, groups;
+  std::getline(rows, line);
+  while (std::getline(rows, line)) {
+    iterations += line.substr(0, line.find(',')) + " ";
+    groups += line.substr(line.find(',', line.find(',') + 1) + 1, 1) + " ";
+  }
+  EXPECT_EQ(iterations, "1 2 3 4 5 ");
+  EXPECT_EQ(groups, "0 0 7 7 7 ");
+  std::fclose(sink);
+  std::remove(path.c_str());
 }
 
 }  // namespace

@@ -106,6 +106,7 @@ class Cluster {
     l->service->set_on_iteration([raw](const IterationReport& r) {
       std::lock_guard<std::mutex> g(raw->mu);
       raw->reports.push_back(r);
+      return Status::Ok();
     });
     l->thread = std::thread([raw, limit_s] {
       std::atomic<bool> done{false};

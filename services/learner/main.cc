@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     service.set_on_iteration([&](const gamatr::runtime::IterationReport& r) {
-      progress->Record(r, stdout);
+      return progress->Record(r, stdout);
     });
     s = service.Run(stop);
     const auto& st = service.stats();

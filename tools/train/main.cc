@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "common/csv_rows.h"
 #include "common/paths.h"
 #include "common/process.h"
 #include "config/config.h"
@@ -122,28 +123,10 @@ void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
 // Keeps the header and the rows of iterations <= `keep` of a learning-curve
 // CSV; returns the env_steps of the last kept row.
 int64_t TrimCsv(const std::string& path, int64_t keep) {
-  std::ifstream in(path);
-  std::string line, out;
-  int64_t env_steps = 0;
-  bool header = true;
-  while (std::getline(in, line)) {
-    if (header) {
-      out += line + "\n";
-      header = false;
-      continue;
-    }
-    const auto c1 = line.find(',');
-    if (c1 == std::string::npos) continue;
-    const int64_t it = std::atoll(line.c_str());
-    if (it < 1 || it > keep) continue;
-    env_steps = std::atoll(line.c_str() + c1 + 1);
-    out += line + "\n";
-  }
-  in.close();
-  std::ofstream w(path, std::ios::trunc);
-  w << out;
-  if (!w) throw Failure{1, path + ": cannot rewrite"};
-  return env_steps;
+  std::string last;
+  Check(gamatr::TrimCsvRows(path, keep, &last), 1);
+  const auto c1 = last.find(',');
+  return c1 == std::string::npos ? 0 : std::atoll(last.c_str() + c1 + 1);
 }
 
 }  // namespace
