@@ -15,6 +15,15 @@ namespace {
 using Array = Eigen::Map<Eigen::ArrayXd>;
 using ConstArray = Eigen::Map<const Eigen::ArrayXd>;
 
+// v[i] = tanh(v[i]) for i < n, by Eigen's vectorised float tanh (a rational
+// approximation; |error| < 5e-7 against the double tanh, env_test). Its
+// packets are the compile-time SIMD width, so every clone of a caller
+// computes the same bits.
+inline void TanhInPlace(float* v, int n) {
+  Eigen::Map<Eigen::ArrayXf> a(v, n);
+  a = a.tanh();
+}
+
 inline double Clip(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);
 }
@@ -258,22 +267,37 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
   const double reach = p_.v_uav_max * p_.decision_interval_s;
   const double inv_r = reach > 0 ? 1.0 / reach : 0.0;
-  out[3] = static_cast<float>(std::tanh((me[2] - p_.z_min_m) * inv_r));
+  out[3] = static_cast<float>((me[2] - p_.z_min_m) * inv_r);
+  TanhInPlace(out + 3, 1);
   const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
   const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
   const double mx = me[0], my = me[1];
   const uint8_t* taken = s.taken.data();
   const int stride = layout_.gu_stride;
   float* g = out + layout_.gu_base;
-  for (int n = 0; n < N; ++n, g += stride) {
-    const double dx = gx[n] - mx, dy = gy[n] - my;
-    g[ObsLayout::kGuRelX] = static_cast<float>(dx * inv_2a);
-    g[ObsLayout::kGuRelY] = static_cast<float>(dy * inv_2a);
-    g[ObsLayout::kGuNearX] = static_cast<float>(std::tanh(dx * inv_r));
-    g[ObsLayout::kGuNearY] = static_cast<float>(std::tanh(dy * inv_r));
-    // taken and pairings hold 0 / 1: converted, not branched on.
-    g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
-    g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);
+  // The near fields in chunks of GUs: offsets / r into a buffer, one
+  // vectorised tanh over it, then out.
+  constexpr int kChunk = 32;
+  float near[2 * kChunk];
+  for (int n0 = 0; n0 < N; n0 += kChunk) {
+    const int c = std::min(kChunk, N - n0);
+    for (int i = 0; i < c; ++i, g += stride) {
+      const int n = n0 + i;
+      const double dx = gx[n] - mx, dy = gy[n] - my;
+      g[ObsLayout::kGuRelX] = static_cast<float>(dx * inv_2a);
+      g[ObsLayout::kGuRelY] = static_cast<float>(dy * inv_2a);
+      near[2 * i] = static_cast<float>(dx * inv_r);
+      near[2 * i + 1] = static_cast<float>(dy * inv_r);
+      // taken and pairings hold 0 / 1: converted, not branched on.
+      g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
+      g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);
+    }
+    TanhInPlace(near, 2 * c);
+    g -= c * stride;
+    for (int i = 0; i < c; ++i, g += stride) {
+      g[ObsLayout::kGuNearX] = near[2 * i];
+      g[ObsLayout::kGuNearY] = near[2 * i + 1];
+    }
   }
   float* o = out + layout_.other_base;
   for (int j = 0; j < M; ++j) {

@@ -415,7 +415,8 @@ TEST(EnvTest, ObservationFollowsLayout) {
   EXPECT_FLOAT_EQ(obs[0], static_cast<float>(me[0] / 100));
   EXPECT_FLOAT_EQ(obs[2], static_cast<float>((me[2] - 55) / 45));
   // Altitude above z_min in units of one step's reach (20 m).
-  EXPECT_FLOAT_EQ(obs[3], static_cast<float>(std::tanh((me[2] - 10) / 20)));
+  // tanh to within the float approximation's error (5e-7).
+  EXPECT_NEAR(obs[3], std::tanh((me[2] - 10) / 20), 5e-7);
   for (int n = 0; n < 9; ++n) {
     const float* g = &obs[l.gu_base + 6 * n];
     const double dx = env->GuPos(0, n)[0] - me[0];
@@ -424,8 +425,8 @@ TEST(EnvTest, ObservationFollowsLayout) {
     EXPECT_FLOAT_EQ(g[1], static_cast<float>(dy / 200));
     EXPECT_EQ(g[2], n == 0 ? 0.0f : 1.0f);  // free
     EXPECT_EQ(g[3], n == 1 ? 1.0f : 0.0f);  // mine last step
-    EXPECT_FLOAT_EQ(g[4], static_cast<float>(std::tanh(dx / 20)));
-    EXPECT_FLOAT_EQ(g[5], static_cast<float>(std::tanh(dy / 20)));
+    EXPECT_NEAR(g[4], std::tanh(dx / 20), 5e-7);
+    EXPECT_NEAR(g[5], std::tanh(dy / 20), 5e-7);
   }
   const float* o0 = &obs[l.other_base];  // agent 0, fresh
   EXPECT_EQ(o0[3], 1.0f);
@@ -441,6 +442,36 @@ TEST(EnvTest, ObservationFollowsLayout) {
     EXPECT_GE(x, -1.0f);
     EXPECT_LE(x, 1.0f);
   }
+}
+
+TEST(EnvTest, NearFieldsAreTanhOfTheOffsetOverOneStepsReach) {
+  // UAVs flying diagonally across the area see GU offsets from 0 to
+  // beyond saturation; every near field is tanh(d / 20 m) within 5e-7.
+  EnvParams p = Preset("paper-4x16", {{"T_max", "40"}});
+  auto env = MakeEnv(p, 5);
+  const ObsLayout& l = env->layout();
+  std::vector<float> obs(l.dim);
+  double worst = 0, smallest = 1;
+  for (int t = 0; t < 30; ++t) {
+    for (int m = 0; m < p.M; ++m) {
+      const double* me = env->UavPos(0, m);
+      // The observation of a non-current agent reads the same offsets.
+      env->Observe(0, m, obs.data());
+      worst = std::max(worst, std::abs(obs[3] - std::tanh((me[2] - 10) / 20)));
+      for (int n = 0; n < p.N; ++n) {
+        const float* g = &obs[l.gu_base + l.gu_stride * n];
+        const double dx = env->GuPos(0, n)[0] - me[0];
+        const double dy = env->GuPos(0, n)[1] - me[1];
+        worst = std::max(worst, std::abs(g[4] - std::tanh(dx / 20)));
+        worst = std::max(worst, std::abs(g[5] - std::tanh(dy / 20)));
+        smallest = std::min(smallest, std::abs(static_cast<double>(g[4])));
+      }
+    }
+    const double v[3] = {t % 2 ? 20.0 : -20.0, 15.0, 5.0};
+    StepFixed(env.get(), 0, v, 2, 2);
+  }
+  EXPECT_LT(worst, 5e-7);
+  EXPECT_LT(smallest, 0.5);  // unsaturated offsets were covered
 }
 
 TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
@@ -474,12 +505,12 @@ TEST(EnvTest, RolloutDigestIsPinned) {
     uint64_t state;
   };
   const Case cases[] = {
-      {"paper-2x8", false, 0x4623c9f83560d189ull, 0xb4c4ab8853d9e621ull},
-      {"paper-2x8", true, 0xe9739329f2af1b15ull, 0x27f735f445e21762ull},
-      {"paper-3x9", false, 0x406092e89a5e9bf4ull, 0x86b0c0e0ceb622e7ull},
-      {"paper-3x9", true, 0x0e6ce8fc1f5ef782ull, 0x278008c3a4164578ull},
-      {"paper-4x16", false, 0x753c3e097a9b503full, 0xfff588dc088e5436ull},
-      {"paper-4x16", true, 0x05614bd3f0a7072cull, 0x2a25ea81f1b68c6cull},
+      {"paper-2x8", false, 0x30629462f75dd0f8ull, 0xb4c4ab8853d9e621ull},
+      {"paper-2x8", true, 0x7a0a4ff3999a6c94ull, 0x27f735f445e21762ull},
+      {"paper-3x9", false, 0xbae3fba4c9ac32baull, 0x86b0c0e0ceb622e7ull},
+      {"paper-3x9", true, 0x6be169cbbc77f898ull, 0x278008c3a4164578ull},
+      {"paper-4x16", false, 0x2bbf90b3706142ffull, 0xfff588dc088e5436ull},
+      {"paper-4x16", true, 0x9da6bd34c47a1f75ull, 0x2a25ea81f1b68c6cull},
   };
   for (const Case& c : cases) {
     DigestOptions o;
