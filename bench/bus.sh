@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Bus round trip beside its peer: `gamatr-bus ping` / `pong` against
+# `ddsperf ping` / `pong` (waitset mode), the same Cyclone config for both
+# (deploy/cyclonedds-loopback.xml unless --config), one pair of processes
+# on localhost at a time, alternated (odd repetitions ddsperf first),
+# REPS repetitions (default 5), payloads of 64 B, 64 KB and 1 MB.
+#   - gamatr-bus: the median of --count round trips after --warmup;
+#   - ddsperf: it prints, once a second, percentiles of half the round trip
+#     ((now - sent) / 2 in its pong handler): the round trip is twice the
+#     median of its per-second 50 % values (the first second dropped).
+# Prints each repetition, then a table of the medians over the repetitions
+# and their ratio.
+#   bench/bus.sh [--reps 5] [--seconds 4] [--count 2000] [--config FILE]
+set -uo pipefail
+cd "$(dirname "$0")/.."
+bin=${GAMATR_BIN:-build/bin}
+reps=5 seconds=4 count=2000 config=$PWD/deploy/cyclonedds-loopback.xml
+while (($#)); do
+  case $1 in
+    --reps) reps=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --count) count=$2; shift 2 ;;
+    --config) config=$(realpath "$2"); shift 2 ;;
+    *) echo "bus.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+command -v ddsperf > /dev/null || { echo "bus.sh: ddsperf not found (cyclonedds-tools)" >&2; exit 2; }
+[[ -x $bin/gamatr-bus ]] || { echo "bus.sh: $bin/gamatr-bus not built" >&2; exit 2; }
+[[ -f $config ]] || { echo "bus.sh: --config $config: no such file" >&2; exit 2; }
+tmp=$(mktemp -d)
+trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
+median() { sort -n | awk '{ v[NR] = $1 } END { if (NR) print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+sizes=(64 65536 1048576)
+declare -A ours peer
+dom=$((100 + $$ % 50))
+
+run_ddsperf() {  # run_ddsperf SIZE -> round trip median, us
+  local size=$1 d=$((dom++))
+  CYCLONEDDS_URI=file://$config ddsperf -i $d -D $((seconds + 3)) pong waitset > "$tmp/pong.txt" 2>&1 &
+  local pp=$!
+  sleep 0.5
+  CYCLONEDDS_URI=file://$config ddsperf -i $d -D "$seconds" ping size "$size" waitset > "$tmp/ping.txt" 2>&1
+  kill $pp 2>/dev/null; wait $pp 2>/dev/null
+  grep -E " size $size mean " "$tmp/ping.txt" | tail -n +2 |
+    sed -E 's/.* 50% ([0-9.]+)us.*/\1/' | median | awk '{ if ($1 != "") printf "%.1f", 2 * $1 }'
+}
+
+run_ours() {  # run_ours SIZE -> round trip median, us
+  local size=$1 d=$((dom++))
+  "$bin/gamatr-bus" pong --domain $d --dds-config "file://$config" --timeout 120 > /dev/null 2>&1 &
+  local pp=$!
+  sleep 0.5
+  "$bin/gamatr-bus" ping --domain $d --dds-config "file://$config" --sizes "$size" \
+    --count "$count" --warmup 200 | awk '/^rtt_median_us:/ { print $2 }'
+  kill $pp 2>/dev/null; wait $pp 2>/dev/null
+}
+
+for ((r = 1; r <= reps; r++)); do
+  for s in "${sizes[@]}"; do
+    if ((r % 2)); then
+      p=$(run_ddsperf "$s"); o=$(run_ours "$s")
+    else
+      o=$(run_ours "$s"); p=$(run_ddsperf "$s")
+    fi
+    [[ -n $o && -n $p ]] || { echo "bus.sh: repetition $r size $s: no result (gamatr '$o', ddsperf '$p')" >&2; exit 1; }
+    ours[$s]+="$o " peer[$s]+="$p "
+    echo "rep $r size $s: gamatr-bus $o us, ddsperf $p us" >&2
+  done
+done
+echo "| payload | gamatr-bus round trip, median (us) | ddsperf round trip, median (us) | ratio | gamatr-bus reps | ddsperf reps |"
+echo "|---|---|---|---|---|---|"
+for s in "${sizes[@]}"; do
+  mo=$(tr ' ' '\n' <<< "${ours[$s]}" | grep . | median)
+  mp=$(tr ' ' '\n' <<< "${peer[$s]}" | grep . | median)
+  ratio=$(awk -v a="$mo" -v b="$mp" 'BEGIN { printf "%.2f", a / b }')
+  echo "| $s B | $mo | $mp | $ratio | ${ours[$s]}| ${peer[$s]}|"
+done
