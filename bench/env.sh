@@ -6,8 +6,9 @@
 #   - M x N from 2 x 8 to 64 x 1024 at K = 16 (K = 1 from 16 x 256 up);
 # With --baseline BIN (a gamatr-env built from another commit) every row
 # alternates the baseline and this build and adds their ratio; before that,
-# both builds' digests (gamatr-env digest) are compared on three scenarios,
-# which says whether the two kernels compute the same bits.
+# both builds' digests (gamatr-env digest: all, state, observations) are
+# compared on three scenarios, which says whether the two kernels compute
+# the same bits.
 #
 #   bench/env.sh [--baseline BIN] [--reps 3] [--seconds 2] [--quick]
 # Every run is pinned to one core (GAMATR_BENCH_CPU, default the last).
@@ -35,11 +36,17 @@ rate() {  # rate BIN ARGS... -> UAV-steps/s
 if [[ -n $baseline ]]; then
   for s in "--scenario paper-2x8" "--scenario paper-4x16" \
            "--scenario paper-4x16 --set random_order=true --set reward=system"; do
+    # Every digest line: the whole rollout, and (builds that split it) the
+    # state (rewards, rates, positions) and the observations apart.
     # shellcheck disable=SC2086
-    a=$("$baseline" digest $s --envs 3 --steps 1200 2>/dev/null | grep '^digest:' || echo "digest: (none)")
+    a=$("$baseline" digest $s --envs 3 --steps 1200 2>/dev/null | grep '^digest' || echo "digest: (none)")
     # shellcheck disable=SC2086
-    b=$("$bin" digest $s --envs 3 --steps 1200 | grep '^digest:')
-    echo "digest [$s]: baseline ${a#digest: } this ${b#digest: } $([[ $a == "$b" ]] && echo same || echo DIFFERENT)"
+    b=$("$bin" digest $s --envs 3 --steps 1200 | grep '^digest')
+    while read -r key value; do
+      old=$(awk -v k="$key" '$1 == k { print $2 }' <<< "$a")
+      key=${key%:}
+      echo "$key [$s]: baseline ${old:-(none)} this $value $([[ $old == "$value" ]] && echo same || echo DIFFERENT)"
+    done <<< "$b"
   done
 fi
 rows=("paper-4x16 K=1|--scenario paper-4x16 --envs 1"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# End-to-end checks of gamatr-train: rollout windows, the system reward, and
-# best-response runs against a built-in policy and a checkpoint, with their
-# input errors (exit code 2, naming the flag or field).
+# End-to-end checks of gamatr-train: rollout windows, the system reward,
+# best-response runs against a built-in policy and a checkpoint, --evaluate
+# of a checkpoint, with their input errors (exit code 2, naming the flag or
+# field).
 set -u
 B="${GAMATR_BIN:?}/gamatr-train"
 work=$(mktemp -d /tmp/gamatr-train-cli-XXXX)
@@ -61,6 +62,20 @@ check "br checkpoint line" has "$out" 'against the checkpoint|under the checkpoi
 gain=$(grep '^best_response_gain:' <<< "$out" | awk '{print $2}')
 check "br checkpoint near-zero gain" awk -v g="$gain" 'BEGIN { exit !(g > -1 && g < 1) }'
 
+# --evaluate: the checkpoint on fixed-seed evaluation episodes, sampled and
+# deterministic actions, one mean per UAV each; the same twice; the
+# checkpoint untouched.
+cp "$work/ck.pt" "$work/ck-before.pt"
+ev1=$("$B" "${tiny[@]}" --algo hatrpo --resume "$work/ck.pt" --evaluate --eval-episodes 2 2>&1)
+check "evaluate exit" test $? -eq 0
+check "evaluate sampled" has "$ev1" '^eval_sampled: -?[0-9.]+ -?[0-9.]+$'
+check "evaluate deterministic" has "$ev1" '^eval_deterministic: -?[0-9.]+ -?[0-9.]+$'
+ev2=$("$B" "${tiny[@]}" --algo hatrpo --resume "$work/ck.pt" --evaluate --eval-episodes 2 2>&1)
+check "evaluate repeatable" test "$(grep '^eval_' <<< "$ev1")" = "$(grep '^eval_' <<< "$ev2")"
+check "evaluate leaves the checkpoint" cmp -s "$work/ck.pt" "$work/ck-before.pt"
+ev3=$("$B" "${tiny[@]}" --algo hatrpo --resume "$work/ck.pt" --evaluate --eval-episodes 3 2>&1)
+check "evaluate episodes matter" test "$(grep '^eval_sampled' <<< "$ev1")" != "$(grep '^eval_sampled' <<< "$ev3")"
+
 bad() {  # bad NAME SUBSTRING ARGS...
   local name=$1 want=$2; shift 2
   local err code
@@ -77,6 +92,7 @@ bad "rollout_steps negative" "rollout_steps: must be >= 0" --set train.rollout_s
 bad "reward value" "reward: must be paper or system (got 'x')" --set reward=x
 bad "eval episodes" "--eval-episodes: must be >= 1" --best-response 1 --against greedy --eval-episodes 0
 bad "trace steps" "--trace-steps: must be >= 1" --trace "$work/x.csv" --trace-steps 0
+bad "evaluate without resume" "--evaluate: needs --resume" --evaluate
 
 echo "$pass passed, $fails failed"
 ((fails == 0))
