@@ -5,11 +5,12 @@
 # from /proc; prints the largest of each role at the end, in MiB.
 #
 #   bench/memory.sh [--algo ga-matr] [--scenario paper-4x16] [--workers 4]
-#                   [--envs 16] [--iterations 3]
+#                   [--envs 16] [--iterations 3] [--set KEY=VALUE ...]
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}
 algo=ga-matr scenario=paper-4x16 W=4 K=16 iters=3
+sets=()
 while (($#)); do
   case $1 in
     --algo) algo=$2; shift 2 ;;
@@ -17,6 +18,7 @@ while (($#)); do
     --workers) W=$2; shift 2 ;;
     --envs) K=$2; shift 2 ;;
     --iterations) iters=$2; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
     *) echo "memory.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -24,7 +26,7 @@ work=$(mktemp -d /tmp/gamatr-mem-XXXX)
 launch_pid=""
 trap '[[ -n $launch_pid ]] && kill -TERM "$launch_pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$work"' EXIT
 GAMATR_BIN=$bin deploy/gamatr-launch --algo "$algo" --scenario "$scenario" --workers "$W" --envs "$K" \
-  --iterations "$iters" --max-restarts 0 --domain $((100 + $$ % 100)) --http-port 0 \
+  --iterations "$iters" "${sets[@]}" --max-restarts 0 --domain $((100 + $$ % 100)) --http-port 0 \
   --run-dir "$work/run" > "$work/launch.out" 2>&1 &
 launch_pid=$!
 declare -A peak
@@ -41,7 +43,7 @@ while kill -0 "$launch_pid" 2>/dev/null; do
 done
 wait "$launch_pid"; code=$?
 launch_pid=""
-echo "memory: $algo $scenario, $W workers x $K envs, $iters iterations: $(tail -n 1 "$work/launch.out")"
+echo "memory: $algo $scenario, $W workers x $K envs, $iters iterations ${sets[*]}: $(tail -n 1 "$work/launch.out")"
 for role in learner monitor sim; do
   awk -v r="$role" -v kb="${peak[$role]:-0}" 'BEGIN { printf "peak RSS %-8s %7.1f MiB\n", r, kb / 1024 }'
 done

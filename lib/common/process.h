@@ -3,6 +3,7 @@
 #ifndef GAMATR_COMMON_PROCESS_H_
 #define GAMATR_COMMON_PROCESS_H_
 
+#include <cstdint>
 #include <string>
 
 #include "common/status.h"
@@ -26,6 +27,13 @@ inline void Check(const Status& s, int code = 2) {
 // every large free: training allocates and frees many tensors of the same
 // sizes each iteration, and page faults on fresh mmaps dominated otherwise.
 void TuneAllocator();
+
+// The peak resident set of this process (VmHWM of /proc/self/status) in
+// bytes; -1 if it cannot be read.
+int64_t PeakResidentBytes();
+// Resets the peak to the current resident set (writes 5 to
+// /proc/self/clear_refs); false if the kernel refuses.
+bool ResetPeakResident();
 
 }  // namespace gamatr
 

@@ -31,6 +31,19 @@ ActionBatch ActionBatch::EveryRow(int64_t k) const {
           Rows(bandwidth, k)};
 }
 
+HeadOutputs HeadOutputs::Narrow(int64_t start, int64_t n) const {
+  return {vel_mean.narrow(0, start, n), vel_log_std.narrow(0, start, n),
+          pair_logits.narrow(0, start, n), power_logits.narrow(0, start, n),
+          bw_logits.narrow(0, start, n)};
+}
+
+ActionBatch ActionBatch::Narrow(int64_t start, int64_t n) const {
+  return {vel.narrow(0, start, n),      pairing.narrow(0, start, n),
+          allowed.narrow(0, start, n),  count_lo.narrow(0, start, n),
+          count_hi.narrow(0, start, n), power.narrow(0, start, n),
+          bandwidth.narrow(0, start, n)};
+}
+
 std::vector<torch::Tensor> HeadOutputs::List() const {
   return {vel_mean, vel_log_std, pair_logits, power_logits, bw_logits};
 }

@@ -39,6 +39,8 @@ struct HeadOutputs {
   HeadOutputs Detached() const;
   // Rows 0, k, 2k, ...
   HeadOutputs EveryRow(int64_t k) const;
+  // Rows [start, start + n).
+  HeadOutputs Narrow(int64_t start, int64_t n) const;
   // The five tensors in the order above, and back.
   std::vector<torch::Tensor> List() const;
   static HeadOutputs FromList(const std::vector<torch::Tensor>& l);
@@ -55,6 +57,8 @@ struct ActionBatch {
   torch::Tensor bandwidth;  // [B] long, 0..3
   // Rows 0, k, 2k, ...
   ActionBatch EveryRow(int64_t k) const;
+  // Rows [start, start + n).
+  ActionBatch Narrow(int64_t start, int64_t n) const;
 };
 
 // Per-head log-probabilities [B] and their sum.

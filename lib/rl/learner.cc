@@ -50,6 +50,51 @@ AgentData Slice(const RolloutBatch& b, const torch::Tensor& obs_all, int m) {
   return d;
 }
 
+// Row ranges [start, start + n) covering `rows` rows, `chunk` at a time
+// (0: all at once).
+std::vector<std::pair<int64_t, int64_t>> RowChunks(int64_t rows,
+                                                   int64_t chunk) {
+  if (chunk <= 0 || chunk > rows) chunk = rows;
+  std::vector<std::pair<int64_t, int64_t>> out;
+  for (int64_t r = 0; r < rows; r += chunk)
+    out.emplace_back(r, std::min(chunk, rows - r));
+  return out;
+}
+
+// How the critic's passes split tensors of a [T, E, ...] batch. Without a
+// GRU the time axis is a batch axis: a chunk is a range of the T * E flat
+// rows, shaped [n, 1, ...]. With it a chunk is a range of envs over the
+// whole time axis, [T, n, ...].
+class CriticChunks {
+ public:
+  CriticChunks(int64_t T, int64_t E, bool recurrent, int64_t chunk)
+      : T_(T), E_(E), recurrent_(recurrent) {
+    ranges_ =
+        recurrent
+            ? RowChunks(E, chunk > 0 ? std::max<int64_t>(1, chunk / T) : 0)
+            : RowChunks(T * E, chunk);
+  }
+  size_t size() const { return ranges_.size(); }
+  torch::Tensor Take(const torch::Tensor& x, size_t i) const {
+    const auto [start, n] = ranges_[i];
+    if (recurrent_) return x.narrow(1, start, n);
+    return x.flatten(0, 1).unsqueeze(1).narrow(0, start, n);
+  }
+  // The chunks' results back as [T, E, ...].
+  torch::Tensor Join(const std::vector<torch::Tensor>& parts) const {
+    if (recurrent_) return torch::cat(parts, 1);
+    torch::Tensor flat = torch::cat(parts, 0).squeeze(1);
+    std::vector<int64_t> shape = {T_, E_};
+    for (int64_t d = 1; d < flat.dim(); ++d) shape.push_back(flat.size(d));
+    return flat.reshape(shape);
+  }
+
+ private:
+  int64_t T_, E_;
+  bool recurrent_;
+  std::vector<std::pair<int64_t, int64_t>> ranges_;
+};
+
 }  // namespace
 
 Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
@@ -141,7 +186,11 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   torch::Tensor values;
   {
     torch::NoGradGuard no_grad;
-    v_old = critic_->forward(obs, starts);  // [T+1, E, M]
+    const CriticChunks cc(T + 1, E, o.critic_gru, o.critic_chunk);
+    std::vector<torch::Tensor> parts;
+    for (size_t i = 0; i < cc.size(); ++i)
+      parts.push_back(critic_->forward(cc.Take(obs, i), cc.Take(starts, i)));
+    v_old = cc.Join(parts);  // [T+1, E, M]
     values = o.value_norm ? value_norm_->Denormalize(v_old) : v_old;
   }
   // The batch ends at the time limit or at a rollout cut; the value is
@@ -168,18 +217,49 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   // 2. Actors.
   st->order = UpdateOrder();
   st->agents.clear();
-  torch::Tensor factor = torch::ones({T * E});
+  const int64_t R = T * E;
+  const auto chunks = RowChunks(R, o.actor_chunk);
+  torch::Tensor factor = torch::ones({R});
   for (int m : st->order) {
     if (!frozen_.empty() && frozen_[m]) continue;
     AgentData d = Slice(b, obs, m);
     Actor& actor = actors_[m];
+    // The old policy's outputs and log-probabilities of the batch.
     HeadOutputs old_h;
-    LogProbs old_lp;
+    torch::Tensor old_total, old_pair;
     {
       torch::NoGradGuard no_grad;
-      old_h = actor->forward(d.obs).Detached();
-      old_lp = ComputeLogProbs(old_h, d.act);
+      std::vector<std::vector<torch::Tensor>> outs(5);
+      std::vector<torch::Tensor> totals, pairs;
+      for (const auto& [r0, n] : chunks) {
+        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+        LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
+        const std::vector<torch::Tensor> l = h.List();
+        for (size_t k = 0; k < l.size(); ++k) outs[k].push_back(l[k]);
+        totals.push_back(lp.total);
+        pairs.push_back(lp.pairing);
+      }
+      std::vector<torch::Tensor> joined;
+      for (const auto& o5 : outs) joined.push_back(torch::cat(o5, 0));
+      old_h = HeadOutputs::FromList(joined).Detached();
+      old_total = torch::cat(totals, 0);
+      old_pair = torch::cat(pairs, 0);
     }
+    // The current actor's log-probabilities and KL(old || current) on the
+    // whole batch, chunk by chunk, without a graph.
+    auto evaluate_rows = [&](torch::Tensor* total, torch::Tensor* kl) {
+      torch::NoGradGuard no_grad;
+      std::vector<torch::Tensor> totals, kls;
+      for (const auto& [r0, n] : chunks) {
+        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+        const ActionBatch a = d.act.Narrow(r0, n);
+        totals.push_back(ComputeLogProbs(h, a).total);
+        kls.push_back(
+            JointKl(old_h.Narrow(r0, n), h, a, old_pair.narrow(0, r0, n)));
+      }
+      *total = torch::cat(totals, 0);
+      *kl = torch::cat(kls, 0);
+    };
     torch::Tensor a_m = adv.select(1, m).contiguous();
     // Log-probabilities and KL of the updated actor on the batch.
     torch::Tensor accepted_total, accepted_kl;
@@ -191,40 +271,55 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     if (spec_.update == UpdateKind::kPpo) {
       auto& opt = *actor_opts_[m];
       for (int ep = 0; ep < o.ppo_epochs; ++ep) {
-        HeadOutputs h = actor->forward(d.obs);
-        LogProbs lp = ComputeLogProbs(h, d.act);
-        torch::Tensor ratio = torch::exp(lp.total - old_lp.total);
-        torch::Tensor surr = torch::min(
-            ratio * a_m,
-            torch::clamp(ratio, 1 - o.ppo_clip, 1 + o.ppo_clip) * a_m);
-        torch::Tensor ent = JointEntropy(h, lp.pairing).mean();
-        torch::Tensor loss = -surr.mean() - o.entropy_coef * ent;
+        // The loss is a mean over the batch: each chunk adds its sum / R
+        // to the gradient.
         opt.zero_grad();
-        loss.backward();
+        for (const auto& [r0, n] : chunks) {
+          HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+          LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
+          torch::Tensor ratio =
+              torch::exp(lp.total - old_total.narrow(0, r0, n));
+          torch::Tensor a_c = a_m.narrow(0, r0, n);
+          torch::Tensor surr = torch::min(
+              ratio * a_c,
+              torch::clamp(ratio, 1 - o.ppo_clip, 1 + o.ppo_clip) * a_c);
+          torch::Tensor ent = JointEntropy(h, lp.pairing);
+          torch::Tensor loss = (-surr.sum() - o.entropy_coef * ent.sum()) /
+                               static_cast<double>(R);
+          loss.backward();
+        }
         torch::nn::utils::clip_grad_norm_(actor->parameters(), o.max_grad_norm);
         opt.step();
       }
     } else {
       torch::Tensor w =
           spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
-      // One forward pass per line-search trial; its log-probabilities and
-      // KL at the accepted step are kept for the statistics and the
-      // compounding factor below.
+      // One chunked forward pass per line-search trial; its
+      // log-probabilities and KL at the accepted step are kept for the
+      // statistics and the compounding factor below.
       torch::Tensor trial_total, trial_kl;
       TrustRegionProblem pb;
       pb.params = actor->parameters();
-      pb.surrogate = [&] {
-        LogProbs lp = ComputeLogProbs(actor->forward(d.obs), d.act);
-        return (torch::exp(lp.total - old_lp.total) * w).mean();
+      pb.gradient = [&] {
+        SurrogateGradient sg;
+        for (const auto& [r0, n] : chunks) {
+          LogProbs lp = ComputeLogProbs(actor->forward(d.obs.narrow(0, r0, n)),
+                                        d.act.Narrow(r0, n));
+          torch::Tensor l = (torch::exp(lp.total - old_total.narrow(0, r0, n)) *
+                             w.narrow(0, r0, n))
+                                .sum() /
+                            static_cast<double>(R);
+          sg.value += l.item<double>();
+          torch::Tensor g = FlatGrad(l, pb.params);
+          sg.grad = sg.grad.defined() ? sg.grad + g : g;
+        }
+        return sg;
       };
       pb.evaluate = [&] {
-        HeadOutputs h = actor->forward(d.obs);
-        LogProbs lp = ComputeLogProbs(h, d.act);
-        trial_total = lp.total;
-        trial_kl = JointKl(old_h, h, d.act, old_lp.pairing);
+        evaluate_rows(&trial_total, &trial_kl);
         LineSearchPoint pt;
         pt.surrogate =
-            (torch::exp(lp.total - old_lp.total) * w).mean().item<double>();
+            (torch::exp(trial_total - old_total) * w).mean().item<double>();
         pt.kl = trial_kl.mean().item<double>();
         pt.kl_max = trial_kl.max().item<double>();
         return pt;
@@ -262,35 +357,44 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
       as.backtracks = r.backtracks;
       as.improvement = r.accepted ? r.improvement : 0.0;
     }
-    if (!accepted_total.defined()) {
-      torch::NoGradGuard no_grad;
-      HeadOutputs h = actor->forward(d.obs);
-      accepted_total = ComputeLogProbs(h, d.act).total;
-      accepted_kl = JointKl(old_h, h, d.act, old_lp.pairing);
-    }
+    if (!accepted_total.defined()) evaluate_rows(&accepted_total, &accepted_kl);
     as.kl = accepted_kl.mean().item<double>();
-    factor = factor * torch::exp(accepted_total - old_lp.total);
+    factor = factor * torch::exp(accepted_total - old_total);
     st->agents.push_back(as);
   }
 
   st->actors_s = seconds_since(phase);
   phase = Clock::now();
 
-  // 3. Critic.
+  // 3. Critic: the loss is a mean over the T x E x M values; each chunk adds
+  // its sum / (T E M) to the gradient, then one clipped step per epoch.
   double loss_sum = 0;
-  torch::Tensor v_prev = v_old.narrow(0, 0, T);
-  for (int ep = 0; ep < o.critic_epochs; ++ep) {
-    torch::Tensor v = critic_->forward(obs, starts).narrow(0, 0, T);
-    torch::Tensor clipped =
-        v_prev + (v - v_prev).clamp(-o.value_clip, o.value_clip);
-    torch::Tensor loss = torch::max(Huber(v - targets, o.huber_delta),
-                                    Huber(clipped - targets, o.huber_delta))
-                             .mean();
-    critic_opt_->zero_grad();
-    loss.backward();
-    torch::nn::utils::clip_grad_norm_(critic_->parameters(), o.max_grad_norm);
-    critic_opt_->step();
-    loss_sum += loss.item<double>();
+  {
+    const CriticChunks cc(T, E, o.critic_gru, o.critic_chunk);
+    const torch::Tensor obs_t = obs.narrow(0, 0, T);
+    const torch::Tensor starts_t = starts.narrow(0, 0, T);
+    const torch::Tensor v_prev = v_old.narrow(0, 0, T);
+    const double count = static_cast<double>(T * E * M);
+    for (int ep = 0; ep < o.critic_epochs; ++ep) {
+      critic_opt_->zero_grad();
+      double epoch_loss = 0;
+      for (size_t i = 0; i < cc.size(); ++i) {
+        torch::Tensor v =
+            critic_->forward(cc.Take(obs_t, i), cc.Take(starts_t, i));
+        torch::Tensor vp = cc.Take(v_prev, i), tg = cc.Take(targets, i);
+        torch::Tensor clipped =
+            vp + (v - vp).clamp(-o.value_clip, o.value_clip);
+        torch::Tensor loss = torch::max(Huber(v - tg, o.huber_delta),
+                                        Huber(clipped - tg, o.huber_delta))
+                                 .sum() /
+                             count;
+        loss.backward();
+        epoch_loss += loss.item<double>();
+      }
+      torch::nn::utils::clip_grad_norm_(critic_->parameters(), o.max_grad_norm);
+      critic_opt_->step();
+      loss_sum += epoch_loss;
+    }
   }
   st->critic_loss = o.critic_epochs > 0 ? loss_sum / o.critic_epochs : 0.0;
   st->critic_s = seconds_since(phase);

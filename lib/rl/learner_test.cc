@@ -237,6 +237,55 @@ TEST(LearnerTest, FrozenAgentsKeepTheirParametersBitForBit) {
   EXPECT_FALSE(l->SetFrozen({true}).ok());
 }
 
+// Chunked passes sum the same gradients as the whole batch at once: the
+// update lands on the same parameters up to float rounding, for PPO, the
+// trust-region step and a recurrent critic (chunked by envs). The chunk
+// sizes leave a short last chunk.
+TEST(LearnerTest, ChunkedUpdateMatchesTheWholeBatchUpToRounding) {
+  struct Case {
+    const char* algo;
+    bool gru;
+  };
+  for (const Case c : {Case{"ippo", false}, Case{"hatrpo", false},
+                       Case{"ga-matr", false}, Case{"ga-matr", true}}) {
+    TrainOptions whole = Tiny(c.algo);
+    whole.envs = 3;
+    whole.critic_gru = c.gru;
+    whole.critic_chunk = 0;
+    whole.actor_chunk = 0;
+    TrainOptions chunked = whole;
+    chunked.critic_chunk = c.gru ? 12 : 5;  // gru: 12 / T = 1 env per chunk
+    chunked.actor_chunk = 7;
+    const env::EnvParams p = SmallEnv(12);
+    TrainRun a(whole, p, 8), b(chunked, p, 8);
+    RolloutBatch batch;
+    ASSERT_TRUE(a.source->Collect(0, 0, &batch).ok());
+    UpdateStats sa, sb;
+    ASSERT_TRUE(a.learner->Update(batch, &sa).ok());
+    ASSERT_TRUE(b.learner->Update(batch, &sb).ok());
+    const std::vector<float> fa = Flat(*a.learner), fb = Flat(*b.learner);
+    ASSERT_EQ(fa.size(), fb.size());
+    double worst = 0, moved = 0;
+    const std::vector<float> f0 = Flat(*TrainRun(whole, p, 8).learner);
+    for (size_t i = 0; i < fa.size(); ++i) {
+      worst = std::max(worst, std::abs(double(fa[i]) - fb[i]));
+      moved = std::max(moved, std::abs(double(fa[i]) - f0[i]));
+    }
+    EXPECT_GT(moved, 1e-3) << c.algo << ": the update did not move";
+    EXPECT_LT(worst, 1e-5) << c.algo << (c.gru ? " gru" : "");
+    EXPECT_NEAR(sa.critic_loss, sb.critic_loss, 1e-5 * (1 + sa.critic_loss))
+        << c.algo;
+    ASSERT_EQ(sa.agents.size(), sb.agents.size());
+    for (size_t k = 0; k < sa.agents.size(); ++k) {
+      EXPECT_EQ(sa.agents[k].accepted, sb.agents[k].accepted) << c.algo;
+      EXPECT_EQ(sa.agents[k].backtracks, sb.agents[k].backtracks) << c.algo;
+      EXPECT_NEAR(sa.agents[k].kl, sb.agents[k].kl, 1e-6) << c.algo;
+      EXPECT_NEAR(sa.agents[k].improvement, sb.agents[k].improvement, 1e-6)
+          << c.algo;
+    }
+  }
+}
+
 TEST(LearnerTest, LoadRejectsMismatches) {
   env::EnvParams p = SmallEnv(6);
   TrainRun r(Tiny("matr"), p, 5);
@@ -266,6 +315,12 @@ TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
   o = TrainOptions();
   o.trust_region = "box";
   EXPECT_EQ(o.Validate().message().rfind("trust_region:", 0), 0u);
+  o = TrainOptions();
+  ASSERT_TRUE(ApplyTrainOverride("critic_chunk", "-1", &o).ok());
+  EXPECT_EQ(o.Validate().message().rfind("critic_chunk:", 0), 0u);
+  o = TrainOptions();
+  ASSERT_TRUE(ApplyTrainOverride("actor_chunk", "-3", &o).ok());
+  EXPECT_EQ(o.Validate().message().rfind("actor_chunk:", 0), 0u);
 }
 
 }  // namespace

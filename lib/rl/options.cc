@@ -50,7 +50,7 @@ const std::vector<Field>& Fields() {
       D(max_grad_norm), S(trust_region),  D(kl_threshold),  I(cg_iters),
       D(cg_damping),    D(ls_coef),       I(ls_steps),      D(accept_ratio),
       I(fisher_every),  D(actor_lr),      I(ppo_epochs),    D(ppo_clip),
-      D(entropy_coef),
+      D(entropy_coef),  I(critic_chunk),  I(actor_chunk),
   };
 #undef I
 #undef D
@@ -93,6 +93,10 @@ Status TrainOptions::Validate() const {
   if (ls_steps < 1) return Bad("ls_steps", "must be >= 1");
   if (!(accept_ratio >= 0)) return Bad("accept_ratio", "must be >= 0");
   if (fisher_every < 1) return Bad("fisher_every", "must be >= 1");
+  if (critic_chunk < 0)
+    return Bad("critic_chunk", "must be >= 0 (0: the whole batch)");
+  if (actor_chunk < 0)
+    return Bad("actor_chunk", "must be >= 0 (0: the whole batch)");
   if (!(actor_lr > 0)) return Bad("actor_lr", "must be > 0");
   if (ppo_epochs < 1) return Bad("ppo_epochs", "must be >= 1");
   if (!(ppo_clip > 0)) return Bad("ppo_clip", "must be > 0");

@@ -67,6 +67,19 @@ struct TrainOptions {
   // bound on the whole batch. 5: the update benchmark and learning runs in
   // docs/benchmarks.md.
   int fisher_every = 5;
+  // Samples (rows of the T x E batch) per chunk in the passes of the
+  // update: critic_chunk for the critic's value pass and epochs, actor_chunk
+  // for the actors' old-policy pass, surrogate gradient, line search and
+  // PPO epochs. Gradients are summed over the chunks of a pass, so a chunk
+  // changes only the rounding, and memory is bounded by one chunk's graph
+  // instead of the batch's. 0: the whole batch at once. With critic_gru the
+  // critic's chunks are whole env columns (max(1, critic_chunk / T) envs).
+  // The Fisher-vector products' graph (every fisher_every-th sample) is not
+  // chunked. A critic sample is M views of M + N nodes, an actor sample one
+  // observation, hence the two sizes. 512 and 4096: the update and memory
+  // benchmarks in docs/benchmarks.md.
+  int critic_chunk = 512;
+  int actor_chunk = 4096;
   // PPO (ippo).
   double actor_lr = 5e-4;
   int ppo_epochs = 5;

@@ -116,9 +116,9 @@ TrustRegionResult TrustRegionStep(const TrustRegionProblem& pb,
   const std::vector<torch::Tensor>& params = pb.params;
   TrustRegionResult res;
   torch::Tensor old_flat = FlatParams(params);
-  torch::Tensor loss = pb.surrogate();
-  const double old_loss = loss.item<double>();
-  torch::Tensor g = FlatGrad(loss, params);
+  const SurrogateGradient sg = pb.gradient();
+  const double old_loss = sg.value;
+  const torch::Tensor& g = sg.grad;
   res.grad_norm = g.norm().item<double>();
   if (!(res.grad_norm > 0) || !std::isfinite(res.grad_norm)) return res;
 
@@ -179,7 +179,10 @@ TrustRegionResult TrustRegionStep(
   torch::Tensor kl_grad;
   TrustRegionProblem pb;
   pb.params = params;
-  pb.surrogate = surrogate_fn;
+  pb.gradient = [&] {
+    torch::Tensor loss = surrogate_fn();
+    return SurrogateGradient{loss.item<double>(), FlatGrad(loss, params)};
+  };
   pb.evaluate = [&] {
     LineSearchPoint pt;
     pt.surrogate = surrogate_fn().item<double>();

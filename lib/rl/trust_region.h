@@ -94,11 +94,18 @@ struct LineSearchPoint {
   double surrogate = 0, kl = 0, kl_max = 0;
 };
 
+// L and its gradient w.r.t. the parameters, flat.
+struct SurrogateGradient {
+  double value = 0;
+  torch::Tensor grad;
+};
+
 // One trust-region step on `params`.
 struct TrustRegionProblem {
   std::vector<torch::Tensor> params;
-  // L (to maximise) at the current parameters, with a graph.
-  std::function<torch::Tensor()> surrogate;
+  // L (to maximise) and dL/dparams at the current parameters (the learner
+  // sums them over row chunks).
+  std::function<SurrogateGradient()> gradient;
   // L and the KL at the current parameters, called without a graph (one
   // forward pass in the learner).
   std::function<LineSearchPoint()> evaluate;

@@ -121,7 +121,10 @@ TEST(TrustRegionTest, GaussNewtonProductOfOutputFisherEqualsKlHessian) {
   SetFlatParams(params, start);
   TrustRegionProblem pb;
   pb.params = params;
-  pb.surrogate = [&] { return f.Surrogate(); };
+  pb.gradient = [&] {
+    torch::Tensor l = f.Surrogate();
+    return SurrogateGradient{l.item<double>(), FlatGrad(l, pb.params)};
+  };
   pb.evaluate = [&] {
     LineSearchPoint pt;
     pt.surrogate = f.Surrogate().item<double>();

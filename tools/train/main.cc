@@ -101,6 +101,8 @@ void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
       learner->options().algo.c_str(), batch.T * batch.E, batch.T, batch.E,
       torch::get_num_threads());
   std::vector<double> total, values, actors, critic;
+  const int64_t before = gamatr::PeakResidentBytes();
+  const bool reset = gamatr::ResetPeakResident();
   for (int r = 0; r < repeats; ++r) {
     rl::UpdateStats st;
     auto t0 = std::chrono::steady_clock::now();
@@ -118,6 +120,11 @@ void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
   }
   std::printf("median  total %.3f s  values %.3f  actors %.3f  critic %.3f\n",
               Median(total), Median(values), Median(actors), Median(critic));
+  // The process's peak resident set while updating (the collected batch,
+  // the models and LibTorch included); without the reset, since start.
+  std::printf("peak RSS: %.1f MiB during the updates (%.1f MiB before)%s\n",
+              gamatr::PeakResidentBytes() / 1048576.0, before / 1048576.0,
+              reset ? "" : " [peak not reset: since start]");
 }
 
 // Keeps the header and the rows of iterations <= `keep` of a learning-curve
