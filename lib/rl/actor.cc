@@ -33,6 +33,25 @@ ActorImpl::ActorImpl(const ActorOptions& o) : options_(o) {
       register_parameter("log_std", torch::full({kVelDim}, o.init_log_std));
 }
 
+Status CopyToPolicyNet(const Actor& actor, PolicyNet* net) {
+  const ActorOptions& o = actor->options();
+  const PolicyNetOptions& no = net->options();
+  if (no.obs_dim != o.obs_dim || no.num_gus != o.num_gus ||
+      no.hidden != o.hidden) {
+    PolicyNetOptions want;
+    want.obs_dim = o.obs_dim;
+    want.num_gus = o.num_gus;
+    want.hidden = o.hidden;
+    *net = PolicyNet(want);
+  }
+  for (const auto& kv : actor->named_parameters()) {
+    torch::Tensor t = kv.value().detach().to(torch::kFloat32).contiguous();
+    std::vector<int64_t> shape(t.sizes().begin(), t.sizes().end());
+    GAMATR_RETURN_IF_ERROR(net->Set(kv.key(), shape, t.data_ptr<float>()));
+  }
+  return Status::Ok();
+}
+
 HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   torch::Tensor x = in_norm_(obs);
   x = body_->forward(x);

@@ -12,7 +12,9 @@
 
 #include <vector>
 
+#include "common/status.h"
 #include "rl/heads.h"
+#include "rl/policy_net.h"
 
 namespace gamatr::rl {
 
@@ -39,6 +41,10 @@ class ActorImpl : public torch::nn::Module {
   torch::Tensor log_std_;
 };
 TORCH_MODULE(Actor);
+
+// The acting copy of an actor: a PolicyNet of the same shape holding its
+// current parameters.
+Status CopyToPolicyNet(const Actor& actor, PolicyNet* net);
 
 // Orthogonal initialisation of a Linear layer with zero bias.
 void InitLinear(torch::nn::Linear& layer, double gain);

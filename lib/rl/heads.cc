@@ -165,48 +165,4 @@ torch::Tensor JointEntropy(const HeadOutputs& h,
   return ent_vel - pair_logp + cat_ent(h.power_logits) + cat_ent(h.bw_logits);
 }
 
-void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
-                   int hi, const double* u, uint8_t* out) {
-  // suffix[n][k] = P(k of the allowed GUs in n..N-1 are taken).
-  std::vector<double> suffix(static_cast<size_t>(N + 1) * (N + 1), 0.0);
-  auto S = [&](int n, int k) -> double& {
-    return suffix[static_cast<size_t>(n) * (N + 1) + k];
-  };
-  S(N, 0) = 1.0;
-  for (int n = N - 1; n >= 0; --n) {
-    double pn = allowed[n] ? p[n] : 0.0;
-    for (int k = 0; k <= N - n; ++k) {
-      double v = S(n + 1, k) * (1 - pn);
-      if (k > 0) v += S(n + 1, k - 1) * pn;
-      S(n, k) = v;
-    }
-  }
-  auto window_mass = [&](int n, int kmin, int kmax) {
-    double s = 0;
-    if (kmin < 0) kmin = 0;
-    for (int k = kmin; k <= kmax && k <= N - n; ++k) s += S(n, k);
-    return s;
-  };
-  int c = 0;
-  for (int n = 0; n < N; ++n) {
-    out[n] = 0;
-    if (!allowed[n]) continue;
-    // Mass of completions in the window given x_n = 1 / x_n = 0.
-    double w1 = p[n] * window_mass(n + 1, lo - c - 1, hi - c - 1);
-    double w0 = (1 - p[n]) * window_mass(n + 1, lo - c, hi - c);
-    double tot = w0 + w1;
-    bool take;
-    if (!(tot > 0)) {
-      // Only reachable through underflow: follow the feasible branch.
-      take = window_mass(n + 1, lo - c, hi - c) <= 0;
-    } else {
-      take = u[n] * tot < w1;
-    }
-    if (take) {
-      out[n] = 1;
-      ++c;
-    }
-  }
-}
-
 }  // namespace gamatr::rl

@@ -24,10 +24,9 @@
 #include <cstdint>
 #include <vector>
 
-namespace gamatr::rl {
+#include "rl/policy_net.h"
 
-constexpr int kVelDim = 3;
-constexpr int kNumOptions = 4;
+namespace gamatr::rl {
 
 // Raw head outputs of an actor for a batch of B observations.
 struct HeadOutputs {
@@ -103,12 +102,6 @@ class OutputFisher {
 // the pairing head (an unbiased estimate under the behaviour policy).
 torch::Tensor JointEntropy(const HeadOutputs& h,
                            const torch::Tensor& pair_logp);
-
-// Draws a pairing from the truncated distribution by sequential conditional
-// sampling (exact). p: N probabilities; allowed: N flags; u: N uniforms in
-// (0, 1); out: N bytes. Requires lo <= hi <= number allowed.
-void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
-                   int hi, const double* u, uint8_t* out);
 
 }  // namespace gamatr::rl
 

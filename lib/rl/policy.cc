@@ -7,25 +7,31 @@
 
 namespace gamatr::rl {
 
-void Act(Actor& actor, const ActRequest& r, ActResult* out) {
-  torch::NoGradGuard no_grad;
-  const int K = r.K, N = actor->options().num_gus, D = actor->options().obs_dim;
-  torch::Tensor obs =
-      torch::from_blob(const_cast<float*>(r.obs), {K, D}, torch::kFloat32);
-  HeadOutputs h = actor->forward(obs);
-  torch::Tensor mean = h.vel_mean.contiguous();
-  torch::Tensor std = h.vel_log_std.exp().contiguous();
-  torch::Tensor p =
-      torch::sigmoid(h.pair_logits.to(torch::kFloat64)).contiguous();
-  torch::Tensor pw =
-      torch::softmax(h.power_logits.to(torch::kFloat64), 1).contiguous();
-  torch::Tensor bw =
-      torch::softmax(h.bw_logits.to(torch::kFloat64), 1).contiguous();
-  const float* mu = mean.data_ptr<float>();
-  const float* sd = std.data_ptr<float>();
-  const double* pp = p.data_ptr<double>();
-  const double* pwp = pw.data_ptr<double>();
-  const double* bwp = bw.data_ptr<double>();
+void Act(const PolicyNet& net, const ActRequest& r, ActResult* out) {
+  const int K = r.K, N = net.options().num_gus;
+  PolicyHeads h;
+  net.Forward(r.obs, K, &h);
+  const float* mu = h.vel_mean.data();
+  float sd[kVelDim];
+  for (int i = 0; i < kVelDim; ++i) sd[i] = std::exp(h.log_std[i]);
+  // Probabilities in double, as the sampler's DP wants them.
+  std::vector<double> pp(static_cast<size_t>(K) * N),
+      pwp(static_cast<size_t>(K) * kNumOptions),
+      bwp(static_cast<size_t>(K) * kNumOptions);
+  for (size_t i = 0; i < pp.size(); ++i)
+    pp[i] = 1.0 / (1.0 + std::exp(-static_cast<double>(h.pair_logits[i])));
+  auto softmax = [&](const std::vector<float>& logits, std::vector<double>* p) {
+    for (int k = 0; k < K; ++k) {
+      const float* l = &logits[static_cast<size_t>(k) * kNumOptions];
+      double mx = l[0], s = 0;
+      for (int i = 1; i < kNumOptions; ++i) mx = std::max(mx, double(l[i]));
+      double* o = &(*p)[static_cast<size_t>(k) * kNumOptions];
+      for (int i = 0; i < kNumOptions; ++i) s += o[i] = std::exp(l[i] - mx);
+      for (int i = 0; i < kNumOptions; ++i) o[i] /= s;
+    }
+  };
+  softmax(h.power_logits, &pwp);
+  softmax(h.bw_logits, &bwp);
   out->vel.assign(static_cast<size_t>(K) * 3, 0.f);
   out->pairing.assign(static_cast<size_t>(K) * N, 0);
   out->power.assign(K, 0);
@@ -65,43 +71,31 @@ void Act(Actor& actor, const ActRequest& r, ActResult* out) {
       out->vel[3 * k + i] =
           r.deterministic
               ? mu[3 * k + i]
-              : static_cast<float>(mu[3 * k + i] + sd[3 * k + i] * normals[i]);
+              : static_cast<float>(mu[3 * k + i] + sd[i] * normals[i]);
     }
     for (int n = 0; n < N; ++n) u[n] = r.deterministic ? 0.5 : rs.Next();
-    SamplePairing(pp + static_cast<size_t>(k) * N,
+    SamplePairing(pp.data() + static_cast<size_t>(k) * N,
                   r.allowed + static_cast<size_t>(k) * N, N, r.count_lo[k],
                   r.count_hi[k], u.data(),
                   out->pairing.data() + static_cast<size_t>(k) * N);
     double up = rs.Next(), ub = rs.Next();
     out->power[k] = static_cast<int8_t>(
-        r.deterministic ? argmax(pwp + 4 * k) : pick(pwp + 4 * k, up));
+        r.deterministic ? argmax(&pwp[4 * k]) : pick(&pwp[4 * k], up));
     out->bandwidth[k] = static_cast<int8_t>(
-        r.deterministic ? argmax(bwp + 4 * k) : pick(bwp + 4 * k, ub));
+        r.deterministic ? argmax(&bwp[4 * k]) : pick(&bwp[4 * k], ub));
   }
-  // Log-probability of exactly these actions under the same distribution
-  // the learner evaluates.
-  ActionBatch a;
-  a.vel = torch::from_blob(out->vel.data(), {K, 3}, torch::kFloat32);
-  a.pairing = torch::from_blob(out->pairing.data(), {K, N}, torch::kUInt8)
-                  .to(torch::kFloat32);
-  a.allowed =
-      torch::from_blob(const_cast<uint8_t*>(r.allowed), {K, N}, torch::kUInt8)
-          .to(torch::kBool);
-  a.count_lo =
-      torch::from_blob(const_cast<int*>(r.count_lo), {K}, torch::kInt32)
-          .to(torch::kLong);
-  a.count_hi =
-      torch::from_blob(const_cast<int*>(r.count_hi), {K}, torch::kInt32)
-          .to(torch::kLong);
-  a.power =
-      torch::from_blob(out->power.data(), {K}, torch::kInt8).to(torch::kLong);
-  a.bandwidth = torch::from_blob(out->bandwidth.data(), {K}, torch::kInt8)
-                    .to(torch::kLong);
-  torch::Tensor lp = ComputeLogProbs(h, a).total.contiguous();
-  out->logp.assign(lp.data_ptr<float>(), lp.data_ptr<float>() + K);
+  // Log-probability of exactly these actions under the distribution the
+  // learner evaluates (ComputeLogProbs, rl/heads.h).
+  out->logp.resize(K);
+  for (int k = 0; k < K; ++k) {
+    const size_t row = static_cast<size_t>(k) * N;
+    out->logp[k] = JointLogProbRow(
+        h, k, N, &out->vel[3 * k], &out->pairing[row], &r.allowed[row],
+        r.count_lo[k], r.count_hi[k], out->power[k], out->bandwidth[k]);
+  }
 }
 
-Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
+Status ActInEnvs(const PolicyNet& net, const env::BatchEnv& env,
                  const std::vector<int>& envs, int agent, uint64_t seed,
                  EnvActs* out, bool deterministic) {
   const int n = static_cast<int>(envs.size());
@@ -136,15 +130,15 @@ Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
   req.episodes = eps.data();
   req.steps = steps.data();
   req.deterministic = deterministic;
-  Act(actor, req, &out->result);
+  Act(net, req, &out->result);
   return Status::Ok();
 }
 
-Status TakeTurn(Actor& actor, env::BatchEnv& env, const std::vector<int>& envs,
-                int agent, uint64_t seed, const TurnRecord& rec,
-                EnvActs* acts) {
+Status TakeTurn(const PolicyNet& net, env::BatchEnv& env,
+                const std::vector<int>& envs, int agent, uint64_t seed,
+                const TurnRecord& rec, EnvActs* acts) {
   GAMATR_RETURN_IF_ERROR(
-      ActInEnvs(actor, env, envs, agent, seed, acts, rec.deterministic));
+      ActInEnvs(net, env, envs, agent, seed, acts, rec.deterministic));
   RolloutBatch& b = *rec.batch;
   const int N = b.N, D = b.D;
   const ActResult& res = acts->result;

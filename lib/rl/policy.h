@@ -2,7 +2,8 @@
 // random draw from the counter-based generator keyed by (seed, env id,
 // episode, step, agent, purpose kLearner). The same inputs give the same
 // actions in any process.
-// Thread safety: uses the actor's module; one caller per actor at a time.
+// Acting needs no LibTorch: the policy is a PolicyNet (rl/policy_net.h).
+// Thread safety: reads the net; callers serialise it with its updates.
 #ifndef GAMATR_RL_POLICY_H_
 #define GAMATR_RL_POLICY_H_
 
@@ -11,8 +12,8 @@
 
 #include "common/status.h"
 #include "env/env.h"
-#include "rl/actor.h"
 #include "rl/batch.h"
+#include "rl/policy_net.h"
 
 namespace gamatr::rl {
 
@@ -38,7 +39,7 @@ struct ActResult {
   std::vector<float> logp;        // K, joint log-probability
 };
 
-void Act(Actor& actor, const ActRequest& req, ActResult* out);
+void Act(const PolicyNet& net, const ActRequest& req, ActResult* out);
 
 // One agent's inputs in some envs of a BatchEnv, and its sampled actions.
 struct EnvActs {
@@ -51,7 +52,7 @@ struct EnvActs {
 // Observes `agent` in `envs` (it must be next in each env's pairing order),
 // builds the masks and counters, and samples its actions with Act (or takes
 // the modes of its distribution if `deterministic`).
-Status ActInEnvs(Actor& actor, const env::BatchEnv& env,
+Status ActInEnvs(const PolicyNet& net, const env::BatchEnv& env,
                  const std::vector<int>& envs, int agent, uint64_t seed,
                  EnvActs* out, bool deterministic = false);
 
@@ -73,9 +74,9 @@ struct TurnRecord {
 // submits the pairing to each env and fills the env action. The drawn
 // pairings stay in acts->result.pairing (n x N, in the order of `envs`).
 // Every rollout path (in-process and distributed) steps through this.
-Status TakeTurn(Actor& actor, env::BatchEnv& env, const std::vector<int>& envs,
-                int agent, uint64_t seed, const TurnRecord& record,
-                EnvActs* acts);
+Status TakeTurn(const PolicyNet& net, env::BatchEnv& env,
+                const std::vector<int>& envs, int agent, uint64_t seed,
+                const TurnRecord& record, EnvActs* acts);
 
 }  // namespace gamatr::rl
 

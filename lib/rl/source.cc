@@ -113,6 +113,11 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
       GAMATR_RETURN_IF_ERROR(env.ResetAt(e, w.episode, w.first_step));
   }
   primed_ = true;
+  nets_.resize(actors_.size());
+  for (size_t a = 0; a < actors_.size(); ++a) {
+    if (opt_.builtin.empty() || !opt_.builtin[a])
+      GAMATR_RETURN_IF_ERROR(CopyToPolicyNet(actors_[a], &nets_[a]));
+  }
 
   std::vector<int> envs;  // envs where the acting agent is at this position
   std::vector<env::AgentAction> actions(static_cast<size_t>(K) * M);
@@ -136,7 +141,7 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         rec.stride = M;
         rec.deterministic = opt_.deterministic;
         GAMATR_RETURN_IF_ERROR(
-            TakeTurn(actors_[a], env, envs, a, opt_.seed, rec, &acts));
+            TakeTurn(nets_[a], env, envs, a, opt_.seed, rec, &acts));
       }
     }
     for (int e = 0; e < K; ++e) {

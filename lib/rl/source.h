@@ -87,7 +87,8 @@ class InProcessSource : public RolloutSource {
   Options opt_;
   std::unique_ptr<env::BatchEnv> env_;
   std::vector<Actor> actors_;
-  bool primed_ = false;  // envs hold a world of this source's schedule
+  std::vector<PolicyNet> nets_;  // acting copies, refreshed per Collect
+  bool primed_ = false;          // envs hold a world of this source's schedule
 };
 
 }  // namespace gamatr::rl

@@ -98,9 +98,11 @@ Status LearnerService::Init() {
 }
 
 Status LearnerService::PublishWeights() {
+  rl::PolicyNet net;
   for (int m = 0; m < learner_->num_agents(); ++m) {
-    msg::PolicyWeights w = ToWeightsMessage(
-        learner_->ActorParameters(m), opt_.run.run, learner_->version(), m);
+    GAMATR_RETURN_IF_ERROR(rl::CopyToPolicyNet(learner_->actor(m), &net));
+    msg::PolicyWeights w =
+        ToWeightsMessage(net, opt_.run.run, learner_->version(), m);
     GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kWeightsTopic,
                                        opt_.run.run + "/" + std::to_string(m),
                                        w, kWeightsPublishTimeoutS));

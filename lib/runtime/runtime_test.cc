@@ -220,9 +220,8 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
     ao.num_gus = p.N;
     ao.hidden = {16, 16};
     rl::Actor actor(ao);
-    std::vector<std::pair<std::string, torch::Tensor>> named;
-    for (const auto& kv : actor->named_parameters())
-      named.emplace_back(kv.key(), kv.value().detach());
+    rl::PolicyNet named;
+    ASSERT_TRUE(rl::CopyToPolicyNet(actor, &named).ok());
     for (int m = 0; m < 2; ++m) {
       ASSERT_TRUE(probe.transport()
                       ->Publish(bus::kWeightsTopic, "rt/" + std::to_string(m),

@@ -49,7 +49,6 @@ Status SimOptions::Validate() const {
     return Status::InvalidArgument("peer_timeout: must be > 0");
   if (chunk_steps < 1)
     return Status::InvalidArgument("chunk_steps: must be >= 1");
-  if (threads < 1) return Status::InvalidArgument("threads: must be >= 1");
   if (!(metrics_drain_s >= 0) || metrics_drain_s > 3600)
     return Status::InvalidArgument("metrics_drain: must be in [0, 3600] s");
   return Status::Ok();
@@ -196,7 +195,7 @@ Status SimWorker::Configure(const msg::Control& c) {
     assign_pending_ = false;
     if (same) return Status::Ok();
     if (cur_start_ != 0) {
-      // The window in progress holds references into env_ and actor_:
+      // The window in progress holds references into env_ and net_:
       // abandon it (Pump sees the pending assignment) and take the slot
       // once it has unwound. A later assignment replaces this one.
       pending_assign_ = c;
@@ -214,11 +213,11 @@ Status SimWorker::Configure(const msg::Control& c) {
     eo.num_envs = opt_.num_envs;
     eo.first_env_id = FirstEnvId(worker_);
     GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(eo, &env_));
-    rl::ActorOptions ao;
-    ao.obs_dim = env_->layout().dim;
-    ao.num_gus = params.N;
-    ao.hidden = {cfg.actor_hidden, cfg.actor_hidden};
-    actor_ = rl::Actor(ao);
+    rl::PolicyNetOptions no;
+    no.obs_dim = env_->layout().dim;
+    no.num_gus = params.N;
+    no.hidden = {cfg.actor_hidden, cfg.actor_hidden};
+    net_ = rl::PolicyNet(no);
     have_start_ = false;
     worlds_valid_ = false;  // new envs: a window that continues is refused
     assigned_ = true;
@@ -338,7 +337,7 @@ Status SimWorker::BeginWindow(const msg::Control& start) {
 
 Status SimWorker::ApplyStartWeights(const msg::Control& start) {
   GAMATR_RETURN_IF_ERROR(
-      ApplyWeights(*WeightsFor(start.policy_version()), actor_));
+      ApplyWeights(*WeightsFor(start.policy_version()), &net_));
   stats_.last_applied_version = start.policy_version();
   if (stats_.applied_versions.empty() ||
       stats_.applied_versions.back() != start.policy_version()) {
@@ -448,7 +447,7 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
         },
         stop));
     GAMATR_RETURN_IF_ERROR(
-        rl::TakeTurn(actor_, env, envs_, me, cfg_.seed, rec, &turn_));
+        rl::TakeTurn(net_, env, envs_, me, cfg_.seed, rec, &turn_));
     GAMATR_RETURN_IF_ERROR(Broadcast(t, k, envs_));
   }
   return Status::Ok();

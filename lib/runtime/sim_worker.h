@@ -34,7 +34,6 @@
 #include "bus/transport.h"
 #include "env/env.h"
 #include "gamatr.pb.h"
-#include "rl/actor.h"
 #include "rl/policy.h"
 #include "runtime/inbox.h"
 #include "runtime/protocol.h"
@@ -48,7 +47,6 @@ struct SimOptions {
   double peer_timeout_s = 15;  // a step waits this long for the group
   double hello_every_s = 2.0;  // heartbeat period (liveliness is automatic)
   int chunk_steps = 100;       // trajectory chunk length
-  int threads = 1;             // torch intra-op threads
   // On stop, wait up to this long for the metrics readers (the monitor) to
   // acknowledge every metric published; only if one was ever matched.
   double metrics_drain_s = 5;
@@ -131,7 +129,7 @@ class SimWorker {
   RunConfig cfg_;
   env::EnvParams params_;
   std::unique_ptr<env::BatchEnv> env_;
-  rl::Actor actor_{nullptr};
+  rl::PolicyNet net_;  // the acting policy of this slot's agent
   // An assignment that came while a window ran (taken when it has unwound).
   bool assign_pending_ = false;
   msg::Control pending_assign_;

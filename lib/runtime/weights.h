@@ -1,6 +1,7 @@
 // Policy weights <-> PolicyWeights messages, and the run configuration
 // carried by Control messages.
-// Thread safety: pure functions (the actor argument is modified in place).
+// No LibTorch here: a sim acts through rl::PolicyNet.
+// Thread safety: pure functions (the net argument is modified in place).
 #ifndef GAMATR_RUNTIME_WEIGHTS_H_
 #define GAMATR_RUNTIME_WEIGHTS_H_
 
@@ -12,17 +13,19 @@
 #include "common/status.h"
 #include "env/params.h"
 #include "gamatr.pb.h"
-#include "rl/actor.h"
-#include "rl/options.h"
+#include "rl/policy_net.h"
 
 namespace gamatr::runtime {
 
-msg::PolicyWeights ToWeightsMessage(
-    const std::vector<std::pair<std::string, torch::Tensor>>& params,
-    const std::string& run, int64_t version, int agent);
+// One agent's policy as a message (the learner copies its actor into a
+// PolicyNet first, rl/actor.h CopyToPolicyNet).
+msg::PolicyWeights ToWeightsMessage(const rl::PolicyNet& net,
+                                    const std::string& run, int64_t version,
+                                    int agent);
 
-// Copies the message's tensors into the actor (names and shapes must match).
-Status ApplyWeights(const msg::PolicyWeights& w, rl::Actor& actor);
+// Copies the message's tensors into the net: every tensor of the net, once,
+// with its shape; the error names the first that is not.
+Status ApplyWeights(const msg::PolicyWeights& w, rl::PolicyNet* net);
 
 // What every process of a run must agree on.
 struct RunConfig {

@@ -2,7 +2,6 @@
 // DDS). Start any number; the learner groups them into workers.
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-#include <torch/torch.h>
 
 #include <atomic>
 
@@ -25,7 +24,6 @@ int main(int argc, char** argv) {
   app.add_option("--peer-timeout", opt.peer_timeout_s,
                  "seconds to wait for the group per step");
   app.add_option("--chunk-steps", opt.chunk_steps, "trajectory chunk length");
-  app.add_option("--threads", opt.threads, "torch intra-op threads");
   CLI11_PARSE(app, argc, argv);
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
@@ -34,7 +32,6 @@ int main(int argc, char** argv) {
       spdlog::error("gamatr-sim: {}", s.message());
       return 2;
     }
-    torch::set_num_threads(opt.threads);
     std::unique_ptr<gamatr::bus::DdsTransport> transport;
     s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
     if (!s.ok()) {

@@ -1,0 +1,240 @@
+#include "rl/policy_net.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+
+namespace gamatr::rl {
+
+namespace {
+
+constexpr double kLogSqrt2Pi = 0.91893853320467274178;
+constexpr float kNormEps = 1e-5f;  // torch::nn::LayerNorm's default
+
+using RowMatrix =
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using MapRow = Eigen::Map<RowMatrix>;
+using MapConstRow = Eigen::Map<const RowMatrix>;
+
+// x[K x n] <- LayerNorm over each row (biased variance, as LibTorch).
+void LayerNorm(const std::vector<float>& w, const std::vector<float>& b,
+               RowMatrix* x) {
+  const int n = static_cast<int>(x->cols());
+  Eigen::Map<const Eigen::RowVectorXf> wv(w.data(), n), bv(b.data(), n);
+  for (int k = 0; k < x->rows(); ++k) {
+    auto row = x->row(k);
+    const float mean = row.mean();
+    const float var = (row.array() - mean).square().mean();
+    const float inv = 1.0f / std::sqrt(var + kNormEps);
+    row = ((row.array() - mean) * inv * wv.array() + bv.array()).matrix();
+  }
+}
+
+// y[K x out] = x W^T + b.
+void Affine(const std::vector<float>& weight, const std::vector<float>& bias,
+            int in, int out, const RowMatrix& x, RowMatrix* y) {
+  MapConstRow w(weight.data(), out, in);
+  Eigen::Map<const Eigen::RowVectorXf> bv(bias.data(), out);
+  y->noalias() = x * w.transpose();
+  y->rowwise() += bv;
+}
+
+void Put(const RowMatrix& m, std::vector<float>* out) {
+  out->resize(static_cast<size_t>(m.size()));
+  MapRow(out->data(), m.rows(), m.cols()) = m;
+}
+
+// log softmax(logits)[i] of one row of n logits.
+float LogSoftmaxAt(const float* logits, int n, int i) {
+  float mx = logits[0];
+  for (int j = 1; j < n; ++j) mx = std::max(mx, logits[j]);
+  float s = 0;
+  for (int j = 0; j < n; ++j) s += std::exp(logits[j] - mx);
+  return logits[i] - mx - std::log(s);
+}
+
+}  // namespace
+
+PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
+  auto linear = [](int in, int out) {
+    Linear l;
+    l.in = in;
+    l.out = out;
+    l.weight.assign(static_cast<size_t>(in) * out, 0.f);
+    l.bias.assign(out, 0.f);
+    return l;
+  };
+  auto norm = [](int n) {
+    return Norm{std::vector<float>(n, 0.f), std::vector<float>(n, 0.f)};
+  };
+  in_norm_ = norm(o.obs_dim);
+  int prev = o.obs_dim;
+  for (int64_t h : o.hidden) {
+    body_.push_back(linear(prev, static_cast<int>(h)));
+    body_norm_.push_back(norm(static_cast<int>(h)));
+    prev = static_cast<int>(h);
+  }
+  vel_ = linear(prev, kVelDim);
+  pair_ = linear(prev, o.num_gus);
+  power_ = linear(prev, kNumOptions);
+  bw_ = linear(prev, kNumOptions);
+  log_std_.assign(kVelDim, 0.f);
+}
+
+std::vector<PolicyNet::Param> PolicyNet::Params() {
+  std::vector<Param> p;
+  auto add = [&](const std::string& name, std::vector<int64_t> shape,
+                 std::vector<float>* data) {
+    p.push_back({name, std::move(shape), data});
+  };
+  auto add_linear = [&](const std::string& name, Linear& l) {
+    add(name + ".weight", {l.out, l.in}, &l.weight);
+    add(name + ".bias", {l.out}, &l.bias);
+  };
+  auto add_norm = [&](const std::string& name, Norm& n) {
+    const int64_t d = static_cast<int64_t>(n.weight.size());
+    add(name + ".weight", {d}, &n.weight);
+    add(name + ".bias", {d}, &n.bias);
+  };
+  add("log_std", {kVelDim}, &log_std_);
+  add_norm("in_norm", in_norm_);
+  for (size_t i = 0; i < body_.size(); ++i) {
+    add_linear("body." + std::to_string(3 * i), body_[i]);
+    add_norm("body." + std::to_string(3 * i + 2), body_norm_[i]);
+  }
+  add_linear("vel", vel_);
+  add_linear("pair", pair_);
+  add_linear("power", power_);
+  add_linear("bw", bw_);
+  return p;
+}
+
+std::vector<PolicyNet::ParamView> PolicyNet::Parameters() const {
+  std::vector<ParamView> out;
+  for (const Param& p : const_cast<PolicyNet*>(this)->Params())
+    out.push_back({p.name, p.shape, p.data->data(), p.data->size()});
+  return out;
+}
+
+Status PolicyNet::Set(const std::string& name,
+                      const std::vector<int64_t>& shape, const float* data) {
+  for (const Param& p : Params()) {
+    if (p.name != name) continue;
+    if (p.shape != shape) {
+      return Status::InvalidArgument("weights: tensor '" + name +
+                                     "' has the wrong shape");
+    }
+    std::copy_n(data, p.data->size(), p.data->begin());
+    return Status::Ok();
+  }
+  return Status::InvalidArgument("weights: unknown tensor '" + name + "'");
+}
+
+void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
+  RowMatrix x = MapConstRow(obs, K, options_.obs_dim);
+  LayerNorm(in_norm_.weight, in_norm_.bias, &x);
+  RowMatrix y;
+  for (size_t i = 0; i < body_.size(); ++i) {
+    const Linear& l = body_[i];
+    Affine(l.weight, l.bias, l.in, l.out, x, &y);
+    x = y.cwiseMax(0.f);
+    LayerNorm(body_norm_[i].weight, body_norm_[i].bias, &x);
+  }
+  out->K = K;
+  auto head = [&](const Linear& l, std::vector<float>* dst) {
+    Affine(l.weight, l.bias, l.in, l.out, x, &y);
+    Put(y, dst);
+  };
+  head(vel_, &out->vel_mean);
+  head(pair_, &out->pair_logits);
+  head(power_, &out->power_logits);
+  head(bw_, &out->bw_logits);
+  out->log_std = log_std_;
+}
+
+double PairingLogProbRow(const float* logits, const uint8_t* allowed,
+                         const uint8_t* x, int N, int lo, int hi) {
+  // numer: log prod_n p^x (1 - p)^(1 - x) over the allowed GUs; dp[k]: the
+  // probability that k of the GUs seen so far are taken.
+  double numer = 0;
+  std::vector<double> dp(static_cast<size_t>(N) + 1, 0.0);
+  dp[0] = 1.0;
+  for (int n = 0; n < N; ++n) {
+    if (!allowed[n]) continue;
+    const double l = logits[n];
+    // log sigmoid(l) and log sigmoid(-l), stable for large |l|.
+    const double lp1 = -std::log1p(std::exp(-std::abs(l))) + std::min(l, 0.0);
+    const double lp0 = lp1 - l;
+    numer += x[n] ? lp1 : lp0;
+    const double p = std::exp(lp1);
+    for (int k = n + 1; k > 0; --k) dp[k] = dp[k] * (1 - p) + dp[k - 1] * p;
+    dp[0] *= 1 - p;
+  }
+  double z = 0;
+  for (int k = std::max(lo, 0); k <= std::min(hi, N); ++k) z += dp[k];
+  return numer - std::log(z);
+}
+
+float JointLogProbRow(const PolicyHeads& h, int k, int N, const float* vel,
+                      const uint8_t* pairing, const uint8_t* allowed, int lo,
+                      int hi, int power, int bandwidth) {
+  float lv = 0;
+  for (int i = 0; i < kVelDim; ++i) {
+    const float s = h.log_std[i];
+    const float z = (vel[i] - h.vel_mean[kVelDim * k + i]) / std::exp(s);
+    lv += -0.5f * z * z - s - static_cast<float>(kLogSqrt2Pi);
+  }
+  const float lp = static_cast<float>(PairingLogProbRow(
+      &h.pair_logits[static_cast<size_t>(k) * N], allowed, pairing, N, lo, hi));
+  const float lw =
+      LogSoftmaxAt(&h.power_logits[kNumOptions * k], kNumOptions, power);
+  const float lb =
+      LogSoftmaxAt(&h.bw_logits[kNumOptions * k], kNumOptions, bandwidth);
+  return lv + lp + lw + lb;
+}
+
+void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
+                   int hi, const double* u, uint8_t* out) {
+  // suffix[n][k] = P(k of the allowed GUs in n..N-1 are taken).
+  std::vector<double> suffix(static_cast<size_t>(N + 1) * (N + 1), 0.0);
+  auto S = [&](int n, int k) -> double& {
+    return suffix[static_cast<size_t>(n) * (N + 1) + k];
+  };
+  S(N, 0) = 1.0;
+  for (int n = N - 1; n >= 0; --n) {
+    double pn = allowed[n] ? p[n] : 0.0;
+    for (int k = 0; k <= N - n; ++k) {
+      double v = S(n + 1, k) * (1 - pn);
+      if (k > 0) v += S(n + 1, k - 1) * pn;
+      S(n, k) = v;
+    }
+  }
+  auto window_mass = [&](int n, int kmin, int kmax) {
+    double s = 0;
+    if (kmin < 0) kmin = 0;
+    for (int k = kmin; k <= kmax && k <= N - n; ++k) s += S(n, k);
+    return s;
+  };
+  int c = 0;
+  for (int n = 0; n < N; ++n) {
+    out[n] = 0;
+    if (!allowed[n]) continue;
+    // Mass of completions in the window given x_n = 1 / x_n = 0.
+    double w1 = p[n] * window_mass(n + 1, lo - c - 1, hi - c - 1);
+    double w0 = (1 - p[n]) * window_mass(n + 1, lo - c, hi - c);
+    double tot = w0 + w1;
+    bool take;
+    if (!(tot > 0)) {
+      // Only reachable through underflow: follow the feasible branch.
+      take = window_mass(n + 1, lo - c, hi - c) <= 0;
+    } else {
+      take = u[n] * tot < w1;
+    }
+    if (take) {
+      out[n] = 1;
+      ++c;
+    }
+  }
+}
+
+}  // namespace gamatr::rl

@@ -1,0 +1,118 @@
+// PolicyNet: an actor's forward pass and the log-probability of an action,
+// for acting, in Eigen and without LibTorch. It has the layers and the
+// parameter names of ActorImpl (rl/actor.h), in its order:
+//   log_std                          [3]
+//   in_norm.{weight,bias}            LayerNorm(D)
+//   body.{3i}.{weight,bias}          Linear(h_{i-1}, h_i), then ReLU
+//   body.{3i+2}.{weight,bias}        LayerNorm(h_i)
+//   vel, pair, power, bw .{weight,bias}  the heads
+// so a sim process loads the learner's published weights into it, and the
+// in-process rollout copies the learner's actors into it: every rollout
+// path acts through this one implementation. Its outputs agree with the
+// LibTorch actor's to float rounding (rl/policy_net_test.cc).
+//
+// The pairing distribution and its sampler (SPEC section 2) are here too,
+// as plain functions: rl/heads.h evaluates the same distribution in
+// LibTorch for learning.
+// Thread safety: Forward uses no state but the parameters; Set* mutate
+// them, so callers serialise a net's updates with its use.
+#ifndef GAMATR_RL_POLICY_NET_H_
+#define GAMATR_RL_POLICY_NET_H_
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/status.h"
+
+namespace gamatr::rl {
+
+constexpr int kVelDim = 3;
+constexpr int kNumOptions = 4;
+
+struct PolicyNetOptions {
+  int obs_dim = 0;
+  int num_gus = 0;
+  std::vector<int64_t> hidden = {128, 128};
+};
+
+// Head outputs of K observations, row-major.
+struct PolicyHeads {
+  int K = 0;
+  std::vector<float> vel_mean;      // K x 3
+  std::vector<float> log_std;       // 3 (state independent)
+  std::vector<float> pair_logits;   // K x N
+  std::vector<float> power_logits;  // K x 4
+  std::vector<float> bw_logits;     // K x 4
+};
+
+class PolicyNet {
+ public:
+  PolicyNet() = default;
+  // Zero parameters of the given shape (LayerNorm weights zero too: set
+  // them before use).
+  explicit PolicyNet(const PolicyNetOptions& options);
+  const PolicyNetOptions& options() const { return options_; }
+
+  // The parameters, in ActorImpl's order (views valid while the net is).
+  struct ParamView {
+    std::string name;
+    std::vector<int64_t> shape;
+    const float* data;
+    size_t size;
+  };
+  std::vector<ParamView> Parameters() const;
+  // Copies one parameter; the name must be one of Parameters() and `shape` its
+  // shape (the error names the tensor).
+  Status Set(const std::string& name, const std::vector<int64_t>& shape,
+             const float* data);
+
+  // The heads of K observations obs[K x D].
+  void Forward(const float* obs, int K, PolicyHeads* out) const;
+
+ private:
+  struct Linear {
+    int in = 0, out = 0;
+    std::vector<float> weight;  // out x in, row-major
+    std::vector<float> bias;    // out
+  };
+  struct Norm {
+    std::vector<float> weight, bias;
+  };
+  struct Param {
+    std::string name;
+    std::vector<int64_t> shape;
+    std::vector<float>* data;
+  };
+  std::vector<Param> Params();
+
+  PolicyNetOptions options_;
+  Norm in_norm_;
+  std::vector<Linear> body_;
+  std::vector<Norm> body_norm_;
+  Linear vel_, pair_, power_, bw_;
+  std::vector<float> log_std_;
+};
+
+// log P(x) of the truncated pairing distribution of one row (in double:
+// the count DP multiplies up to N probabilities).
+double PairingLogProbRow(const float* logits, const uint8_t* allowed,
+                         const uint8_t* x, int N, int lo, int hi);
+
+// The joint log-probability of row k's action under `h` (as
+// ComputeLogProbs in rl/heads.h): Gaussian velocity, pairing, power and
+// bandwidth options (0..3).
+float JointLogProbRow(const PolicyHeads& h, int k, int N, const float* vel,
+                      const uint8_t* pairing, const uint8_t* allowed, int lo,
+                      int hi, int power, int bandwidth);
+
+// Draws a pairing from the truncated distribution by sequential conditional
+// sampling (exact). p: N probabilities; allowed: N flags; u: N uniforms in
+// (0, 1); out: N bytes. Requires lo <= hi <= number allowed.
+void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
+                   int hi, const double* u, uint8_t* out);
+
+}  // namespace gamatr::rl
+
+#endif  // GAMATR_RL_POLICY_NET_H_

@@ -1,0 +1,135 @@
+#include "rl/policy_net.h"
+
+#include <gtest/gtest.h>
+
+#include "rl/actor.h"
+#include "rl/heads.h"
+
+namespace gamatr::rl {
+namespace {
+
+Actor RandomActor(int D, int N) {
+  torch::manual_seed(11);
+  ActorOptions o;
+  o.obs_dim = D;
+  o.num_gus = N;
+  o.hidden = {32, 16};
+  o.output_gain = 1.0;  // logits of order 1, not 0.01
+  Actor a(o);
+  torch::NoGradGuard no_grad;
+  // LayerNorm affine parameters away from (1, 0), so that a mix-up of
+  // weight and bias would show.
+  for (auto& kv : a->named_parameters())
+    if (kv.key().find("norm") != std::string::npos ||
+        kv.key().find("body.2") != std::string::npos ||
+        kv.key().find("body.5") != std::string::npos)
+      kv.value().add_(torch::randn_like(kv.value()) * 0.3);
+  a->named_parameters()["log_std"].copy_(torch::tensor({-0.3f, 0.1f, -1.f}));
+  return a;
+}
+
+// The Eigen forward pass gives the LibTorch actor's head outputs.
+TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
+  const int D = 23, N = 6, K = 9;
+  Actor actor = RandomActor(D, N);
+  PolicyNet net;
+  ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
+  torch::Tensor obs = torch::randn({K, D}) * 2;
+  HeadOutputs h;
+  {
+    torch::NoGradGuard no_grad;
+    h = actor->forward(obs);
+  }
+  PolicyHeads p;
+  net.Forward(obs.data_ptr<float>(), K, &p);
+  auto close = [](const torch::Tensor& t, const std::vector<float>& v,
+                  const char* what) {
+    torch::Tensor c = t.contiguous();
+    ASSERT_EQ(static_cast<size_t>(c.numel()), v.size()) << what;
+    for (size_t i = 0; i < v.size(); ++i)
+      EXPECT_NEAR(c.data_ptr<float>()[i], v[i], 1e-4) << what << " " << i;
+  };
+  close(h.vel_mean, p.vel_mean, "vel_mean");
+  close(h.pair_logits, p.pair_logits, "pair_logits");
+  close(h.power_logits, p.power_logits, "power_logits");
+  close(h.bw_logits, p.bw_logits, "bw_logits");
+  close(h.vel_log_std[0], p.log_std, "log_std");
+}
+
+// The joint log-probability of a row equals ComputeLogProbs' (the
+// learner's), with masks and count windows that truncate the pairing.
+TEST(PolicyNetTest, JointLogProbMatchesComputeLogProbs) {
+  const int D = 11, N = 5, K = 6;
+  Actor actor = RandomActor(D, N);
+  PolicyNet net;
+  ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
+  torch::Tensor obs = torch::randn({K, D});
+  PolicyHeads p;
+  net.Forward(obs.data_ptr<float>(), K, &p);
+  std::vector<float> vel = {0.1f, -0.4f, 0.9f,  1.5f, 0.f,  -2.f,
+                            0.3f, 0.3f,  0.3f,  -1.f, 1.f,  0.f,
+                            0.5f, 0.5f,  -0.5f, 2.f,  -2.f, 0.1f};
+  std::vector<uint8_t> allowed = {1, 1, 1, 1, 1,  // all
+                                  1, 0, 1, 0, 1,  // three
+                                  0, 0, 1, 1, 0,  // two
+                                  1, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 0, 0, 0, 0};
+  std::vector<uint8_t> pairing = {1, 0, 1, 0, 0, 0, 0, 1, 0, 1, 0, 0, 1, 0, 0,
+                                  0, 0, 0, 0, 0, 1, 1, 0, 1, 1, 1, 0, 0, 0, 0};
+  std::vector<int> lo = {0, 1, 1, 0, 2, 1}, hi = {5, 2, 1, 3, 4, 1};
+  std::vector<int> power = {0, 1, 2, 3, 0, 2}, bw = {3, 2, 1, 0, 1, 1};
+  ActionBatch a;
+  a.vel = torch::from_blob(vel.data(), {K, 3}, torch::kFloat32);
+  a.pairing = torch::from_blob(pairing.data(), {K, N}, torch::kUInt8)
+                  .to(torch::kFloat32);
+  a.allowed =
+      torch::from_blob(allowed.data(), {K, N}, torch::kUInt8).to(torch::kBool);
+  a.count_lo = torch::tensor(std::vector<int64_t>(lo.begin(), lo.end()));
+  a.count_hi = torch::tensor(std::vector<int64_t>(hi.begin(), hi.end()));
+  a.power = torch::tensor(std::vector<int64_t>(power.begin(), power.end()));
+  a.bandwidth = torch::tensor(std::vector<int64_t>(bw.begin(), bw.end()));
+  torch::Tensor want;
+  {
+    torch::NoGradGuard no_grad;
+    want = ComputeLogProbs(actor->forward(obs), a).total;
+  }
+  for (int k = 0; k < K; ++k) {
+    const float got =
+        JointLogProbRow(p, k, N, &vel[3 * k], &pairing[N * k], &allowed[N * k],
+                        lo[k], hi[k], power[k], bw[k]);
+    EXPECT_NEAR(got, want[k].item<float>(), 1e-4) << "row " << k;
+  }
+}
+
+TEST(PolicyNetTest, SetNamesTheTensorItRefuses) {
+  PolicyNetOptions o;
+  o.obs_dim = 4;
+  o.num_gus = 2;
+  o.hidden = {3};
+  PolicyNet net(o);
+  std::vector<float> w(12, 1.f);
+  EXPECT_TRUE(net.Set("body.0.weight", {3, 4}, w.data()).ok());
+  Status s = net.Set("body.0.weight", {4, 3}, w.data());
+  EXPECT_NE(s.message().find("'body.0.weight' has the wrong shape"),
+            std::string::npos)
+      << s.message();
+  s = net.Set("body.1.weight", {3, 4}, w.data());
+  EXPECT_NE(s.message().find("unknown tensor 'body.1.weight'"),
+            std::string::npos)
+      << s.message();
+  // The names and shapes are the torch actor's.
+  ActorOptions ao;
+  ao.obs_dim = 4;
+  ao.num_gus = 2;
+  ao.hidden = {3};
+  Actor actor(ao);
+  auto named = actor->named_parameters();
+  const auto params = net.Parameters();
+  ASSERT_EQ(params.size(), named.size());
+  for (size_t i = 0; i < params.size(); ++i) {
+    EXPECT_EQ(params[i].name, named[i].key());
+    EXPECT_EQ(c10::IntArrayRef(params[i].shape), named[i].value().sizes());
+  }
+}
+
+}  // namespace
+}  // namespace gamatr::rl
