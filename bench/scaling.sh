@@ -15,6 +15,7 @@
 # W = 2 efficiency as a floor (on 2 cores that efficiency includes the
 # cores saturating). That is an extrapolation, printed as one.
 #   bench/scaling.sh [--reps 3] [--envs 16] [--iterations 5] [--cores 16]
+# (with fast sims use --iterations 40: a short run is mostly start-up)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}
