@@ -14,12 +14,11 @@
 # W_max x the W = 1 throughput if they scale linearly, and that times the
 # W = 2 efficiency as a floor (on 2 cores that efficiency includes the
 # cores saturating). That is an extrapolation, printed as one.
-#   bench/scaling.sh [--reps 3] [--envs 16] [--iterations 5] [--cores 16]
-# (with fast sims use --iterations 40: a short run is mostly start-up)
+#   bench/scaling.sh [--reps 3] [--envs 16] [--iterations 40] [--cores 16]
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}
-reps=3 K=16 iters=5 cores=16
+reps=3 K=16 iters=40 cores=16
 while (($#)); do
   case $1 in
     --reps) reps=$2; shift 2 ;;
