@@ -29,7 +29,7 @@ command -v ddsperf > /dev/null || { echo "bus.sh: ddsperf not found (cyclonedds-
 [[ -f $config ]] || { echo "bus.sh: --config $config: no such file" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
-median() { sort -n | awk '{ v[NR] = $1 } END { if (NR) print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+source bench/lib.sh  # median
 sizes=(64 65536 1048576)
 declare -A ours peer
 dom=$((100 + $$ % 50))

@@ -30,7 +30,7 @@ mkdir -p "$out"
 tmp=$(mktemp -d)
 trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
 sets=(--set "T_max=$T")
-median() { sort -n | awk '{ v[NR] = $1 } END { if (NR) print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+source bench/lib.sh  # median
 declare -A eps_of
 
 distributed() {  # distributed W K REP -> env-steps/s over iterations 2..

@@ -28,7 +28,7 @@ while (($#)); do
 done
 [[ -x $bin ]] || { echo "env.sh: $bin not built" >&2; exit 2; }
 [[ -z $baseline || -x $baseline ]] || { echo "env.sh: --baseline $baseline is not executable" >&2; exit 2; }
-median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+source bench/lib.sh  # median
 rate() {  # rate BIN ARGS... -> UAV-steps/s
   local b=$1; shift
   taskset -c "$cpu" "$b" bench --seconds "$seconds" "$@" | awk '/^uav_steps_per_s:/ { print $2 }'

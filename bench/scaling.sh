@@ -31,7 +31,7 @@ done
 ((iters >= 3)) || { echo "scaling.sh: --iterations: must be >= 3" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
-median() { sort -n | awk '{ v[NR] = $1 } END { if (NR) print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+source bench/lib.sh  # median
 hz=$(getconf CLK_TCK)
 cpu_s() { awk -v hz="$hz" '{ printf "%.3f", ($14 + $15) / hz }' "/proc/$1/stat" 2>/dev/null || echo 0; }
 declare -A eps lcpu scpu

@@ -20,7 +20,7 @@ done
 tmp=$(mktemp -d)
 trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
 deploy/pki.sh "$tmp/pki" --bin "$bin" > /dev/null || exit 1
-median() { sort -n | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+source bench/lib.sh  # median
 declare -A rtt thr step
 T=200
 measure() {  # measure MODE ROUND

@@ -3,5 +3,5 @@ add_library(gamatr_common status.cc process.cc fields.cc stats.cc paths.cc
 target_include_directories(gamatr_common PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 
 gamatr_test(common_test SOURCES fields_test.cc stats_test.cc csv_rows_test.cc
-                                 process_test.cc
+                                 process_test.cc paths_test.cc
             LIBS gamatr_common)

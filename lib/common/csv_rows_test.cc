@@ -6,14 +6,15 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/paths.h"
+
 namespace gamatr {
 namespace {
 
 std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::string s;
+  EXPECT_TRUE(ReadFileToString(path, &s).ok()) << path;
+  return s;
 }
 
 TEST(TrimCsvRowsTest, KeepsTheHeaderAndTheRowsThroughKeep) {

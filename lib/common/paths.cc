@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 namespace fs = std::filesystem;
@@ -39,6 +41,16 @@ Status CheckReadableFile(const std::string& field, const std::string& path) {
     return Status::InvalidArgument(field + ": " + path + " is not readable");
   if (fs::file_size(p, ec) == 0)
     return Status::InvalidArgument(field + ": " + path + " is empty");
+  return Status::Ok();
+}
+
+Status ReadFileToString(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::IoError(path + ": cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) return Status::IoError(path + ": read failed");
+  *out = ss.str();
   return Status::Ok();
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "bus/metrics.h"
+#include "common/paths.h"
 #include "monitor/import.h"
 #include "monitor/live.h"
 #include "monitor/recorder.h"
@@ -454,13 +455,11 @@ TEST(MonitorTest, ReportWritesTableAndImages) {
   for (const char* f : {"curves.png", "boxplot.png", "trajectory.png"}) {
     EXPECT_GT(std::filesystem::file_size(out + "/" + f), 2000u) << f;
   }
-  std::ifstream md(out + "/table.md");
-  std::stringstream ss;
-  ss << md.rdbuf();
+  std::string table;
+  ASSERT_TRUE(ReadFileToString(out + "/table.md", &table).ok());
   // Mean of the last 5 iterations (4..8): UAV 1 = 6, UAV 2 = 12.
-  EXPECT_NE(ss.str().find("| r1 | ga-matr | 6.000 | 12.000 |"),
-            std::string::npos)
-      << ss.str();
+  EXPECT_NE(table.find("| r1 | ga-matr | 6.000 | 12.000 |"), std::string::npos)
+      << table;
   std::filesystem::remove_all(out);
 }
 

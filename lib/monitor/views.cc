@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/paths.h"
 #include "common/stats.h"
 
 namespace gamatr::monitor {
@@ -183,10 +184,9 @@ Status Gnuplot(const std::string& script, const std::string& out_dir) {
   int rc = std::system(cmd.c_str());
   std::filesystem::remove(path);
   if (rc != 0) {
-    std::ifstream e(out_dir + "/.gnuplot.err");
-    std::stringstream ss;
-    ss << e.rdbuf();
-    return Status::Internal("gnuplot failed: " + ss.str());
+    std::string err;
+    (void)ReadFileToString(out_dir + "/.gnuplot.err", &err);
+    return Status::Internal("gnuplot failed: " + err);
   }
   std::filesystem::remove(out_dir + "/.gnuplot.err");
   return Status::Ok();

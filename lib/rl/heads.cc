@@ -5,8 +5,15 @@
 
 namespace gamatr::rl {
 
-namespace {
-constexpr double kLogSqrt2Pi = 0.91893853320467274178;
+HeadOutputs HeadOutputs::Cat(const std::vector<HeadOutputs>& parts) {
+  std::vector<std::vector<torch::Tensor>> columns(5);
+  for (const HeadOutputs& h : parts) {
+    const std::vector<torch::Tensor> l = h.List();
+    for (size_t k = 0; k < l.size(); ++k) columns[k].push_back(l[k]);
+  }
+  std::vector<torch::Tensor> joined;
+  for (const auto& c : columns) joined.push_back(torch::cat(c, 0));
+  return FromList(joined);
 }
 
 HeadOutputs HeadOutputs::Detached() const {

@@ -43,6 +43,8 @@ struct HeadOutputs {
   // The five tensors in the order above, and back.
   std::vector<torch::Tensor> List() const;
   static HeadOutputs FromList(const std::vector<torch::Tensor>& l);
+  // The rows of `parts` one after another (each tensor joined along dim 0).
+  static HeadOutputs Cat(const std::vector<HeadOutputs>& parts);
 };
 
 // Actions of a batch, as tensors.

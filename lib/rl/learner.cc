@@ -229,19 +229,15 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     torch::Tensor old_total, old_pair;
     {
       torch::NoGradGuard no_grad;
-      std::vector<std::vector<torch::Tensor>> outs(5);
+      std::vector<HeadOutputs> heads;
       std::vector<torch::Tensor> totals, pairs;
       for (const auto& [r0, n] : chunks) {
-        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
-        LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
-        const std::vector<torch::Tensor> l = h.List();
-        for (size_t k = 0; k < l.size(); ++k) outs[k].push_back(l[k]);
+        heads.push_back(actor->forward(d.obs.narrow(0, r0, n)));
+        LogProbs lp = ComputeLogProbs(heads.back(), d.act.Narrow(r0, n));
         totals.push_back(lp.total);
         pairs.push_back(lp.pairing);
       }
-      std::vector<torch::Tensor> joined;
-      for (const auto& o5 : outs) joined.push_back(torch::cat(o5, 0));
-      old_h = HeadOutputs::FromList(joined).Detached();
+      old_h = HeadOutputs::Cat(heads).Detached();
       old_total = torch::cat(totals, 0);
       old_pair = torch::cat(pairs, 0);
     }

@@ -8,7 +8,6 @@ namespace gamatr::rl {
 
 namespace {
 
-constexpr double kLogSqrt2Pi = 0.91893853320467274178;
 constexpr float kNormEps = 1e-5f;  // torch::nn::LayerNorm's default
 
 using RowMatrix =
@@ -81,53 +80,63 @@ PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   log_std_.assign(kVelDim, 0.f);
 }
 
-std::vector<PolicyNet::Param> PolicyNet::Params() {
-  std::vector<Param> p;
+template <typename Self, typename F>
+void PolicyNet::ForEachParam(Self& self, F&& f) {
+  bool go = true;
   auto add = [&](const std::string& name, std::vector<int64_t> shape,
-                 std::vector<float>* data) {
-    p.push_back({name, std::move(shape), data});
+                 auto& data) {
+    if (go) go = f(name, shape, data);
   };
-  auto add_linear = [&](const std::string& name, Linear& l) {
-    add(name + ".weight", {l.out, l.in}, &l.weight);
-    add(name + ".bias", {l.out}, &l.bias);
+  auto add_linear = [&](const std::string& name, auto& l) {
+    add(name + ".weight", {l.out, l.in}, l.weight);
+    add(name + ".bias", {l.out}, l.bias);
   };
-  auto add_norm = [&](const std::string& name, Norm& n) {
+  auto add_norm = [&](const std::string& name, auto& n) {
     const int64_t d = static_cast<int64_t>(n.weight.size());
-    add(name + ".weight", {d}, &n.weight);
-    add(name + ".bias", {d}, &n.bias);
+    add(name + ".weight", {d}, n.weight);
+    add(name + ".bias", {d}, n.bias);
   };
-  add("log_std", {kVelDim}, &log_std_);
-  add_norm("in_norm", in_norm_);
-  for (size_t i = 0; i < body_.size(); ++i) {
-    add_linear("body." + std::to_string(3 * i), body_[i]);
-    add_norm("body." + std::to_string(3 * i + 2), body_norm_[i]);
+  add("log_std", {kVelDim}, self.log_std_);
+  add_norm("in_norm", self.in_norm_);
+  for (size_t i = 0; i < self.body_.size(); ++i) {
+    add_linear("body." + std::to_string(3 * i), self.body_[i]);
+    add_norm("body." + std::to_string(3 * i + 2), self.body_norm_[i]);
   }
-  add_linear("vel", vel_);
-  add_linear("pair", pair_);
-  add_linear("power", power_);
-  add_linear("bw", bw_);
-  return p;
+  add_linear("vel", self.vel_);
+  add_linear("pair", self.pair_);
+  add_linear("power", self.power_);
+  add_linear("bw", self.bw_);
 }
 
 std::vector<PolicyNet::ParamView> PolicyNet::Parameters() const {
   std::vector<ParamView> out;
-  for (const Param& p : const_cast<PolicyNet*>(this)->Params())
-    out.push_back({p.name, p.shape, p.data->data(), p.data->size()});
+  ForEachParam(*this,
+               [&](const std::string& name, const std::vector<int64_t>& shape,
+                   const std::vector<float>& data) {
+                 out.push_back({name, shape, data.data(), data.size()});
+                 return true;
+               });
   return out;
 }
 
 Status PolicyNet::Set(const std::string& name,
                       const std::vector<int64_t>& shape, const float* data) {
-  for (const Param& p : Params()) {
-    if (p.name != name) continue;
-    if (p.shape != shape) {
-      return Status::InvalidArgument("weights: tensor '" + name +
-                                     "' has the wrong shape");
-    }
-    std::copy_n(data, p.data->size(), p.data->begin());
-    return Status::Ok();
-  }
-  return Status::InvalidArgument("weights: unknown tensor '" + name + "'");
+  Status status =
+      Status::InvalidArgument("weights: unknown tensor '" + name + "'");
+  ForEachParam(*this,
+               [&](const std::string& n, const std::vector<int64_t>& want,
+                   std::vector<float>& dst) {
+                 if (n != name) return true;
+                 if (want != shape) {
+                   status = Status::InvalidArgument("weights: tensor '" + name +
+                                                    "' has the wrong shape");
+                 } else {
+                   std::copy_n(data, dst.size(), dst.begin());
+                   status = Status::Ok();
+                 }
+                 return false;
+               });
+  return status;
 }
 
 void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {

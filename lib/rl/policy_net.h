@@ -30,6 +30,8 @@ namespace gamatr::rl {
 
 constexpr int kVelDim = 3;
 constexpr int kNumOptions = 4;
+// log sqrt(2 pi), of the Gaussian velocity's density (here and rl/heads).
+constexpr double kLogSqrt2Pi = 0.91893853320467274178;
 
 struct PolicyNetOptions {
   int obs_dim = 0;
@@ -80,12 +82,11 @@ class PolicyNet {
   struct Norm {
     std::vector<float> weight, bias;
   };
-  struct Param {
-    std::string name;
-    std::vector<int64_t> shape;
-    std::vector<float>* data;
-  };
-  std::vector<Param> Params();
+  // Calls f(name, shape, data) for every parameter in ActorImpl's order
+  // until f returns false; `data` is the tensor's vector, const when `self`
+  // is. One template for Parameters() and Set().
+  template <typename Self, typename F>
+  static void ForEachParam(Self& self, F&& f);
 
   PolicyNetOptions options_;
   Norm in_norm_;

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "common/paths.h"
 #include "common/process.h"
 #include "common/stats.h"
 #include "grid.h"
@@ -138,10 +139,10 @@ void CheckSameGrid(const Grid& g, const std::string& out) {
   fs::create_directories(out);
   const std::string grid_path = out + "/grid.txt";
   if (fs::exists(grid_path)) {
-    std::ifstream in(grid_path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    if (ss.str() != g.Text()) {
+    std::string text;
+    if (!gamatr::ReadFileToString(grid_path, &text).ok())
+      throw Failure{2, "--out: " + grid_path + " cannot be read"};
+    if (text != g.Text()) {
       throw Failure{2, "--out: " + out +
                            " holds another grid (see grid.txt); name the "
                            "same grid to resume it, or another --out"};
@@ -544,11 +545,10 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
 int Report(const std::string& out, int last_arg, const BrOptions& br,
            const RunOptions& o) {
   const std::string grid_path = out + "/grid.txt";
-  std::ifstream gin(grid_path);
-  if (!gin) throw Failure{2, "DIR: " + grid_path + " not found"};
-  std::stringstream ss;
-  ss << gin.rdbuf();
-  const Grid g = Grid::Parse(ss.str(), grid_path);
+  std::string text;
+  if (!gamatr::ReadFileToString(grid_path, &text).ok())
+    throw Failure{2, "DIR: " + grid_path + " not found"};
+  const Grid g = Grid::Parse(text, grid_path);
   fs::create_directories(out + "/report");
   if (br.enabled) {
     const int rc = RunBestResponses(g, out, br, o);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <vector>
 
+#include "common/paths.h"
 #include "common/stats.h"
 
 namespace fs = std::filesystem;
@@ -55,10 +56,9 @@ Status RunGnuplot(const std::string& out, const std::string& script_text,
   const int rc =
       std::system(("gnuplot '" + script + "' 2>'" + err + "'").c_str());
   if (rc != 0) {
-    std::ifstream e(err);
-    std::stringstream ss;
-    ss << e.rdbuf();
-    return Status::Internal("gnuplot failed: " + ss.str());
+    std::string text;
+    (void)ReadFileToString(err, &text);
+    return Status::Internal("gnuplot failed: " + text);
   }
   fs::remove(script);
   fs::remove(err);
