@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "env/fast_math.h"
 #include "env/rng.h"
 #include "env/simd.h"
 
@@ -14,15 +15,6 @@ namespace {
 
 using Array = Eigen::Map<Eigen::ArrayXd>;
 using ConstArray = Eigen::Map<const Eigen::ArrayXd>;
-
-// v[i] = tanh(v[i]) for i < n, by Eigen's vectorised float tanh (a rational
-// approximation; |error| < 5e-7 against the double tanh, env_test). Its
-// packets are the compile-time SIMD width, so every clone of a caller
-// computes the same bits.
-inline void TanhInPlace(float* v, int n) {
-  Eigen::Map<Eigen::ArrayXf> a(v, n);
-  a = a.tanh();
-}
 
 inline double Clip(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);
@@ -267,8 +259,9 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   out[2] = static_cast<float>((me[2] - z_mid) * inv_zh);
   const double reach = p_.v_uav_max * p_.decision_interval_s;
   const double inv_r = reach > 0 ? 1.0 / reach : 0.0;
-  out[3] = static_cast<float>((me[2] - p_.z_min_m) * inv_r);
-  TanhInPlace(out + 3, 1);
+  // out[3], the altitude over one step's reach, is tanh'd with the first
+  // chunk of near fields below.
+  const float alt_near = static_cast<float>((me[2] - p_.z_min_m) * inv_r);
   const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
   const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
   const double mx = me[0], my = me[1];
@@ -278,8 +271,8 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
   // The near fields in chunks of GUs: offsets / r into a buffer, one
   // vectorised tanh over it, then out.
   constexpr int kChunk = 32;
-  float near[2 * kChunk];
-  for (int n0 = 0; n0 < N; n0 += kChunk) {
+  float near[2 * kChunk + 1];
+  for (int n0 = 0; n0 < N; n0 += kChunk) {  // N >= M >= 1
     const int c = std::min(kChunk, N - n0);
     for (int i = 0; i < c; ++i, g += stride) {
       const int n = n0 + i;
@@ -292,7 +285,13 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
       g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
       g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);
     }
-    TanhInPlace(near, 2 * c);
+    if (n0 == 0) {
+      near[2 * c] = alt_near;
+      TanhFloats(near, 2 * c + 1);
+      out[3] = near[2 * c];
+    } else {
+      TanhFloats(near, 2 * c);
+    }
     g -= c * stride;
     for (int i = 0; i < c; ++i, g += stride) {
       g[ObsLayout::kGuNearX] = near[2 * i];

@@ -1,8 +1,9 @@
-// GAMATR_ENV_CLONES: compiles a hot kernel function twice, for AVX2 and for
-// the x86-64 baseline, and picks the clone once at load time from the CPU
-// (GCC/Clang target_clones). AVX2 here means wider lanes only: FMA is not
-// enabled, and floating-point contraction is off for lib/env, so every
-// clone computes the same bits (the digest test pins them).
+// GAMATR_ENV_CLONES: compiles a hot kernel function three times, for
+// AVX-512F, AVX2 and the x86-64 baseline, and picks the clone once at load
+// time from the CPU (GCC/Clang target_clones). The wider ISAs mean wider
+// lanes only: floating-point contraction is off for lib/env, so no fused
+// multiply-add is formed and every clone computes the same bits (the digest
+// test pins them; env/fast_math_test compares against Eigen).
 // Elsewhere (other architectures, sanitizer builds) it expands to nothing.
 #ifndef GAMATR_ENV_SIMD_H_
 #define GAMATR_ENV_SIMD_H_
@@ -18,7 +19,8 @@
 
 #if defined(__x86_64__) && !defined(GAMATR_ENV_SANITIZED) && \
     !defined(GAMATR_NO_CLONES)
-#define GAMATR_ENV_CLONES __attribute__((target_clones("avx2", "default")))
+#define GAMATR_ENV_CLONES \
+  __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define GAMATR_ENV_CLONES
 #endif
