@@ -17,6 +17,7 @@ BUILD_PKGS=(
   prometheus-cpp-dev libjs-chart.js prometheus curl jq
   procps iproute2 openssl
   clang libclang-rt-14-dev
+  python3-dev pybind11-dev python3-numpy python3-pytest
 )
 RUNTIME_PKGS=(
   libtorch1.13 libopenblas0-serial libddsc0debian libprotobuf32 libspdlog1.10 libfmt9

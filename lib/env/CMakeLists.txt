@@ -4,6 +4,8 @@ add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc
             eval_case.cc fast_math.cc)
 target_link_libraries(gamatr_env PUBLIC gamatr_common PRIVATE nlohmann_json::nlohmann_json
                       Eigen3::Eigen)
+# Position-independent: the Python extension (python/) links it.
+set_target_properties(gamatr_env PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # -ffp-contract=off: no fused multiply-add, so every build and clone
 # (env/simd.h) rounds the same way.
 target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno -ffp-contract=off)

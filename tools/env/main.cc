@@ -106,6 +106,11 @@ int RunRolloutCmd(const genv::EnvParams& p, uint64_t seed,
         r.mean_paired_gus[m]);
   }
   std::printf("uav_steps_per_s: %.0f\n", r.uav_steps / secs);
+  // Exact (C99 hex floats), for bit-for-bit comparisons; the rounded line
+  // stays last.
+  std::printf("mean_episode_reward_hex:");
+  for (int m = 0; m < p.M; ++m) std::printf(" %a", r.mean_episode_reward[m]);
+  std::printf("\n");
   std::printf("mean_episode_reward:");
   for (int m = 0; m < p.M; ++m) std::printf(" %.3f", r.mean_episode_reward[m]);
   std::printf("\n");
