@@ -92,6 +92,7 @@ class Env {
     allowed_.assign(static_cast<size_t>(M_) * K_ * N_, 0);
     min_count_.assign(static_cast<size_t>(M_) * K_, 0);
     max_count_.assign(static_cast<size_t>(M_) * K_, 0);
+    mask_ready_.assign(M_, false);
     actions_.assign(static_cast<size_t>(K_) * M_, genv::AgentAction{});
     rewards_.assign(static_cast<size_t>(K_) * M_, 0.0);
     dones_.reset(new bool[K_]());
@@ -120,6 +121,7 @@ class Env {
       env_->Reset(e, next_episode_[e]++);
       dones_[e] = false;
     }
+    std::fill(mask_ready_.begin(), mask_ready_.end(), false);
     started_ = true;
   }
 
@@ -133,13 +135,7 @@ class Env {
 
   py::dict Mask(const py::object& self, const py::object& agents) {
     const int k = Turn(agents, "mask");
-    for (int e = 0; e < K_; ++e) {
-      genv::PairingMask m;
-      m.allowed = &allowed_[(static_cast<size_t>(k) * K_ + e) * N_];
-      Raise(env_->Mask(e, agent_of_[e], &m));
-      min_count_[k * K_ + e] = m.min_count;
-      max_count_[k * K_ + e] = m.max_count;
-    }
+    FillMasks(k);
     py::dict d;
     d["allowed"] =
         View(&allowed_[static_cast<size_t>(k) * K_ * N_], {K_, N_}, self);
@@ -168,32 +164,37 @@ class Env {
     auto vr = velocity.unchecked<2>();
     auto wr = power.unchecked<1>();
     auto br = bandwidth.unchecked<1>();
-    // Everything is checked before any env changes.
-    std::vector<uint8_t> allowed(N_);
+    // Everything is checked before any env changes, against the masks of
+    // position k (computed here unless mask() did at this turn).
+    if (!mask_ready_[k]) FillMasks(k);
     for (int e = 0; e < K_; ++e) {
-      const std::string where = " (env " + std::to_string(e) + ")";
+      auto where = [e] { return " (env " + std::to_string(e) + ")"; };
       for (int n = 0; n < N_; ++n) {
         if (pr(e, n) > 1)
-          throw py::value_error("pairing: entries must be 0 or 1" + where);
+          throw py::value_error("pairing: entries must be 0 or 1" + where());
       }
       genv::PairingMask m;
-      m.allowed = allowed.data();
-      Raise(env_->Mask(e, agent_of_[e], &m));
+      m.allowed = &allowed_[(static_cast<size_t>(k) * K_ + e) * N_];
+      m.min_count = min_count_[k * K_ + e];
+      m.max_count = max_count_[k * K_ + e];
+      m.num_free = 0;
+      for (int n = 0; n < N_; ++n) m.num_free += m.allowed[n];
       Status s = genv::CheckPairing(pairing.data(e, 0), N_, m);
-      if (!s.ok()) throw py::value_error("pairing: " + s.message() + where);
+      if (!s.ok()) throw py::value_error("pairing: " + s.message() + where());
       for (int i = 0; i < 3; ++i) {
         if (!std::isfinite(vr(e, i)))
-          throw py::value_error("velocity: must be finite" + where);
+          throw py::value_error("velocity: must be finite" + where());
       }
       for (auto [name, v] :
            {std::pair<const char*, int64_t>{"power_option", wr(e)},
             {"bandwidth_option", br(e)}}) {
         if (v < 1 || v > genv::kNumAllocOptions) {
           throw py::value_error(std::string(name) + ": must be 1-4 (got " +
-                                std::to_string(v) + ")" + where);
+                                std::to_string(v) + ")" + where());
         }
       }
     }
+    mask_ready_[k] = false;
     for (int e = 0; e < K_; ++e) {
       Raise(env_->SubmitPairing(e, agent_of_[e], pairing.data(e, 0)));
       genv::AgentAction& a = actions_[static_cast<size_t>(e) * M_ + k];
@@ -217,6 +218,7 @@ class Env {
                                  " has ended its episode; reset() it first");
       }
     }
+    std::fill(mask_ready_.begin(), mask_ready_.end(), false);
     for (int e = 0; e < K_; ++e) {
       Raise(env_->Advance(e, &actions_[static_cast<size_t>(e) * M_], M_));
       for (int m = 0; m < M_; ++m)
@@ -305,6 +307,17 @@ class Env {
   }
 
  private:
+  // The masks of the agents due (agent_of_) at order position k.
+  void FillMasks(int k) {
+    for (int e = 0; e < K_; ++e) {
+      genv::PairingMask m;
+      m.allowed = &allowed_[(static_cast<size_t>(k) * K_ + e) * N_];
+      Raise(env_->Mask(e, agent_of_[e], &m));
+      min_count_[k * K_ + e] = m.min_count;
+      max_count_[k * K_ + e] = m.max_count;
+    }
+    mask_ready_[k] = true;
+  }
   void CheckStarted() const {
     if (!started_) throw std::runtime_error("call reset() before stepping");
   }
@@ -370,12 +383,15 @@ class Env {
   std::vector<float> obs_;                      // M (position) x K x D
   std::vector<uint8_t> allowed_;                // M (position) x K x N
   std::vector<int32_t> min_count_, max_count_;  // M (position) x K
-  std::vector<genv::AgentAction> actions_;      // K x M (position)
-  std::vector<double> rewards_;                 // K x M (agent)
-  std::unique_ptr<bool[]> dones_;               // K (numpy bool: one byte)
-  std::vector<uint32_t> next_episode_;          // K
-  std::vector<uint32_t> episodes_;              // K
-  std::vector<int32_t> steps_;                  // K
+  // mask_ready_[k]: the masks of position k are those of this turn (set by
+  // Mask, cleared by Submit, Advance and Reset).
+  std::vector<bool> mask_ready_;
+  std::vector<genv::AgentAction> actions_;  // K x M (position)
+  std::vector<double> rewards_;             // K x M (agent)
+  std::unique_ptr<bool[]> dones_;           // K (numpy bool: one byte)
+  std::vector<uint32_t> next_episode_;      // K
+  std::vector<uint32_t> episodes_;          // K
+  std::vector<int32_t> steps_;              // K
 };
 
 }  // namespace

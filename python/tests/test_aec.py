@@ -74,3 +74,17 @@ def test_step_all_equals_the_turns_and_the_batched_env():
         assert got == {"uav_0": want[0, 0], "uav_1": want[0, 1]}
         assert b.rewards == got
         assert done == bool(dones[0]) == (t == T - 1)
+
+
+def test_the_example_runs():
+    import ast
+    import os
+    import subprocess
+    import sys
+    from conftest import SOURCE_DIR
+    out = subprocess.run(
+        [sys.executable, str(SOURCE_DIR / "examples" / "random_agent.py")],
+        check=True, capture_output=True, text=True, env=dict(os.environ))
+    totals = ast.literal_eval(out.stdout.strip())
+    assert set(totals) == {"uav_0", "uav_1"}
+    assert all(v > 0 for v in totals.values())

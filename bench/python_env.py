@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Python binding benchmark (not a test): UAV-steps/s through the batched
+API (gamatr.make, observe / mask / submit per order position, advance) with
+a numpy random policy (random_actions), beside `gamatr-env bench` (C++, pre-drawn random
+actions) at the same K in the same run, both pinned to one core, alternated,
+median of --reps runs of --seconds each.
+
+    PYTHONPATH=build/python python3 bench/python_env.py [--scenario paper-4x16]
+        [--envs 64,1024] [--reps 3] [--seconds 3] [--cpu N] [--bin build/bin]
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import gamatr
+
+
+def random_actions(rng, mask, K, N):
+    """A random feasible action per env, vectorised: each allowed GU with
+    probability 1/2; a row whose count falls outside [min_count, max_count]
+    takes its first min_count allowed GUs instead (so the last agent, which
+    must take every free GU, always does)."""
+    allowed = mask["allowed"].astype(bool)
+    lo, hi = mask["min_count"], mask["max_count"]
+    pick = allowed & (rng.random((K, N)) < 0.5)
+    count = pick.sum(axis=1)
+    bad = (count < lo) | (count > hi)
+    if bad.any():
+        first = allowed & (np.cumsum(allowed, axis=1) <= lo[:, None])
+        pick[bad] = first[bad]
+    return {"pairing": pick.view(np.uint8),
+            "velocity": rng.uniform(-1.0, 1.0, (K, 3)),
+            "power_option": rng.integers(1, 5, K),
+            "bandwidth_option": rng.integers(1, 5, K)}
+
+
+def python_rate(scenario, K, seconds, seed=1):
+    env = gamatr.make(scenario, num_envs=K, seed=seed)
+    M, N = env.num_agents, env.num_gus
+    rng = np.random.default_rng(seed)
+    env.reset()
+    sink = 0.0
+    steps = 0
+    t0 = time.perf_counter()
+    while True:
+        for k in range(M):
+            agents = env.order()[:, k]
+            mask = env.mask(agents)
+            obs = env.observe(agents)
+            sink += float(obs[0, 0])
+            env.submit(agents, **random_actions(rng, mask, K, N))
+        rewards, dones = env.advance()
+        steps += 1
+        if dones[0]:
+            env.reset()
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            return steps * K * M / elapsed
+
+
+def cpp_rate(binary, scenario, K, seconds, cpu):
+    out = subprocess.run(
+        ["taskset", "-c", str(cpu), binary, "bench", "--scenario", scenario,
+         "--envs", str(K), "--seconds", str(seconds)],
+        check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        if line.startswith("uav_steps_per_s:"):
+            return float(line.split()[1])
+    raise RuntimeError("gamatr-env bench printed no uav_steps_per_s")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper-4x16")
+    ap.add_argument("--envs", default="64,1024")
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--cpu", type=int, default=os.cpu_count() - 1)
+    ap.add_argument("--bin", default=os.environ.get("GAMATR_BIN", "build/bin"))
+    a = ap.parse_args()
+    binary = os.path.join(a.bin, "gamatr-env")
+    if not os.access(binary, os.X_OK):
+        sys.exit("python_env.py: --bin: %s is not built" % binary)
+    os.sched_setaffinity(0, {a.cpu})
+    print("| K | Python UAV-steps/s | C++ UAV-steps/s | Python / C++ | Python runs | C++ runs |")
+    print("|---|---|---|---|---|---|")
+    for K in [int(x) for x in a.envs.split(",")]:
+        py, cc = [], []
+        for r in range(a.reps):
+            # Odd repetitions run C++ first.
+            order = ["py", "cc"] if r % 2 == 0 else ["cc", "py"]
+            for which in order:
+                if which == "py":
+                    py.append(python_rate(a.scenario, K, a.seconds))
+                else:
+                    cc.append(cpp_rate(binary, a.scenario, K, a.seconds, a.cpu))
+        mp, mc = statistics.median(py), statistics.median(cc)
+        print("| %d | %.0f | %.0f | %.2f | %s | %s |" % (
+            K, mp, mc, mp / mc, " ".join("%.0f" % x for x in py),
+            " ".join("%.0f" % x for x in cc)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
