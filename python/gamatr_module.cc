@@ -179,8 +179,17 @@ class Env {
       m.max_count = max_count_[k * K_ + e];
       m.num_free = 0;
       for (int n = 0; n < N_; ++n) m.num_free += m.allowed[n];
-      Status s = genv::CheckPairing(pairing.data(e, 0), N_, m);
-      if (!s.ok()) throw py::value_error("pairing: " + s.message() + where());
+      // The mask's constraints; CheckPairing only words the error.
+      const uint8_t* pick = pairing.data(e, 0);
+      int count = 0, outside = 0;
+      for (int n = 0; n < N_; ++n) {
+        count += pick[n];
+        outside |= pick[n] & (m.allowed[n] ^ 1);
+      }
+      if (outside || count < m.min_count || count > m.max_count) {
+        Status s = genv::CheckPairing(pick, N_, m);
+        throw py::value_error(s.message() + where());
+      }
       for (int i = 0; i < 3; ++i) {
         if (!std::isfinite(vr(e, i)))
           throw py::value_error("velocity: must be finite" + where());

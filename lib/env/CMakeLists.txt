@@ -5,10 +5,13 @@ add_library(gamatr_env rng.cc params.cc channel.cc pairing.cc env.cc policies.cc
 target_link_libraries(gamatr_env PUBLIC gamatr_common PRIVATE nlohmann_json::nlohmann_json
                       Eigen3::Eigen)
 # Position-independent: the Python extension (python/) links it.
+# -fno-semantic-interposition keeps calls inside the library inlinable
+# (nothing interposes its symbols), as without -fPIC.
 set_target_properties(gamatr_env PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # -ffp-contract=off: no fused multiply-add, so every build and clone
 # (env/simd.h) rounds the same way.
-target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno -ffp-contract=off)
+target_compile_options(gamatr_env PRIVATE -O3 -fno-math-errno -ffp-contract=off
+                       -fno-semantic-interposition)
 # No trapping math for the elementwise kernels: lets the compiler turn their
 # comparisons into selects and widen the loops. It changes no result (no
 # code here reads the floating-point exception flags).
