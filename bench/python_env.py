@@ -3,7 +3,8 @@
 API (gamatr.make, observe / mask / submit per order position, advance) with
 a numpy random policy (random_actions), beside `gamatr-env bench` (C++, pre-drawn random
 actions) at the same K in the same run, both pinned to one core, alternated,
-median of --reps runs of --seconds each.
+median of --reps runs of --seconds each, per wall-clock and per CPU second
+(the second is steadier on a shared machine).
 
     PYTHONPATH=build/python python3 bench/python_env.py [--scenario paper-4x16]
         [--envs 64,1024] [--reps 3] [--seconds 3] [--cpu N] [--bin build/bin]
@@ -46,7 +47,7 @@ def python_rate(scenario, K, seconds, seed=1):
     env.reset()
     sink = 0.0
     steps = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while True:
         for k in range(M):
             agents = env.order()[:, k]
@@ -60,7 +61,8 @@ def python_rate(scenario, K, seconds, seed=1):
             env.reset()
         elapsed = time.perf_counter() - t0
         if elapsed >= seconds:
-            return steps * K * M / elapsed
+            n = steps * K * M
+            return n / elapsed, n / (time.process_time() - c0)
 
 
 def cpp_rate(binary, scenario, K, seconds, cpu):
@@ -68,10 +70,14 @@ def cpp_rate(binary, scenario, K, seconds, cpu):
         ["taskset", "-c", str(cpu), binary, "bench", "--scenario", scenario,
          "--envs", str(K), "--seconds", str(seconds)],
         check=True, capture_output=True, text=True).stdout
+    got = {}
     for line in out.splitlines():
-        if line.startswith("uav_steps_per_s:"):
-            return float(line.split()[1])
-    raise RuntimeError("gamatr-env bench printed no uav_steps_per_s")
+        key, _, value = line.partition(": ")
+        got[key] = value
+    try:
+        return float(got["uav_steps_per_s"]), float(got["uav_steps_per_cpu_s"])
+    except KeyError as missing:
+        raise RuntimeError("gamatr-env bench printed no %s" % missing)
 
 
 def main():
@@ -87,8 +93,9 @@ def main():
     if not os.access(binary, os.X_OK):
         sys.exit("python_env.py: --bin: %s is not built" % binary)
     os.sched_setaffinity(0, {a.cpu})
-    print("| K | Python UAV-steps/s | C++ UAV-steps/s | Python / C++ | Python runs | C++ runs |")
-    print("|---|---|---|---|---|---|")
+    print("| K | Python UAV-steps/s | C++ UAV-steps/s | Python / C++ "
+          "| per CPU s: Python | C++ | Python / C++ | Python runs | C++ runs |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for K in [int(x) for x in a.envs.split(",")]:
         py, cc = [], []
         for r in range(a.reps):
@@ -99,11 +106,14 @@ def main():
                     py.append(python_rate(a.scenario, K, a.seconds))
                 else:
                     cc.append(cpp_rate(binary, a.scenario, K, a.seconds, a.cpu))
-        mp, mc = statistics.median(py), statistics.median(cc)
-        print("| %d | %.0f | %.0f | %.2f | %s | %s |" % (
-            K, mp, mc, mp / mc, " ".join("%.0f" % x for x in py),
-            " ".join("%.0f" % x for x in cc)), flush=True)
-
+        wp = statistics.median(x[0] for x in py)
+        wc = statistics.median(x[0] for x in cc)
+        cp = statistics.median(x[1] for x in py)
+        ccpu = statistics.median(x[1] for x in cc)
+        print("| %d | %.0f | %.0f | %.2f | %.0f | %.0f | %.2f | %s | %s |" % (
+            K, wp, wc, wp / wc, cp, ccpu, cp / ccpu,
+            " ".join("%.0f" % x[0] for x in py),
+            " ".join("%.0f" % x[0] for x in cc)), flush=True)
 
 if __name__ == "__main__":
     main()

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <iterator>
 #include <random>
@@ -158,6 +159,7 @@ int RunBench(const genv::EnvParams& p, uint64_t seed, int envs, double seconds,
   size_t next = 0;
   float sink = 0;
   auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   double elapsed = 0;
   while (elapsed < seconds) {
     for (int rep = 0; rep < 64; ++rep) {
@@ -186,8 +188,13 @@ int RunBench(const genv::EnvParams& p, uint64_t seed, int envs, double seconds,
   }
   std::printf("scenario M=%d N=%d envs=%d observe=%d seconds=%.2f (sink %g)\n",
               M, N, envs, observe ? 1 : 0, elapsed, static_cast<double>(sink));
+  // Per CPU second too: on a shared machine the wall-clock rate counts the
+  // time the process waited for a core.
+  const double cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   std::printf("env_steps_per_s: %.0f\n",
               uav_steps / static_cast<double>(M) / elapsed);
+  std::printf("uav_steps_per_cpu_s: %.0f\n",
+              cpu_s > 0 ? uav_steps / cpu_s : 0.0);
   std::printf("uav_steps_per_s: %.0f\n", uav_steps / elapsed);
   return 0;
 }
