@@ -88,6 +88,17 @@ check "exploitability table" grep -qE '^\| hatrpo \| 2 \| -?[0-9.]+ ± [0-9.]+ \
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
 check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"
 
+# A rerun naming more seeds extends the grid: only the new seed's runs are
+# trained, the finished ones are kept as they are.
+"$X" run "${grid[@]/1-2/1-3}" --out "$out" > "$work/run4.log" 2>&1
+check "extend exit 0" test $? -eq 0
+check "extend says so" grep -q "^grid: extending $out" "$work/run4.log"
+# 2 learner runs and 4 built-in policy rollouts of seed 3.
+check "extend keeps the finished runs" grep -q '6 runs (4 finished before), 6 jobs' "$work/run4.log"
+check "extend did not repeat a run" test "$(md5sum < "$runs/hatrpo/s1/train.log")" = "$done_log"
+check "extend ran the new seed" test -f "$runs/ippo/s3/done"
+check "extend rewrote grid.txt" grep -qx 'seeds=1,2,3' "$out/grid.txt"
+
 # 3. The report by hand: three seeds whose last five rows give UAV 1 2, 4, 9
 #    and UAV 2 1, 1, 1: mean 5 +- 4.3027 sqrt(13 / 3) = 8.956785; UAV 2
 #    1 +- 0; sum 6 +- 8.956785.
@@ -145,7 +156,8 @@ bad() {  # bad NAME SUBSTRING ARGS...
   check "$name exit 2" test "$code" -eq 2
   if grep -qF -- "$want" <<< "$err"; then pass=$((pass + 1)); else echo "FAIL: $name message: $err"; fails=$((fails + 1)); fi
 }
-bad "another grid" "holds another grid" run "${grid[@]/1-2/1-3}" --out "$out"
+bad "another grid" "holds another grid" run "${grid[@]/300/200}" --out "$out"
+bad "a smaller grid" "holds another grid" run "${grid[@]/1-2/1}" --out "$out"
 bad "bad seeds" "--seeds: bad range '5-1'" run --seeds 5-1 --out "$work/x"
 bad "unknown algo" "--algos: unknown 'mappo'" run --algos mappo --out "$work/x"
 bad "unknown scenario" "scenario paper-9x9" run --scenarios paper-9x9 --out "$work/x"

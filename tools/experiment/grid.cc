@@ -32,6 +32,19 @@ std::string Grid::Text() const {
   return o.str();
 }
 
+bool Grid::Extends(const Grid& old) const {
+  auto holds = [](const auto& big, const auto& small) {
+    for (const auto& x : small) {
+      if (std::find(big.begin(), big.end(), x) == big.end()) return false;
+    }
+    return true;
+  };
+  return episodes == old.episodes && envs == old.envs &&
+         workers == old.workers && sets == old.sets &&
+         holds(scenarios, old.scenarios) && holds(algos, old.algos) &&
+         holds(seeds, old.seeds);
+}
+
 Grid Grid::Parse(const std::string& text, const std::string& where) {
   for (unsigned char c : text) {
     if (c < 0x20 && c != '\n' && c != '\t' && c != '\r')

@@ -1,7 +1,8 @@
 // The experiment grid of gamatr-experiment: what a grid directory holds and
 // where each run's files are.
 //
-// Layout of DIR: grid.txt (Grid::Text; a rerun must name the same grid),
+// Layout of DIR: grid.txt (Grid::Text; a rerun must name the same grid or
+// one that Extends it),
 // runs/<scenario>/<method>/s<seed>/ with train.csv, train.log, ckpt.pt,
 // trace.csv and done for a learner (launch/ holding the launcher's run
 // directory when the grid is distributed), rollout.txt for a built-in
@@ -30,6 +31,10 @@ struct Grid {
   std::vector<std::string> sets;  // --set flags passed to every run
 
   std::string Text() const;
+  // True if this grid holds every run of `old` and differs from it only in
+  // more scenarios, algorithms or seeds (the same episodes, envs, workers
+  // and sets): a rerun may grow a grid this way.
+  bool Extends(const Grid& old) const;
   // Throws tool::Failure (exit 2) naming `where` on a malformed file.
   static Grid Parse(const std::string& text, const std::string& where);
 };

@@ -142,12 +142,16 @@ void CheckSameGrid(const Grid& g, const std::string& out) {
     std::string text;
     if (!gamatr::ReadFileToString(grid_path, &text).ok())
       throw Failure{2, "--out: " + grid_path + " cannot be read"};
-    if (text != g.Text()) {
+    if (text == g.Text()) return;
+    const Grid old = Grid::Parse(text, grid_path);
+    if (!g.Extends(old)) {
       throw Failure{2, "--out: " + out +
                            " holds another grid (see grid.txt); name the "
-                           "same grid to resume it, or another --out"};
+                           "same grid to resume it, one with more "
+                           "scenarios, algorithms or seeds to extend it, or "
+                           "another --out"};
     }
-    return;
+    std::printf("grid: extending %s (its runs are kept)\n", out.c_str());
   }
   std::ofstream o(grid_path);
   o << g.Text();
