@@ -12,12 +12,29 @@ std::string FileUri(const std::string& dir, const std::string& name) {
   return "file:" + std::filesystem::absolute(dir + "/" + name).string();
 }
 
+// Each file of a credentials directory and the DDS Security property that
+// names it: the one table of both.
+struct CredentialFile {
+  const char* file;
+  const char* property;
+};
+constexpr CredentialFile kCredentialFiles[] = {
+    {"identity_ca.pem", "dds.sec.auth.identity_ca"},
+    {"identity.pem", "dds.sec.auth.identity_certificate"},
+    {"identity.key", "dds.sec.auth.private_key"},
+    {"permissions_ca.pem", "dds.sec.access.permissions_ca"},
+    {"governance.p7s", "dds.sec.access.governance"},
+    {"permissions.p7s", "dds.sec.access.permissions"},
+};
+
 }  // namespace
 
 const std::vector<std::string>& SecurityFiles() {
-  static const std::vector<std::string> files = {
-      "identity_ca.pem",    "identity.pem",   "identity.key",
-      "permissions_ca.pem", "governance.p7s", "permissions.p7s"};
+  static const std::vector<std::string> files = [] {
+    std::vector<std::string> f;
+    for (const CredentialFile& c : kCredentialFiles) f.push_back(c.file);
+    return f;
+  }();
   return files;
 }
 
@@ -61,18 +78,8 @@ Status SetSecurityQos(const std::string& dir, dds_qos_t* qos) {
     dds_qset_prop(qos, (base + "init").c_str(), p.init);
     dds_qset_prop(qos, (base + "finalize").c_str(), p.fini);
   }
-  dds_qset_prop(qos, "dds.sec.auth.identity_ca",
-                FileUri(dir, "identity_ca.pem").c_str());
-  dds_qset_prop(qos, "dds.sec.auth.identity_certificate",
-                FileUri(dir, "identity.pem").c_str());
-  dds_qset_prop(qos, "dds.sec.auth.private_key",
-                FileUri(dir, "identity.key").c_str());
-  dds_qset_prop(qos, "dds.sec.access.permissions_ca",
-                FileUri(dir, "permissions_ca.pem").c_str());
-  dds_qset_prop(qos, "dds.sec.access.governance",
-                FileUri(dir, "governance.p7s").c_str());
-  dds_qset_prop(qos, "dds.sec.access.permissions",
-                FileUri(dir, "permissions.p7s").c_str());
+  for (const CredentialFile& c : kCredentialFiles)
+    dds_qset_prop(qos, c.property, FileUri(dir, c.file).c_str());
   return Status::Ok();
 }
 
