@@ -117,6 +117,12 @@ class Env {
       for (int e = 0; e < K_; ++e) envs.push_back(e);
     }
     for (int e : envs) CheckEnv(e);
+    if (!started_) {
+      // Every env starts in episode 0 (BatchEnv::Create): the ones not
+      // reset now play it, and their next reset starts episode 1.
+      std::fill(next_episode_.begin(), next_episode_.end(), 1u);
+      for (int e : envs) next_episode_[e] = 0;
+    }
     for (int e : envs) {
       env_->Reset(e, next_episode_[e]++);
       dones_[e] = false;

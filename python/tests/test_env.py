@@ -189,3 +189,15 @@ def test_spaces_use_gymnasiums_field_names():
     assert (a["power_option"]["n"], a["power_option"]["start"]) == (4, 1)
     assert a["velocity"]["shape"] == (3,)
     assert env.obs_dim == 4 + 6 * 9 + 2 * (4 + 9) + 2
+
+
+def test_reset_numbers_episodes_per_env():
+    env = gamatr.make("paper-2x8", num_envs=3, seed=1, T_max=2)
+    env.reset([1])  # envs 0 and 2 play episode 0 as created
+    assert list(env.episodes()) == [0, 0, 0]
+    env.reset()
+    assert list(env.episodes()) == [1, 1, 1]
+    env.reset([1])
+    assert list(env.episodes()) == [1, 2, 1]
+    with pytest.raises(ValueError, match="envs: 3 out of range"):
+        env.reset([3])
