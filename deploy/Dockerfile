@@ -8,7 +8,7 @@ FROM ${BASE} AS build
 COPY scripts/install-deps.sh /src/scripts/install-deps.sh
 RUN /src/scripts/install-deps.sh
 COPY . /src
-RUN cmake -S /src -B /src/build -G Ninja -DCMAKE_BUILD_TYPE=Release -DGAMATR_BUILD_TESTS=OFF \
+RUN cmake -S /src -B /src/build -G Ninja -DCMAKE_BUILD_TYPE=Release -DGAMATR_BUILD_TESTS=OFF -DGAMATR_PYTHON=OFF \
  && cmake --build /src/build
 
 FROM ${BASE}
