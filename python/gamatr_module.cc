@@ -13,7 +13,9 @@
 // Errors: bad keywords and values raise ValueError naming the field; a call
 // out of turn raises RuntimeError. The Python package (gamatr/__init__.py)
 // adds make(), the spaces, eval() and the AEC wrapper.
-// Thread safety: an Env is not thread-safe (the GIL serialises calls).
+// Thread safety: one Env must not be used from two threads at once.
+// observe() and advance() release the GIL while they step the envs, so
+// distinct Envs may step in parallel threads.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -153,8 +155,11 @@ class Env {
   py::array_t<float> Observe(const py::object& self, const py::object& agents) {
     const int k = Turn(agents, "observe");
     float* base = &obs_[static_cast<size_t>(k) * K_ * D_];
-    for (int e = 0; e < K_; ++e)
-      env_->Observe(e, agent_of_[e], base + static_cast<size_t>(e) * D_);
+    {
+      py::gil_scoped_release free_gil;  // touches no Python object
+      for (int e = 0; e < K_; ++e)
+        env_->Observe(e, agent_of_[e], base + static_cast<size_t>(e) * D_);
+    }
     return View(base, {K_, D_}, self);
   }
 
@@ -234,12 +239,19 @@ class Env {
       }
     }
     std::fill(mask_ready_.begin(), mask_ready_.end(), false);
-    for (int e = 0; e < K_; ++e) {
-      Raise(env_->Advance(e, &actions_[static_cast<size_t>(e) * M_], M_));
-      for (int m = 0; m < M_; ++m)
-        rewards_[static_cast<size_t>(e) * M_ + m] = env_->LastStep(e, m).reward;
-      dones_[e] = env_->Done(e);
+    Status status;
+    {
+      py::gil_scoped_release free_gil;  // touches no Python object
+      for (int e = 0; e < K_ && status.ok(); ++e) {
+        status = env_->Advance(e, &actions_[static_cast<size_t>(e) * M_], M_);
+        for (int m = 0; m < M_; ++m) {
+          rewards_[static_cast<size_t>(e) * M_ + m] =
+              env_->LastStep(e, m).reward;
+        }
+        dones_[e] = env_->Done(e);
+      }
     }
+    Raise(status);
     return py::make_tuple(View(rewards_.data(), {K_, M_}, self),
                           View(dones_.get(), {K_}, self));
   }

@@ -36,8 +36,10 @@ __all__ = ["make", "Env", "eval", "presets", "param_keys", "policies", "aec"]
 class Env:
     """K independent worlds stepped together (lib/env/env.h, BatchEnv).
 
-    Not thread-safe. See the module docstring for the turn structure and the
-    lifetime of the arrays it returns.
+    One Env must not be used from two threads at once; observe() and
+    advance() release the GIL while they step the envs, so distinct Envs may
+    step in parallel threads. See the module docstring for the turn
+    structure and the lifetime of the arrays it returns.
     """
 
     def __init__(self, scenario="paper-2x8", num_envs=1, seed=1, **params):

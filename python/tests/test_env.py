@@ -201,3 +201,32 @@ def test_reset_numbers_episodes_per_env():
     assert list(env.episodes()) == [1, 2, 1]
     with pytest.raises(ValueError, match="envs: 3 out of range"):
         env.reset([3])
+
+
+def test_envs_in_parallel_threads_step_as_they_do_alone():
+    import threading
+
+    def play(env, out):
+        env.reset()
+        total = np.zeros(env.num_agents)
+        for _ in range(30):
+            for k in range(env.num_agents):
+                agents = env.order()[:, k]
+                env.observe(agents)
+                env.submit(agents, **gamatr.policies.nearest.act(env, agents))
+            rewards, _ = env.advance()
+            total += rewards.sum(axis=0)
+        out.append(total)
+
+    alone = []
+    play(gamatr.make("paper-3x9", num_envs=64, seed=5, T_max=30), alone)
+    outs = [[], []]
+    threads = [threading.Thread(target=play, args=(
+        gamatr.make("paper-3x9", num_envs=64, seed=5, T_max=30), outs[i]))
+        for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for o in outs:
+        assert np.array_equal(o[0], alone[0])
