@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "env/fast_math.h"
@@ -69,13 +70,13 @@ GAMATR_ENV_CLONES void SinCosTurns(int n, const double* t, double* s,
 }
 }  // namespace
 
-ObsLayout MakeObsLayout(int M, int N) {
+ObsLayout MakeObsLayout(int M, int N, bool margin) {
   ObsLayout l;
   l.M = M;
   l.N = N;
   l.own_pos = 0;
   l.gu_base = ObsLayout::kOwnDim;
-  l.gu_stride = 6;
+  l.gu_stride = margin ? 7 : 6;
   l.other_base = l.gu_base + l.gu_stride * N;
   l.other_stride = 4 + N;
   l.time = l.other_base + l.other_stride * (M - 1);
@@ -84,12 +85,22 @@ ObsLayout MakeObsLayout(int M, int N) {
   return l;
 }
 
-int ObservationDim(int M, int N) { return MakeObsLayout(M, N).dim; }
+ObsLayout MakeObsLayout(const EnvParams& params) {
+  return MakeObsLayout(params.M, params.N, params.obs_margin);
+}
+
+int ObservationDim(int M, int N, bool margin) {
+  return MakeObsLayout(M, N, margin).dim;
+}
+
+int ObservationDim(const EnvParams& params) {
+  return MakeObsLayout(params).dim;
+}
 
 BatchEnv::BatchEnv(const Options& o)
     : p_(o.params),
       consts_(o.params),
-      layout_(MakeObsLayout(o.params.M, o.params.N)),
+      layout_(MakeObsLayout(o.params)),
       seed_(o.seed),
       first_env_id_(o.first_env_id),
       num_envs_(o.num_envs) {
@@ -296,6 +307,35 @@ void BatchEnv::Observe(int e, int agent, float* out) const {
     for (int i = 0; i < c; ++i, g += stride) {
       g[ObsLayout::kGuNearX] = near[2 * i];
       g[ObsLayout::kGuNearY] = near[2 * i + 1];
+    }
+  }
+  if (layout_.has_margin()) {
+    // The UAVs after `agent` in the order have not broadcast at this step:
+    // their positions are the last broadcast ones.
+    const int first_later = s.order_pos[agent] + 1;
+    const double mz2 = me[2] * me[2];
+    float margin[kChunk];
+    g = out + layout_.gu_base + ObsLayout::kGuMargin;
+    for (int n0 = 0; n0 < N; n0 += kChunk) {
+      const int c = std::min(kChunk, N - n0);
+      for (int i = 0; i < c; ++i) {
+        const int n = n0 + i;
+        const double dx = gx[n] - mx, dy = gy[n] - my;
+        const double d_me = std::sqrt(dx * dx + dy * dy + mz2);
+        double d_later = std::numeric_limits<double>::infinity();
+        for (int k = first_later; k < M; ++k) {
+          const double* u = &s.last_pos[3 * s.order[k]];
+          const double ux = gx[n] - u[0], uy = gy[n] - u[1];
+          d_later =
+              std::min(d_later, std::sqrt(ux * ux + uy * uy + u[2] * u[2]));
+        }
+        // The last agent takes every free GU: margin 1 (tanh of +inf).
+        margin[i] = first_later < M
+                        ? static_cast<float>((d_later - d_me) * inv_r)
+                        : 20.0f;
+      }
+      TanhFloats(margin, c);
+      for (int i = 0; i < c; ++i, g += stride) *g = margin[i];
     }
   }
   float* o = out + layout_.other_base;

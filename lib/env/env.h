@@ -38,7 +38,13 @@ namespace gamatr::env {
 //   [gu_base, +6 N)        per GU n: (x_n - x_m) / 2a, (y_n - y_m) / 2a,
 //                          free (1 if no earlier agent took it this step),
 //                          mine (1 if m paired it at the previous step),
-//                          tanh((x_n - x_m) / r), tanh((y_n - y_m) / r)
+//                          tanh((x_n - x_m) / r), tanh((y_n - y_m) / r),
+//                          with params.obs_margin a seventh field,
+//                          margin: tanh((d_later - d_m) / r), d_m the
+//                          distance from m to GU n (3-D, the GU on the
+//                          ground), d_later the least such distance from
+//                          the UAVs after m in this step's order, at their
+//                          last broadcast positions; 1 for the last agent
 //   [other_base, +(4+N)(M-1))  per other agent j (index order, m skipped):
 //                          x / a, y / a, (z - z_mid) / z_half of its last
 //                          broadcast, fresh (1 if broadcast this step),
@@ -60,15 +66,20 @@ struct ObsLayout {
   // Fields of a GU's block, from gu_base + n * gu_stride.
   static constexpr int kGuRelX = 0, kGuRelY = 1, kGuFree = 2, kGuMine = 3,
                        kGuNearX = 4, kGuNearY = 5;
+  static constexpr int kGuMargin = 6;  // present when gu_stride > kGuMargin
+  bool has_margin() const { return gu_stride > kGuMargin; }
   int other_base = 0;
   int other_stride = 0;
   int time = 0;
   int order = 0;
   int dim = 0;
 };
-ObsLayout MakeObsLayout(int M, int N);
-// = 4 + 6 N + (M - 1)(4 + N) + 2
-int ObservationDim(int M, int N);
+ObsLayout MakeObsLayout(int M, int N, bool margin = false);
+// The layout of params' observation: M, N and obs_margin.
+ObsLayout MakeObsLayout(const EnvParams& params);
+// = 4 + 6 N + (M - 1)(4 + N) + 2, plus N with the margin field
+int ObservationDim(int M, int N, bool margin = false);
+int ObservationDim(const EnvParams& params);
 
 // The non-pairing part of an agent's action.
 struct AgentAction {

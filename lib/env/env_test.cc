@@ -347,7 +347,10 @@ void ExpectBitIdentical(const std::vector<Trace>& a,
 TEST(EnvTest, SeparateInstancesFedBroadcastsAreBitIdentical) {
   for (const char* preset : {"paper-2x8", "paper-3x9", "paper-4x16"}) {
     for (const char* ro : {"false", "true"}) {
-      EnvParams p = Preset(preset, {{"random_order", ro}, {"T_max", "60"}});
+      // The margin field reads the order and the broadcasts: with random
+      // orders, it is on.
+      EnvParams p = Preset(
+          preset, {{"random_order", ro}, {"obs_margin", ro}, {"T_max", "60"}});
       std::vector<int> all(p.M);
       for (int m = 0; m < p.M; ++m) all[m] = m;
       std::vector<std::vector<int>> split(p.M);
@@ -472,6 +475,82 @@ TEST(EnvTest, NearFieldsAreTanhOfTheOffsetOverOneStepsReach) {
   }
   EXPECT_LT(worst, 5e-7);
   EXPECT_LT(smallest, 0.5);  // unsaturated offsets were covered
+}
+
+TEST(EnvTest, MarginFieldIsTanhOfTheDistanceGapToLaterUavs) {
+  // With obs_margin, GU n's seventh field is tanh((d_later - d_me) / 20 m)
+  // within 5e-7: d_me from the observing UAV now, d_later the least
+  // distance from the UAVs after it in the order at their positions of the
+  // last broadcast (the start of the previous step; the reset positions at
+  // step 0); 1 for the last agent. The other fields equal those of the
+  // observation without the margin, in the same world.
+  EnvParams p =
+      Preset("paper-3x9", {{"random_order", "true"}, {"T_max", "40"}});
+  EnvParams q = p;
+  q.obs_margin = true;
+  auto plain = MakeEnv(p, 21);
+  auto env = MakeEnv(q, 21);
+  const ObsLayout& lp = plain->layout();
+  const ObsLayout& l = env->layout();
+  ASSERT_TRUE(l.has_margin());
+  ASSERT_FALSE(lp.has_margin());
+  ASSERT_EQ(l.dim, lp.dim + p.N);
+  std::unique_ptr<Policy> pol;
+  ASSERT_TRUE(MakeBuiltinPolicy("random", &pol).ok());
+  const int M = p.M, N = p.N;
+  std::vector<double> last(3 * M), start(3 * M);
+  for (int m = 0; m < M; ++m)
+    std::copy(env->UavPos(0, m), env->UavPos(0, m) + 3, &last[3 * m]);
+  std::vector<float> obs(l.dim), obs_plain(lp.dim);
+  std::vector<uint8_t> allowed(N), pair(N);
+  std::vector<AgentAction> act(M);
+  auto dist = [&](const double* u, int n) {
+    const double dx = env->GuPos(0, n)[0] - u[0];
+    const double dy = env->GuPos(0, n)[1] - u[1];
+    return std::sqrt(dx * dx + dy * dy + u[2] * u[2]);
+  };
+  double worst = 0;
+  int unsaturated = 0, negative = 0;
+  for (int t = 0; t < 30; ++t) {
+    for (int m = 0; m < M; ++m)
+      std::copy(env->UavPos(0, m), env->UavPos(0, m) + 3, &start[3 * m]);
+    for (int k = 0; k < M; ++k) {
+      const int a = env->Order(0)[k];
+      ASSERT_EQ(plain->Order(0)[k], a);
+      env->Observe(0, a, obs.data());
+      plain->Observe(0, a, obs_plain.data());
+      for (int n = 0; n < N; ++n) {
+        const float* g = &obs[l.gu_base + l.gu_stride * n];
+        const float* h = &obs_plain[lp.gu_base + lp.gu_stride * n];
+        for (int f = 0; f < lp.gu_stride; ++f) ASSERT_EQ(g[f], h[f]);
+        double want = 1;
+        if (k < M - 1) {
+          double d_later = 1e300;
+          for (int j = k + 1; j < M; ++j)
+            d_later = std::min(d_later, dist(&last[3 * env->Order(0)[j]], n));
+          want = std::tanh((d_later - dist(env->UavPos(0, a), n)) / 20);
+          unsaturated += std::abs(want) < 0.9;
+          negative += want < 0;
+        }
+        worst = std::max(worst, std::abs(g[ObsLayout::kGuMargin] - want));
+      }
+      for (int i = 0; i < lp.gu_base; ++i) ASSERT_EQ(obs[i], obs_plain[i]);
+      for (int i = lp.other_base; i < lp.dim; ++i)
+        ASSERT_EQ(obs[i + N], obs_plain[i]);
+      PairingMask mask;
+      mask.allowed = allowed.data();
+      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+      pol->Decide(*env, 0, a, mask, pair.data(), &act[a]);
+      ASSERT_TRUE(env->SubmitPairing(0, a, pair.data()).ok());
+      ASSERT_TRUE(plain->SubmitPairing(0, a, pair.data()).ok());
+    }
+    ASSERT_TRUE(env->Advance(0, act.data(), M).ok());
+    ASSERT_TRUE(plain->Advance(0, act.data(), M).ok());
+    last = start;
+  }
+  EXPECT_LT(worst, 5e-7);
+  EXPECT_GT(unsaturated, 20);  // the test covers the unsaturated range
+  EXPECT_GT(negative, 20);     // and GUs nearer to a later UAV
 }
 
 TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {

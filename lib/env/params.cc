@@ -41,6 +41,7 @@ const std::vector<Field>& Fields() {
       GAMATR_INT(T_max),
       GAMATR_BOOL(random_order),
       GAMATR_STR(reward),
+      GAMATR_BOOL(obs_margin),
   };
 #undef GAMATR_INT
 #undef GAMATR_DBL

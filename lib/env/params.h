@@ -47,6 +47,12 @@ struct EnvParams {
   // cooperative game).
   std::string reward = "paper";
   bool system_reward() const { return reward == "system"; }
+  // Adds a seventh field to every GU's block of the observation: how much
+  // nearer the observing UAV is to the GU than every UAV after it in this
+  // step's order (by their last broadcasts), tanh'd in units of one step's
+  // reach (see ObsLayout). Off by default: the observation stays the
+  // paper's.
+  bool obs_margin = false;
 
   // Checks every field; the message names the first bad field.
   Status Validate() const;

@@ -95,6 +95,7 @@ TEST(ParamsTest, DescribeRoundTrips) {
   p.M = 3;
   p.N = 4;
   p.reward = "system";
+  p.obs_margin = true;
   std::string text = DescribeParams(p);
   EnvParams q;
   size_t pos = 0;
@@ -108,7 +109,8 @@ TEST(ParamsTest, DescribeRoundTrips) {
   }
   EXPECT_EQ(DescribeParams(q), text);
   EXPECT_EQ(q.reward, "system");
-  EXPECT_EQ(ParamKeys().size(), 25u);
+  EXPECT_TRUE(q.obs_margin);
+  EXPECT_EQ(ParamKeys().size(), 26u);
 }
 
 TEST(ParamsTest, RewardIsPaperOrSystem) {

@@ -106,8 +106,8 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   agent_ids_ = register_buffer("agent_ids", torch::eye(M));
   // The start-of-step fields of an observation: nothing an agent's action
   // at this step changes before Advance.
-  const env::ObsLayout l =
-      env::MakeObsLayout(static_cast<int>(M), static_cast<int>(N));
+  const env::ObsLayout l = env::MakeObsLayout(
+      static_cast<int>(M), static_cast<int>(N), o.obs_margin);
   keep_reduced_ = torch::zeros({D}, torch::kBool);
   keep_reduced_.narrow(0, l.own_pos, env::ObsLayout::kOwnDim).fill_(true);
   for (int n = 0; n < N; ++n) {
@@ -117,6 +117,8 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
     keep_reduced_[g + env::ObsLayout::kGuNearX] = true;
     keep_reduced_[g + env::ObsLayout::kGuNearY] = true;
     keep_reduced_[g + env::ObsLayout::kGuMine] = true;  // the last pairing
+    // The margin: from the order and the last broadcasts.
+    if (l.has_margin()) keep_reduced_[g + env::ObsLayout::kGuMargin] = true;
   }
   keep_reduced_[l.time] = true;
   keep_reduced_[l.order] = true;
@@ -173,7 +175,7 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
 
 torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
   const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
-  const env::ObsLayout l = env::MakeObsLayout(M, N);
+  const env::ObsLayout l = env::MakeObsLayout(M, N, options_.obs_margin);
   torch::Tensor adj = torch::zeros({B, M + N, M + N}, torch::kBool);
   adj.narrow(1, 0, M).narrow(2, 0, M).fill_(true);  // UAV-UAV, incl. self
   // mine[b, m, n]: agent m paired GU n at the last step.
@@ -191,7 +193,8 @@ torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
 torch::Tensor CriticImpl::HeadViews(const torch::Tensor& obs) const {
   const int64_t B = obs.size(0), M = options_.num_agents, D = obs.size(2);
   const env::ObsLayout l = env::MakeObsLayout(
-      static_cast<int>(M), static_cast<int>(options_.num_gus));
+      static_cast<int>(M), static_cast<int>(options_.num_gus),
+      options_.obs_margin);
   // Order positions, exact: the field holds pos / max(1, M - 1).
   torch::Tensor pos = (obs.select(2, l.order) * std::max<int64_t>(1, M - 1))
                           .round()
@@ -229,7 +232,7 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
   // agent 0's row, and the step fraction. They are start-of-step fields,
   // the same in every view of a sample, so they are encoded once per sample
   // (the first of its `views` consecutive rows) and shared by its views.
-  const env::ObsLayout l = env::MakeObsLayout(M, N);
+  const env::ObsLayout l = env::MakeObsLayout(M, N, options_.obs_margin);
   const int64_t S = B / views;
   torch::Tensor o0 =
       (views == 1 ? obs : obs.slice(0, 0, B, views)).select(1, 0);

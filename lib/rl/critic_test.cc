@@ -13,12 +13,14 @@
 namespace gamatr::rl {
 namespace {
 
-CriticOptions Opts(CriticKind k, int M, int N, bool gru = false) {
+CriticOptions Opts(CriticKind k, int M, int N, bool gru = false,
+                   bool margin = false) {
   CriticOptions o;
   o.kind = k;
   o.num_agents = M;
   o.num_gus = N;
-  o.obs_dim = env::ObservationDim(M, N);
+  o.obs_dim = env::ObservationDim(M, N, margin);
+  o.obs_margin = margin;
   o.hidden = 16;
   o.embed = 8;
   o.gru = gru;
@@ -242,12 +244,14 @@ TEST(CriticTest, ValueOfAnAgentDoesNotDependOnItsOwnCurrentAction) {
       p.N = 2 * M + 1;
       p.T_max = 50;
       p.random_order = random_order;
+      // The margin field reads the order: on with random orders.
+      p.obs_margin = random_order;
       for (CriticKind k :
            {CriticKind::kLocal, CriticKind::kMlp, CriticKind::kAttention,
             CriticKind::kGat, CriticKind::kGa}) {
         for (bool gru : {false, true}) {
           torch::manual_seed(17);
-          Critic c(Opts(k, M, p.N, gru));
+          Critic c(Opts(k, M, p.N, gru, p.obs_margin));
           torch::NoGradGuard ng;
           const torch::Tensor starts = torch::zeros({T, 1}, torch::kBool);
           for (int pos = 0; pos < M - 1; ++pos) {

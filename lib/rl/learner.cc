@@ -115,7 +115,7 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
       seed_(seed),
       M_(p.M),
       N_(p.N),
-      D_(env::ObservationDim(p.M, p.N)) {
+      D_(env::ObservationDim(p)) {
   torch::manual_seed(seed);
   ActorOptions ao;
   ao.obs_dim = D_;
@@ -127,6 +127,7 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
   co.num_agents = M_;
   co.num_gus = N_;
   co.obs_dim = D_;
+  co.obs_margin = p.obs_margin;
   co.hidden = o.critic_hidden;
   co.embed = o.embed;
   co.gru = o.critic_gru;

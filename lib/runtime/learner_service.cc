@@ -291,7 +291,7 @@ Status LearnerService::MaybeStart() {
   last_progress_ = start_time_;
   active_.clear();
   broken_.clear();
-  const int D = env::ObservationDim(params_.M, params_.N);
+  const int D = env::ObservationDim(params_);
   const int64_t it = learner_->iteration();
   const rl::RolloutWindow win = rl::WindowOf(
       it, rl::RolloutSteps(opt_.train, params_.T_max), params_.T_max);
