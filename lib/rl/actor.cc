@@ -29,6 +29,10 @@ ActorImpl::ActorImpl(const ActorOptions& o) : options_(o) {
   power_ = register_module("power", torch::nn::Linear(prev, kNumOptions));
   bw_ = register_module("bw", torch::nn::Linear(prev, kNumOptions));
   for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, o.output_gain);
+  if (o.gu_stride > 0) {
+    pair_gu_ = register_module("pair_gu", torch::nn::Linear(o.gu_stride, 1));
+    InitLinear(pair_gu_, o.output_gain);
+  }
   log_std_ =
       register_parameter("log_std", torch::full({kVelDim}, o.init_log_std));
 }
@@ -37,11 +41,14 @@ Status CopyToPolicyNet(const Actor& actor, PolicyNet* net) {
   const ActorOptions& o = actor->options();
   const PolicyNetOptions& no = net->options();
   if (no.obs_dim != o.obs_dim || no.num_gus != o.num_gus ||
-      no.hidden != o.hidden) {
+      no.hidden != o.hidden || no.gu_base != o.gu_base ||
+      no.gu_stride != o.gu_stride) {
     PolicyNetOptions want;
     want.obs_dim = o.obs_dim;
     want.num_gus = o.num_gus;
     want.hidden = o.hidden;
+    want.gu_base = o.gu_base;
+    want.gu_stride = o.gu_stride;
     *net = PolicyNet(want);
   }
   for (const auto& kv : actor->named_parameters()) {
@@ -59,6 +66,16 @@ HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   h.vel_mean = vel_(x);
   h.vel_log_std = log_std_.expand_as(h.vel_mean);
   h.pair_logits = pair_(x);
+  if (pair_gu_) {
+    // obs [..., D] -> GU blocks [..., N, S] -> one logit term per GU.
+    const int64_t N = options_.num_gus, S = options_.gu_stride;
+    std::vector<int64_t> shape(obs.sizes().begin(), obs.sizes().end() - 1);
+    shape.push_back(N);
+    shape.push_back(S);
+    torch::Tensor blocks =
+        obs.narrow(-1, options_.gu_base, N * S).reshape(shape);
+    h.pair_logits = h.pair_logits + pair_gu_(blocks).squeeze(-1);
+  }
   h.power_logits = power_(x);
   h.bw_logits = bw_(x);
   return h;

@@ -2,9 +2,11 @@
 //
 // obs -> LayerNorm -> [Linear -> ReLU -> LayerNorm] x len(hidden) -> heads:
 // velocity mean (3, learned state-independent log-std), pairing logits (N),
-// power-option logits (4), bandwidth-option logits (4). Orthogonal init
-// (gain sqrt(2) on hidden layers, `output_gain` on the heads), zero biases.
-// Thread safety: a module is not safe for concurrent use; use one per thread.
+// power-option logits (4), bandwidth-option logits (4); with gu_stride > 0 the
+// pairing logits gain a term shared over GUs, pair_gu applied to each GU's
+// observation block (see PolicyNetOptions). Orthogonal init (gain sqrt(2) on
+// hidden layers, `output_gain` on the heads), zero biases. Thread safety: a
+// module is not safe for concurrent use; use one per thread.
 #ifndef GAMATR_RL_ACTOR_H_
 #define GAMATR_RL_ACTOR_H_
 
@@ -24,6 +26,8 @@ struct ActorOptions {
   std::vector<int64_t> hidden = {128, 128};
   double output_gain = 0.01;
   double init_log_std = -0.6931471805599453;  // std 0.5
+  int gu_base = 0;    // the shared pairing term: as PolicyNetOptions
+  int gu_stride = 0;  // 0: none
 };
 
 class ActorImpl : public torch::nn::Module {
@@ -37,7 +41,7 @@ class ActorImpl : public torch::nn::Module {
   torch::nn::LayerNorm in_norm_{nullptr};
   torch::nn::Sequential body_{nullptr};
   torch::nn::Linear vel_{nullptr}, pair_{nullptr}, power_{nullptr},
-      bw_{nullptr};
+      bw_{nullptr}, pair_gu_{nullptr};
   torch::Tensor log_std_;
 };
 TORCH_MODULE(Actor);

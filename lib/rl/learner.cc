@@ -121,6 +121,11 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
   ao.obs_dim = D_;
   ao.num_gus = N_;
   ao.hidden = {o.actor_hidden, o.actor_hidden};
+  if (o.pair_shared) {
+    const env::ObsLayout l = env::MakeObsLayout(p);
+    ao.gu_base = l.gu_base;
+    ao.gu_stride = l.gu_stride;
+  }
   for (int m = 0; m < M_; ++m) actors_.emplace_back(ao);
   CriticOptions co;
   co.kind = spec.critic;

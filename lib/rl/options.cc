@@ -50,7 +50,7 @@ const std::vector<Field>& Fields() {
       D(max_grad_norm), S(trust_region),  D(kl_threshold),  I(cg_iters),
       D(cg_damping),    D(ls_coef),       I(ls_steps),      D(accept_ratio),
       I(fisher_every),  D(actor_lr),      I(ppo_epochs),    D(ppo_clip),
-      D(entropy_coef),  I(critic_chunk),  I(actor_chunk),
+      D(entropy_coef),  I(critic_chunk),  I(actor_chunk),   B(pair_shared),
   };
 #undef I
 #undef D

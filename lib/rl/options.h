@@ -42,6 +42,9 @@ struct TrainOptions {
   int rollout_steps = kDefaultRolloutSteps;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]
+  // The pairing head gains a term shared over GUs: one linear map of each
+  // GU's observation block added to its logit (rl/actor.h).
+  bool pair_shared = false;
   int critic_hidden = 128;
   int embed = 64;           // GAT / attention width
   bool critic_gru = false;  // GRU over node states across steps

@@ -77,6 +77,7 @@ PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   pair_ = linear(prev, o.num_gus);
   power_ = linear(prev, kNumOptions);
   bw_ = linear(prev, kNumOptions);
+  if (o.gu_stride > 0) pair_gu_ = linear(o.gu_stride, 1);
   log_std_.assign(kVelDim, 0.f);
 }
 
@@ -106,6 +107,7 @@ void PolicyNet::ForEachParam(Self& self, F&& f) {
   add_linear("pair", self.pair_);
   add_linear("power", self.power_);
   add_linear("bw", self.bw_);
+  if (self.options_.gu_stride > 0) add_linear("pair_gu", self.pair_gu_);
 }
 
 std::vector<PolicyNet::ParamView> PolicyNet::Parameters() const {
@@ -156,6 +158,21 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
   };
   head(vel_, &out->vel_mean);
   head(pair_, &out->pair_logits);
+  if (options_.gu_stride > 0) {
+    const int N = options_.num_gus, S = options_.gu_stride;
+    const float* w = pair_gu_.weight.data();
+    const float b = pair_gu_.bias[0];
+    for (int k = 0; k < K; ++k) {
+      const float* g =
+          obs + static_cast<size_t>(k) * options_.obs_dim + options_.gu_base;
+      float* logit = &out->pair_logits[static_cast<size_t>(k) * N];
+      for (int n = 0; n < N; ++n, g += S) {
+        float v = b;
+        for (int i = 0; i < S; ++i) v += w[i] * g[i];
+        logit[n] += v;
+      }
+    }
+  }
   head(power_, &out->power_logits);
   head(bw_, &out->bw_logits);
   out->log_std = log_std_;

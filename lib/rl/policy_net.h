@@ -6,6 +6,7 @@
 //   body.{3i}.{weight,bias}          Linear(h_{i-1}, h_i), then ReLU
 //   body.{3i+2}.{weight,bias}        LayerNorm(h_i)
 //   vel, pair, power, bw .{weight,bias}  the heads
+//   pair_gu.{weight,bias}            Linear(gu_stride, 1), with gu_stride > 0
 // so a sim process loads the learner's published weights into it, and the
 // in-process rollout copies the learner's actors into it: every rollout
 // path acts through this one implementation. Its outputs agree with the
@@ -37,6 +38,11 @@ struct PolicyNetOptions {
   int obs_dim = 0;
   int num_gus = 0;
   std::vector<int64_t> hidden = {128, 128};
+  // gu_stride > 0: a pairing term shared over GUs. GU n's logit gains
+  // pair_gu(obs[gu_base + n gu_stride, + gu_stride)), one linear map of its
+  // observation block for every n. 0: none.
+  int gu_base = 0;
+  int gu_stride = 0;
 };
 
 // Head outputs of K observations, row-major.
@@ -92,7 +98,7 @@ class PolicyNet {
   Norm in_norm_;
   std::vector<Linear> body_;
   std::vector<Norm> body_norm_;
-  Linear vel_, pair_, power_, bw_;
+  Linear vel_, pair_, power_, bw_, pair_gu_;
   std::vector<float> log_std_;
 };
 

@@ -8,11 +8,13 @@
 namespace gamatr::rl {
 namespace {
 
-Actor RandomActor(int D, int N) {
+Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0) {
   torch::manual_seed(11);
   ActorOptions o;
   o.obs_dim = D;
   o.num_gus = N;
+  o.gu_base = gu_base;
+  o.gu_stride = gu_stride;
   o.hidden = {32, 16};
   o.output_gain = 1.0;  // logits of order 1, not 0.01
   Actor a(o);
@@ -28,32 +30,63 @@ Actor RandomActor(int D, int N) {
   return a;
 }
 
-// The Eigen forward pass gives the LibTorch actor's head outputs.
+// The Eigen forward pass gives the LibTorch actor's head outputs, with
+// and without the pairing term shared over GUs (GU blocks of 3 floats
+// from 2 in a 23-float observation).
 TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
-  const int D = 23, N = 6, K = 9;
-  Actor actor = RandomActor(D, N);
-  PolicyNet net;
-  ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
-  torch::Tensor obs = torch::randn({K, D}) * 2;
-  HeadOutputs h;
-  {
-    torch::NoGradGuard no_grad;
-    h = actor->forward(obs);
+  for (int stride : {0, 3}) {
+    SCOPED_TRACE("gu_stride " + std::to_string(stride));
+    const int D = 23, N = 6, K = 9;
+    Actor actor = RandomActor(D, N, 2, stride);
+    PolicyNet net;
+    ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
+    torch::Tensor obs = torch::randn({K, D}) * 2;
+    HeadOutputs h;
+    {
+      torch::NoGradGuard no_grad;
+      h = actor->forward(obs);
+    }
+    PolicyHeads p;
+    net.Forward(obs.data_ptr<float>(), K, &p);
+    auto close = [](const torch::Tensor& t, const std::vector<float>& v,
+                    const char* what) {
+      torch::Tensor c = t.contiguous();
+      ASSERT_EQ(static_cast<size_t>(c.numel()), v.size()) << what;
+      for (size_t i = 0; i < v.size(); ++i)
+        EXPECT_NEAR(c.data_ptr<float>()[i], v[i], 1e-4) << what << " " << i;
+    };
+    close(h.vel_mean, p.vel_mean, "vel_mean");
+    close(h.pair_logits, p.pair_logits, "pair_logits");
+    close(h.power_logits, p.power_logits, "power_logits");
+    close(h.bw_logits, p.bw_logits, "bw_logits");
+    close(h.vel_log_std[0], p.log_std, "log_std");
+    if (stride > 0) {
+      // The shared term: the logits less those of the same net without it
+      // are one linear map of each GU's block, the same map for every GU.
+      EXPECT_EQ(net.Parameters().back().name, "pair_gu.bias");
+      torch::NoGradGuard no_grad;
+      torch::Tensor w = actor->named_parameters()["pair_gu.weight"];
+      torch::Tensor b = actor->named_parameters()["pair_gu.bias"];
+      ASSERT_EQ(w.sizes(), (std::vector<int64_t>{1, stride}));
+      PolicyNet flat = net;
+      std::vector<float> zero(stride + 1, 0.f);
+      ASSERT_TRUE(flat.Set("pair_gu.weight", {1, stride}, zero.data()).ok());
+      ASSERT_TRUE(flat.Set("pair_gu.bias", {1}, zero.data()).ok());
+      PolicyHeads q;
+      flat.Forward(obs.data_ptr<float>(), K, &q);
+      for (int k = 0; k < K; ++k) {
+        for (int n = 0; n < N; ++n) {
+          float want = b[0].item<float>();
+          for (int i = 0; i < stride; ++i)
+            want += w[0][i].item<float>() *
+                    obs[k][2 + stride * n + i].item<float>();
+          EXPECT_NEAR(p.pair_logits[k * N + n] - q.pair_logits[k * N + n], want,
+                      1e-5)
+              << "env " << k << " GU " << n;
+        }
+      }
+    }
   }
-  PolicyHeads p;
-  net.Forward(obs.data_ptr<float>(), K, &p);
-  auto close = [](const torch::Tensor& t, const std::vector<float>& v,
-                  const char* what) {
-    torch::Tensor c = t.contiguous();
-    ASSERT_EQ(static_cast<size_t>(c.numel()), v.size()) << what;
-    for (size_t i = 0; i < v.size(); ++i)
-      EXPECT_NEAR(c.data_ptr<float>()[i], v[i], 1e-4) << what << " " << i;
-  };
-  close(h.vel_mean, p.vel_mean, "vel_mean");
-  close(h.pair_logits, p.pair_logits, "pair_logits");
-  close(h.power_logits, p.power_logits, "power_logits");
-  close(h.bw_logits, p.bw_logits, "bw_logits");
-  close(h.vel_log_std[0], p.log_std, "log_std");
 }
 
 // The joint log-probability of a row equals ComputeLogProbs' (the

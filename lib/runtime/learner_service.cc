@@ -66,6 +66,7 @@ Status LearnerService::Init() {
   GAMATR_RETURN_IF_ERROR(
       env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
   opt_.run.actor_hidden = opt_.train.actor_hidden;
+  opt_.run.pair_shared = opt_.train.pair_shared;
   GAMATR_RETURN_IF_ERROR(
       rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {

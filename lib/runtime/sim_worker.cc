@@ -217,6 +217,10 @@ Status SimWorker::Configure(const msg::Control& c) {
     no.obs_dim = env_->layout().dim;
     no.num_gus = params.N;
     no.hidden = {cfg.actor_hidden, cfg.actor_hidden};
+    if (cfg.pair_shared) {
+      no.gu_base = env_->layout().gu_base;
+      no.gu_stride = env_->layout().gu_stride;
+    }
     net_ = rl::PolicyNet(no);
     have_start_ = false;
     worlds_valid_ = false;  // new envs: a window that continues is refused

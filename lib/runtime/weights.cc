@@ -60,6 +60,7 @@ void PutRunConfig(const RunConfig& c, msg::Control* m) {
   cfg["run"] = c.run;
   cfg["scenario"] = c.scenario;
   cfg["train.actor_hidden"] = std::to_string(c.actor_hidden);
+  cfg["train.pair_shared"] = c.pair_shared ? "true" : "false";
   cfg["seed"] = std::to_string(c.seed);
   for (const auto& [k, v] : c.env) cfg["env." + k] = v;
 }
@@ -74,6 +75,12 @@ Status GetRunConfig(const msg::Control& m, RunConfig* c,
       out.scenario = v;
     else if (k == "train.actor_hidden")
       out.actor_hidden = std::atoi(v.c_str());
+    else if (k == "train.pair_shared" && (v == "true" || v == "false"))
+      out.pair_shared = v == "true";
+    else if (k == "train.pair_shared")
+      return Status::InvalidArgument(
+          "control.config: train.pair_shared must be true or false (got '" + v +
+          "')");
     else if (k == "seed")
       out.seed = std::strtoull(v.c_str(), nullptr, 10);
     else if (k.rfind("env.", 0) == 0)

@@ -33,6 +33,7 @@ struct RunConfig {
   std::string scenario = "paper-2x8";
   std::map<std::string, std::string> env;  // env overrides
   int actor_hidden = 128;
+  bool pair_shared = false;  // train.pair_shared: the actor's shape
   uint64_t seed = 1;
 };
 void PutRunConfig(const RunConfig& c, msg::Control* m);
