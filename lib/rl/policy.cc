@@ -6,18 +6,30 @@
 #include "env/rng.h"
 
 namespace gamatr::rl {
+namespace {
+
+// Act's working buffers, per thread: acting allocates nothing once they
+// (and the caller's ActResult) have grown.
+struct ActScratch {
+  PolicyHeads heads;
+  std::vector<double> pp, pwp, bwp, u;
+};
+
+}  // namespace
 
 void Act(const PolicyNet& net, const ActRequest& r, ActResult* out) {
   const int K = r.K, N = net.options().num_gus;
-  PolicyHeads h;
+  thread_local ActScratch scratch;
+  PolicyHeads& h = scratch.heads;
   net.Forward(r.obs, K, &h);
   const float* mu = h.vel_mean.data();
   float sd[kVelDim];
   for (int i = 0; i < kVelDim; ++i) sd[i] = std::exp(h.log_std[i]);
   // Probabilities in double, as the sampler's DP wants them.
-  std::vector<double> pp(static_cast<size_t>(K) * N),
-      pwp(static_cast<size_t>(K) * kNumOptions),
-      bwp(static_cast<size_t>(K) * kNumOptions);
+  std::vector<double>&pp = scratch.pp, &pwp = scratch.pwp, &bwp = scratch.bwp;
+  pp.resize(static_cast<size_t>(K) * N);
+  pwp.resize(static_cast<size_t>(K) * kNumOptions);
+  bwp.resize(static_cast<size_t>(K) * kNumOptions);
   for (size_t i = 0; i < pp.size(); ++i)
     pp[i] = 1.0 / (1.0 + std::exp(-static_cast<double>(h.pair_logits[i])));
   auto softmax = [&](const std::vector<float>& logits, std::vector<double>* p) {
@@ -36,7 +48,8 @@ void Act(const PolicyNet& net, const ActRequest& r, ActResult* out) {
   out->pairing.assign(static_cast<size_t>(K) * N, 0);
   out->power.assign(K, 0);
   out->bandwidth.assign(K, 0);
-  std::vector<double> u(N);
+  std::vector<double>& u = scratch.u;
+  u.resize(N);
   auto pick = [](const double* probs, double v) {
     double c = 0;
     for (int i = 0; i < kNumOptions - 1; ++i) {
@@ -104,8 +117,11 @@ Status ActInEnvs(const PolicyNet& net, const env::BatchEnv& env,
   out->allowed.resize(static_cast<size_t>(n) * N);
   out->count_lo.resize(n);
   out->count_hi.resize(n);
-  std::vector<int> steps(n);
-  std::vector<uint32_t> ids(n), eps(n);
+  std::vector<int>& steps = out->steps;
+  std::vector<uint32_t>&ids = out->env_ids, &eps = out->episodes;
+  steps.resize(n);
+  ids.resize(n);
+  eps.resize(n);
   for (int i = 0; i < n; ++i) {
     const int e = envs[i];
     env::PairingMask mask;

@@ -46,6 +46,8 @@ struct EnvActs {
   std::vector<float> obs;        // n x D, the observations acted on
   std::vector<uint8_t> allowed;  // n x N, the pairing masks
   std::vector<int> count_lo, count_hi;
+  std::vector<int> steps;  // the acting counters' fields, per env
+  std::vector<uint32_t> env_ids, episodes;
   ActResult result;
 };
 

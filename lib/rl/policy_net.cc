@@ -17,7 +17,7 @@ using MapConstRow = Eigen::Map<const RowMatrix>;
 
 // x[K x n] <- LayerNorm over each row (biased variance, as LibTorch).
 void LayerNorm(const std::vector<float>& w, const std::vector<float>& b,
-               RowMatrix* x) {
+               MapRow* x) {
   const int n = static_cast<int>(x->cols());
   Eigen::Map<const Eigen::RowVectorXf> wv(w.data(), n), bv(b.data(), n);
   for (int k = 0; k < x->rows(); ++k) {
@@ -31,16 +31,28 @@ void LayerNorm(const std::vector<float>& w, const std::vector<float>& b,
 
 // y[K x out] = x W^T + b.
 void Affine(const std::vector<float>& weight, const std::vector<float>& bias,
-            int in, int out, const RowMatrix& x, RowMatrix* y) {
+            int in, int out, const MapRow& x, MapRow* y) {
   MapConstRow w(weight.data(), out, in);
   Eigen::Map<const Eigen::RowVectorXf> bv(bias.data(), out);
   y->noalias() = x * w.transpose();
   y->rowwise() += bv;
 }
 
-void Put(const RowMatrix& m, std::vector<float>* out) {
-  out->resize(static_cast<size_t>(m.size()));
-  MapRow(out->data(), m.rows(), m.cols()) = m;
+// Forward's two activation buffers, per thread: a net's Forward keeps no
+// state, and acting allocates nothing once they have grown.
+struct ForwardScratch {
+  std::vector<float> a, b;
+};
+ForwardScratch& Scratch() {
+  thread_local ForwardScratch s;
+  return s;
+}
+
+// Scratch of the pairing DPs, per thread.
+std::vector<double>& DpScratch(size_t n) {
+  thread_local std::vector<double> v;
+  if (v.size() < n) v.resize(n);
+  return v;
 }
 
 // log softmax(logits)[i] of one row of n logits.
@@ -142,19 +154,32 @@ Status PolicyNet::Set(const std::string& name,
 }
 
 void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
-  RowMatrix x = MapConstRow(obs, K, options_.obs_dim);
+  int widest = options_.obs_dim;
+  for (int64_t h : options_.hidden)
+    widest = std::max(widest, static_cast<int>(h));
+  const size_t cap = static_cast<size_t>(K) * widest;
+  ForwardScratch& sc = Scratch();
+  if (sc.a.size() < cap) sc.a.resize(cap);
+  if (sc.b.size() < cap) sc.b.resize(cap);
+  MapRow x(sc.a.data(), K, options_.obs_dim);
+  x = MapConstRow(obs, K, options_.obs_dim);
   LayerNorm(in_norm_.weight, in_norm_.bias, &x);
-  RowMatrix y;
+  float *cur = sc.a.data(), *next = sc.b.data();
   for (size_t i = 0; i < body_.size(); ++i) {
     const Linear& l = body_[i];
-    Affine(l.weight, l.bias, l.in, l.out, x, &y);
-    x = y.cwiseMax(0.f);
-    LayerNorm(body_norm_[i].weight, body_norm_[i].bias, &x);
+    MapRow in(cur, K, l.in), y(next, K, l.out);
+    Affine(l.weight, l.bias, l.in, l.out, in, &y);
+    y = y.cwiseMax(0.f);
+    LayerNorm(body_norm_[i].weight, body_norm_[i].bias, &y);
+    std::swap(cur, next);
   }
+  const int last = body_.empty() ? options_.obs_dim : body_.back().out;
+  const MapRow feat(cur, K, last);
   out->K = K;
   auto head = [&](const Linear& l, std::vector<float>* dst) {
-    Affine(l.weight, l.bias, l.in, l.out, x, &y);
-    Put(y, dst);
+    dst->resize(static_cast<size_t>(K) * l.out);
+    MapRow y(dst->data(), K, l.out);
+    Affine(l.weight, l.bias, l.in, l.out, feat, &y);
   };
   head(vel_, &out->vel_mean);
   head(pair_, &out->pair_logits);
@@ -183,7 +208,8 @@ double PairingLogProbRow(const float* logits, const uint8_t* allowed,
   // numer: log prod_n p^x (1 - p)^(1 - x) over the allowed GUs; dp[k]: the
   // probability that k of the GUs seen so far are taken.
   double numer = 0;
-  std::vector<double> dp(static_cast<size_t>(N) + 1, 0.0);
+  std::vector<double>& dp = DpScratch(static_cast<size_t>(N) + 1);
+  std::fill_n(dp.begin(), N + 1, 0.0);
   dp[0] = 1.0;
   for (int n = 0; n < N; ++n) {
     if (!allowed[n]) continue;
@@ -222,7 +248,9 @@ float JointLogProbRow(const PolicyHeads& h, int k, int N, const float* vel,
 void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
                    int hi, const double* u, uint8_t* out) {
   // suffix[n][k] = P(k of the allowed GUs in n..N-1 are taken).
-  std::vector<double> suffix(static_cast<size_t>(N + 1) * (N + 1), 0.0);
+  const size_t cells = static_cast<size_t>(N + 1) * (N + 1);
+  std::vector<double>& suffix = DpScratch(cells);
+  std::fill_n(suffix.begin(), cells, 0.0);
   auto S = [&](int n, int k) -> double& {
     return suffix[static_cast<size_t>(n) * (N + 1) + k];
   };
