@@ -2,7 +2,7 @@
 # Integration tests of the distributed runtime: real gamatr-learner and
 # gamatr-sim processes on localhost, each test on its own DDS domain and
 # topic prefix.   runtime_test.sh one_worker|join|kill_sim|kill_learner|bit_exact|
-#                  bit_exact_windows|kill_sim_windows
+#                  bit_exact_windows|bit_exact_groups|kill_sim_windows
 set -u
 BIN="${GAMATR_BIN:?}"
 test_name=${1:?test name}
@@ -146,6 +146,30 @@ bit_exact_windows)
   done
   grep -q 'fresh' "$work/learner.log" && fail "a group was started on fresh worlds"
   echo "identical: 5 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+  ;;
+bit_exact_groups)
+  # Turns acted on in groups (up to 4 of at least 3 envs here; with random
+  # orders a position's envs vary from step to step, so does the number of
+  # groups): the sims take the grouping from the run config, and every
+  # batch equals the in-process trainer's, bit for bit.
+  OPT_SETS=(--set random_order=true --set train.rollout_steps=20 --set train.turn_groups=4
+            --set train.turn_group_min=3)
+  "$BIN/gamatr-train" --algo ga-matr --scenario paper-3x9 --seed 3 --envs 12 --iterations 2 \
+    "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
+    --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
+  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-3x9 --seed 3 "${ENV_SETS[@]}" "${OPT_SETS[@]}" \
+    --iterations 2 --dump-batches "$work/dds" >> "$work/learner.log" 2>&1 &
+  pids+=($!); learner_pid=$!
+  for s in a b c; do
+    "$BIN/gamatr-sim" --envs 12 > "$work/$s.log" 2>&1 &
+    pids+=($!)
+  done
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  for i in 0 1; do
+    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
+    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
+  done
+  echo "identical: 2 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
   ;;
 kill_sim_windows)
   # rollout_steps = T_max / 4. SIGKILL one sim of worker 1 mid-episode: its

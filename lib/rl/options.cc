@@ -43,14 +43,15 @@ const std::vector<Field>& Fields() {
 #define B(n) Field::Bool(#n, &TrainOptions::n)
 #define S(n) Field::String(#n, &TrainOptions::n)
   static const std::vector<Field> kFields = {
-      S(algo),          I(envs),          I(rollout_steps), I(threads),
-      I(actor_hidden),  I(critic_hidden), I(embed),         B(critic_gru),
-      D(gamma),         D(gae_lambda),    B(adv_norm),      B(value_norm),
-      D(critic_lr),     I(critic_epochs), D(huber_delta),   D(value_clip),
-      D(max_grad_norm), S(trust_region),  D(kl_threshold),  I(cg_iters),
-      D(cg_damping),    D(ls_coef),       I(ls_steps),      D(accept_ratio),
-      I(fisher_every),  D(actor_lr),      I(ppo_epochs),    D(ppo_clip),
-      D(entropy_coef),  I(critic_chunk),  I(actor_chunk),   B(pair_shared),
+      S(algo),          I(envs),           I(rollout_steps), I(threads),
+      I(actor_hidden),  I(critic_hidden),  I(embed),         B(critic_gru),
+      D(gamma),         D(gae_lambda),     B(adv_norm),      B(value_norm),
+      D(critic_lr),     I(critic_epochs),  D(huber_delta),   D(value_clip),
+      D(max_grad_norm), S(trust_region),   D(kl_threshold),  I(cg_iters),
+      D(cg_damping),    D(ls_coef),        I(ls_steps),      D(accept_ratio),
+      I(fisher_every),  D(actor_lr),       I(ppo_epochs),    D(ppo_clip),
+      D(entropy_coef),  I(critic_chunk),   I(actor_chunk),   B(pair_shared),
+      I(turn_groups),   I(turn_group_min),
   };
 #undef I
 #undef D
@@ -72,6 +73,10 @@ Status TrainOptions::Validate() const {
   if (rollout_steps < 0) return Bad("rollout_steps", "must be >= 0 (0: T_max)");
   if (threads < 1) return Bad("threads", "must be >= 1");
   if (actor_hidden < 1) return Bad("actor_hidden", "must be >= 1");
+  if (turn_groups < 1 || turn_groups > 65536)
+    return Bad("turn_groups", "must be in [1, 65536]");
+  if (turn_group_min < 1 || turn_group_min > 65536)
+    return Bad("turn_group_min", "must be in [1, 65536]");
   if (critic_hidden < 1) return Bad("critic_hidden", "must be >= 1");
   if (embed < 1) return Bad("embed", "must be >= 1");
   if (!(gamma >= 0 && gamma < 1)) return Bad("gamma", "must be in [0, 1)");

@@ -42,6 +42,11 @@ struct TrainOptions {
   int rollout_steps = kDefaultRolloutSteps;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]
+  // A turn's envs are acted on in up to turn_groups groups of at least
+  // turn_group_min envs (rl/policy.h: TurnGroupCount); part of the run
+  // config, since a group's shape sets the actions' rounding.
+  int turn_groups = 2;
+  int turn_group_min = 32;
   // The pairing head gains a term shared over GUs: one linear map of each
   // GU's observation block added to its logit (rl/actor.h).
   bool pair_shared = false;

@@ -150,6 +150,10 @@ Status ActInEnvs(const PolicyNet& net, const env::BatchEnv& env,
   return Status::Ok();
 }
 
+int TurnGroupCount(int n, int groups, int min_envs) {
+  return std::max(1, std::min(groups, n / std::max(1, min_envs)));
+}
+
 Status TakeTurn(const PolicyNet& net, env::BatchEnv& env,
                 const std::vector<int>& envs, int agent, uint64_t seed,
                 const TurnRecord& rec, EnvActs* acts) {

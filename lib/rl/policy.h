@@ -71,6 +71,19 @@ struct TurnRecord {
   bool deterministic = false;  // act on the modes (evaluation), not samples
 };
 
+// A turn's envs are acted on in groups: a sim broadcasts each group's
+// pairings as soon as they are drawn, so the next agent's sim acts on the
+// first group while this one draws the next. A group's actions depend on
+// which envs it holds (the actor's matrix products round by batch shape),
+// so every rollout path groups a turn's envs alike, by this rule: G groups
+// for n envs, at most `groups` and none of fewer than `min_envs` (one
+// group if n < 2 min_envs); group g holds envs [n g / G, n (g + 1) / G) of
+// the turn's list. The defaults (TrainOptions::turn_groups and
+// turn_group_min) come from bench/distributed.sh.
+constexpr int kDefaultTurnGroups = 2;
+constexpr int kDefaultTurnGroupMin = 32;
+int TurnGroupCount(int n, int groups, int min_envs);
+
 // One agent's turn at its position of the pairing order in `envs`: acts
 // (ActInEnvs), records the observation, mask, action and log-probability,
 // submits the pairing to each env and fills the env action. The drawn

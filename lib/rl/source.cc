@@ -119,7 +119,8 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
       GAMATR_RETURN_IF_ERROR(CopyToPolicyNet(actors_[a], &nets_[a]));
   }
 
-  std::vector<int> envs;  // envs where the acting agent is at this position
+  std::vector<int> envs;   // envs where the acting agent is at this position
+  std::vector<int> group;  // one group of them (TurnGroupCount)
   std::vector<env::AgentAction> actions(static_cast<size_t>(K) * M);
   EnvActs acts;
   for (int t = 0; t < T; ++t) {
@@ -140,8 +141,14 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         rec.actions = actions.data();
         rec.stride = M;
         rec.deterministic = opt_.deterministic;
-        GAMATR_RETURN_IF_ERROR(
-            TakeTurn(nets_[a], env, envs, a, opt_.seed, rec, &acts));
+        const int n = static_cast<int>(envs.size());
+        const int G = TurnGroupCount(n, opt_.turn_groups, opt_.turn_group_min);
+        for (int g = 0; g < G; ++g) {
+          group.assign(envs.begin() + n * g / G,
+                       envs.begin() + n * (g + 1) / G);
+          GAMATR_RETURN_IF_ERROR(
+              TakeTurn(nets_[a], env, group, a, opt_.seed, rec, &acts));
+        }
       }
     }
     for (int e = 0; e < K; ++e) {

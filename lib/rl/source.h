@@ -13,6 +13,7 @@
 #include "env/policies.h"
 #include "rl/actor.h"
 #include "rl/batch.h"
+#include "rl/policy.h"
 
 namespace gamatr::rl {
 
@@ -61,6 +62,9 @@ class InProcessSource : public RolloutSource {
     int num_envs = 1;           // K
     uint32_t first_env_id = 0;  // env ids first_env_id .. + K - 1
     int rollout_steps = 0;      // steps per window; 0: T_max; divides T_max
+    // A turn's envs in groups (rl/policy.h: TurnGroupCount).
+    int turn_groups = kDefaultTurnGroups;
+    int turn_group_min = kDefaultTurnGroupMin;
     // Per agent: a built-in policy it plays instead of its actor, or null.
     // Empty: every agent plays its actor. Not owned; must outlive the source.
     std::vector<const env::Policy*> builtin;

@@ -441,18 +441,23 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
     envs_.clear();
     for (int e = 0; e < K; ++e)
       if (env.Order(e)[k] == me) envs_.push_back(e);
-    if (envs_.empty()) continue;
-    GAMATR_RETURN_IF_ERROR(WaitUntil(
-        t,
-        [&] {
-          for (int e : envs_)
-            if (env.NextAgent(e) != me) return false;
-          return true;
-        },
-        stop));
-    GAMATR_RETURN_IF_ERROR(
-        rl::TakeTurn(net_, env, envs_, me, cfg_.seed, rec, &turn_));
-    GAMATR_RETURN_IF_ERROR(Broadcast(t, k, envs_));
+    // Group g: envs_[n g / G, n (g + 1) / G).
+    const int n = static_cast<int>(envs_.size());
+    const int G = rl::TurnGroupCount(n, cfg_.turn_groups, cfg_.turn_group_min);
+    for (int g = 0; g < G; ++g) {
+      group_.assign(envs_.begin() + n * g / G, envs_.begin() + n * (g + 1) / G);
+      GAMATR_RETURN_IF_ERROR(WaitUntil(
+          t,
+          [&] {
+            for (int e : group_)
+              if (env.NextAgent(e) != me) return false;
+            return true;
+          },
+          stop));
+      GAMATR_RETURN_IF_ERROR(
+          rl::TakeTurn(net_, env, group_, me, cfg_.seed, rec, &turn_));
+      GAMATR_RETURN_IF_ERROR(Broadcast(t, k, group_));
+    }
   }
   return Status::Ok();
 }

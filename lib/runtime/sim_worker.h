@@ -163,7 +163,7 @@ class SimWorker {
   } win_;
   rl::RolloutBatch chunk_;  // chunk_steps x K of this agent (M = 1)
   std::vector<env::AgentAction> actions_;  // per env
-  std::vector<int> envs_;                  // envs of a turn
+  std::vector<int> envs_, group_;          // envs of a turn, one group
   rl::EnvActs turn_;
 };
 

@@ -61,6 +61,8 @@ void PutRunConfig(const RunConfig& c, msg::Control* m) {
   cfg["scenario"] = c.scenario;
   cfg["train.actor_hidden"] = std::to_string(c.actor_hidden);
   cfg["train.pair_shared"] = c.pair_shared ? "true" : "false";
+  cfg["train.turn_groups"] = std::to_string(c.turn_groups);
+  cfg["train.turn_group_min"] = std::to_string(c.turn_group_min);
   cfg["seed"] = std::to_string(c.seed);
   for (const auto& [k, v] : c.env) cfg["env." + k] = v;
 }
@@ -81,6 +83,10 @@ Status GetRunConfig(const msg::Control& m, RunConfig* c,
       return Status::InvalidArgument(
           "control.config: train.pair_shared must be true or false (got '" + v +
           "')");
+    else if (k == "train.turn_groups")
+      out.turn_groups = std::atoi(v.c_str());
+    else if (k == "train.turn_group_min")
+      out.turn_group_min = std::atoi(v.c_str());
     else if (k == "seed")
       out.seed = std::strtoull(v.c_str(), nullptr, 10);
     else if (k.rfind("env.", 0) == 0)
@@ -88,6 +94,10 @@ Status GetRunConfig(const msg::Control& m, RunConfig* c,
     else
       return Status::InvalidArgument("control.config: unknown key '" + k + "'");
   }
+  if (out.turn_groups < 1 || out.turn_group_min < 1)
+    return Status::InvalidArgument(
+        "control.config: train.turn_groups and train.turn_group_min must be "
+        ">= 1");
   if (out.actor_hidden < 1)
     return Status::InvalidArgument(
         "control.config: train.actor_hidden must be >= 1");

@@ -13,6 +13,7 @@
 #include "common/status.h"
 #include "env/params.h"
 #include "gamatr.pb.h"
+#include "rl/policy.h"
 #include "rl/policy_net.h"
 
 namespace gamatr::runtime {
@@ -34,6 +35,8 @@ struct RunConfig {
   std::map<std::string, std::string> env;  // env overrides
   int actor_hidden = 128;
   bool pair_shared = false;  // train.pair_shared: the actor's shape
+  int turn_groups = rl::kDefaultTurnGroups;  // train.turn_groups
+  int turn_group_min = rl::kDefaultTurnGroupMin;
   uint64_t seed = 1;
 };
 void PutRunConfig(const RunConfig& c, msg::Control* m);

@@ -299,6 +299,8 @@ int main(int argc, char** argv) {
       so.seed = seed;
       so.num_envs = opts.envs;
       so.rollout_steps = opts.rollout_steps;
+      so.turn_groups = opts.turn_groups;
+      so.turn_group_min = opts.turn_group_min;
       so.builtin = builtin;
       Check(rl::InProcessSource::Create(so, learner->actors(), &source));
     }
