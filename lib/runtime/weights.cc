@@ -1,6 +1,7 @@
 #include "runtime/weights.h"
 
 #include "bus/bus.h"
+#include "common/fields.h"
 
 namespace gamatr::runtime {
 
@@ -76,17 +77,21 @@ Status GetRunConfig(const msg::Control& m, RunConfig* c,
     else if (k == "scenario")
       out.scenario = v;
     else if (k == "train.actor_hidden")
-      out.actor_hidden = std::atoi(v.c_str());
-    else if (k == "train.pair_shared" && (v == "true" || v == "false"))
-      out.pair_shared = v == "true";
+      GAMATR_RETURN_IF_ERROR(
+          ParseIntField("train.actor_hidden", v, &out.actor_hidden)
+              .WithContext("control.config"));
     else if (k == "train.pair_shared")
-      return Status::InvalidArgument(
-          "control.config: train.pair_shared must be true or false (got '" + v +
-          "')");
+      GAMATR_RETURN_IF_ERROR(
+          ParseBoolField("train.pair_shared", v, &out.pair_shared)
+              .WithContext("control.config"));
     else if (k == "train.turn_groups")
-      out.turn_groups = std::atoi(v.c_str());
+      GAMATR_RETURN_IF_ERROR(
+          ParseIntField("train.turn_groups", v, &out.turn_groups)
+              .WithContext("control.config"));
     else if (k == "train.turn_group_min")
-      out.turn_group_min = std::atoi(v.c_str());
+      GAMATR_RETURN_IF_ERROR(
+          ParseIntField("train.turn_group_min", v, &out.turn_group_min)
+              .WithContext("control.config"));
     else if (k == "seed")
       out.seed = std::strtoull(v.c_str(), nullptr, 10);
     else if (k.rfind("env.", 0) == 0)
