@@ -154,6 +154,12 @@ int TurnGroupCount(int n, int groups, int min_envs) {
   return std::max(1, std::min(groups, n / std::max(1, min_envs)));
 }
 
+void TurnGroup(const std::vector<int>& envs, int g, int G,
+               std::vector<int>* group) {
+  const size_t n = envs.size();
+  group->assign(envs.begin() + n * g / G, envs.begin() + n * (g + 1) / G);
+}
+
 Status TakeTurn(const PolicyNet& net, env::BatchEnv& env,
                 const std::vector<int>& envs, int agent, uint64_t seed,
                 const TurnRecord& rec, EnvActs* acts) {

@@ -83,6 +83,9 @@ struct TurnRecord {
 constexpr int kDefaultTurnGroups = 2;
 constexpr int kDefaultTurnGroupMin = 32;
 int TurnGroupCount(int n, int groups, int min_envs);
+// Group g of G of a turn's envs, by the rule above, into *group.
+void TurnGroup(const std::vector<int>& envs, int g, int G,
+               std::vector<int>* group);
 
 // One agent's turn at its position of the pairing order in `envs`: acts
 // (ActInEnvs), records the observation, mask, action and log-probability,

@@ -144,8 +144,7 @@ Status InProcessSource::Collect(int64_t iteration, int64_t version,
         const int n = static_cast<int>(envs.size());
         const int G = TurnGroupCount(n, opt_.turn_groups, opt_.turn_group_min);
         for (int g = 0; g < G; ++g) {
-          group.assign(envs.begin() + n * g / G,
-                       envs.begin() + n * (g + 1) / G);
+          TurnGroup(envs, g, G, &group);
           GAMATR_RETURN_IF_ERROR(
               TakeTurn(nets_[a], env, group, a, opt_.seed, rec, &acts));
         }

@@ -285,6 +285,40 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
   }
 }
 
+// In the fixed order each sim has all its envs at one position of a step:
+// it publishes one broadcast per step, each naming every env, and none at
+// the position where it has no env.
+TEST(RuntimeTest, ASimBroadcastsOnlyAtPositionsWhereItHasEnvs) {
+  Cluster c;
+  bus::LocalTransport listener(c.hub());
+  ASSERT_TRUE(listener.Subscribe(bus::kPairingTopic).ok());
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(2));
+  Cluster::Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  c.Stop(a, false);
+  c.Stop(b, false);
+  int count[2] = {0, 0};
+  std::vector<bus::Incoming> in;
+  for (;;) {
+    in.clear();
+    ASSERT_TRUE(listener.Receive(&in, 0.01).ok());
+    if (in.empty()) break;
+    for (const auto& m : in) {
+      ASSERT_TRUE(m.valid);
+      const auto& pb = static_cast<const msg::PairingBroadcast&>(*m.msg);
+      ASSERT_LT(pb.agent(), 2u);
+      EXPECT_EQ(pb.round(), pb.agent());  // position k = agent k
+      EXPECT_EQ(pb.envs_size(), 2);
+      ++count[pb.agent()];
+    }
+  }
+  // 2 iterations of 10 steps.
+  EXPECT_EQ(count[0], 20);
+  EXPECT_EQ(count[1], 20);
+}
+
 TEST(RuntimeTest, SimsJoiningMidRunFormASecondGroupOnFreshWorlds) {
   Cluster c;
   c.AddSim(2);

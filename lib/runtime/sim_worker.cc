@@ -441,11 +441,11 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
     envs_.clear();
     for (int e = 0; e < K; ++e)
       if (env.Order(e)[k] == me) envs_.push_back(e);
-    // Group g: envs_[n g / G, n (g + 1) / G).
+    if (envs_.empty()) continue;
     const int n = static_cast<int>(envs_.size());
     const int G = rl::TurnGroupCount(n, cfg_.turn_groups, cfg_.turn_group_min);
     for (int g = 0; g < G; ++g) {
-      group_.assign(envs_.begin() + n * g / G, envs_.begin() + n * (g + 1) / G);
+      rl::TurnGroup(envs_, g, G, &group_);
       GAMATR_RETURN_IF_ERROR(WaitUntil(
           t,
           [&] {
