@@ -4,6 +4,9 @@
 #include <cmath>
 #include <vector>
 
+#include "env/fast_math.h"
+#include "env/simd.h"
+
 namespace gamatr::env {
 
 namespace {
@@ -91,9 +94,10 @@ void EnforceMinimum(int s, double min_share, double* share) {
   }
 }
 
-void AllocateShares(AllocOption option, int s, const double* d2,
-                    const double* u, double alpha, double c1, double c2,
-                    double min_share, double* out) {
+GAMATR_ENV_CLONES void AllocateShares(AllocOption option, int s,
+                                      const double* d2, const double* u,
+                                      double alpha, double c1, double c2,
+                                      double min_share, double* out) {
   if (s <= 0) return;
   auto distance_shares = [&](double* dst) {
     double sum = 0;
@@ -162,11 +166,12 @@ double StdRegularisedReward(const double* rates_mbps, int s, double lambda) {
   return ms.mean - lambda * ms.std;
 }
 
-UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
-                        const double* uav, const double* gu_xy, int s,
-                        AllocOption power, AllocOption bandwidth,
-                        const double* u_p, const double* u_b, double* work,
-                        double* rates_mbps) {
+GAMATR_ENV_CLONES void UavRateParts(const EnvParams& p, const ChannelConsts& k,
+                                    const double* uav, const double* gu_xy,
+                                    int s, AllocOption power,
+                                    AllocOption bandwidth, const double* u_p,
+                                    const double* u_b, double* work,
+                                    double* b_hz, double* arg) {
   double* d2 = work;
   double* sp = work + s;
   double* sb = work + 2 * s;
@@ -182,11 +187,37 @@ UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
                  p.b_min_Hz / p.B_total_Hz, sb);
   const double p_w = k.p_total_w;
   for (int i = 0; i < s; ++i) {
-    rates_mbps[i] =
-        1e-6 * FastRateBps(k, sp[i] * p_w, sb[i] * p.B_total_Hz, d2[i]);
+    // FastRateBps's terms, in its order.
+    const double pw = sp[i] * p_w, b = sb[i] * p.B_total_Hz;
+    if (b <= 0 || pw <= 0) {
+      b_hz[i] = 0.0;
+      arg[i] = 1.0;
+      continue;
+    }
+    const double prx = pw * k.gain_d2 / d2[i];
+    b_hz[i] = b;
+    arg[i] = 1.0 + prx / (k.n0 * b);
   }
+}
+
+UavRatesResult FinishRates(const EnvParams& p, int s, const double* b_hz,
+                           const double* log2_arg, double* rates_mbps) {
+  for (int i = 0; i < s; ++i) rates_mbps[i] = 1e-6 * (b_hz[i] * log2_arg[i]);
   MeanStd ms = ComputeMeanStd(rates_mbps, s);
   return {ms.mean - p.lambda * ms.std, ms.mean, ms.std};
+}
+
+UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
+                        const double* uav, const double* gu_xy, int s,
+                        AllocOption power, AllocOption bandwidth,
+                        const double* u_p, const double* u_b, double* work,
+                        double* rates_mbps) {
+  // The rates hold the log2 arguments until FinishRates.
+  double* b_hz = work + 3 * s;
+  UavRateParts(p, k, uav, gu_xy, s, power, bandwidth, u_p, u_b, work, b_hz,
+               rates_mbps);
+  Log2Doubles(rates_mbps, s);
+  return FinishRates(p, s, b_hz, rates_mbps, rates_mbps);
 }
 
 }  // namespace gamatr::env

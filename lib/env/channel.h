@@ -57,8 +57,11 @@ double StdRegularisedReward(const double* rates_mbps, int s, double lambda);
 // Rates in Mbit/s of the s GUs paired with one UAV at `uav` (x, y, z), the
 // GUs at `gu_xy` (s pairs of x, y; z = 0), under the given options. `u_p`,
 // `u_b` are the U(0,1) draws of options 1 and 4 (may be null otherwise).
-// `work` must hold 3 * s doubles. Distances below 1 cm are taken as 1 cm.
-// Returns the std-regularised reward of the UAV.
+// `work` must hold 4 * s doubles. Distances below 1 cm are taken as 1 cm.
+// Returns the std-regularised reward of the UAV. The rates are those of
+// UavRateParts, Log2Doubles (env/fast_math.h) and FinishRates: the env's
+// step, which takes the log2 of all UAVs' GUs in one call, gives the same
+// bits.
 struct UavRatesResult {
   double reward;
   double mean_mbps;
@@ -69,6 +72,19 @@ UavRatesResult UavRates(const EnvParams& p, const ChannelConsts& k,
                         AllocOption power, AllocOption bandwidth,
                         const double* u_p, const double* u_b, double* work,
                         double* rates_mbps);
+
+// UavRates in parts. UavRateParts writes, for each of the s GUs, its
+// bandwidth b_hz[i] (0 where its power or bandwidth share is 0) and the
+// argument of the Shannon rate's log2, arg[i] = 1 + Prx / (n0 b) (1 where
+// b_hz[i] is 0). After arg is replaced by its log2, FinishRates gives
+// rates_mbps[i] = 1e-6 b_hz[i] log2(arg[i]) and the UAV's reward.
+// UavRateParts' `work` must hold 3 * s doubles.
+void UavRateParts(const EnvParams& p, const ChannelConsts& k, const double* uav,
+                  const double* gu_xy, int s, AllocOption power,
+                  AllocOption bandwidth, const double* u_p, const double* u_b,
+                  double* work, double* b_hz, double* arg);
+UavRatesResult FinishRates(const EnvParams& p, int s, const double* b_hz,
+                           const double* log2_arg, double* rates_mbps);
 
 // Population mean and standard deviation of s >= 1 values.
 struct MeanStd {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -40,7 +41,7 @@ TEST(ChannelTest, UavRatesAndRewardMatchHandComputation) {
   ChannelConsts k(p);
   double uav[3] = {0, 0, 50};
   double gus[4] = {30, 40, 0, 0};
-  double work[6], rates[2];
+  double work[8], rates[2];
   UavRatesResult r =
       UavRates(p, k, uav, gus, 2, AllocOption::kEven, AllocOption::kEven,
                nullptr, nullptr, work, rates);
@@ -48,6 +49,54 @@ TEST(ChannelTest, UavRatesAndRewardMatchHandComputation) {
   EXPECT_NEAR(rates[1], 19.889045671066768, 1e-9);
   EXPECT_NEAR(r.reward, 14.087226488336823, 1e-9);
   EXPECT_NEAR(r.reward, StdRegularisedReward(rates, 2, 0.5), 1e-12);
+}
+
+// The rates take log2 from Log2Doubles (within 1 ulp of the exact value),
+// not std::log2: each rate is within 3 ulps of the one computed with
+// std::log2 (FastRateBps) from the same shares, for every option.
+TEST(ChannelTest, UavRatesAreWithinThreeUlpsOfTheLibmRates) {
+  EnvParams p;
+  ChannelConsts k(p);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> xy(-100, 100), z(10, 100), u01(0, 1);
+  double worst = 0;
+  int differ = 0, total = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const int s = 1 + trial % 16;
+    const auto opt_p = static_cast<AllocOption>(1 + trial % 4);
+    const auto opt_b = static_cast<AllocOption>(1 + (trial / 4) % 4);
+    double uav[3] = {xy(rng), xy(rng), z(rng)};
+    std::vector<double> gus(2 * s), up(s), ub(s), work(4 * s), rates(s);
+    for (double& g : gus) g = xy(rng);
+    for (int i = 0; i < s; ++i) {
+      up[i] = u01(rng);
+      ub[i] = u01(rng);
+    }
+    const UavRatesResult r =
+        UavRates(p, k, uav, gus.data(), s, opt_p, opt_b, up.data(), ub.data(),
+                 work.data(), rates.data());
+    std::vector<double> d2(s), sp(s), sb(s), want(s);
+    for (int i = 0; i < s; ++i) {
+      const double dx = uav[0] - gus[2 * i], dy = uav[1] - gus[2 * i + 1];
+      d2[i] = std::max(1e-4, dx * dx + dy * dy + uav[2] * uav[2]);
+    }
+    AllocateShares(opt_p, s, d2.data(), up.data(), p.alpha, p.c1, p.c2,
+                   p.p_min_frac, sp.data());
+    AllocateShares(opt_b, s, d2.data(), ub.data(), p.alpha, p.c1, p.c2,
+                   p.b_min_Hz / p.B_total_Hz, sb.data());
+    for (int i = 0; i < s; ++i) {
+      want[i] = 1e-6 * FastRateBps(k, sp[i] * k.p_total_w, sb[i] * p.B_total_Hz,
+                                   d2[i]);
+      const double ulp = std::nextafter(want[i], INFINITY) - want[i];
+      worst = std::max(worst, std::abs(rates[i] - want[i]) / ulp);
+      differ += rates[i] != want[i];
+      ++total;
+    }
+    EXPECT_NEAR(r.reward, StdRegularisedReward(want.data(), s, p.lambda),
+                1e-12 * std::max(1.0, std::abs(r.reward)));
+  }
+  EXPECT_LE(worst, 3.0);
+  EXPECT_LT(differ, total / 10) << differ << " of " << total;
 }
 
 TEST(ChannelTest, RewardIsMeanMinusLambdaPopulationStd) {

@@ -120,9 +120,6 @@ BatchEnv::BatchEnv(const Options& o)
     s.result.assign(M, AgentStep{});
     s.gu_rate.assign(N, 0.0);
   }
-  gu_xy_.assign(2 * N, 0.0);
-  u_p_.assign(N, 0.0);
-  u_b_.assign(N, 0.0);
   share_p_.assign(N, 0.0);
   share_b_.assign(N, 0.0);
   work_.assign(3 * N, 0.0);
@@ -130,9 +127,18 @@ BatchEnv::BatchEnv(const Options& o)
   sys_std_.assign(M, 0.0);
   sys_count_.assign(M, 0);
   rates_.assign(N, 0.0);
+  b_hz_.assign(N, 0.0);
+  log2_arg_.assign(N, 0.0);
+  paired_.assign(M, 0);
   sin_.assign(N, 0.0);
   cos_.assign(N, 0.0);
-  idx_.assign(N, 0);
+  // Advance's compaction puts GUs no local UAV pairs at slot N and on.
+  idx_.assign(2 * N, 0);
+  gu_xy_.assign(4 * N, 0.0);
+  u_p_.assign(2 * N, 0.0);
+  u_b_.assign(2 * N, 0.0);
+  owner_.assign(N, 0);
+  slot_.assign(M + 1, 0);
   moved_.assign(M, 0);
   for (int e = 0; e < num_envs_; ++e) Reset(e, 0);
 }
@@ -256,7 +262,7 @@ Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
                             mask);
 }
 
-void BatchEnv::Observe(int e, int agent, float* out) const {
+GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
   const EnvState& s = st_[e];
   const int M = p_.M, N = p_.N;
   const double a = p_.area_half_m;
@@ -490,32 +496,62 @@ Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
 
   std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
   for (int m = 0; m < M; ++m) s.result[m] = AgentStep{};
+  // The GUs of every local UAV, one UAV (in the order of `actions`) after
+  // another and each UAV's in GU order: a GU is paired with one UAV at
+  // most, so they fit in N. owner[n] is 1 + the action whose UAV pairs GU
+  // n, 0 if none does; slot[i] the next free place of action i's GUs.
+  int* owner = owner_.data();
+  std::fill(owner, owner + N, 0);
+  int* slot = slot_.data();
+  slot[0] = N;  // unpaired GUs land past the end
+  int off = 0;
   for (int i = 0; i < count; ++i) {
-    const AgentAction& act = actions[i];
-    const int m = act.agent;
-    const uint8_t* pair = &s.cur_pairing[static_cast<size_t>(m) * N];
-    const AllocOption po = static_cast<AllocOption>(act.power_option);
-    const AllocOption bo = static_cast<AllocOption>(act.bandwidth_option);
-    // Compaction of the paired GUs without a branch on the (random)
-    // pairing: every GU is written at the next slot, which advances only
-    // for a paired one (pairings hold 0 / 1).
+    const uint8_t* pair =
+        &s.cur_pairing[static_cast<size_t>(actions[i].agent) * N];
     int cnt = 0;
+    for (int n = 0; n < N; ++n) {
+      cnt += pair[n];
+      owner[n] += pair[n] * (i + 1);
+    }
+    slot[i + 1] = off;
+    paired_[i] = cnt;
+    off += cnt;
+  }
+  {
+    // One pass over the GUs without a branch on the (random) pairing.
     const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
     int* idx = idx_.data();
     double *gxy = gu_xy_.data(), *up = u_p_.data(), *ub = u_b_.data();
     for (int n = 0; n < N; ++n) {
-      idx[cnt] = n;
-      gxy[2 * cnt] = gx[n];
-      gxy[2 * cnt + 1] = gy[n];
-      up[cnt] = share_p_[n];
-      ub[cnt] = share_b_[n];
-      cnt += pair[n];
+      const int k = slot[owner[n]]++;
+      idx[k] = n;
+      gxy[2 * k] = gx[n];
+      gxy[2 * k + 1] = gy[n];
+      up[k] = share_p_[n];
+      ub[k] = share_b_[n];
     }
-    UavRatesResult r =
-        UavRates(p_, consts_, &s.uav_pos[3 * m], gu_xy_.data(), cnt, po, bo,
-                 u_p_.data(), u_b_.data(), work_.data(), rates_.data());
-    for (int k = 0; k < cnt; ++k) s.gu_rate[idx_[k]] = rates_[k];
-    s.result[m] = AgentStep{r.reward, r.mean_mbps, r.std_mbps, cnt};
+  }
+  // The rates' parts, UAV by UAV, then one log2 over all of them.
+  off = 0;
+  for (int i = 0; i < count; ++i) {
+    const AgentAction& act = actions[i];
+    const int cnt = paired_[i];
+    UavRateParts(p_, consts_, &s.uav_pos[3 * act.agent], &gu_xy_[2 * off], cnt,
+                 static_cast<AllocOption>(act.power_option),
+                 static_cast<AllocOption>(act.bandwidth_option), &u_p_[off],
+                 &u_b_[off], work_.data(), &b_hz_[off], &log2_arg_[off]);
+    off += cnt;
+  }
+  Log2Doubles(log2_arg_.data(), off);
+  off = 0;
+  for (int i = 0; i < count; ++i) {
+    const int cnt = paired_[i];
+    const UavRatesResult r =
+        FinishRates(p_, cnt, &b_hz_[off], &log2_arg_[off], &rates_[off]);
+    for (int k = off; k < off + cnt; ++k) s.gu_rate[idx_[k]] = rates_[k];
+    s.result[actions[i].agent] =
+        AgentStep{r.reward, r.mean_mbps, r.std_mbps, cnt};
+    off += cnt;
   }
   if (p_.system_reward() && count == M) {
     for (int m = 0; m < M; ++m) {

@@ -222,7 +222,11 @@ class BatchEnv {
   std::vector<EnvState> st_;
   // Scratch for Advance.
   std::vector<double> gu_xy_, u_p_, u_b_, share_p_, share_b_, work_, rates_;
-  std::vector<int> idx_;
+  std::vector<double> b_hz_, log2_arg_;  // every UAV's GUs, one after another
+  std::vector<int> idx_;                 // the GU of each of those
+  std::vector<int> paired_;              // GUs per action
+  std::vector<int> owner_;               // 1 + the action pairing each GU
+  std::vector<int> slot_;                // next place of each action's GUs
   std::vector<uint8_t> moved_;
   std::vector<double> sin_, cos_;           // GU headings
   std::vector<double> sys_mean_, sys_std_;  // system reward: per-UAV parts

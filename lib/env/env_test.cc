@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "env/channel.h"
 #include "env/digest.h"
 #include "env/policies.h"
 
@@ -569,13 +570,53 @@ TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
   EXPECT_EQ(single->LastStep(0, 1).reward, batch->LastStep(2, 1).reward);
 }
 
+// A step takes the log2 of all UAVs' GUs in one call: its rates and
+// rewards have the bits of UavRates called for each UAV alone.
+TEST(EnvTest, StepRatesEqualUavRatesOfEachUav) {
+  EnvParams p = Preset("paper-4x16");
+  auto env = MakeEnv(p, 9, 2);
+  const ChannelConsts k(p);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> v(-1, 1);
+  for (int t = 0; t < 300; ++t) {
+    for (int e = 0; e < 2; ++e) {
+      const double vel[3] = {v(rng), v(rng), v(rng)};
+      // Options 2 and 3 (even, distance) use no draws.
+      StepFixed(env.get(), e, vel, 2 + t % 2, 3 - t % 2);
+      const double* got = env->LastGuRates(e);
+      for (int m = 0; m < p.M; ++m) {
+        std::vector<double> gxy, work, rates;
+        std::vector<int> gu;
+        for (int n = 0; n < p.N; ++n) {
+          if (!env->LastPairing(e, m)[n]) continue;
+          gu.push_back(n);
+          gxy.push_back(env->GuPos(e, n)[0]);
+          gxy.push_back(env->GuPos(e, n)[1]);
+        }
+        const int s = static_cast<int>(gu.size());
+        ASSERT_GE(s, 1);
+        work.resize(4 * s);
+        rates.resize(s);
+        const UavRatesResult r =
+            UavRates(p, k, env->UavPos(e, m), gxy.data(), s,
+                     static_cast<AllocOption>(2 + t % 2),
+                     static_cast<AllocOption>(3 - t % 2), nullptr, nullptr,
+                     work.data(), rates.data());
+        for (int i = 0; i < s; ++i) ASSERT_EQ(got[gu[i]], rates[i]);
+        ASSERT_EQ(env->LastStep(e, m).reward, r.reward);
+      }
+    }
+  }
+}
+
 // The kernel's arithmetic, pinned: every observation, reward, rate and
 // position of 3 envs x 1200 steps (an episode boundary included) under the
 // random policy hashes to these values. A change to the env's math that
 // moves any bit fails here; one that is meant to must say so and re-pin.
-// `state` covers the dynamics alone (rewards, rates, positions): it was
-// pinned before the observation gained its reach-scaled fields and is the
-// same after.
+// `state` covers the dynamics alone (rewards, rates, positions). Both were
+// re-pinned when the rates' log2 became Log2Doubles (env/fast_math.h),
+// which moved the last bits of some rates: channel_test bounds them within
+// 3 ulps of the std::log2 rates.
 TEST(EnvTest, RolloutDigestIsPinned) {
   struct Case {
     const char* scenario;
@@ -584,12 +625,12 @@ TEST(EnvTest, RolloutDigestIsPinned) {
     uint64_t state;
   };
   const Case cases[] = {
-      {"paper-2x8", false, 0x30629462f75dd0f8ull, 0xb4c4ab8853d9e621ull},
-      {"paper-2x8", true, 0x7a0a4ff3999a6c94ull, 0x27f735f445e21762ull},
-      {"paper-3x9", false, 0xbae3fba4c9ac32baull, 0x86b0c0e0ceb622e7ull},
-      {"paper-3x9", true, 0x6be169cbbc77f898ull, 0x278008c3a4164578ull},
-      {"paper-4x16", false, 0x2bbf90b3706142ffull, 0xfff588dc088e5436ull},
-      {"paper-4x16", true, 0x9da6bd34c47a1f75ull, 0x2a25ea81f1b68c6cull},
+      {"paper-2x8", false, 0xa888c913a99a4072ull, 0xa282fc042194c3b3ull},
+      {"paper-2x8", true, 0x787da600cfb61f22ull, 0x17702b56553437f4ull},
+      {"paper-3x9", false, 0xc53df45830e81d73ull, 0x363c6a451c42d67aull},
+      {"paper-3x9", true, 0x9a57fd678c7c55a4ull, 0xad1706f9ad9c6c60ull},
+      {"paper-4x16", false, 0xb96f541eb75292b7ull, 0x1bcdfa6787fbedf6ull},
+      {"paper-4x16", true, 0xed6c3c9c68cde344ull, 0x41ee73ebe3fbd27dull},
   };
   for (const Case& c : cases) {
     DigestOptions o;

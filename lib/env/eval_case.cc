@@ -186,7 +186,7 @@ void Eval(const std::string& text, std::string* result) {
     };
     std::vector<double> up = draws(rp, "random_power", po);
     std::vector<double> ub = draws(rb, "random_bandwidth", bo);
-    std::vector<double> gxy(2 * s), work(3 * s), r(s);
+    std::vector<double> gxy(2 * s), work(4 * s), r(s);
     for (int i = 0; i < s; ++i) {
       gxy[2 * i] = gpos[2 * pair[m][i]];
       gxy[2 * i + 1] = gpos[2 * pair[m][i] + 1];

@@ -173,7 +173,7 @@ class GreedyPolicy : public Policy {
     }
     const int s = static_cast<int>(gxy.size() / 2);
     const ChannelConsts k(p);
-    std::vector<double> work(3 * s), rates(s);
+    std::vector<double> work(4 * s), rates(s);
     const double reach = p.v_uav_max * p.decision_interval_s;
     const AllocOption opts[2] = {AllocOption::kEven, AllocOption::kDistance};
     double best = -std::numeric_limits<double>::infinity();
