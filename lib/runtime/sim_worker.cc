@@ -256,6 +256,8 @@ const msg::PolicyWeights* SimWorker::WeightsFor(int64_t version) const {
 void SimWorker::ApplyDue(int t) {
   env::BatchEnv& env = *env_;
   for (int e = 0; e < env.num_envs(); ++e) {
+    // An env already advanced past step t (AdvanceStep) takes nothing more.
+    if (env.step(e) != t) continue;
     for (;;) {
       int next = env.NextAgent(e);
       if (next < 0 || next == static_cast<int>(agent_)) break;
@@ -466,27 +468,33 @@ Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
   env::BatchEnv& env = *env_;
   const int K = env.num_envs(), me = static_cast<int>(agent_);
   const int t = win_.first + row;
-  GAMATR_RETURN_IF_ERROR(WaitUntil(
-      t,
-      [&] {
-        for (int e = 0; e < K; ++e)
-          if (env.NextAgent(e) != -1) return false;
-        return true;
-      },
-      stop));
+  // Each env is advanced as soon as its last pairing is in, while the later
+  // agents still act on the others (turns in groups). Envs are independent,
+  // so the order of their advances changes nothing.
+  advanced_.assign(K, 0);
+  int left = K;
+  Status failed;
+  auto advance_ready = [&] {
+    for (int e = 0; e < K && failed.ok(); ++e) {
+      if (advanced_[e] || env.NextAgent(e) != -1) continue;
+      failed = env.Advance(e, &actions_[e], 1);
+      advanced_[e] = 1;
+      --left;
+      const env::AgentStep& r = env.LastStep(e, me);
+      const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
+      chunk_.reward[idx] = static_cast<float>(r.reward);
+      chunk_.mean_rate[idx] = static_cast<float>(r.mean_mbps);
+      chunk_.std_rate[idx] = static_cast<float>(r.std_mbps);
+      ep_reward_[e] += r.reward;
+      ep_rate_[e] += r.mean_mbps;
+      ep_std_[e] += r.std_mbps;
+      ep_served_[e] += r.num_paired;
+    }
+    return left == 0 || !failed.ok();
+  };
+  GAMATR_RETURN_IF_ERROR(WaitUntil(t, advance_ready, stop));
+  GAMATR_RETURN_IF_ERROR(failed);
   inbox_.DropBefore(t + 1);
-  for (int e = 0; e < K; ++e) {
-    GAMATR_RETURN_IF_ERROR(env.Advance(e, &actions_[e], 1));
-    const env::AgentStep& r = env.LastStep(e, me);
-    const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
-    chunk_.reward[idx] = static_cast<float>(r.reward);
-    chunk_.mean_rate[idx] = static_cast<float>(r.mean_mbps);
-    chunk_.std_rate[idx] = static_cast<float>(r.std_mbps);
-    ep_reward_[e] += r.reward;
-    ep_rate_[e] += r.mean_mbps;
-    ep_std_[e] += r.std_mbps;
-    ep_served_[e] += r.num_paired;
-  }
   RecordTrace(t == 0, t + 1 == params_.T_max);
   stats_.env_steps += K;
   return Status::Ok();
