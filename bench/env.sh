@@ -10,19 +10,24 @@
 # compared on three scenarios, which says whether the two kernels compute
 # the same bits.
 #
-#   bench/env.sh [--baseline BIN] [--reps 3] [--seconds 2] [--quick]
+# --cpu-time reports UAV-steps per CPU second of the process instead of
+# per wall-clock second: the figure to compare on a machine that other work
+# shares, where the wall-clock rate counts the time spent waiting for a core.
+#
+#   bench/env.sh [--baseline BIN] [--reps 3] [--seconds 2] [--quick] [--cpu-time]
 # Every run is pinned to one core (GAMATR_BENCH_CPU, default the last).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}/gamatr-env
 cpu=${GAMATR_BENCH_CPU:-$(( $(nproc) - 1 ))}  # the core every run is pinned to
-baseline="" reps=3 seconds=2 quick=0
+baseline="" reps=3 seconds=2 quick=0 field=uav_steps_per_s
 while (($#)); do
   case $1 in
     --baseline) baseline=$2; shift 2 ;;
     --reps) reps=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
     --quick) quick=1; shift ;;
+    --cpu-time) field=uav_steps_per_cpu_s; shift ;;
     *) echo "env.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -31,7 +36,7 @@ done
 source bench/lib.sh  # median
 rate() {  # rate BIN ARGS... -> UAV-steps/s
   local b=$1; shift
-  taskset -c "$cpu" "$b" bench --seconds "$seconds" "$@" | awk '/^uav_steps_per_s:/ { print $2 }'
+  taskset -c "$cpu" "$b" bench --seconds "$seconds" "$@" | awk -v f="$field:" '$1 == f { print $2 }'
 }
 if [[ -n $baseline ]]; then
   for s in "--scenario paper-2x8" "--scenario paper-4x16" \
