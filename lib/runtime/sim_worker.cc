@@ -470,16 +470,18 @@ Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
   const int t = win_.first + row;
   // Each env is advanced as soon as its last pairing is in, while the later
   // agents still act on the others (turns in groups). Envs are independent,
-  // so the order of their advances changes nothing.
-  advanced_.assign(K, 0);
-  int left = K;
+  // so the order of their advances changes nothing. An env is done with
+  // this step once its step counter has passed t.
   Status failed;
   auto advance_ready = [&] {
+    int left = 0;
     for (int e = 0; e < K && failed.ok(); ++e) {
-      if (advanced_[e] || env.NextAgent(e) != -1) continue;
+      if (env.step(e) > t) continue;
+      if (env.NextAgent(e) != -1) {
+        ++left;
+        continue;
+      }
       failed = env.Advance(e, &actions_[e], 1);
-      advanced_[e] = 1;
-      --left;
       const env::AgentStep& r = env.LastStep(e, me);
       const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
       chunk_.reward[idx] = static_cast<float>(r.reward);

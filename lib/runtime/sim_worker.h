@@ -164,7 +164,6 @@ class SimWorker {
   rl::RolloutBatch chunk_;  // chunk_steps x K of this agent (M = 1)
   std::vector<env::AgentAction> actions_;  // per env
   std::vector<int> envs_, group_;          // envs of a turn, one group
-  std::vector<uint8_t> advanced_;          // per env: this step advanced
   rl::EnvActs turn_;
 };
 
