@@ -4,6 +4,7 @@
 
 #include "env/env.h"
 #include "rl/actor.h"
+#include "rl/batched_matmul.h"
 
 namespace gamatr::rl {
 
@@ -78,14 +79,19 @@ GatLayerImpl::GatLayerImpl(int64_t in, int64_t out) {
 }
 
 torch::Tensor GatLayerImpl::forward(const torch::Tensor& h,
-                                    const torch::Tensor& adj) {
-  torch::Tensor wh = w_(h);                   // [B, S, out]
-  torch::Tensor src = (wh * a_src_).sum(-1);  // [B, S]: a_1^T W h_i
-  torch::Tensor dst = (wh * a_dst_).sum(-1);  // [B, S]: a_2^T W h_j
+                                    const torch::Tensor& adj, int64_t rows) {
+  const int64_t S = h.size(1);
+  if (rows < 0 || rows > S) rows = S;
+  torch::Tensor wh = w_(h);  // [B, S, out]
+  // a_1^T W h_i and a_2^T W h_j in one product: [B, S, 2].
+  torch::Tensor sd = torch::matmul(wh, torch::stack({a_src_, a_dst_}, 1));
+  torch::Tensor src = sd.select(2, 0).narrow(1, 0, rows);  // [B, rows]
+  torch::Tensor dst = sd.select(2, 1);                     // [B, S]
   torch::Tensor e = torch::leaky_relu(src.unsqueeze(2) + dst.unsqueeze(1), 0.2);
-  e = e.masked_fill(adj.logical_not(), -std::numeric_limits<float>::infinity());
-  alpha_ = torch::softmax(e, 2);
-  return torch::elu(torch::matmul(alpha_, wh));
+  e = e.masked_fill(adj.narrow(1, 0, rows).logical_not(),
+                    -std::numeric_limits<float>::infinity());
+  alpha_ = torch::softmax(e, 2);  // [B, rows, S]
+  return torch::elu(BatchedMatmul(alpha_, wh));
 }
 
 SelfAttentionImpl::SelfAttentionImpl(int64_t d) {
@@ -253,8 +259,10 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
   // Residual GAT layers: a node keeps its own features beside the
   // attention-weighted mix of its neighbours'.
   h = h + gat1_(h, adj);
-  h = h + gat2_(h, adj);
-  return h;  // [B, M + N, d]
+  if (gru_) return h + gat2_(h, adj);  // [B, M + N, d]: all carried
+  // Without a GRU only the UAV nodes reach the head: the second layer's GU
+  // rows are never read, so it computes the UAV rows only.
+  return h.narrow(1, 0, M) + gat2_(h, adj, M);  // [B, M, d]
 }
 
 torch::Tensor CriticImpl::Head(const torch::Tensor& states, int64_t views) {

@@ -62,13 +62,17 @@ class GatLayerImpl : public torch::nn::Module {
  public:
   GatLayerImpl(int64_t in, int64_t out);
   // h: [B, S, in]; adj: [B, S, S] bool (true where j is a neighbour of i).
-  // Returns ELU(sum_j alpha_ij W h_j) and stores alpha in last_alpha().
-  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& adj);
+  // Returns ELU(sum_j alpha_ij W h_j) for the first `rows` nodes i (all S
+  // if rows < 0): [B, rows, out], and stores alpha [B, rows, S] in
+  // last_alpha(). A node's output depends on the other nodes only as
+  // neighbours, so rows = r gives the first r rows of the full output.
+  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& adj,
+                        int64_t rows = -1);
   const torch::Tensor& last_alpha() const { return alpha_; }
 
  private:
   torch::nn::Linear w_{nullptr};
-  torch::Tensor a_src_, a_dst_;
+  torch::Tensor a_src_, a_dst_;  // [out] each
   torch::Tensor alpha_;
 };
 TORCH_MODULE(GatLayer);
@@ -106,7 +110,8 @@ class CriticImpl : public torch::nn::Module {
  private:
   // Node states [B, S, d] of one flat batch of joint observations [B, M, D]
   // (local) or of views [B, M, D + 1] (the other kinds), `views`
-  // consecutive rows per sample.
+  // consecutive rows per sample. gat / ga without a GRU return the UAV
+  // nodes only (S = M), the rows the head reads.
   torch::Tensor Encode(const torch::Tensor& obs, int64_t views);
   // Values [B / views, M] from (possibly recurrent) node states, head m's
   // from view m.

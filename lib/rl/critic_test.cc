@@ -87,14 +87,36 @@ TEST(CriticTest, GatWeightsSumToOneOverNeighboursAndVanishOffGraph) {
       c->Adjacency(c->HeadViews(obs).reshape({4 * M, M, -1})), adj));
   c->forward(obs.unsqueeze(0), torch::zeros({1, 4}, torch::kBool));
   for (int layer = 0; layer < 2; ++layer) {
+    // The second layer computes the UAV rows only: nothing reads the GUs'.
+    const int rows = layer == 0 ? M + N : M;
     torch::Tensor alpha = c->gat_layer(layer)->last_alpha();
-    ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4 * M, M + N, M + N}));
+    ASSERT_EQ(alpha.sizes(), (std::vector<int64_t>{4 * M, rows, M + N}));
     EXPECT_TRUE(
-        torch::allclose(alpha.sum(2), torch::ones({4 * M, M + N}), 1e-6, 1e-6));
-    EXPECT_EQ(alpha.masked_select(adj.logical_not()).abs().max().item<float>(),
+        torch::allclose(alpha.sum(2), torch::ones({4 * M, rows}), 1e-6, 1e-6));
+    torch::Tensor a = adj.narrow(1, 0, rows);
+    EXPECT_EQ(alpha.masked_select(a.logical_not()).abs().max().item<float>(),
               0.0f);
-    EXPECT_GT(alpha.masked_select(adj).min().item<float>(), 0.0f);
+    EXPECT_GT(alpha.masked_select(a).min().item<float>(), 0.0f);
   }
+}
+
+TEST(CriticTest, GatLayerRowsAreTheLeadingRowsOfTheFullLayer) {
+  torch::manual_seed(11);
+  GatLayer g(5, 8);
+  torch::Tensor h = torch::randn({6, 7, 5}, torch::requires_grad());
+  torch::Tensor adj = torch::rand({6, 7, 7}) > 0.5;
+  adj.logical_or_(torch::eye(7, torch::kBool).unsqueeze(0));  // self-loops
+  torch::Tensor full = g->forward(h, adj);
+  torch::Tensor full_alpha = g->last_alpha();
+  torch::Tensor part = g->forward(h, adj, 3);
+  ASSERT_EQ(part.sizes(), (std::vector<int64_t>{6, 3, 8}));
+  EXPECT_TRUE(torch::allclose(part, full.narrow(1, 0, 3), 1e-6, 1e-6));
+  EXPECT_TRUE(torch::allclose(g->last_alpha(), full_alpha.narrow(1, 0, 3)));
+  // The gradients through the leading rows match too.
+  torch::Tensor w = torch::randn({6, 3, 8});
+  auto gp = torch::autograd::grad({(part * w).sum()}, {h});
+  auto gf = torch::autograd::grad({(full.narrow(1, 0, 3) * w).sum()}, {h});
+  EXPECT_TRUE(torch::allclose(gp[0], gf[0], 1e-5, 1e-6));
 }
 
 TEST(CriticTest, GatLayerMatchesDefinition) {
