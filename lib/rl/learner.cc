@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "env/env.h"
 #include "env/rng.h"
@@ -350,6 +351,31 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
           [&](const std::vector<torch::Tensor>& u) {
             return fisher.Apply(HeadOutputs::FromList(u)).List();
           });
+      // The step size from the whole batch's curvature along the direction
+      // (J v chunk by chunk, no backward pass): the KL the line search
+      // checks is the whole batch's.
+      std::optional<OutputFisher> fisher_all;
+      if (every > 1) {
+        fisher_all.emplace(old_h, d.act);
+        pb.curvature = [&](const torch::Tensor& v) {
+          std::vector<HeadOutputs> jv;
+          for (const auto& [r0, n] : chunks) {
+            jv.push_back(
+                HeadOutputs::FromList(GaussNewtonProduct::JacobianVector(
+                    [&, r0 = r0, n = n] {
+                      return actor->forward(d.obs.narrow(0, r0, n)).List();
+                    },
+                    pb.params, v)));
+          }
+          const HeadOutputs u = HeadOutputs::Cat(jv);
+          const std::vector<torch::Tensor> ul = u.List(),
+                                           hl = fisher_all->Apply(u).List();
+          double s = 0;
+          for (size_t i = 0; i < ul.size(); ++i)
+            s += (ul[i] * hl[i]).sum().item<double>();
+          return s;
+        };
+      }
       TrustRegionResult r = TrustRegionStep(pb, tr);
       if (r.accepted) {
         accepted_total = trial_total;

@@ -280,7 +280,9 @@ TEST(LearnerTest, ChunkedUpdateMatchesTheWholeBatchUpToRounding) {
       EXPECT_EQ(sa.agents[k].accepted, sb.agents[k].accepted) << c.algo;
       EXPECT_EQ(sa.agents[k].backtracks, sb.agents[k].backtracks) << c.algo;
       EXPECT_NEAR(sa.agents[k].kl, sb.agents[k].kl, 1e-6) << c.algo;
-      EXPECT_NEAR(sa.agents[k].improvement, sb.agents[k].improvement, 1e-6)
+      // Float sums over a different split: relative, as the critic loss.
+      EXPECT_NEAR(sa.agents[k].improvement, sb.agents[k].improvement,
+                  1e-5 * (1 + std::abs(sa.agents[k].improvement)))
           << c.algo;
     }
   }

@@ -83,25 +83,30 @@ GaussNewtonProduct::GaussNewtonProduct(ForwardFn forward,
   outputs_ = forward_();
 }
 
-torch::Tensor GaussNewtonProduct::operator()(const torch::Tensor& v) const {
-  // J v: one forward pass carrying the tangent v on the parameters.
+std::vector<torch::Tensor> GaussNewtonProduct::JacobianVector(
+    const ForwardFn& forward, const std::vector<torch::Tensor>& params,
+    const torch::Tensor& v) {
+  // One forward pass carrying the tangent v on the parameters.
   std::vector<torch::Tensor> jv;
-  {
-    torch::NoGradGuard no_grad;
-    const uint64_t level = torch::autograd::forward_ad::enter_dual_level();
-    int64_t off = 0;
-    for (const auto& p : params_) {
-      const int64_t n = p.numel();
-      p._set_fw_grad(v.narrow(0, off, n).view_as(p), level,
-                     /*is_inplace_op=*/false);
-      off += n;
-    }
-    for (const auto& out : forward_()) {
-      const torch::Tensor& t = out._fw_grad(level);
-      jv.push_back(t.defined() ? t.clone() : torch::zeros_like(out));
-    }
-    torch::autograd::forward_ad::exit_dual_level(level);
+  torch::NoGradGuard no_grad;
+  const uint64_t level = torch::autograd::forward_ad::enter_dual_level();
+  int64_t off = 0;
+  for (const auto& p : params) {
+    const int64_t n = p.numel();
+    p._set_fw_grad(v.narrow(0, off, n).view_as(p), level,
+                   /*is_inplace_op=*/false);
+    off += n;
   }
+  for (const auto& out : forward()) {
+    const torch::Tensor& t = out._fw_grad(level);
+    jv.push_back(t.defined() ? t.clone() : torch::zeros_like(out));
+  }
+  torch::autograd::forward_ad::exit_dual_level(level);
+  return jv;
+}
+
+torch::Tensor GaussNewtonProduct::operator()(const torch::Tensor& v) const {
+  const std::vector<torch::Tensor> jv = JacobianVector(forward_, params_, v);
   // J^T (H J v): one backward pass through the graph built once.
   std::vector<torch::Tensor> w = h_(jv);
   return Flatten(torch::autograd::grad(outputs_, params_, w,
@@ -128,7 +133,10 @@ TrustRegionResult TrustRegionStep(const TrustRegionProblem& pb,
       return pb.fisher(v) + o.cg_damping * v;
     };
     torch::Tensor dir = ConjugateGradient(fvp, g, o.cg_iters);
-    double shs = 0.5 * dir.dot(fvp(dir)).item<double>();
+    const double shs = pb.curvature
+                           ? 0.5 * (pb.curvature(dir) +
+                                    o.cg_damping * dir.dot(dir).item<double>())
+                           : 0.5 * dir.dot(fvp(dir)).item<double>();
     if (!(shs > 0) || !std::isfinite(shs)) return res;
     // Quadratic model: 0.5 s^T F s = delta at s = step_size * dir.
     full_step = std::sqrt(o.kl_threshold / shs) * dir;

@@ -66,6 +66,12 @@ class GaussNewtonProduct {
   using ForwardFn = std::function<std::vector<torch::Tensor>()>;
   using OutputProduct = std::function<std::vector<torch::Tensor>(
       const std::vector<torch::Tensor>&)>;
+  // J v alone: the outputs' derivatives along the flat tangent v, one
+  // forward pass in forward-mode AD, without a graph. Gives the curvature
+  // v^T F v = <J v, H J v> without a backward pass.
+  static std::vector<torch::Tensor> JacobianVector(
+      const ForwardFn& forward, const std::vector<torch::Tensor>& params,
+      const torch::Tensor& v);
   GaussNewtonProduct(ForwardFn forward, std::vector<torch::Tensor> params,
                      OutputProduct h);
   torch::Tensor operator()(const torch::Tensor& v) const;
@@ -109,8 +115,15 @@ struct TrustRegionProblem {
   // L and the KL at the current parameters, called without a graph (one
   // forward pass in the learner).
   std::function<LineSearchPoint()> evaluate;
-  // F v (no damping) at the parameters the step starts from.
+  // F v (no damping) at the parameters the step starts from, for the
+  // conjugate gradient. It may be estimated on a subsample of the batch.
   FisherProduct fisher;
+  // Optional: v^T F v (no damping) on the batch `evaluate` checks the KL
+  // on. The step size comes from it when set, from `fisher` otherwise: a
+  // subsample's Fisher underestimates the curvature along the direction
+  // its own conjugate gradient found, and the line search would then
+  // backtrack from a step whose KL is several times the bound.
+  std::function<double(const torch::Tensor&)> curvature;
 };
 TrustRegionResult TrustRegionStep(const TrustRegionProblem& problem,
                                   const TrustRegionOptions& options);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include "rl/actor.h"
 #include "rl/heads.h"
 
@@ -143,6 +145,72 @@ TEST(TrustRegionTest, GaussNewtonProductOfOutputFisherEqualsKlHessian) {
   EXPECT_LT((FlatParams(params) - end).abs().max().item<double>(), 1e-9);
   torch::NoGradGuard ng;
   EXPECT_LE(f.Kl().item<double>(), o.kl_threshold);
+}
+
+TEST(TrustRegionTest, CurvatureSetsTheStepSizeOfAnUnderestimatedFisher) {
+  Fixture f;
+  std::vector<torch::Tensor> params = f.actor->parameters();
+  int64_t n = 0;
+  for (auto& p : params) n += p.numel();
+  const OutputFisher fisher(f.old_h, f.act);
+  const GaussNewtonProduct::ForwardFn forward = [&] {
+    return f.actor->forward(f.obs).List();
+  };
+  // The product's graph belongs to the parameters it was built on: one per
+  // step.
+  auto product = [&] {
+    return std::make_unique<GaussNewtonProduct>(
+        forward, params, [&](const std::vector<torch::Tensor>& u) {
+          return fisher.Apply(HeadOutputs::FromList(u)).List();
+        });
+  };
+  std::unique_ptr<GaussNewtonProduct> gn = product();
+  auto curvature = [&](const torch::Tensor& v) {
+    const HeadOutputs u = HeadOutputs::FromList(
+        GaussNewtonProduct::JacobianVector(forward, params, v));
+    const std::vector<torch::Tensor> ul = u.List(), hl = fisher.Apply(u).List();
+    double s = 0;
+    for (size_t i = 0; i < ul.size(); ++i)
+      s += (ul[i] * hl[i]).sum().item<double>();
+    return s;
+  };
+  // <J v, H J v> is v^T (J^T H J v).
+  torch::Tensor v = torch::randn({n}, torch::kFloat64);
+  const double want = v.dot((*gn)(v)).item<double>();
+  EXPECT_NEAR(curvature(v), want, 1e-9 * (1 + std::abs(want)));
+
+  // A Fisher a quarter of the true one (as a subsample's can be along its
+  // own solution) puts the full step at about four times the KL bound.
+  const torch::Tensor start = FlatParams(params);
+  TrustRegionProblem pb;
+  pb.params = params;
+  pb.gradient = [&] {
+    torch::Tensor l = f.Surrogate();
+    return SurrogateGradient{l.item<double>(), FlatGrad(l, pb.params)};
+  };
+  pb.evaluate = [&] {
+    torch::NoGradGuard ng;
+    LineSearchPoint pt;
+    pt.surrogate = f.Surrogate().item<double>();
+    pt.kl = pt.kl_max = f.Kl().item<double>();
+    return pt;
+  };
+  pb.fisher = [&](const torch::Tensor& x) { return 0.25 * (*gn)(x); };
+  TrustRegionOptions o;
+  o.cg_damping = 1e-3;
+  o.kl_threshold = 1e-3;  // where the KL is close to its quadratic model
+  TrustRegionResult low = TrustRegionStep(pb, o);
+  ASSERT_TRUE(low.accepted);
+  EXPECT_GE(low.backtracks, 4);
+  SetFlatParams(params, start);
+  gn = product();
+  // With the true curvature for the step size the first trial fits.
+  pb.curvature = curvature;
+  TrustRegionResult r = TrustRegionStep(pb, o);
+  ASSERT_TRUE(r.accepted);
+  EXPECT_EQ(r.backtracks, 1) << r.kl;
+  EXPECT_LE(r.kl, o.kl_threshold);
+  EXPECT_GT(r.kl, 0.5 * o.kl_threshold);
 }
 
 TEST(TrustRegionTest, OneStepImprovesSurrogateWithinKl) {
