@@ -4,7 +4,7 @@
 
 #include "env/env.h"
 #include "rl/actor.h"
-#include "rl/batched_matmul.h"
+#include "rl/gat_attention.h"
 
 namespace gamatr::rl {
 
@@ -82,16 +82,9 @@ torch::Tensor GatLayerImpl::forward(const torch::Tensor& h,
                                     const torch::Tensor& adj, int64_t rows) {
   const int64_t S = h.size(1);
   if (rows < 0 || rows > S) rows = S;
-  torch::Tensor wh = w_(h);  // [B, S, out]
-  // a_1^T W h_i and a_2^T W h_j in one product: [B, S, 2].
-  torch::Tensor sd = torch::matmul(wh, torch::stack({a_src_, a_dst_}, 1));
-  torch::Tensor src = sd.select(2, 0).narrow(1, 0, rows);  // [B, rows]
-  torch::Tensor dst = sd.select(2, 1);                     // [B, S]
-  torch::Tensor e = torch::leaky_relu(src.unsqueeze(2) + dst.unsqueeze(1), 0.2);
-  e = e.masked_fill(adj.narrow(1, 0, rows).logical_not(),
-                    -std::numeric_limits<float>::infinity());
-  alpha_ = torch::softmax(e, 2);  // [B, rows, S]
-  return torch::elu(BatchedMatmul(alpha_, wh));
+  GatAttentionResult r = GatAttention(w_(h), a_src_, a_dst_, adj, rows);
+  alpha_ = r.alpha;  // [B, rows, S]
+  return torch::elu(r.out);
 }
 
 SelfAttentionImpl::SelfAttentionImpl(int64_t d) {
