@@ -21,6 +21,22 @@ const std::vector<std::string> kAlgos = {
 const std::vector<std::string> kPolicies = {"random", "nearest", "greedy",
                                             "greedy-search"};
 
+std::vector<std::string> CostliestFirst(const std::vector<std::string>& algos) {
+  // Process seconds per paper-2x8 run of the 5-seed grid, rounded.
+  auto cost = [](const std::string& a) {
+    if (a == "ga-matr") return 4;
+    if (a == "graph-matr") return 3;
+    if (a == "attention-matr") return 2;
+    return 1;
+  };
+  std::vector<std::string> out = algos;
+  std::stable_sort(out.begin(), out.end(),
+                   [&](const std::string& x, const std::string& y) {
+                     return cost(x) > cost(y);
+                   });
+  return out;
+}
+
 std::string Grid::Text() const {
   std::ostringstream o;
   o << "scenarios=" << Join(scenarios) << "\nalgos=" << Join(algos)

@@ -22,6 +22,12 @@ namespace gamatr::experiment {
 extern const std::vector<std::string> kAlgos;     // the six learners
 extern const std::vector<std::string> kPolicies;  // the built-in policies
 
+// The algorithms in the order a grid starts their runs: the costliest
+// first (the graph critics' runs take 2-3x the others' process time,
+// docs/benchmarks.md), so that the last runs to start are short and the
+// cores are not left to one long run at the end. Stable for equal costs.
+std::vector<std::string> CostliestFirst(const std::vector<std::string>& algos);
+
 struct Grid {
   std::vector<std::string> scenarios, algos;
   std::vector<uint64_t> seeds;

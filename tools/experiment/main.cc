@@ -163,19 +163,14 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
   std::vector<Job> todo;
   int64_t total_iters = 0;
   int skipped = 0, index = 0;
+  // Seed by seed, so that a grid stopped part-way holds whole seeds; the
+  // costliest runs of a seed first; the built-in policies' short
+  // evaluations last, where they fill the cores the last runs leave.
+  const std::vector<std::string> algos = CostliestFirst(g.algos);
   for (const auto& scenario : g.scenarios) {
     const ScenarioPlan plan = Plan(g, scenario);
-    for (const auto& policy : kPolicies) {
-      for (uint64_t seed : g.seeds) {
-        const std::string dir = RunDir(out, scenario, policy, seed);
-        if (fs::exists(dir + "/done")) continue;
-        fs::create_directories(dir);
-        todo.push_back(PolicyJob(g, dir, scenario, policy, seed, o));
-      }
-    }
-    // Seed by seed, so that a grid stopped part-way holds whole seeds.
     for (uint64_t seed : g.seeds) {
-      for (const auto& algo : g.algos) {
+      for (const auto& algo : algos) {
         const std::string dir = RunDir(out, scenario, algo, seed);
         total_iters += plan.iterations;
         if (fs::exists(dir + "/done")) {
@@ -187,6 +182,16 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
             g.workers > 0
                 ? LaunchJob(g, dir, scenario, algo, seed, plan, index++, o)
                 : TrainJob(g, dir, scenario, algo, seed, plan, o));
+      }
+    }
+  }
+  for (const auto& scenario : g.scenarios) {
+    for (const auto& policy : kPolicies) {
+      for (uint64_t seed : g.seeds) {
+        const std::string dir = RunDir(out, scenario, policy, seed);
+        if (fs::exists(dir + "/done")) continue;
+        fs::create_directories(dir);
+        todo.push_back(PolicyJob(g, dir, scenario, policy, seed, o));
       }
     }
   }
