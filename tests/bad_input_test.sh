@@ -54,6 +54,7 @@ train envs 0 | envs: must be in [1, 65536] | gamatr-train ${tiny[@]} --set train
 train gamma 1 | gamma: must be in [0, 1) | gamatr-train ${tiny[@]} --set train.gamma=1
 train kl inf | kl_threshold: expected a finite number | gamatr-train ${tiny[@]} --set train.kl_threshold=inf
 train kl 0 | kl_threshold: must be > 0 | gamatr-train ${tiny[@]} --set train.kl_threshold=0
+train ls rescale 1 | ls_kl_rescale: must be in [0, 1) (0: off) | gamatr-train ${tiny[@]} --set train.ls_kl_rescale=1
 train lr negative | critic_lr: must be > 0 | gamatr-train ${tiny[@]} --set train.critic_lr=-0.1
 train threads 0 | threads: must be >= 1 | gamatr-train ${tiny[@]} --set train.threads=0
 train hidden 0 | actor_hidden: must be >= 1 | gamatr-train ${tiny[@]} --set train.actor_hidden=0

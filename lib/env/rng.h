@@ -19,15 +19,17 @@ namespace gamatr::env {
 // What a draw is for. Values are part of the reproducibility contract:
 // never renumber, only append.
 enum class Purpose : uint8_t {
-  kUavInit = 1,  // entity = UAV; block 0: x, y; block 1: z
-  kGuInit = 2,   // entity = GU; x, y
-  kGuMove = 3,   // unused: superseded by kGuStep (kept for the numbering)
-  kOrder = 4,    // entity = 0; blocks: keys of the pairing permutation
-  kShares = 5,   // unused: superseded by kGuStep (kept for the numbering)
-  kPolicy = 6,   // entity = agent; draws of the built-in policies
-  kLearner = 7,  // entity = agent; draws of learned policies' sampling
-  kGuStep = 8,   // entity = GU; speed, heading, power share, bandwidth share
-                 // (four 32-bit uniforms of one call)
+  kUavInit = 1,    // entity = UAV; block 0: x, y; block 1: z
+  kGuInit = 2,     // entity = GU; x, y
+  kGuMove = 3,     // unused: superseded by kGuStep (kept for the numbering)
+  kOrder = 4,      // entity = 0; blocks: keys of the pairing permutation
+  kShares = 5,     // unused: superseded by kGuStep (kept for the numbering)
+  kPolicy = 6,     // entity = agent; draws of the built-in policies
+  kLearner = 7,    // entity = agent; draws of learned policies' sampling
+  kGuStep = 8,     // entity = GU; speed, heading, power share, bandwidth share
+                   // (four 32-bit uniforms of one call)
+  kMinibatch = 9,  // env = reserved, episode = update, step = epoch: the
+                   // learner's shuffle of a batch into minibatches
 };
 
 struct Counter {

@@ -1,11 +1,13 @@
 #include "rl/batch.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "env/channel.h"
+#include "env/rng.h"
 
 namespace gamatr::rl {
 
@@ -203,6 +205,24 @@ void ApplySystemReward(double lambda, RolloutBatch* b) {
       for (int m = 0; m < M; ++m) b->reward[s0 + m] = r;
     }
   }
+}
+
+std::vector<int64_t> MinibatchOrder(uint64_t seed, int64_t update, int epoch,
+                                    int64_t units) {
+  std::vector<int64_t> perm(static_cast<size_t>(std::max<int64_t>(units, 0)));
+  for (size_t u = 0; u < perm.size(); ++u) perm[u] = static_cast<int64_t>(u);
+  env::Counter c;
+  c.env = 0xFFFFFFFFu;  // reserved: not an env id
+  c.episode = static_cast<uint32_t>(update);
+  c.step = static_cast<uint32_t>(epoch);
+  c.purpose = env::Purpose::kMinibatch;
+  env::CounterStream rs(seed, c);
+  for (int64_t u = units - 1; u > 0; --u) {
+    const int64_t j =
+        std::min<int64_t>(u, static_cast<int64_t>(rs.Next() * (u + 1)));
+    std::swap(perm[u], perm[j]);
+  }
+  return perm;
 }
 
 std::string BatchDumpPath(const std::string& dir, int64_t iteration) {

@@ -60,6 +60,13 @@ struct RolloutBatch {
 // batches agree bit for bit.
 void ApplySystemReward(double lambda, RolloutBatch* b);
 
+// The order in which update `update`'s epoch `epoch` visits `units`
+// samples (rows, or env columns) when it splits them into minibatches: a
+// permutation of 0 .. units - 1 drawn from (seed, update, epoch) alone, so a
+// resumed run shuffles as an uninterrupted one.
+std::vector<int64_t> MinibatchOrder(uint64_t seed, int64_t update, int epoch,
+                                    int64_t units);
+
 // Writes the shape (5 int32: T, E, M, N, D), the observations and the
 // rewards of a batch as raw little-endian arrays, for bit-exact comparisons.
 // Creates the parent directory if needed.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace gamatr::rl {
@@ -44,6 +45,22 @@ TEST(BatchTest, SystemRewardByHand) {
   EXPECT_EQ(b.reward[0], want);
   EXPECT_EQ(b.reward[1], want);
   EXPECT_NEAR(b.reward[0], 4.3670068, 1e-6);
+}
+
+TEST(BatchTest, MinibatchOrderIsASeededPermutation) {
+  const std::vector<int64_t> a = MinibatchOrder(7, 3, 1, 1000);
+  std::vector<int64_t> sorted = a;
+  std::sort(sorted.begin(), sorted.end());
+  for (int64_t u = 0; u < 1000; ++u) ASSERT_EQ(sorted[u], u);
+  EXPECT_EQ(MinibatchOrder(7, 3, 1, 1000), a);
+  int moved = 0;
+  for (int64_t u = 0; u < 1000; ++u) moved += a[u] != u;
+  EXPECT_GT(moved, 900);
+  EXPECT_NE(MinibatchOrder(8, 3, 1, 1000), a);
+  EXPECT_NE(MinibatchOrder(7, 4, 1, 1000), a);
+  EXPECT_NE(MinibatchOrder(7, 3, 2, 1000), a);
+  EXPECT_EQ(MinibatchOrder(7, 3, 1, 1), std::vector<int64_t>{0});
+  EXPECT_TRUE(MinibatchOrder(7, 3, 1, 0).empty());
 }
 
 }  // namespace

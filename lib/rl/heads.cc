@@ -162,6 +162,14 @@ HeadOutputs OutputFisher::Apply(const HeadOutputs& u) const {
   return out;
 }
 
+double OutputFisher::Quadratic(const HeadOutputs& u) const {
+  const std::vector<torch::Tensor> ul = u.List(), hl = Apply(u).List();
+  double s = 0;
+  for (size_t i = 0; i < ul.size(); ++i)
+    s += (ul[i] * hl[i]).sum().item<double>();
+  return s;
+}
+
 torch::Tensor JointEntropy(const HeadOutputs& h,
                            const torch::Tensor& pair_logp) {
   torch::Tensor ent_vel = (h.vel_log_std + 0.5 + kLogSqrt2Pi).sum(1);

@@ -92,6 +92,8 @@ class OutputFisher {
  public:
   OutputFisher(const HeadOutputs& old_h, const ActionBatch& a);
   HeadOutputs Apply(const HeadOutputs& u) const;
+  // <u, H u>, summed over the heads: with u = J v, the curvature v^T F v.
+  double Quadratic(const HeadOutputs& u) const;
 
  private:
   torch::Tensor inv_var_;     // [B, 3]

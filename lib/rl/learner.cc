@@ -334,6 +334,7 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
       tr.ls_coef = o.ls_coef;
       tr.ls_steps = o.ls_steps;
       tr.accept_ratio = o.accept_ratio;
+      tr.ls_kl_rescale = o.ls_kl_rescale;
       tr.penalty = o.trust_region == "penalty";
       if (tr.penalty) {
         double eps = w.abs().max().item<double>();
@@ -355,7 +356,7 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
       // (J v chunk by chunk, no backward pass): the KL the line search
       // checks is the whole batch's.
       std::optional<OutputFisher> fisher_all;
-      if (every > 1) {
+      if (every > 1 && o.step_curvature) {
         fisher_all.emplace(old_h, d.act);
         pb.curvature = [&](const torch::Tensor& v) {
           std::vector<HeadOutputs> jv;
@@ -367,13 +368,7 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
                     },
                     pb.params, v)));
           }
-          const HeadOutputs u = HeadOutputs::Cat(jv);
-          const std::vector<torch::Tensor> ul = u.List(),
-                                           hl = fisher_all->Apply(u).List();
-          double s = 0;
-          for (size_t i = 0; i < ul.size(); ++i)
-            s += (ul[i] * hl[i]).sum().item<double>();
-          return s;
+          return fisher_all->Quadratic(HeadOutputs::Cat(jv));
         };
       }
       TrustRegionResult r = TrustRegionStep(pb, tr);
@@ -394,33 +389,62 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   st->actors_s = seconds_since(phase);
   phase = Clock::now();
 
-  // 3. Critic: the loss is a mean over the T x E x M values; each chunk adds
-  // its sum / (T E M) to the gradient, then one clipped step per epoch.
+  // 3. Critic: per epoch, one clipped step per minibatch (the whole batch
+  // unless critic_minibatches > 1). A minibatch's loss is a mean over its
+  // values; each chunk adds its sum / count to the gradient.
   double loss_sum = 0;
   {
-    const CriticChunks cc(T, E, o.critic_gru, o.critic_chunk);
     const torch::Tensor obs_t = obs.narrow(0, 0, T);
     const torch::Tensor starts_t = starts.narrow(0, 0, T);
     const torch::Tensor v_prev = v_old.narrow(0, 0, T);
-    const double count = static_cast<double>(T * E * M);
+    // The units a minibatch is drawn from: the T * E rows, or with a GRU the
+    // E env columns (a recurrent pass needs whole columns).
+    const int64_t units = o.critic_gru ? E : T * E;
+    const int64_t k = std::min<int64_t>(o.critic_minibatches, units);
+    // A minibatch's tensors as [T', E', ...]: the units it holds, in the
+    // shuffled order.
+    auto gather = [&](const torch::Tensor& x, const torch::Tensor& idx) {
+      if (o.critic_gru) return x.index_select(1, idx);
+      return x.flatten(0, 1).index_select(0, idx).unsqueeze(0);
+    };
     for (int ep = 0; ep < o.critic_epochs; ++ep) {
-      critic_opt_->zero_grad();
+      const std::vector<int64_t> perm =
+          k > 1 ? MinibatchOrder(seed_, iteration_, ep, units)
+                : std::vector<int64_t>();
       double epoch_loss = 0;
-      for (size_t i = 0; i < cc.size(); ++i) {
-        torch::Tensor v =
-            critic_->forward(cc.Take(obs_t, i), cc.Take(starts_t, i));
-        torch::Tensor vp = cc.Take(v_prev, i), tg = cc.Take(targets, i);
-        torch::Tensor clipped =
-            vp + (v - vp).clamp(-o.value_clip, o.value_clip);
-        torch::Tensor loss = torch::max(Huber(v - tg, o.huber_delta),
-                                        Huber(clipped - tg, o.huber_delta))
-                                 .sum() /
-                             count;
-        loss.backward();
-        epoch_loss += loss.item<double>();
+      for (int64_t mb = 0; mb < k; ++mb) {
+        const int64_t lo = units * mb / k, hi = units * (mb + 1) / k;
+        torch::Tensor ob = obs_t, stb = starts_t, vpb = v_prev, tgb = targets;
+        int64_t Tb = T, Eb = E;
+        if (k > 1) {
+          const torch::Tensor idx = torch::from_blob(
+              const_cast<int64_t*>(perm.data()) + lo, {hi - lo}, torch::kLong);
+          ob = gather(obs_t, idx);
+          stb = gather(starts_t, idx);
+          vpb = gather(v_prev, idx);
+          tgb = gather(targets, idx);
+          Tb = ob.size(0);
+          Eb = ob.size(1);
+        }
+        const CriticChunks cc(Tb, Eb, o.critic_gru, o.critic_chunk);
+        const double count = static_cast<double>(Tb * Eb * M);
+        critic_opt_->zero_grad();
+        for (size_t i = 0; i < cc.size(); ++i) {
+          torch::Tensor v = critic_->forward(cc.Take(ob, i), cc.Take(stb, i));
+          torch::Tensor vp = cc.Take(vpb, i), tg = cc.Take(tgb, i);
+          torch::Tensor clipped =
+              vp + (v - vp).clamp(-o.value_clip, o.value_clip);
+          torch::Tensor loss = torch::max(Huber(v - tg, o.huber_delta),
+                                          Huber(clipped - tg, o.huber_delta))
+                                   .sum() /
+                               count;
+          loss.backward();
+          epoch_loss += loss.item<double>() / static_cast<double>(k);
+        }
+        torch::nn::utils::clip_grad_norm_(critic_->parameters(),
+                                          o.max_grad_norm);
+        critic_opt_->step();
       }
-      torch::nn::utils::clip_grad_norm_(critic_->parameters(), o.max_grad_norm);
-      critic_opt_->step();
       loss_sum += epoch_loss;
     }
   }

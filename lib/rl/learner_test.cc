@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstring>
 
 #include "rl/source.h"
 
@@ -170,8 +171,11 @@ std::vector<float> Flat(Learner& l) {
 }
 
 TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
+  // ga-matr with critic minibatches: the shuffle must come from the run's
+  // seed and the update count, both in the file.
   for (const std::string algo : {"ga-matr", "ippo"}) {
     TrainOptions o = Tiny(algo);
+    if (algo == "ga-matr") o.critic_minibatches = 3;
     env::EnvParams p = SmallEnv(8);
     TrainRun straight(o, p, 4);
     for (int i = 0; i < 4; ++i) straight.Iterate();
@@ -245,12 +249,15 @@ TEST(LearnerTest, ChunkedUpdateMatchesTheWholeBatchUpToRounding) {
   struct Case {
     const char* algo;
     bool gru;
+    int minibatches;
   };
-  for (const Case c : {Case{"ippo", false}, Case{"hatrpo", false},
-                       Case{"ga-matr", false}, Case{"ga-matr", true}}) {
+  for (const Case c : {Case{"ippo", false, 1}, Case{"hatrpo", false, 1},
+                       Case{"ga-matr", false, 1}, Case{"ga-matr", true, 1},
+                       Case{"hatrpo", false, 3}, Case{"ga-matr", true, 2}}) {
     TrainOptions whole = Tiny(c.algo);
     whole.envs = 3;
     whole.critic_gru = c.gru;
+    whole.critic_minibatches = c.minibatches;
     whole.critic_chunk = 0;
     whole.actor_chunk = 0;
     TrainOptions chunked = whole;
@@ -288,6 +295,51 @@ TEST(LearnerTest, ChunkedUpdateMatchesTheWholeBatchUpToRounding) {
   }
 }
 
+// Minibatches change the critic's steps, not the actors', and the same seed
+// gives the same critic.
+TEST(LearnerTest, CriticMinibatchesAreSeededStepsOnParts) {
+  for (const bool gru : {false, true}) {
+    TrainOptions one = Tiny(gru ? "ga-matr" : "hatrpo");
+    one.envs = 3;
+    one.critic_gru = gru;
+    TrainOptions three = one;
+    three.critic_minibatches = 3;
+    const env::EnvParams p = SmallEnv(12);
+    TrainRun a(one, p, 9), b(three, p, 9), c(three, p, 9);
+    RolloutBatch batch;
+    ASSERT_TRUE(a.source->Collect(0, 0, &batch).ok());
+    UpdateStats sa, sb, sc;
+    ASSERT_TRUE(a.learner->Update(batch, &sa).ok());
+    ASSERT_TRUE(b.learner->Update(batch, &sb).ok());
+    ASSERT_TRUE(c.learner->Update(batch, &sc).ok());
+    auto critic = [](Learner& l) {
+      std::vector<float> out;
+      for (auto& t : l.critic()->parameters()) {
+        torch::Tensor x = t.detach().contiguous();
+        out.insert(out.end(), x.data_ptr<float>(),
+                   x.data_ptr<float>() + x.numel());
+      }
+      return out;
+    };
+    const std::vector<float> ca = critic(*a.learner), cb = critic(*b.learner),
+                             cc = critic(*c.learner);
+    ASSERT_EQ(ca.size(), cb.size());
+    EXPECT_EQ(std::memcmp(cb.data(), cc.data(), cb.size() * sizeof(float)), 0);
+    double diff = 0;
+    for (size_t i = 0; i < ca.size(); ++i)
+      diff = std::max(diff, std::abs(double(ca[i]) - cb[i]));
+    EXPECT_GT(diff, 1e-5) << "minibatches did not change the critic's steps";
+    // The actors' steps read the values from before the critic's epochs.
+    for (int m = 0; m < a.learner->num_agents(); ++m) {
+      const auto pa = a.learner->ActorParameters(m),
+                 pb = b.learner->ActorParameters(m);
+      for (size_t i = 0; i < pa.size(); ++i)
+        EXPECT_TRUE(torch::equal(pa[i].second, pb[i].second)) << m;
+    }
+    EXPECT_NE(sa.critic_loss, sb.critic_loss);
+  }
+}
+
 TEST(LearnerTest, LoadRejectsMismatches) {
   env::EnvParams p = SmallEnv(6);
   TrainRun r(Tiny("matr"), p, 5);
@@ -317,12 +369,19 @@ TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
   o = TrainOptions();
   o.trust_region = "box";
   EXPECT_EQ(o.Validate().message().rfind("trust_region:", 0), 0u);
-  o = TrainOptions();
-  ASSERT_TRUE(ApplyTrainOverride("critic_chunk", "-1", &o).ok());
-  EXPECT_EQ(o.Validate().message().rfind("critic_chunk:", 0), 0u);
-  o = TrainOptions();
-  ASSERT_TRUE(ApplyTrainOverride("actor_chunk", "-3", &o).ok());
-  EXPECT_EQ(o.Validate().message().rfind("actor_chunk:", 0), 0u);
+  // Values that parse but do not validate: the error starts with the field.
+  const std::pair<const char*, const char*> bad[] = {
+      {"critic_chunk", "-1"},
+      {"actor_chunk", "-3"},
+      {"critic_minibatches", "0"},
+      {"ls_kl_rescale", "1"},
+  };
+  for (const auto& [key, value] : bad) {
+    o = TrainOptions();
+    ASSERT_TRUE(ApplyTrainOverride(key, value, &o).ok()) << key;
+    EXPECT_EQ(o.Validate().message().rfind(std::string(key) + ":", 0), 0u)
+        << key;
+  }
 }
 
 }  // namespace

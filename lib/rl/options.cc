@@ -43,15 +43,43 @@ const std::vector<Field>& Fields() {
 #define B(n) Field::Bool(#n, &TrainOptions::n)
 #define S(n) Field::String(#n, &TrainOptions::n)
   static const std::vector<Field> kFields = {
-      S(algo),          I(envs),           I(rollout_steps), I(threads),
-      I(actor_hidden),  I(critic_hidden),  I(embed),         B(critic_gru),
-      D(gamma),         D(gae_lambda),     B(adv_norm),      B(value_norm),
-      D(critic_lr),     I(critic_epochs),  D(huber_delta),   D(value_clip),
-      D(max_grad_norm), S(trust_region),   D(kl_threshold),  I(cg_iters),
-      D(cg_damping),    D(ls_coef),        I(ls_steps),      D(accept_ratio),
-      I(fisher_every),  D(actor_lr),       I(ppo_epochs),    D(ppo_clip),
-      D(entropy_coef),  I(critic_chunk),   I(actor_chunk),   B(pair_shared),
-      I(turn_groups),   I(turn_group_min),
+      S(algo),
+      I(envs),
+      I(rollout_steps),
+      I(threads),
+      I(actor_hidden),
+      I(critic_hidden),
+      I(embed),
+      B(critic_gru),
+      D(gamma),
+      D(gae_lambda),
+      B(adv_norm),
+      B(value_norm),
+      D(critic_lr),
+      I(critic_epochs),
+      D(huber_delta),
+      D(value_clip),
+      D(max_grad_norm),
+      S(trust_region),
+      D(kl_threshold),
+      I(cg_iters),
+      D(cg_damping),
+      D(ls_coef),
+      I(ls_steps),
+      D(accept_ratio),
+      I(fisher_every),
+      D(actor_lr),
+      I(ppo_epochs),
+      D(ppo_clip),
+      D(entropy_coef),
+      I(critic_chunk),
+      I(actor_chunk),
+      B(pair_shared),
+      I(turn_groups),
+      I(turn_group_min),
+      D(ls_kl_rescale),
+      B(step_curvature),
+      I(critic_minibatches),
   };
 #undef I
 #undef D
@@ -84,6 +112,7 @@ Status TrainOptions::Validate() const {
     return Bad("gae_lambda", "must be in [0, 1]");
   if (!(critic_lr > 0)) return Bad("critic_lr", "must be > 0");
   if (critic_epochs < 0) return Bad("critic_epochs", "must be >= 0");
+  if (critic_minibatches < 1) return Bad("critic_minibatches", "must be >= 1");
   if (!(huber_delta > 0)) return Bad("huber_delta", "must be > 0");
   if (!(value_clip > 0)) return Bad("value_clip", "must be > 0");
   if (!(max_grad_norm > 0)) return Bad("max_grad_norm", "must be > 0");
@@ -98,6 +127,8 @@ Status TrainOptions::Validate() const {
   if (ls_steps < 1) return Bad("ls_steps", "must be >= 1");
   if (!(accept_ratio >= 0)) return Bad("accept_ratio", "must be >= 0");
   if (fisher_every < 1) return Bad("fisher_every", "must be >= 1");
+  if (!(ls_kl_rescale >= 0 && ls_kl_rescale < 1))
+    return Bad("ls_kl_rescale", "must be in [0, 1) (0: off)");
   if (critic_chunk < 0)
     return Bad("critic_chunk", "must be >= 0 (0: the whole batch)");
   if (actor_chunk < 0)

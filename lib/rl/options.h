@@ -59,6 +59,11 @@ struct TrainOptions {
   bool value_norm = true;
   double critic_lr = 5e-4;
   int critic_epochs = 5;
+  // Each critic epoch shuffles the batch (rows, or env columns with
+  // critic_gru) and takes one optimiser step per minibatch of 1 /
+  // critic_minibatches of it. 1: one step on the whole batch per epoch,
+  // unshuffled.
+  int critic_minibatches = 1;
   double huber_delta = 10.0;
   double value_clip = 0.2;
   double max_grad_norm = 10.0;
@@ -70,6 +75,14 @@ struct TrainOptions {
   double ls_coef = 0.8;
   int ls_steps = 10;
   double accept_ratio = 0.5;
+  // A line-search trial over the KL bound sets the next one's size from its
+  // KL (see TrustRegionOptions::ls_kl_rescale; 0: backtrack by ls_coef).
+  double ls_kl_rescale = 0.95;
+  // With fisher_every > 1: the step size from the whole batch's curvature
+  // along the conjugate gradient's direction (one forward-mode pass over
+  // the batch); false: from the subsample's Fisher, the line search
+  // correcting it.
+  bool step_curvature = true;
   // The Fisher-vector products of the conjugate gradient use every
   // fisher_every-th sample (1: all). The line search still checks the KL
   // bound on the whole batch. 5: the update benchmark and learning runs in

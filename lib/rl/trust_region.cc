@@ -1,5 +1,6 @@
 #include "rl/trust_region.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -170,7 +171,11 @@ TrustRegionResult TrustRegionStep(const TrustRegionProblem& pb,
       res.accepted = true;
       return res;
     }
-    frac *= o.ls_coef;
+    double next = o.ls_coef;
+    if (!o.penalty && o.ls_kl_rescale > 0 && !kl_ok && std::isfinite(pt.kl))
+      next =
+          std::min(next, o.ls_kl_rescale * std::sqrt(o.kl_threshold / pt.kl));
+    frac *= next;
   }
   SetFlatParams(params, old_flat);
   return res;

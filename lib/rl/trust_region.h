@@ -5,7 +5,8 @@
 // backtracking line search that accepts a step only if
 //   KL <= kl_threshold, improvement > 0, improvement / expected >= accept_ratio
 // (or, in the penalty form, if L - C * KL_max improves with that ratio);
-// otherwise the old parameters are restored.
+// otherwise the old parameters are restored. A trial over the KL bound
+// sets the next one's size from its KL (ls_kl_rescale).
 // Thread safety: functions mutate the given parameters; callers serialise.
 #ifndef GAMATR_RL_TRUST_REGION_H_
 #define GAMATR_RL_TRUST_REGION_H_
@@ -24,6 +25,13 @@ struct TrustRegionOptions {
   double ls_coef = 0.8;  // step fraction multiplier per backtrack
   int ls_steps = 10;
   double accept_ratio = 0.5;
+  // On a trial whose mean KL exceeds the bound, the next fraction is at
+  // most ls_kl_rescale * sqrt(kl_threshold / KL) times this one's: the
+  // quadratic model's fraction for a KL of ls_kl_rescale^2 times the bound,
+  // from the KL just measured. The line search then does not backtrack
+  // ls_coef at a time from a step several times too long. 0: plain
+  // backtracking. Not used in the penalty form.
+  double ls_kl_rescale = 0.95;
   // Penalty form of the paper: maximise L - penalty_c * KL_max instead of
   // constraining the mean KL. penalty_c is set per update by the caller
   // (C = 4 gamma max|A| / (1 - gamma)^2).

@@ -56,6 +56,24 @@ struct Fixture {
     LogProbs lp = ComputeLogProbs(actor->forward(obs), act);
     return (torch::exp(lp.total - old_lp.total) * adv).mean();
   }
+  // The surrogate's gradient and a one-forward line-search point on
+  // `params`; the caller sets the Fisher product.
+  TrustRegionProblem Problem(const std::vector<torch::Tensor>& params) {
+    TrustRegionProblem pb;
+    pb.params = params;
+    pb.gradient = [this, params] {
+      torch::Tensor l = Surrogate();
+      return SurrogateGradient{l.item<double>(), FlatGrad(l, params)};
+    };
+    pb.evaluate = [this] {
+      torch::NoGradGuard ng;
+      LineSearchPoint pt;
+      pt.surrogate = Surrogate().item<double>();
+      pt.kl = pt.kl_max = Kl().item<double>();
+      return pt;
+    };
+    return pb;
+  }
 };
 
 TEST(TrustRegionTest, FisherVectorProductEqualsExplicitHessianProduct) {
@@ -121,18 +139,7 @@ TEST(TrustRegionTest, GaussNewtonProductOfOutputFisherEqualsKlHessian) {
   ASSERT_TRUE(by_closures.accepted);
   const torch::Tensor end = FlatParams(params);
   SetFlatParams(params, start);
-  TrustRegionProblem pb;
-  pb.params = params;
-  pb.gradient = [&] {
-    torch::Tensor l = f.Surrogate();
-    return SurrogateGradient{l.item<double>(), FlatGrad(l, pb.params)};
-  };
-  pb.evaluate = [&] {
-    LineSearchPoint pt;
-    pt.surrogate = f.Surrogate().item<double>();
-    pt.kl = pt.kl_max = f.Kl().item<double>();
-    return pt;
-  };
+  TrustRegionProblem pb = f.Problem(params);
   // The product's graph belongs to the parameters it was built on.
   pb.fisher =
       GaussNewtonProduct([&] { return f.actor->forward(f.obs).List(); }, params,
@@ -166,13 +173,8 @@ TEST(TrustRegionTest, CurvatureSetsTheStepSizeOfAnUnderestimatedFisher) {
   };
   std::unique_ptr<GaussNewtonProduct> gn = product();
   auto curvature = [&](const torch::Tensor& v) {
-    const HeadOutputs u = HeadOutputs::FromList(
-        GaussNewtonProduct::JacobianVector(forward, params, v));
-    const std::vector<torch::Tensor> ul = u.List(), hl = fisher.Apply(u).List();
-    double s = 0;
-    for (size_t i = 0; i < ul.size(); ++i)
-      s += (ul[i] * hl[i]).sum().item<double>();
-    return s;
+    return fisher.Quadratic(HeadOutputs::FromList(
+        GaussNewtonProduct::JacobianVector(forward, params, v)));
   };
   // <J v, H J v> is v^T (J^T H J v).
   torch::Tensor v = torch::randn({n}, torch::kFloat64);
@@ -182,26 +184,30 @@ TEST(TrustRegionTest, CurvatureSetsTheStepSizeOfAnUnderestimatedFisher) {
   // A Fisher a quarter of the true one (as a subsample's can be along its
   // own solution) puts the full step at about four times the KL bound.
   const torch::Tensor start = FlatParams(params);
-  TrustRegionProblem pb;
-  pb.params = params;
-  pb.gradient = [&] {
-    torch::Tensor l = f.Surrogate();
-    return SurrogateGradient{l.item<double>(), FlatGrad(l, pb.params)};
-  };
-  pb.evaluate = [&] {
-    torch::NoGradGuard ng;
-    LineSearchPoint pt;
-    pt.surrogate = f.Surrogate().item<double>();
-    pt.kl = pt.kl_max = f.Kl().item<double>();
-    return pt;
-  };
+  TrustRegionProblem pb = f.Problem(params);
   pb.fisher = [&](const torch::Tensor& x) { return 0.25 * (*gn)(x); };
   TrustRegionOptions o;
   o.cg_damping = 1e-3;
   o.kl_threshold = 1e-3;  // where the KL is close to its quadratic model
+  o.ls_kl_rescale = 0;    // plain backtracking
   TrustRegionResult low = TrustRegionStep(pb, o);
   ASSERT_TRUE(low.accepted);
   EXPECT_GE(low.backtracks, 4);
+
+  // The KL rescale: the second trial is the quadratic model's fraction of
+  // the first, from the first trial's KL, and fits. (Here the KL grows
+  // faster than the quadratic far out, so the second trial falls short of
+  // the bound more than 0.95^2 would.)
+  SetFlatParams(params, start);
+  gn = product();
+  o.ls_kl_rescale = 0.95;
+  TrustRegionResult rescaled = TrustRegionStep(pb, o);
+  ASSERT_TRUE(rescaled.accepted);
+  EXPECT_EQ(rescaled.backtracks, 2) << rescaled.kl;
+  EXPECT_LE(rescaled.kl, o.kl_threshold);
+  EXPECT_GT(rescaled.kl, 0.5 * o.kl_threshold);
+
+  // With the true curvature for the step size the first trial fits.
   SetFlatParams(params, start);
   gn = product();
   // With the true curvature for the step size the first trial fits.

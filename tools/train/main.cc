@@ -115,8 +115,13 @@ void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
     critic.push_back(st.critic_s);
     std::printf(
         "update %d  total %.3f s  values %.3f  actors %.3f  critic "
-        "%.3f\n",
+        "%.3f ",
         r + 1, total.back(), values.back(), actors.back(), critic.back());
+    // Per agent: line-search trials and the accepted step's KL.
+    for (const auto& a : st.agents)
+      std::printf(" | agent %d trials %d kl %.4f", a.agent + 1, a.backtracks,
+                  a.kl);
+    std::printf("\n");
   }
   std::printf("median  total %.3f s  values %.3f  actors %.3f  critic %.3f\n",
               Median(total), Median(values), Median(actors), Median(critic));
