@@ -175,7 +175,7 @@ TEST(LearnerTest, CheckpointResumeIsBitIdentical) {
   // seed and the update count, both in the file.
   for (const std::string algo : {"ga-matr", "ippo"}) {
     TrainOptions o = Tiny(algo);
-    if (algo == "ga-matr") o.critic_minibatches = 3;
+    o.critic_minibatches = algo == "ga-matr" ? 3 : 1;
     env::EnvParams p = SmallEnv(8);
     TrainRun straight(o, p, 4);
     for (int i = 0; i < 4; ++i) straight.Iterate();
@@ -302,6 +302,7 @@ TEST(LearnerTest, CriticMinibatchesAreSeededStepsOnParts) {
     TrainOptions one = Tiny(gru ? "ga-matr" : "hatrpo");
     one.envs = 3;
     one.critic_gru = gru;
+    one.critic_minibatches = 1;
     TrainOptions three = one;
     three.critic_minibatches = 3;
     const env::EnvParams p = SmallEnv(12);

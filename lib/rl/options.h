@@ -58,12 +58,14 @@ struct TrainOptions {
   bool adv_norm = true;
   bool value_norm = true;
   double critic_lr = 5e-4;
-  int critic_epochs = 5;
-  // Each critic epoch shuffles the batch (rows, or env columns with
-  // critic_gru) and takes one optimiser step per minibatch of 1 /
-  // critic_minibatches of it. 1: one step on the whole batch per epoch,
-  // unshuffled.
-  int critic_minibatches = 1;
+  // Critic epochs per update. Each shuffles the batch (rows, or env columns
+  // with critic_gru) and takes one optimiser step per minibatch of 1 /
+  // critic_minibatches of it; critic_minibatches 1: one step on the whole
+  // batch, unshuffled. 1 x 5: five steps at a fifth of the passes of 5 x 1
+  // (the update benchmark and the paired learning runs in
+  // docs/benchmarks.md).
+  int critic_epochs = 1;
+  int critic_minibatches = 5;
   double huber_delta = 10.0;
   double value_clip = 0.2;
   double max_grad_norm = 10.0;
