@@ -10,11 +10,15 @@ set_tests_properties(gamatr_train_cli PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME gamatr_experiment_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/experiment_test.sh)
-set_tests_properties(gamatr_experiment_cli PROPERTIES LABELS "cli" TIMEOUT 300)
+# experiment_test.sh (a grid, a kill and resume, a report) and the
+# bad-input corpus take up to 2 min each in Release on 2 shared cores and
+# 2.5-3 x that under ASan: the timeouts only catch a hang, with room for
+# slow machines.
+set_tests_properties(gamatr_experiment_cli PROPERTIES LABELS "cli" TIMEOUT 900)
 add_test(NAME bad_input_corpus
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_test.sh)
-set_tests_properties(bad_input_corpus PROPERTIES LABELS "cli" TIMEOUT 300)
+set_tests_properties(bad_input_corpus PROPERTIES LABELS "cli" TIMEOUT 900)
 add_test(NAME gamatr_bus_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh)
