@@ -71,7 +71,10 @@ join)
   wait_for 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' || fail "the second worker never contributed"
   first2=$(grep -nE '^iter ' "$work/learner.log" | grep -m1 'groups 2 ' | sed -E 's/.*iter ([0-9]+)\/.*/\1/')
   # The new group's first iteration is at most the one after it formed.
-  (( first2 <= formed + 2 )) || fail "second worker joined late (formed after iter $formed, first used in $first2)"
+  # The learner logs the slot when it assigns it; the sim takes it one DDS
+  # hop later, and if an iteration starts in between (each is ~0.1 s
+  # here), that one still runs without the group: one iteration of slack.
+  (( first2 <= formed + 3 )) || fail "second worker joined late (formed after iter $formed, first used in $first2)"
   wait_count 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' 3 || fail "second worker stopped contributing"
   ;;
 kill_sim)
