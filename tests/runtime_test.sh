@@ -70,10 +70,10 @@ join)
   formed=$(grep -c '^iter ' "$work/learner.log")
   wait_for 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' || fail "the second worker never contributed"
   first2=$(grep -nE '^iter ' "$work/learner.log" | grep -m1 'groups 2 ' | sed -E 's/.*iter ([0-9]+)\/.*/\1/')
-  # The new group's first iteration is at most the one after it formed.
-  # The learner logs the slot when it assigns it; the sim takes it one DDS
-  # hop later, and if an iteration starts in between (each is ~0.1 s
-  # here), that one still runs without the group: one iteration of slack.
+  # The new group works from the iteration after it formed. `formed` is
+  # counted when the learner logs the assignment; the sim takes its slot
+  # one DDS hop later, and an iteration (~0.1 s here) that starts in
+  # between still runs without the group: hence one iteration of slack.
   (( first2 <= formed + 3 )) || fail "second worker joined late (formed after iter $formed, first used in $first2)"
   wait_count 60 "$work/learner.log" '^iter [0-9]+/200 .* groups 2 ' 3 || fail "second worker stopped contributing"
   ;;
