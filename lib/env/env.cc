@@ -262,6 +262,48 @@ Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
                             mask);
 }
 
+namespace {
+
+// The six fields of GUs 0..c-1 into their blocks of kStride floats from g
+// (the margin field, if any, is written later). A constant stride lets the
+// compiler turn the interleaving into vector shuffles.
+template <int kStride>
+__attribute__((always_inline)) inline void StoreGuFields(
+    int c, const float* rel_x, const float* rel_y, const float* near,
+    const uint8_t* taken, const uint8_t* mine, float* __restrict g) {
+  // Two GUs per iteration: their twelve fields as 4 + 2 + 4 + 2 stores of
+  // adjacent floats.
+  int i = 0;
+  for (; i + 1 < c; i += 2) {
+    float* b = g + i * kStride;
+    float* d = b + kStride;
+    b[ObsLayout::kGuRelX] = rel_x[i];
+    b[ObsLayout::kGuRelY] = rel_y[i];
+    // taken and pairings hold 0 / 1: converted, not branched on.
+    b[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i]);
+    b[ObsLayout::kGuMine] = static_cast<float>(mine[i]);
+    b[ObsLayout::kGuNearX] = near[i];
+    b[ObsLayout::kGuNearY] = near[c + i];
+    d[ObsLayout::kGuRelX] = rel_x[i + 1];
+    d[ObsLayout::kGuRelY] = rel_y[i + 1];
+    d[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i + 1]);
+    d[ObsLayout::kGuMine] = static_cast<float>(mine[i + 1]);
+    d[ObsLayout::kGuNearX] = near[i + 1];
+    d[ObsLayout::kGuNearY] = near[c + i + 1];
+  }
+  for (; i < c; ++i) {
+    float* b = g + i * kStride;
+    b[ObsLayout::kGuRelX] = rel_x[i];
+    b[ObsLayout::kGuRelY] = rel_y[i];
+    b[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i]);
+    b[ObsLayout::kGuMine] = static_cast<float>(mine[i]);
+    b[ObsLayout::kGuNearX] = near[i];
+    b[ObsLayout::kGuNearY] = near[c + i];
+  }
+}
+
+}  // namespace
+
 GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
   const EnvState& s = st_[e];
   const int M = p_.M, N = p_.N;
@@ -285,22 +327,24 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
   const uint8_t* taken = s.taken.data();
   const int stride = layout_.gu_stride;
   float* g = out + layout_.gu_base;
-  // The near fields in chunks of GUs: offsets / r into a buffer, one
-  // vectorised tanh over it, then out.
+  // Per chunk of GUs: each field in a contiguous buffer (vector loops over
+  // the GUs' x, then y), one vectorised tanh over the near fields, then
+  // every field into its GU's block in one pass.
   constexpr int kChunk = 32;
-  float near[2 * kChunk + 1];
+  float rel_x[kChunk], rel_y[kChunk];
+  float near[2 * kChunk + 1];  // x of the chunk's GUs, then y, [altitude]
   for (int n0 = 0; n0 < N; n0 += kChunk) {  // N >= M >= 1
     const int c = std::min(kChunk, N - n0);
-    for (int i = 0; i < c; ++i, g += stride) {
-      const int n = n0 + i;
-      const double dx = gx[n] - mx, dy = gy[n] - my;
-      g[ObsLayout::kGuRelX] = static_cast<float>(dx * inv_2a);
-      g[ObsLayout::kGuRelY] = static_cast<float>(dy * inv_2a);
-      near[2 * i] = static_cast<float>(dx * inv_r);
-      near[2 * i + 1] = static_cast<float>(dy * inv_r);
-      // taken and pairings hold 0 / 1: converted, not branched on.
-      g[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[n]);
-      g[ObsLayout::kGuMine] = static_cast<float>(mine[n]);
+    const double *cx = gx + n0, *cy = gy + n0;
+    for (int i = 0; i < c; ++i) {
+      const double dx = cx[i] - mx;
+      rel_x[i] = static_cast<float>(dx * inv_2a);
+      near[i] = static_cast<float>(dx * inv_r);
+    }
+    for (int i = 0; i < c; ++i) {
+      const double dy = cy[i] - my;
+      rel_y[i] = static_cast<float>(dy * inv_2a);
+      near[c + i] = static_cast<float>(dy * inv_r);
     }
     if (n0 == 0) {
       near[2 * c] = alt_near;
@@ -309,11 +353,12 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
     } else {
       TanhFloats(near, 2 * c);
     }
-    g -= c * stride;
-    for (int i = 0; i < c; ++i, g += stride) {
-      g[ObsLayout::kGuNearX] = near[2 * i];
-      g[ObsLayout::kGuNearY] = near[2 * i + 1];
+    if (stride == 6) {
+      StoreGuFields<6>(c, rel_x, rel_y, near, taken + n0, mine + n0, g);
+    } else {
+      StoreGuFields<7>(c, rel_x, rel_y, near, taken + n0, mine + n0, g);
     }
+    g += c * stride;
   }
   if (layout_.has_margin()) {
     // The UAVs after `agent` in the order have not broadcast at this step:
@@ -371,12 +416,16 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
   GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
   // The mask's constraints, checked without materialising the mask; the
   // slow path below only builds the error message.
-  int num_free = 0, count = 0, clash = 0;
-  for (int n = 0; n < N; ++n) {
-    const int taken = s.taken[n], pick = pairing[n] != 0;
-    num_free += 1 - taken;
-    count += pick;
-    clash |= pick & taken;
+  int num_free = N, count = 0, clash = 0;
+  {
+    const uint8_t* __restrict tk = s.taken.data();
+    const uint8_t* __restrict pk = pairing;
+    for (int n = 0; n < N; ++n) {
+      const int taken = tk[n], pick = pk[n] != 0;
+      num_free -= taken;
+      count += pick;
+      clash |= pick & taken;
+    }
   }
   const int later = p_.M - 1 - s.order_pos[agent];
   const int lo = later == 0 ? num_free : 1;
@@ -395,10 +444,15 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
                                      ": broadcast position is not finite");
     }
   }
-  uint8_t* cur = &s.cur_pairing[static_cast<size_t>(agent) * N];
+  // Local restrict pointers: through the vectors' byte stores the compiler
+  // would otherwise reload their data pointers at every GU.
+  uint8_t* __restrict cur = &s.cur_pairing[static_cast<size_t>(agent) * N];
+  uint8_t* __restrict taken = s.taken.data();
+  const uint8_t* __restrict pick = pairing;
   for (int n = 0; n < N; ++n) {
-    cur[n] = pairing[n] ? 1 : 0;
-    s.taken[n] |= cur[n];
+    const uint8_t b = pick[n] != 0;
+    cur[n] = b;
+    taken[n] |= b;
   }
   for (int i = 0; i < 3; ++i) {
     s.cur_pos[3 * agent + i] = pos[i];
@@ -418,7 +472,8 @@ Status BatchEnv::SubmitPairing(int e, int agent, const uint8_t* pairing) {
   return ApplyBroadcast(e, agent, pairing, pos);
 }
 
-Status BatchEnv::Advance(int e, const AgentAction* actions, int count) {
+GAMATR_ENV_CLONES Status BatchEnv::Advance(int e, const AgentAction* actions,
+                                           int count) {
   EnvState& s = st_[e];
   const int M = p_.M, N = p_.N;
   if (s.num_bcast != M) {

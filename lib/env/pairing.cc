@@ -11,9 +11,12 @@ Status ComputePairingMask(const uint8_t* taken, int N, int order_pos, int M,
                                    std::to_string(order_pos) + ")");
   }
   int num_free = 0;
+  // A local pointer: through mask->allowed the byte stores would make the
+  // compiler reload it at every GU.
+  uint8_t* __restrict allowed = mask->allowed;
   for (int n = 0; n < N; ++n) {
-    uint8_t f = taken[n] ? 0 : 1;
-    mask->allowed[n] = f;
+    const uint8_t f = taken[n] == 0;
+    allowed[n] = f;
     num_free += f;
   }
   int later = M - 1 - order_pos;
