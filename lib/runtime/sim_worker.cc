@@ -263,7 +263,8 @@ void SimWorker::ApplyDue(int t) {
       if (next < 0 || next == static_cast<int>(agent_)) break;
       const msg::EnvPairing* pe = inbox_.Find(t, next, env.env_id(e));
       if (!pe) break;
-      std::vector<uint8_t> pairing(params_.N, 0);
+      pairing_.assign(params_.N, 0);  // no allocation after the first
+      std::vector<uint8_t>& pairing = pairing_;
       bool ok = true;
       for (uint32_t g : pe->gus()) {
         if (g >= static_cast<uint32_t>(params_.N))
@@ -404,7 +405,8 @@ std::string SimWorker::Key() const {
 Status SimWorker::Broadcast(int t, int k, const std::vector<int>& envs) {
   const env::BatchEnv& env = *env_;
   const int N = params_.N;
-  msg::PairingBroadcast b;
+  msg::PairingBroadcast& b = bcast_;
+  b.Clear();
   b.set_run(cfg_.run);
   b.set_worker(worker_);
   b.set_episode(win_.start.episode());

@@ -164,6 +164,8 @@ class SimWorker {
   rl::RolloutBatch chunk_;  // chunk_steps x K of this agent (M = 1)
   std::vector<env::AgentAction> actions_;  // per env
   std::vector<int> envs_, group_;          // envs of a turn, one group
+  std::vector<uint8_t> pairing_;           // N, a received broadcast's GUs
+  msg::PairingBroadcast bcast_;            // reused: Clear keeps capacity
   rl::EnvActs turn_;
 };
 
