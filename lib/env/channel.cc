@@ -166,25 +166,94 @@ double StdRegularisedReward(const double* rates_mbps, int s, double lambda) {
   return ms.mean - lambda * ms.std;
 }
 
+namespace {
+
+// Shares of one option from the GUs' distance weights w (d^-alpha) and
+// draws u, with the sums of both over the UAV's GUs: AllocateShares'
+// expressions, term for term, before the minimum.
+inline void OptionShares(AllocOption option, int s, const double* w,
+                         const double* u, double sum_w, double sum_u, double c1,
+                         double c2, double* out) {
+  switch (option) {
+    case AllocOption::kRandom:
+      for (int i = 0; i < s; ++i) out[i] = u[i] / sum_u;
+      break;
+    case AllocOption::kEven:
+      for (int i = 0; i < s; ++i) out[i] = 1.0 / s;
+      break;
+    case AllocOption::kDistance:
+      for (int i = 0; i < s; ++i) out[i] = w[i] / sum_w;
+      break;
+    case AllocOption::kMixed:
+      for (int i = 0; i < s; ++i)
+        out[i] = c1 * (w[i] / sum_w) + c2 * (u[i] / sum_u);
+      break;
+  }
+}
+
+// EnforceMinimum, called only where it changes something.
+inline void Minimum(int s, double min_share, double* share) {
+  if (min_share * s >= 1.0) {
+    EnforceMinimum(s, min_share, share);
+    return;
+  }
+  if (min_share <= 0) return;
+  bool any_below = false;
+  for (int i = 0; i < s; ++i) any_below |= share[i] < min_share;
+  if (any_below) EnforceMinimum(s, min_share, share);
+}
+
+inline bool UsesDistance(AllocOption o) {
+  return o == AllocOption::kDistance || o == AllocOption::kMixed;
+}
+inline bool UsesDraws(AllocOption o) {
+  return o == AllocOption::kRandom || o == AllocOption::kMixed;
+}
+
+}  // namespace
+
+// AllocateShares twice, fused: the distances, the distance weights and
+// the sums that both options need in one pass, each share in one more.
+// Every value is the same expression in the same order as there (the sums
+// run over i upwards), so the bits equal AllocateShares' (env_test's
+// digests).
 GAMATR_ENV_CLONES void UavRateParts(const EnvParams& p, const ChannelConsts& k,
                                     const double* uav, const double* gu_xy,
                                     int s, AllocOption power,
                                     AllocOption bandwidth, const double* u_p,
                                     const double* u_b, double* work,
                                     double* b_hz, double* arg) {
+  if (s <= 0) return;
   double* d2 = work;
   double* sp = work + s;
-  double* sb = work + 2 * s;
+  double* sb = work + 2 * s;  // the distance weights until the shares
+  const double ux = uav[0], uy = uav[1], dz = uav[2];
   for (int i = 0; i < s; ++i) {
-    double dx = uav[0] - gu_xy[2 * i];
-    double dy = uav[1] - gu_xy[2 * i + 1];
-    double dz = uav[2];
-    double v = dx * dx + dy * dy + dz * dz;
+    const double dx = ux - gu_xy[2 * i];
+    const double dy = uy - gu_xy[2 * i + 1];
+    const double v = dx * dx + dy * dy + dz * dz;
     d2[i] = v < 1e-4 ? 1e-4 : v;
   }
-  AllocateShares(power, s, d2, u_p, p.alpha, p.c1, p.c2, p.p_min_frac, sp);
-  AllocateShares(bandwidth, s, d2, u_b, p.alpha, p.c1, p.c2,
-                 p.b_min_Hz / p.B_total_Hz, sb);
+  double sum_w = 0, sum_up = 0, sum_ub = 0;
+  if (UsesDistance(power) || UsesDistance(bandwidth)) {
+    // d^-alpha = (d^2)^(-alpha/2); alpha = 2 is the default fast path.
+    if (p.alpha == 2.0) {
+      for (int i = 0; i < s; ++i) sb[i] = 1.0 / d2[i];
+    } else {
+      for (int i = 0; i < s; ++i) sb[i] = std::pow(d2[i], -0.5 * p.alpha);
+    }
+    for (int i = 0; i < s; ++i) sum_w += sb[i];
+  }
+  if (UsesDraws(power)) {
+    for (int i = 0; i < s; ++i) sum_up += u_p[i];
+  }
+  if (UsesDraws(bandwidth)) {
+    for (int i = 0; i < s; ++i) sum_ub += u_b[i];
+  }
+  OptionShares(power, s, sb, u_p, sum_w, sum_up, p.c1, p.c2, sp);
+  OptionShares(bandwidth, s, sb, u_b, sum_w, sum_ub, p.c1, p.c2, sb);
+  Minimum(s, p.p_min_frac, sp);
+  Minimum(s, p.b_min_Hz / p.B_total_Hz, sb);
   const double p_w = k.p_total_w;
   for (int i = 0; i < s; ++i) {
     // FastRateBps's terms, in its order.

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -116,6 +117,8 @@ BatchEnv::BatchEnv(const Options& o)
     s.cur_pairing.assign(static_cast<size_t>(M) * N, 0);
     s.cur_pos.assign(3 * M, 0.0);
     s.last_pairing.assign(static_cast<size_t>(M) * N, 0);
+    s.cur_pairing_f.assign(static_cast<size_t>(M) * N, 0.0f);
+    s.last_pairing_f.assign(static_cast<size_t>(M) * N, 0.0f);
     s.last_pos.assign(3 * M, 0.0);
     s.result.assign(M, AgentStep{});
     s.gu_rate.assign(N, 0.0);
@@ -189,6 +192,7 @@ void BatchEnv::Reset(int e, uint32_t episode) {
   // (they are counter-derived) and no pairing.
   std::copy(s.uav_pos.begin(), s.uav_pos.end(), s.last_pos.begin());
   std::fill(s.last_pairing.begin(), s.last_pairing.end(), 0);
+  std::fill(s.last_pairing_f.begin(), s.last_pairing_f.end(), 0.0f);
   std::fill(s.result.begin(), s.result.end(), AgentStep{});
   std::fill(s.gu_rate.begin(), s.gu_rate.end(), 0.0);
   OpenStep(e);
@@ -265,40 +269,24 @@ Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
 namespace {
 
 // The six fields of GUs 0..c-1 into their blocks of kStride floats from g
-// (the margin field, if any, is written later). A constant stride lets the
-// compiler turn the interleaving into vector shuffles.
+// (the margin field, if any, is written later): rel, fm and near hold each
+// GU's two fields of a pair (x, y; free, mine; near x, near y) side by
+// side, so a block takes three copies of 8 bytes.
 template <int kStride>
-__attribute__((always_inline)) inline void StoreGuFields(
-    int c, const float* rel_x, const float* rel_y, const float* near,
-    const uint8_t* taken, const uint8_t* mine, float* __restrict g) {
-  // Two GUs per iteration: their twelve fields as 4 + 2 + 4 + 2 stores of
-  // adjacent floats.
-  int i = 0;
-  for (; i + 1 < c; i += 2) {
+__attribute__((always_inline)) inline void StoreGuFields(int c,
+                                                         const float* rel,
+                                                         const float* fm,
+                                                         const float* near,
+                                                         float* __restrict g) {
+  static_assert(ObsLayout::kGuRelY == ObsLayout::kGuRelX + 1 &&
+                    ObsLayout::kGuMine == ObsLayout::kGuFree + 1 &&
+                    ObsLayout::kGuNearY == ObsLayout::kGuNearX + 1,
+                "the pairs of fields are adjacent");
+  for (int i = 0; i < c; ++i) {
     float* b = g + i * kStride;
-    float* d = b + kStride;
-    b[ObsLayout::kGuRelX] = rel_x[i];
-    b[ObsLayout::kGuRelY] = rel_y[i];
-    // taken and pairings hold 0 / 1: converted, not branched on.
-    b[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i]);
-    b[ObsLayout::kGuMine] = static_cast<float>(mine[i]);
-    b[ObsLayout::kGuNearX] = near[i];
-    b[ObsLayout::kGuNearY] = near[c + i];
-    d[ObsLayout::kGuRelX] = rel_x[i + 1];
-    d[ObsLayout::kGuRelY] = rel_y[i + 1];
-    d[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i + 1]);
-    d[ObsLayout::kGuMine] = static_cast<float>(mine[i + 1]);
-    d[ObsLayout::kGuNearX] = near[i + 1];
-    d[ObsLayout::kGuNearY] = near[c + i + 1];
-  }
-  for (; i < c; ++i) {
-    float* b = g + i * kStride;
-    b[ObsLayout::kGuRelX] = rel_x[i];
-    b[ObsLayout::kGuRelY] = rel_y[i];
-    b[ObsLayout::kGuFree] = 1.0f - static_cast<float>(taken[i]);
-    b[ObsLayout::kGuMine] = static_cast<float>(mine[i]);
-    b[ObsLayout::kGuNearX] = near[i];
-    b[ObsLayout::kGuNearY] = near[c + i];
+    std::memcpy(b + ObsLayout::kGuRelX, rel + 2 * i, 2 * sizeof(float));
+    std::memcpy(b + ObsLayout::kGuFree, fm + 2 * i, 2 * sizeof(float));
+    std::memcpy(b + ObsLayout::kGuNearX, near + 2 * i, 2 * sizeof(float));
   }
 }
 
@@ -321,30 +309,34 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
   // out[3], the altitude over one step's reach, is tanh'd with the first
   // chunk of near fields below.
   const float alt_near = static_cast<float>((me[2] - p_.z_min_m) * inv_r);
-  const uint8_t* mine = &s.last_pairing[static_cast<size_t>(agent) * N];
+  const float* mine = &s.last_pairing_f[static_cast<size_t>(agent) * N];
   const double *gx = s.gu_x.data(), *gy = s.gu_y.data();
   const double mx = me[0], my = me[1];
   const uint8_t* taken = s.taken.data();
   const int stride = layout_.gu_stride;
   float* g = out + layout_.gu_base;
-  // Per chunk of GUs: each field in a contiguous buffer (vector loops over
-  // the GUs' x, then y), one vectorised tanh over the near fields, then
-  // every field into its GU's block in one pass.
+  // Per chunk of GUs: the fields in pairs into contiguous buffers (vector
+  // loops over the GUs), one vectorised tanh over the near fields, then
+  // every GU's block in one pass.
   constexpr int kChunk = 32;
-  float rel_x[kChunk], rel_y[kChunk];
-  float near[2 * kChunk + 1];  // x of the chunk's GUs, then y, [altitude]
+  float rel[2 * kChunk], fm[2 * kChunk];
+  float near[2 * kChunk + 1];               // per GU x then y; [altitude]
   for (int n0 = 0; n0 < N; n0 += kChunk) {  // N >= M >= 1
     const int c = std::min(kChunk, N - n0);
     const double *cx = gx + n0, *cy = gy + n0;
     for (int i = 0; i < c; ++i) {
-      const double dx = cx[i] - mx;
-      rel_x[i] = static_cast<float>(dx * inv_2a);
-      near[i] = static_cast<float>(dx * inv_r);
+      const double dx = cx[i] - mx, dy = cy[i] - my;
+      rel[2 * i] = static_cast<float>(dx * inv_2a);
+      rel[2 * i + 1] = static_cast<float>(dy * inv_2a);
+      near[2 * i] = static_cast<float>(dx * inv_r);
+      near[2 * i + 1] = static_cast<float>(dy * inv_r);
     }
+    const uint8_t* ct = taken + n0;
+    const float* cm = mine + n0;
     for (int i = 0; i < c; ++i) {
-      const double dy = cy[i] - my;
-      rel_y[i] = static_cast<float>(dy * inv_2a);
-      near[c + i] = static_cast<float>(dy * inv_r);
+      // taken holds 0 / 1: converted, not branched on.
+      fm[2 * i] = 1.0f - static_cast<float>(ct[i]);
+      fm[2 * i + 1] = cm[i];
     }
     if (n0 == 0) {
       near[2 * c] = alt_near;
@@ -354,9 +346,9 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
       TanhFloats(near, 2 * c);
     }
     if (stride == 6) {
-      StoreGuFields<6>(c, rel_x, rel_y, near, taken + n0, mine + n0, g);
+      StoreGuFields<6>(c, rel, fm, near, g);
     } else {
-      StoreGuFields<7>(c, rel_x, rel_y, near, taken + n0, mine + n0, g);
+      StoreGuFields<7>(c, rel, fm, near, g);
     }
     g += c * stride;
   }
@@ -394,13 +386,13 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
     if (j == agent) continue;
     bool fresh = s.order_pos[j] < s.num_bcast;
     const double* pos = fresh ? &s.cur_pos[3 * j] : &s.last_pos[3 * j];
-    const uint8_t* pair = fresh ? &s.cur_pairing[static_cast<size_t>(j) * N]
-                                : &s.last_pairing[static_cast<size_t>(j) * N];
+    const float* pair = fresh ? &s.cur_pairing_f[static_cast<size_t>(j) * N]
+                              : &s.last_pairing_f[static_cast<size_t>(j) * N];
     o[0] = static_cast<float>(pos[0] * inv_a);
     o[1] = static_cast<float>(pos[1] * inv_a);
     o[2] = static_cast<float>((pos[2] - z_mid) * inv_zh);
     o[3] = fresh ? 1.0f : 0.0f;
-    for (int n = 0; n < N; ++n) o[4 + n] = static_cast<float>(pair[n]);
+    std::copy_n(pair, N, o + 4);
     o += layout_.other_stride;
   }
   out[layout_.time] =
@@ -409,8 +401,9 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
       M > 1 ? static_cast<double>(s.order_pos[agent]) / (M - 1) : 0.0);
 }
 
-Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
-                                const double* pos) {
+GAMATR_ENV_CLONES Status BatchEnv::ApplyBroadcast(int e, int agent,
+                                                  const uint8_t* pairing,
+                                                  const double* pos) {
   EnvState& s = st_[e];
   const int N = p_.N;
   GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
@@ -421,7 +414,7 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
     const uint8_t* __restrict tk = s.taken.data();
     const uint8_t* __restrict pk = pairing;
     for (int n = 0; n < N; ++n) {
-      const int taken = tk[n], pick = pk[n] != 0;
+      const uint8_t taken = tk[n], pick = pk[n] != 0;
       num_free -= taken;
       count += pick;
       clash |= pick & taken;
@@ -447,6 +440,7 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
   // Local restrict pointers: through the vectors' byte stores the compiler
   // would otherwise reload their data pointers at every GU.
   uint8_t* __restrict cur = &s.cur_pairing[static_cast<size_t>(agent) * N];
+  float* __restrict cur_f = &s.cur_pairing_f[static_cast<size_t>(agent) * N];
   uint8_t* __restrict taken = s.taken.data();
   const uint8_t* __restrict pick = pairing;
   for (int n = 0; n < N; ++n) {
@@ -454,6 +448,7 @@ Status BatchEnv::ApplyBroadcast(int e, int agent, const uint8_t* pairing,
     cur[n] = b;
     taken[n] |= b;
   }
+  for (int n = 0; n < N; ++n) cur_f[n] = static_cast<float>(cur[n]);
   for (int i = 0; i < 3; ++i) {
     s.cur_pos[3 * agent + i] = pos[i];
     s.uav_pos[3 * agent + i] = pos[i];
@@ -620,6 +615,8 @@ GAMATR_ENV_CLONES Status BatchEnv::Advance(int e, const AgentAction* actions,
   }
 
   std::copy(s.cur_pairing.begin(), s.cur_pairing.end(), s.last_pairing.begin());
+  std::copy(s.cur_pairing_f.begin(), s.cur_pairing_f.end(),
+            s.last_pairing_f.begin());
   std::copy(s.cur_pos.begin(), s.cur_pos.end(), s.last_pos.begin());
   ++s.step;
   OpenStep(e);

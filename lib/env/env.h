@@ -202,9 +202,12 @@ class BatchEnv {
     std::vector<uint8_t> cur_pairing;   // M x N, this step's broadcasts
     std::vector<double> cur_pos;        // M x 3
     std::vector<uint8_t> last_pairing;  // M x N, previous step's broadcasts
-    std::vector<double> last_pos;       // M x 3
-    std::vector<AgentStep> result;      // M
-    std::vector<double> gu_rate;        // N
+    // The same two as 0.0f / 1.0f, converted once per broadcast for the
+    // observations (M - 1 of them read each agent's pairing).
+    std::vector<float> cur_pairing_f, last_pairing_f;
+    std::vector<double> last_pos;   // M x 3
+    std::vector<AgentStep> result;  // M
+    std::vector<double> gu_rate;    // N
   };
 
   BatchEnv(const Options& o);
