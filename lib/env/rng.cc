@@ -50,20 +50,15 @@ __attribute__((always_inline)) inline void PhiloxLanes(
 
 // Integer-only: the same bits on every machine and compiler, and in each
 // clone: AVX2 where the CPU has it, else the x86-64 baseline. Blocks of 16
-// entities while at least 9 remain (more independent work per round), else
-// of 8.
+// entities, the last one stored in part: under callgrind a block of 8 took
+// 1.5 x the instructions of a block of 16 (paper-2x8's 8 GUs).
 GAMATR_ENV_CLONES void Uniforms4OverEntities(uint64_t seed, Counter c,
                                              int count, double* a, double* b,
                                              double* d, double* e) {
   const uint32_t tail = (static_cast<uint32_t>(c.purpose) << 8) | c.block;
-  int base = 0;
-  for (; count - base > 8; base += 16) {
+  for (int base = 0; base < count; base += 16) {
     const int n = count - base < 16 ? count - base : 16;
     PhiloxLanes<16>(seed, c, tail, base, n, a, b, d, e);
-  }
-  for (; base < count; base += 8) {
-    const int n = count - base < 8 ? count - base : 8;
-    PhiloxLanes<8>(seed, c, tail, base, n, a, b, d, e);
   }
 }
 
