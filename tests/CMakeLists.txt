@@ -24,7 +24,7 @@ add_test(NAME gamatr_bus_cli
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh)
 set_tests_properties(gamatr_bus_cli PROPERTIES LABELS "cli;bus" TIMEOUT 180)
 foreach(t one_worker join kill_sim kill_learner bit_exact bit_exact_windows
-          bit_exact_groups kill_sim_windows)
+          bit_exact_groups bit_exact_pipelined kill_sim_windows)
   add_test(NAME runtime_${t}
            COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/runtime_test.sh ${t})

@@ -174,6 +174,30 @@ bit_exact_groups)
   done
   echo "identical: 2 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
   ;;
+bit_exact_pipelined)
+  # The fixed order with turns in 4 groups of 3 envs: each sim takes a
+  # group's turn of the next step while the later agents still act on
+  # another group (the pipelined rows), and the chunks of 7 steps end
+  # inside the 20-step windows. Every batch equals the in-process
+  # trainer's, bit for bit.
+  OPT_SETS=(--set train.rollout_steps=20 --set train.turn_groups=4 --set train.turn_group_min=3)
+  "$BIN/gamatr-train" --algo ga-matr --scenario paper-3x9 --seed 3 --envs 12 --iterations 3 \
+    "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
+    --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
+  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-3x9 --seed 3 "${ENV_SETS[@]}" "${OPT_SETS[@]}" \
+    --iterations 3 --dump-batches "$work/dds" >> "$work/learner.log" 2>&1 &
+  pids+=($!); learner_pid=$!
+  for s in a b c; do
+    "$BIN/gamatr-sim" --envs 12 --chunk-steps 7 > "$work/$s.log" 2>&1 &
+    pids+=($!)
+  done
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  for i in 0 1 2; do
+    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
+    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
+  done
+  echo "identical: 3 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+  ;;
 kill_sim_windows)
   # rollout_steps = T_max / 4. SIGKILL one sim of worker 1 mid-episode: its
   # replacement's group begins its next window on fresh worlds (the learner

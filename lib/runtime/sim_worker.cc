@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 
@@ -468,7 +469,7 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
 
 Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
   env::BatchEnv& env = *env_;
-  const int K = env.num_envs(), me = static_cast<int>(agent_);
+  const int K = env.num_envs();
   const int t = win_.first + row;
   // Each env is advanced as soon as its last pairing is in, while the later
   // agents still act on the others (turns in groups). Envs are independent,
@@ -484,15 +485,7 @@ Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
         continue;
       }
       failed = env.Advance(e, &actions_[e], 1);
-      const env::AgentStep& r = env.LastStep(e, me);
-      const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
-      chunk_.reward[idx] = static_cast<float>(r.reward);
-      chunk_.mean_rate[idx] = static_cast<float>(r.mean_mbps);
-      chunk_.std_rate[idx] = static_cast<float>(r.std_mbps);
-      ep_reward_[e] += r.reward;
-      ep_rate_[e] += r.mean_mbps;
-      ep_std_[e] += r.std_mbps;
-      ep_served_[e] += r.num_paired;
+      if (failed.ok()) RecordStep(row, e);
     }
     return left == 0 || !failed.ok();
   };
@@ -502,6 +495,18 @@ Status SimWorker::AdvanceStep(int row, const std::atomic<bool>& stop) {
   RecordTrace(t == 0, t + 1 == params_.T_max);
   stats_.env_steps += K;
   return Status::Ok();
+}
+
+void SimWorker::RecordStep(int row, int e) {
+  const env::AgentStep& r = env_->LastStep(e, static_cast<int>(agent_));
+  const size_t idx = chunk_.StepIndex(row - win_.chunk_begin, e, 0);
+  chunk_.reward[idx] = static_cast<float>(r.reward);
+  chunk_.mean_rate[idx] = static_cast<float>(r.mean_mbps);
+  chunk_.std_rate[idx] = static_cast<float>(r.std_mbps);
+  ep_reward_[e] += r.reward;
+  ep_rate_[e] += r.mean_mbps;
+  ep_std_[e] += r.std_mbps;
+  ep_served_[e] += r.num_paired;
 }
 
 void SimWorker::RecordTrace(bool first_step, bool last_step) {
@@ -553,6 +558,107 @@ Status SimWorker::FlushChunk(int row_end, bool final) {
                      kTrajectoryPublishTimeoutS);
 }
 
+Status SimWorker::RunRows(const std::atomic<bool>& stop) {
+  const int C = opt_.chunk_steps;
+  for (int row = 0; row < win_.T; ++row) {
+    const double t_row = MonotonicSeconds();
+    GAMATR_RETURN_IF_ERROR(TakeTurns(row, stop));
+    GAMATR_RETURN_IF_ERROR(AdvanceStep(row, stop));
+    step_seconds_.Observe(MonotonicSeconds() - t_row);
+    if (row + 1 == win_.T) {
+      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, true));
+    } else if (row + 1 - win_.chunk_begin == C) {
+      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, false));
+    }
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), me = static_cast<int>(agent_);
+  const int C = opt_.chunk_steps;
+  const int k = env.OrderPosition(0, me);
+  for (int e = 1; e < K; ++e) {
+    if (env.OrderPosition(e, me) != k) {
+      return Status::Internal("fixed order: agent " + std::to_string(me) +
+                              " at different positions across envs");
+    }
+  }
+  envs_.resize(K);
+  for (int e = 0; e < K; ++e) envs_[e] = e;
+  const int G = rl::TurnGroupCount(K, cfg_.turn_groups, cfg_.turn_group_min);
+  std::vector<std::vector<int>> groups(G);
+  for (int g = 0; g < G; ++g) rl::TurnGroup(envs_, g, G, &groups[g]);
+  std::vector<int> row(G, 0);        // each group's next window row
+  std::vector<uint8_t> acted(G, 0);  // its turn of that row is taken
+  rl::TurnRecord rec;
+  rec.batch = &chunk_;
+  rec.slot = 0;
+  rec.actions = actions_.data();
+  rec.stride = 1;
+  int rows_done = 0;  // rows that every group has completed
+  double t_row = MonotonicSeconds();
+  double deadline = t_row + opt_.peer_timeout_s;
+  auto all_next = [&](const std::vector<int>& group, int agent) {
+    for (int e : group)
+      if (env.NextAgent(e) != agent) return false;
+    return true;
+  };
+  while (rows_done < win_.T) {
+    const int chunk_end = std::min(win_.T, win_.chunk_begin + C);
+    bool progressed = false;
+    for (int g = 0; g < G; ++g) {
+      if (row[g] >= chunk_end) continue;
+      const int t = win_.first + row[g];
+      ApplyDue(t);
+      if (!acted[g] && all_next(groups[g], me)) {
+        rec.t = row[g] - win_.chunk_begin;
+        GAMATR_RETURN_IF_ERROR(
+            rl::TakeTurn(net_, env, groups[g], me, cfg_.seed, rec, &turn_));
+        GAMATR_RETURN_IF_ERROR(Broadcast(t, k, groups[g]));
+        acted[g] = 1;
+        progressed = true;
+        ApplyDue(t);  // the later agents' pairings that came meanwhile
+      }
+      if (acted[g] && all_next(groups[g], -1)) {
+        for (int e : groups[g]) {
+          GAMATR_RETURN_IF_ERROR(env.Advance(e, &actions_[e], 1));
+          RecordStep(row[g], e);
+        }
+        if (g == 0) RecordTrace(t == 0, t + 1 == params_.T_max);
+        stats_.env_steps += static_cast<int64_t>(groups[g].size());
+        acted[g] = 0;
+        ++row[g];
+        progressed = true;
+      }
+    }
+    const int least = *std::min_element(row.begin(), row.end());
+    for (; rows_done < least; ++rows_done) {
+      const double now = MonotonicSeconds();
+      step_seconds_.Observe(now - t_row);
+      t_row = now;
+      inbox_.DropBefore(win_.first + rows_done + 1);
+    }
+    if (rows_done == chunk_end && chunk_end > win_.chunk_begin) {
+      GAMATR_RETURN_IF_ERROR(FlushChunk(chunk_end, chunk_end == win_.T));
+    }
+    if (progressed) {
+      deadline = MonotonicSeconds() + opt_.peer_timeout_s;
+      continue;
+    }
+    if (stop) return Status::Unavailable("stopping");
+    if (MonotonicSeconds() > deadline) {
+      return Status::Timeout("no broadcast from the group for " +
+                             std::to_string(opt_.peer_timeout_s) +
+                             " s at step " +
+                             std::to_string(win_.first + rows_done));
+    }
+    GAMATR_RETURN_IF_ERROR(Pump(0.05));
+  }
+  return Status::Ok();
+}
+
 Status SimWorker::RunWindow(const msg::Control& start,
                             const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(ApplyStartWeights(start));
@@ -564,16 +670,10 @@ Status SimWorker::RunWindow(const msg::Control& start,
   const int K = env_->num_envs(), C = opt_.chunk_steps;
   chunk_.Resize(C, K, 1, params_.N, env_->layout().dim);
   actions_.assign(K, env::AgentAction{});
-  for (int row = 0; row < win_.T; ++row) {
-    const double t_row = MonotonicSeconds();
-    GAMATR_RETURN_IF_ERROR(TakeTurns(row, stop));
-    GAMATR_RETURN_IF_ERROR(AdvanceStep(row, stop));
-    step_seconds_.Observe(MonotonicSeconds() - t_row);
-    if (row + 1 == win_.T) {
-      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, true));
-    } else if (row + 1 - win_.chunk_begin == C) {
-      GAMATR_RETURN_IF_ERROR(FlushChunk(row + 1, false));
-    }
+  if (params_.random_order) {
+    GAMATR_RETURN_IF_ERROR(RunRows(stop));
+  } else {
+    GAMATR_RETURN_IF_ERROR(RunRowsPipelined(stop));
   }
   cur_start_ = 0;
   inbox_.SetCurrent(0);

@@ -93,6 +93,19 @@ class SimWorker {
   // Waits for the whole group, advances every env and records the rewards.
   Status AdvanceStep(int row, const std::atomic<bool>& stop);
   void RecordTrace(bool first_step, bool last_step);
+  // The window's rows one after another: TakeTurns, AdvanceStep, flushes.
+  Status RunRows(const std::atomic<bool>& stop);
+  // The window's rows under the fixed order, where every env has this agent
+  // at the same position, so a turn's groups are the same at every step:
+  // each group goes through its rows on its own (its turn, then its advance
+  // once the later agents' pairings are in), so this sim takes its turn of
+  // step t + 1 on one group while the later agents still act on another of
+  // step t. No group passes the end of the chunk before the chunk is
+  // flushed. Per group the order of the calls is that of RunRows, and envs
+  // are independent, so both give the same bits.
+  Status RunRowsPipelined(const std::atomic<bool>& stop);
+  // Records env e's step results at window row `row` after its Advance.
+  void RecordStep(int row, int e);
   // Publishes the chunk's rows up to window row `row_end`.
   Status FlushChunk(int row_end, bool final);
   std::string Key() const;  // the sample key of this sim's slot
