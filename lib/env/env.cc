@@ -261,7 +261,7 @@ Status BatchEnv::CheckTurn(int e, int agent) const {
 
 Status BatchEnv::Mask(int e, int agent, PairingMask* mask) const {
   const EnvState& s = st_[e];
-  GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
+  if (!IsTurn(e, agent)) return CheckTurn(e, agent);
   return ComputePairingMask(s.taken.data(), p_.N, s.order_pos[agent], p_.M,
                             mask);
 }
@@ -406,7 +406,7 @@ GAMATR_ENV_CLONES Status BatchEnv::ApplyBroadcast(int e, int agent,
                                                   const double* pos) {
   EnvState& s = st_[e];
   const int N = p_.N;
-  GAMATR_RETURN_IF_ERROR(CheckTurn(e, agent));
+  if (!IsTurn(e, agent)) return CheckTurn(e, agent);
   // The mask's constraints, checked without materialising the mask; the
   // slow path below only builds the error message.
   int num_free = N, count = 0, clash = 0;

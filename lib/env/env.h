@@ -213,6 +213,13 @@ class BatchEnv {
   BatchEnv(const Options& o);
   // OK if `agent` is in range and next in env e's pairing order.
   Status CheckTurn(int e, int agent) const;
+  // CheckTurn's test without the message: the hot paths call CheckTurn
+  // only when this is false.
+  bool IsTurn(int e, int agent) const {
+    const EnvState& s = st_[e];
+    return agent >= 0 && agent < p_.M && s.num_bcast < p_.M &&
+           s.order[s.num_bcast] == agent;
+  }
   void DrawOrder(int e);
   void OpenStep(int e);
 

@@ -2,10 +2,13 @@
 
 #include <string>
 
+#include "env/simd.h"
+
 namespace gamatr::env {
 
-Status ComputePairingMask(const uint8_t* taken, int N, int order_pos, int M,
-                          PairingMask* mask) {
+GAMATR_ENV_CLONES Status ComputePairingMask(const uint8_t* taken, int N,
+                                            int order_pos, int M,
+                                            PairingMask* mask) {
   if (order_pos < 0 || order_pos >= M) {
     return Status::InvalidArgument("order_pos: must be in [0, M) (got " +
                                    std::to_string(order_pos) + ")");
