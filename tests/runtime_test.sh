@@ -44,6 +44,29 @@ wait_exit() {  # wait_exit PID SECONDS
   return 124
 }
 
+# grouped_bit_exact ITERATIONS [SIM ARGS...]: ga-matr on paper-3x9 with
+# 12 envs and OPT_SETS, in process and over DDS (3 sims with SIM ARGS);
+# every one of the ITERATIONS batches must be equal, byte for byte.
+grouped_bit_exact() {
+  local n=$1 i s; shift
+  "$BIN/gamatr-train" --algo ga-matr --scenario paper-3x9 --seed 3 --envs 12 --iterations "$n" \
+    "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
+    --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
+  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-3x9 --seed 3 "${ENV_SETS[@]}" "${OPT_SETS[@]}" \
+    --iterations "$n" --dump-batches "$work/dds" >> "$work/learner.log" 2>&1 &
+  pids+=($!); learner_pid=$!
+  for s in a b c; do
+    "$BIN/gamatr-sim" --envs 12 "$@" > "$work/$s.log" 2>&1 &
+    pids+=($!)
+  done
+  wait_exit "$learner_pid" 120 || fail "learner did not finish"
+  for ((i = 0; i < n; i++)); do
+    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
+    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
+  done
+  echo "identical: $n batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+}
+
 case $test_name in
 one_worker)
   # One worker, two iterations after version 0: versions 1 and 2 are
@@ -157,22 +180,7 @@ bit_exact_groups)
   # batch equals the in-process trainer's, bit for bit.
   OPT_SETS=(--set random_order=true --set train.rollout_steps=20 --set train.turn_groups=4
             --set train.turn_group_min=3)
-  "$BIN/gamatr-train" --algo ga-matr --scenario paper-3x9 --seed 3 --envs 12 --iterations 2 \
-    "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
-    --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
-  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-3x9 --seed 3 "${ENV_SETS[@]}" "${OPT_SETS[@]}" \
-    --iterations 2 --dump-batches "$work/dds" >> "$work/learner.log" 2>&1 &
-  pids+=($!); learner_pid=$!
-  for s in a b c; do
-    "$BIN/gamatr-sim" --envs 12 > "$work/$s.log" 2>&1 &
-    pids+=($!)
-  done
-  wait_exit "$learner_pid" 120 || fail "learner did not finish"
-  for i in 0 1; do
-    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
-    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
-  done
-  echo "identical: 2 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+  grouped_bit_exact 2
   ;;
 bit_exact_pipelined)
   # The fixed order with turns in 4 groups of 3 envs: each sim takes a
@@ -181,22 +189,7 @@ bit_exact_pipelined)
   # inside the 20-step windows. Every batch equals the in-process
   # trainer's, bit for bit.
   OPT_SETS=(--set train.rollout_steps=20 --set train.turn_groups=4 --set train.turn_group_min=3)
-  "$BIN/gamatr-train" --algo ga-matr --scenario paper-3x9 --seed 3 --envs 12 --iterations 3 \
-    "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
-    --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
-  "$BIN/gamatr-learner" --algo ga-matr --scenario paper-3x9 --seed 3 "${ENV_SETS[@]}" "${OPT_SETS[@]}" \
-    --iterations 3 --dump-batches "$work/dds" >> "$work/learner.log" 2>&1 &
-  pids+=($!); learner_pid=$!
-  for s in a b c; do
-    "$BIN/gamatr-sim" --envs 12 --chunk-steps 7 > "$work/$s.log" 2>&1 &
-    pids+=($!)
-  done
-  wait_exit "$learner_pid" 120 || fail "learner did not finish"
-  for i in 0 1 2; do
-    [[ -s $work/dds/batch-$i.bin ]] || fail "no DDS batch dump of iteration $i"
-    cmp "$work/inproc/batch-$i.bin" "$work/dds/batch-$i.bin" || fail "DDS batch $i differs from the in-process batch"
-  done
-  echo "identical: 3 batches of $(stat -c %s "$work/dds/batch-0.bin") bytes"
+  grouped_bit_exact 3 --chunk-steps 7
   ;;
 kill_sim_windows)
   # rollout_steps = T_max / 4. SIGKILL one sim of worker 1 mid-episode: its

@@ -619,7 +619,6 @@ Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
         GAMATR_RETURN_IF_ERROR(Broadcast(t, k, groups[g]));
         acted[g] = 1;
         progressed = true;
-        ApplyDue(t);  // the later agents' pairings that came meanwhile
       }
       if (acted[g] && all_next(groups[g], -1)) {
         for (int e : groups[g]) {
