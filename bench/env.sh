@@ -26,14 +26,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}/gamatr-env
 cpu=${GAMATR_BENCH_CPU:-$(( $(nproc) - 1 ))}  # the core every run is pinned to
-baseline="" reps=3 seconds=2 quick=0 field=uav_steps_per_s instructions=0
+baseline="" reps=3 seconds=2 quick=0 field=uav_steps_per_s unit=UAV-steps/s instructions=0
 while (($#)); do
   case $1 in
     --baseline) baseline=$2; shift 2 ;;
     --reps) reps=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
     --quick) quick=1; shift ;;
-    --cpu-time) field=uav_steps_per_cpu_s; shift ;;
+    --cpu-time) field=uav_steps_per_cpu_s unit=UAV-steps/CPU-s; shift ;;
     --instructions) instructions=1; reps=1; shift ;;
     *) echo "env.sh: unknown argument $1" >&2; exit 2 ;;
   esac
@@ -98,9 +98,9 @@ if ((instructions)); then
     printf '| case | instructions/UAV-step |\n|---|---|\n'
   fi
 elif [[ -n $baseline ]]; then
-  printf '| case | baseline UAV-steps/s | this UAV-steps/s | this ns/UAV-step | this / baseline |\n|---|---|---|---|---|\n'
+  printf '| case | baseline %s | this %s | this ns/UAV-step | this / baseline |\n|---|---|---|---|---|\n' "$unit" "$unit"
 else
-  printf '| case | UAV-steps/s | ns/UAV-step |\n|---|---|---|\n'
+  printf '| case | %s | ns/UAV-step |\n|---|---|---|\n' "$unit"
 fi
 for row in "${rows[@]}"; do
   name=${row%%|*} args=${row#*|}
