@@ -12,7 +12,11 @@ Variants (each over the same seed, envs and episodes):
   altZ           the same, but each UAV holds altitude Z m;
   optPB          power option P and bandwidth option B (1-4) for every UAV;
   shuffled       the first agent in the order takes as many GUs as
-                 `nearest` would, but drawn at random from those allowed.
+                 `nearest` would, but drawn at random from those allowed;
+  stay           no horizontal flight (each UAV keeps its start x, y);
+  noiseS         Gaussian noise of std S added to each velocity component
+                 (in units of v_uav_max, before the env's clip to [-1, 1]),
+                 as a Gaussian policy with that std samples.
 Prints the mean episode reward of agent 1 per variant.
 """
 import argparse
@@ -45,6 +49,11 @@ def run(args, variant):
                 elif variant.startswith("opt"):
                     a["power_option"][:] = int(variant[3])
                     a["bandwidth_option"][:] = int(variant[4])
+                elif variant == "stay":
+                    a["velocity"][:, :2] = 0
+                elif variant.startswith("noise"):
+                    a["velocity"] = a["velocity"] + rng.normal(
+                        0, float(variant[5:]), a["velocity"].shape)
                 elif variant == "shuffled" and k == 0:
                     allowed = env.mask(agents)["allowed"]
                     for e in range(K):
@@ -79,7 +88,9 @@ def main():
                 (v.startswith("alt") and v[3:].replace(".", "").isdigit()) or
                 (v.startswith("opt") and len(v) == 5 and
                  all(c in "1234" for c in v[3:]))):
-            p.error("unknown variant %r" % v)
+            if not (v == "stay" or (v.startswith("noise") and
+                                    v[5:].replace(".", "").isdigit())):
+                p.error("unknown variant %r" % v)
         print("| %s | %.1f |" % (v, run(args, v)), flush=True)
 
 

@@ -62,6 +62,7 @@ train trust region | trust_region: must be kl or penalty | gamatr-train ${tiny[@
 train rollout 7 | rollout_steps: must divide T_max (10), got 7 | gamatr-train ${tiny[@]} --set train.rollout_steps=7
 train reward | reward: must be paper or system | gamatr-train ${tiny[@]} --set reward=selfish
 train random_order | random_order: | gamatr-train ${tiny[@]} --set random_order=maybe
+train vel_pool | vel_pool: | gamatr-train ${tiny[@]} --set train.vel_pool=maybe
 train algo | algo: unknown 'mappo' | gamatr-train ${tiny[@]} --algo mappo
 train scenario | paper-9x9 | gamatr-train ${tiny[@]} --scenario paper-9x9
 train --set no = | expected KEY=VALUE | gamatr-train ${tiny[@]} --set T_max

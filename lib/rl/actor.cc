@@ -29,9 +29,17 @@ ActorImpl::ActorImpl(const ActorOptions& o) : options_(o) {
   power_ = register_module("power", torch::nn::Linear(prev, kNumOptions));
   bw_ = register_module("bw", torch::nn::Linear(prev, kNumOptions));
   for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, o.output_gain);
-  if (o.gu_stride > 0) {
+  if (o.pair_shared) {
     pair_gu_ = register_module("pair_gu", torch::nn::Linear(o.gu_stride, 1));
     InitLinear(pair_gu_, o.output_gain);
+  }
+  if (o.vel_pool) {
+    vel_pool_score_ =
+        register_module("vel_pool_score", torch::nn::Linear(o.gu_stride, 1));
+    vel_pool_ =
+        register_module("vel_pool", torch::nn::Linear(o.gu_stride, kVelDim));
+    InitLinear(vel_pool_score_, o.output_gain);
+    InitLinear(vel_pool_, o.output_gain);
   }
   log_std_ =
       register_parameter("log_std", torch::full({kVelDim}, o.init_log_std));
@@ -42,13 +50,16 @@ Status CopyToPolicyNet(const Actor& actor, PolicyNet* net) {
   const PolicyNetOptions& no = net->options();
   if (no.obs_dim != o.obs_dim || no.num_gus != o.num_gus ||
       no.hidden != o.hidden || no.gu_base != o.gu_base ||
-      no.gu_stride != o.gu_stride) {
+      no.gu_stride != o.gu_stride || no.pair_shared != o.pair_shared ||
+      no.vel_pool != o.vel_pool) {
     PolicyNetOptions want;
     want.obs_dim = o.obs_dim;
     want.num_gus = o.num_gus;
     want.hidden = o.hidden;
     want.gu_base = o.gu_base;
     want.gu_stride = o.gu_stride;
+    want.pair_shared = o.pair_shared;
+    want.vel_pool = o.vel_pool;
     *net = PolicyNet(want);
   }
   for (const auto& kv : actor->named_parameters()) {
@@ -63,17 +74,25 @@ HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   torch::Tensor x = in_norm_(obs);
   x = body_->forward(x);
   HeadOutputs h;
-  h.vel_mean = vel_(x);
-  h.vel_log_std = log_std_.expand_as(h.vel_mean);
-  h.pair_logits = pair_(x);
-  if (pair_gu_) {
-    // obs [..., D] -> GU blocks [..., N, S] -> one logit term per GU.
+  torch::Tensor blocks;
+  if (pair_gu_ || vel_pool_) {
+    // obs [..., D] -> GU blocks [..., N, S].
     const int64_t N = options_.num_gus, S = options_.gu_stride;
     std::vector<int64_t> shape(obs.sizes().begin(), obs.sizes().end() - 1);
     shape.push_back(N);
     shape.push_back(S);
-    torch::Tensor blocks =
-        obs.narrow(-1, options_.gu_base, N * S).reshape(shape);
+    blocks = obs.narrow(-1, options_.gu_base, N * S).reshape(shape);
+  }
+  h.vel_mean = vel_(x);
+  if (vel_pool_) {
+    // Weights over the GUs [..., N, 1], the weighted mean block [..., S].
+    torch::Tensor w = torch::softmax(vel_pool_score_(blocks), -2);
+    h.vel_mean = h.vel_mean + vel_pool_((w * blocks).sum(-2));
+  }
+  h.vel_log_std = log_std_.expand_as(h.vel_mean);
+  h.pair_logits = pair_(x);
+  if (pair_gu_) {
+    // One logit term per GU.
     h.pair_logits = h.pair_logits + pair_gu_(blocks).squeeze(-1);
   }
   h.power_logits = power_(x);

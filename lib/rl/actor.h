@@ -2,11 +2,13 @@
 //
 // obs -> LayerNorm -> [Linear -> ReLU -> LayerNorm] x len(hidden) -> heads:
 // velocity mean (3, learned state-independent log-std), pairing logits (N),
-// power-option logits (4), bandwidth-option logits (4); with gu_stride > 0 the
+// power-option logits (4), bandwidth-option logits (4); with pair_shared the
 // pairing logits gain a term shared over GUs, pair_gu applied to each GU's
-// observation block (see PolicyNetOptions). Orthogonal init (gain sqrt(2) on
-// hidden layers, `output_gain` on the heads), zero biases. Thread safety: a
-// module is not safe for concurrent use; use one per thread.
+// observation block, and with vel_pool the velocity mean gains a map of an
+// attention-weighted mean of the GU blocks (see PolicyNetOptions). Orthogonal
+// init (gain sqrt(2) on hidden layers, `output_gain` on the heads), zero
+// biases. Thread safety: a module is not safe for concurrent use; use one per
+// thread.
 #ifndef GAMATR_RL_ACTOR_H_
 #define GAMATR_RL_ACTOR_H_
 
@@ -26,8 +28,11 @@ struct ActorOptions {
   std::vector<int64_t> hidden = {128, 128};
   double output_gain = 0.01;
   double init_log_std = -0.6931471805599453;  // std 0.5
-  int gu_base = 0;    // the shared pairing term: as PolicyNetOptions
-  int gu_stride = 0;  // 0: none
+  // The GU blocks and the terms over them: as PolicyNetOptions.
+  int gu_base = 0;
+  int gu_stride = 0;
+  bool pair_shared = false;
+  bool vel_pool = false;
 };
 
 class ActorImpl : public torch::nn::Module {
@@ -41,7 +46,8 @@ class ActorImpl : public torch::nn::Module {
   torch::nn::LayerNorm in_norm_{nullptr};
   torch::nn::Sequential body_{nullptr};
   torch::nn::Linear vel_{nullptr}, pair_{nullptr}, power_{nullptr},
-      bw_{nullptr}, pair_gu_{nullptr};
+      bw_{nullptr}, pair_gu_{nullptr}, vel_pool_score_{nullptr},
+      vel_pool_{nullptr};
   torch::Tensor log_std_;
 };
 TORCH_MODULE(Actor);

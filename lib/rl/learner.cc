@@ -122,10 +122,12 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
   ao.obs_dim = D_;
   ao.num_gus = N_;
   ao.hidden = {o.actor_hidden, o.actor_hidden};
-  if (o.pair_shared) {
+  if (o.pair_shared || o.vel_pool) {
     const env::ObsLayout l = env::MakeObsLayout(p);
     ao.gu_base = l.gu_base;
     ao.gu_stride = l.gu_stride;
+    ao.pair_shared = o.pair_shared;
+    ao.vel_pool = o.vel_pool;
   }
   for (int m = 0; m < M_; ++m) actors_.emplace_back(ao);
   CriticOptions co;

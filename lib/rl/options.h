@@ -50,6 +50,10 @@ struct TrainOptions {
   // The pairing head gains a term shared over GUs: one linear map of each
   // GU's observation block added to its logit (rl/actor.h).
   bool pair_shared = false;
+  // The velocity mean gains a term pooled over GUs: a linear map of an
+  // attention-weighted mean of the GU observation blocks (rl/actor.h), so
+  // flying to the centroid of the GUs a UAV serves is a few weights.
+  bool vel_pool = false;
   int critic_hidden = 128;
   int embed = 64;           // GAT / attention width
   bool critic_gru = false;  // GRU over node states across steps

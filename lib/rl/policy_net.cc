@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace gamatr::rl {
 
@@ -48,6 +49,13 @@ ForwardScratch& Scratch() {
   return s;
 }
 
+// Scratch of the velocity pool, per thread.
+std::vector<float>& PoolScratch(size_t n) {
+  thread_local std::vector<float> v;
+  if (v.size() < n) v.resize(n);
+  return v;
+}
+
 // Scratch of the pairing DPs, per thread.
 std::vector<double>& DpScratch(size_t n) {
   thread_local std::vector<double> v;
@@ -89,7 +97,11 @@ PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   pair_ = linear(prev, o.num_gus);
   power_ = linear(prev, kNumOptions);
   bw_ = linear(prev, kNumOptions);
-  if (o.gu_stride > 0) pair_gu_ = linear(o.gu_stride, 1);
+  if (o.pair_shared) pair_gu_ = linear(o.gu_stride, 1);
+  if (o.vel_pool) {
+    vel_pool_score_ = linear(o.gu_stride, 1);
+    vel_pool_ = linear(o.gu_stride, kVelDim);
+  }
   log_std_.assign(kVelDim, 0.f);
 }
 
@@ -119,7 +131,11 @@ void PolicyNet::ForEachParam(Self& self, F&& f) {
   add_linear("pair", self.pair_);
   add_linear("power", self.power_);
   add_linear("bw", self.bw_);
-  if (self.options_.gu_stride > 0) add_linear("pair_gu", self.pair_gu_);
+  if (self.options_.pair_shared) add_linear("pair_gu", self.pair_gu_);
+  if (self.options_.vel_pool) {
+    add_linear("vel_pool_score", self.vel_pool_score_);
+    add_linear("vel_pool", self.vel_pool_);
+  }
 }
 
 std::vector<PolicyNet::ParamView> PolicyNet::Parameters() const {
@@ -182,8 +198,40 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
     Affine(l.weight, l.bias, l.in, l.out, feat, &y);
   };
   head(vel_, &out->vel_mean);
+  if (options_.vel_pool) {
+    const int N = options_.num_gus, S = options_.gu_stride;
+    const float* ws = vel_pool_score_.weight.data();
+    const float bs = vel_pool_score_.bias[0];
+    std::vector<float>& score = PoolScratch(static_cast<size_t>(N + S));
+    float* pooled = score.data() + N;
+    for (int k = 0; k < K; ++k) {
+      const float* g =
+          obs + static_cast<size_t>(k) * options_.obs_dim + options_.gu_base;
+      float mx = -std::numeric_limits<float>::infinity();
+      for (int n = 0; n < N; ++n) {
+        float v = bs;
+        for (int i = 0; i < S; ++i) v += ws[i] * g[n * S + i];
+        score[n] = v;
+        mx = std::max(mx, v);
+      }
+      float z = 0;
+      for (int n = 0; n < N; ++n) z += score[n] = std::exp(score[n] - mx);
+      std::fill_n(pooled, S, 0.f);
+      for (int n = 0; n < N; ++n) {
+        const float w = score[n] / z;
+        for (int i = 0; i < S; ++i) pooled[i] += w * g[n * S + i];
+      }
+      float* vel = &out->vel_mean[static_cast<size_t>(k) * kVelDim];
+      for (int j = 0; j < kVelDim; ++j) {
+        float v = vel_pool_.bias[j];
+        for (int i = 0; i < S; ++i)
+          v += vel_pool_.weight[j * S + i] * pooled[i];
+        vel[j] += v;
+      }
+    }
+  }
   head(pair_, &out->pair_logits);
-  if (options_.gu_stride > 0) {
+  if (options_.pair_shared) {
     const int N = options_.num_gus, S = options_.gu_stride;
     const float* w = pair_gu_.weight.data();
     const float b = pair_gu_.bias[0];

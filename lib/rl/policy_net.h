@@ -6,7 +6,9 @@
 //   body.{3i}.{weight,bias}          Linear(h_{i-1}, h_i), then ReLU
 //   body.{3i+2}.{weight,bias}        LayerNorm(h_i)
 //   vel, pair, power, bw .{weight,bias}  the heads
-//   pair_gu.{weight,bias}            Linear(gu_stride, 1), with gu_stride > 0
+//   pair_gu.{weight,bias}            Linear(gu_stride, 1), with pair_shared
+//   vel_pool_score.{weight,bias}     Linear(gu_stride, 1), with vel_pool
+//   vel_pool.{weight,bias}           Linear(gu_stride, 3), with vel_pool
 // so a sim process loads the learner's published weights into it, and the
 // in-process rollout copies the learner's actors into it: every rollout
 // path acts through this one implementation. Its outputs agree with the
@@ -38,11 +40,18 @@ struct PolicyNetOptions {
   int obs_dim = 0;
   int num_gus = 0;
   std::vector<int64_t> hidden = {128, 128};
-  // gu_stride > 0: a pairing term shared over GUs. GU n's logit gains
-  // pair_gu(obs[gu_base + n gu_stride, + gu_stride)), one linear map of its
-  // observation block for every n. 0: none.
+  // GU n's observation block is obs[gu_base + n gu_stride, + gu_stride);
+  // the two terms over the blocks need gu_stride > 0.
   int gu_base = 0;
   int gu_stride = 0;
+  // A pairing term shared over GUs: GU n's logit gains pair_gu(block n),
+  // one linear map for every n.
+  bool pair_shared = false;
+  // A velocity term pooled over GUs: the velocity mean gains
+  // vel_pool(sum_n w_n block_n), w = softmax_n(vel_pool_score(block n)),
+  // so it can steer to a weighted centroid of GU offsets (of the free GUs,
+  // or those the margin favours) with a few weights.
+  bool vel_pool = false;
 };
 
 // Head outputs of K observations, row-major.
@@ -98,7 +107,7 @@ class PolicyNet {
   Norm in_norm_;
   std::vector<Linear> body_;
   std::vector<Norm> body_norm_;
-  Linear vel_, pair_, power_, bw_, pair_gu_;
+  Linear vel_, pair_, power_, bw_, pair_gu_, vel_pool_score_, vel_pool_;
   std::vector<float> log_std_;
 };
 

@@ -8,13 +8,16 @@
 namespace gamatr::rl {
 namespace {
 
-Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0) {
+Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0,
+                  bool pair_shared = false, bool vel_pool = false) {
   torch::manual_seed(11);
   ActorOptions o;
   o.obs_dim = D;
   o.num_gus = N;
   o.gu_base = gu_base;
   o.gu_stride = gu_stride;
+  o.pair_shared = pair_shared;
+  o.vel_pool = vel_pool;
   o.hidden = {32, 16};
   o.output_gain = 1.0;  // logits of order 1, not 0.01
   Actor a(o);
@@ -31,13 +34,16 @@ Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0) {
 }
 
 // The Eigen forward pass gives the LibTorch actor's head outputs, with
-// and without the pairing term shared over GUs (GU blocks of 3 floats
-// from 2 in a 23-float observation).
+// and without the pairing term shared over GUs and the velocity term
+// pooled over them (GU blocks of 3 floats from 2 in a 23-float
+// observation).
 TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
-  for (int stride : {0, 3}) {
-    SCOPED_TRACE("gu_stride " + std::to_string(stride));
+  for (int terms = 0; terms < 4; ++terms) {
+    const bool pair_shared = terms & 1, vel_pool = terms & 2;
+    SCOPED_TRACE("pair_shared " + std::to_string(pair_shared) + " vel_pool " +
+                 std::to_string(vel_pool));
     const int D = 23, N = 6, K = 9;
-    Actor actor = RandomActor(D, N, 2, stride);
+    Actor actor = RandomActor(D, N, 2, terms ? 3 : 0, pair_shared, vel_pool);
     PolicyNet net;
     ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
     torch::Tensor obs = torch::randn({K, D}) * 2;
@@ -60,10 +66,10 @@ TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
     close(h.power_logits, p.power_logits, "power_logits");
     close(h.bw_logits, p.bw_logits, "bw_logits");
     close(h.vel_log_std[0], p.log_std, "log_std");
-    if (stride > 0) {
+    const int stride = 3;
+    if (pair_shared) {
       // The shared term: the logits less those of the same net without it
       // are one linear map of each GU's block, the same map for every GU.
-      EXPECT_EQ(net.Parameters().back().name, "pair_gu.bias");
       torch::NoGradGuard no_grad;
       torch::Tensor w = actor->named_parameters()["pair_gu.weight"];
       torch::Tensor b = actor->named_parameters()["pair_gu.bias"];
@@ -83,6 +89,49 @@ TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
           EXPECT_NEAR(p.pair_logits[k * N + n] - q.pair_logits[k * N + n], want,
                       1e-5)
               << "env " << k << " GU " << n;
+        }
+      }
+    }
+    if (vel_pool) {
+      // The pooled term, by hand: the velocity mean less that of the same
+      // net without it is vel_pool(sum_n w_n block_n), w = softmax of
+      // vel_pool_score over the GUs.
+      EXPECT_EQ(net.Parameters().back().name, "vel_pool.bias");
+      torch::NoGradGuard no_grad;
+      auto named = actor->named_parameters();
+      torch::Tensor ws = named["vel_pool_score.weight"];
+      torch::Tensor bs = named["vel_pool_score.bias"];
+      torch::Tensor wv = named["vel_pool.weight"];
+      torch::Tensor bv = named["vel_pool.bias"];
+      ASSERT_EQ(wv.sizes(), (std::vector<int64_t>{3, stride}));
+      PolicyNet flat = net;
+      std::vector<float> zero(3 * stride, 0.f);
+      ASSERT_TRUE(flat.Set("vel_pool.weight", {3, stride}, zero.data()).ok());
+      ASSERT_TRUE(flat.Set("vel_pool.bias", {3}, zero.data()).ok());
+      PolicyHeads q;
+      flat.Forward(obs.data_ptr<float>(), K, &q);
+      for (int k = 0; k < K; ++k) {
+        std::vector<double> score(N);
+        double mx = -1e300, z = 0;
+        for (int n = 0; n < N; ++n) {
+          score[n] = bs[0].item<float>();
+          for (int i = 0; i < stride; ++i)
+            score[n] += ws[0][i].item<float>() *
+                        obs[k][2 + stride * n + i].item<float>();
+          mx = std::max(mx, score[n]);
+        }
+        for (int n = 0; n < N; ++n) z += score[n] = std::exp(score[n] - mx);
+        std::vector<double> pooled(stride, 0.0);
+        for (int n = 0; n < N; ++n)
+          for (int i = 0; i < stride; ++i)
+            pooled[i] +=
+                score[n] / z * obs[k][2 + stride * n + i].item<float>();
+        for (int j = 0; j < 3; ++j) {
+          double want = bv[j].item<float>();
+          for (int i = 0; i < stride; ++i)
+            want += wv[j][i].item<float>() * pooled[i];
+          EXPECT_NEAR(p.vel_mean[k * 3 + j] - q.vel_mean[k * 3 + j], want, 1e-5)
+              << "env " << k << " axis " << j;
         }
       }
     }
@@ -149,18 +198,32 @@ TEST(PolicyNetTest, SetNamesTheTensorItRefuses) {
   EXPECT_NE(s.message().find("unknown tensor 'body.1.weight'"),
             std::string::npos)
       << s.message();
-  // The names and shapes are the torch actor's.
-  ActorOptions ao;
-  ao.obs_dim = 4;
-  ao.num_gus = 2;
-  ao.hidden = {3};
-  Actor actor(ao);
-  auto named = actor->named_parameters();
-  const auto params = net.Parameters();
-  ASSERT_EQ(params.size(), named.size());
-  for (size_t i = 0; i < params.size(); ++i) {
-    EXPECT_EQ(params[i].name, named[i].key());
-    EXPECT_EQ(c10::IntArrayRef(params[i].shape), named[i].value().sizes());
+  // The names, order and shapes are the torch actor's, with and without
+  // the terms over GU blocks (of 1 float from 1 in a 4-float observation).
+  for (int terms = 0; terms < 4; ++terms) {
+    SCOPED_TRACE("terms " + std::to_string(terms));
+    ActorOptions ao;
+    ao.obs_dim = 4;
+    ao.num_gus = 2;
+    ao.hidden = {3};
+    ao.gu_base = 1;
+    ao.gu_stride = terms ? 1 : 0;
+    ao.pair_shared = terms & 1;
+    ao.vel_pool = terms & 2;
+    PolicyNetOptions no = o;
+    no.gu_base = ao.gu_base;
+    no.gu_stride = ao.gu_stride;
+    no.pair_shared = ao.pair_shared;
+    no.vel_pool = ao.vel_pool;
+    PolicyNet shaped(no);
+    Actor actor(ao);
+    auto named = actor->named_parameters();
+    const auto params = shaped.Parameters();
+    ASSERT_EQ(params.size(), named.size());
+    for (size_t i = 0; i < params.size(); ++i) {
+      EXPECT_EQ(params[i].name, named[i].key());
+      EXPECT_EQ(c10::IntArrayRef(params[i].shape), named[i].value().sizes());
+    }
   }
 }
 

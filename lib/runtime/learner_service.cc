@@ -67,6 +67,7 @@ Status LearnerService::Init() {
       env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
   opt_.run.actor_hidden = opt_.train.actor_hidden;
   opt_.run.pair_shared = opt_.train.pair_shared;
+  opt_.run.vel_pool = opt_.train.vel_pool;
   opt_.run.turn_groups = opt_.train.turn_groups;
   opt_.run.turn_group_min = opt_.train.turn_group_min;
   GAMATR_RETURN_IF_ERROR(

@@ -209,6 +209,7 @@ TEST(RuntimeTest, RunConfigRoundTripsAndNamesABadField) {
   c.env["obs_margin"] = "true";
   c.actor_hidden = 24;
   c.pair_shared = true;
+  c.vel_pool = true;
   c.turn_groups = 3;
   c.turn_group_min = 5;
   c.seed = 9;
@@ -219,19 +220,23 @@ TEST(RuntimeTest, RunConfigRoundTripsAndNamesABadField) {
   ASSERT_TRUE(GetRunConfig(m, &back, &p).ok());
   EXPECT_EQ(back.actor_hidden, 24);
   EXPECT_TRUE(back.pair_shared);
+  EXPECT_TRUE(back.vel_pool);
   EXPECT_EQ(back.turn_groups, 3);
   EXPECT_EQ(back.turn_group_min, 5);
   EXPECT_EQ(back.seed, 9u);
   EXPECT_TRUE(p.obs_margin);
   EXPECT_EQ(p.M, 3);
-  for (const char* key : {"train.turn_groups", "train.turn_group_min",
-                          "train.actor_hidden", "train.pair_shared"}) {
+  for (const char* key :
+       {"train.turn_groups", "train.turn_group_min", "train.actor_hidden",
+        "train.pair_shared", "train.vel_pool"}) {
     for (const char* bad : {"x", "0", "-2"}) {
       msg::Control w = m;
       (*w.mutable_config())[key] = bad;
       Status s = GetRunConfig(w, &back, &p);
-      // pair_shared accepts 0 (false).
-      if (std::string(key) == "train.pair_shared" && std::string(bad) == "0")
+      // The flags accept 0 (false).
+      if ((std::string(key) == "train.pair_shared" ||
+           std::string(key) == "train.vel_pool") &&
+          std::string(bad) == "0")
         continue;
       ASSERT_FALSE(s.ok()) << key << "=" << bad;
       EXPECT_NE(s.message().find(key), std::string::npos) << s.message();

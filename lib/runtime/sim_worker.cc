@@ -218,9 +218,11 @@ Status SimWorker::Configure(const msg::Control& c) {
     no.obs_dim = env_->layout().dim;
     no.num_gus = params.N;
     no.hidden = {cfg.actor_hidden, cfg.actor_hidden};
-    if (cfg.pair_shared) {
+    if (cfg.pair_shared || cfg.vel_pool) {
       no.gu_base = env_->layout().gu_base;
       no.gu_stride = env_->layout().gu_stride;
+      no.pair_shared = cfg.pair_shared;
+      no.vel_pool = cfg.vel_pool;
     }
     net_ = rl::PolicyNet(no);
     have_start_ = false;

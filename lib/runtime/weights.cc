@@ -62,6 +62,7 @@ void PutRunConfig(const RunConfig& c, msg::Control* m) {
   cfg["scenario"] = c.scenario;
   cfg["train.actor_hidden"] = std::to_string(c.actor_hidden);
   cfg["train.pair_shared"] = c.pair_shared ? "true" : "false";
+  cfg["train.vel_pool"] = c.vel_pool ? "true" : "false";
   cfg["train.turn_groups"] = std::to_string(c.turn_groups);
   cfg["train.turn_group_min"] = std::to_string(c.turn_group_min);
   cfg["seed"] = std::to_string(c.seed);
@@ -84,6 +85,9 @@ Status GetRunConfig(const msg::Control& m, RunConfig* c,
       GAMATR_RETURN_IF_ERROR(
           ParseBoolField("train.pair_shared", v, &out.pair_shared)
               .WithContext("control.config"));
+    else if (k == "train.vel_pool")
+      GAMATR_RETURN_IF_ERROR(ParseBoolField("train.vel_pool", v, &out.vel_pool)
+                                 .WithContext("control.config"));
     else if (k == "train.turn_groups")
       GAMATR_RETURN_IF_ERROR(
           ParseIntField("train.turn_groups", v, &out.turn_groups)

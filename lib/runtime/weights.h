@@ -35,6 +35,7 @@ struct RunConfig {
   std::map<std::string, std::string> env;  // env overrides
   int actor_hidden = 128;
   bool pair_shared = false;  // train.pair_shared: the actor's shape
+  bool vel_pool = false;     // train.vel_pool: the actor's shape
   int turn_groups = rl::kDefaultTurnGroups;  // train.turn_groups
   int turn_group_min = rl::kDefaultTurnGroupMin;
   uint64_t seed = 1;
