@@ -18,7 +18,7 @@ check() {  # check NAME CONDITION...
   if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name"; fails=$((fails + 1)); fi
 }
 grid=(--scenarios paper-2x8 --algos hatrpo,ippo --seeds 1-2 --episodes 300 --envs 2 --jobs 1
-      --set T_max=20 --set train.actor_hidden=16 --set train.critic_hidden=16 --set train.embed=8)
+      --set T_max=20 --set train.rollout_steps=20 --set train.actor_hidden=16 --set train.critic_hidden=16 --set train.embed=8)
 out="$work/grid"
 runs="$out/runs/paper-2x8"
 rows() { [[ -f $1 ]] && echo $(( $(wc -l < "$1") - 1 )) || echo 0; }
@@ -133,7 +133,9 @@ done
 check "hand exploitability exit" test $? -eq 0
 check "hand exploitability row" grep -qF '| matr | 3 | 20.0 ± 24.8 | 20.0 ± 24.8 | 1.0 ± 0.0 | 1.0 ± 0.0 |' "$fake/report/exploitability-paper-2x8.md"
 
-# A distributed grid: the run goes over the launcher's process set.
+# A distributed grid: the run goes over the launcher's process set. It does
+# not set train.rollout_steps, so the grid records its default window of 10
+# steps: 4 episodes x 20 steps / (2 envs x 10 steps) = 4 iterations.
 dgrid=(--scenarios paper-2x8 --algos hatrpo --seeds 1 --episodes 4 --envs 2 --distributed 1
        --launcher "$(dirname "$0")/../deploy/gamatr-launch" --domain-base $(( 60 + $$ % 90 ))
        --set T_max=20 --set train.actor_hidden=16 --set train.critic_hidden=16 --set train.embed=8)
@@ -141,8 +143,9 @@ dgrid=(--scenarios paper-2x8 --algos hatrpo --seeds 1 --episodes 4 --envs 2 --di
 check "distributed exit" test $? -eq 0
 d="$work/dist/runs/paper-2x8/hatrpo/s1"
 check "distributed run done" test -f "$d/done"
-check "distributed curve rows" test "$(rows "$d/launch/learner.csv")" -eq 2
-check "distributed launcher completed" grep -q 'gamatr-launch: completed: 2 of 2 iterations' "$d/train.log"
+check "distributed grid records the window" grep -qx 'set=train.rollout_steps=10' "$work/dist/grid.txt"
+check "distributed curve rows" test "$(rows "$d/launch/learner.csv")" -eq 4
+check "distributed launcher completed" grep -q 'gamatr-launch: completed: 4 of 4 iterations' "$d/train.log"
 "$X" run "${dgrid[@]}" --out "$work/dist" > "$work/dist2.log" 2>&1
 check "distributed rerun skips" grep -q '1 runs (1 finished before), 0 jobs' "$work/dist2.log"
 "$X" report "$work/dist" > "$work/dist-report.log" 2>&1
@@ -163,7 +166,7 @@ bad "unknown algo" "--algos: unknown 'mappo'" run --algos mappo --out "$work/x"
 bad "unknown scenario" "scenario paper-9x9" run --scenarios paper-9x9 --out "$work/x"
 bad "rollout_steps" "train.rollout_steps: must divide T_max (1000), got 300" run --set train.rollout_steps=300 --out "$work/x"
 bad "report no grid" "not found" report "$work/nothing"
-bad "distributed envs" "--distributed: must be >= 1 and divide --envs (4)" run --distributed 3 --out "$work/x"
+bad "distributed envs" "--distributed: must be >= 1 and divide --envs (40)" run --distributed 3 --out "$work/x"
 bad "br algo" "--br-algo: unknown 'x'" report "$out" --exploitability --br-algo x
 
 echo "$pass passed, $fails failed"

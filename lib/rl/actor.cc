@@ -60,6 +60,7 @@ Status CopyToPolicyNet(const Actor& actor, PolicyNet* net) {
     want.gu_stride = o.gu_stride;
     want.pair_shared = o.pair_shared;
     want.vel_pool = o.vel_pool;
+    GAMATR_RETURN_IF_ERROR(want.Validate());
     *net = PolicyNet(want);
   }
   for (const auto& kv : actor->named_parameters()) {

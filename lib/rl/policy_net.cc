@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace gamatr::rl {
 
@@ -39,27 +40,22 @@ void Affine(const std::vector<float>& weight, const std::vector<float>& bias,
   y->rowwise() += bv;
 }
 
-// Forward's two activation buffers, per thread: a net's Forward keeps no
-// state, and acting allocates nothing once they have grown.
-struct ForwardScratch {
-  std::vector<float> a, b;
-};
-ForwardScratch& Scratch() {
-  thread_local ForwardScratch s;
-  return s;
-}
-
-// Scratch of the velocity pool, per thread.
-std::vector<float>& PoolScratch(size_t n) {
-  thread_local std::vector<float> v;
+// A growable buffer per element type and Tag, per thread: a net's Forward
+// keeps no state, and acting allocates nothing once the buffers have grown.
+enum BufferTag { kActivationA, kActivationB, kPoolScores, kPairingDp };
+template <typename T, BufferTag Tag>
+std::vector<T>& ThreadBuffer(size_t n) {
+  thread_local std::vector<T> v;
   if (v.size() < n) v.resize(n);
   return v;
 }
 
-// Scratch of the pairing DPs, per thread.
-std::vector<double>& DpScratch(size_t n) {
-  thread_local std::vector<double> v;
-  if (v.size() < n) v.resize(n);
+// bias + weight . block of a Linear(S, 1) on one GU's observation block: the
+// score of the shared pairing term and of the velocity pool.
+float GuScore(const std::vector<float>& weight, float bias, const float* block,
+              int S) {
+  float v = bias;
+  for (int i = 0; i < S; ++i) v += weight[i] * block[i];
   return v;
 }
 
@@ -73,6 +69,27 @@ float LogSoftmaxAt(const float* logits, int n, int i) {
 }
 
 }  // namespace
+
+Status PolicyNetOptions::Validate() const {
+  auto bad = [](const std::string& field, const std::string& why) {
+    return Status::InvalidArgument("policy net: " + field + ": " + why);
+  };
+  if (obs_dim < 1) return bad("obs_dim", "must be >= 1");
+  if (num_gus < 1) return bad("num_gus", "must be >= 1");
+  for (int64_t h : hidden) {
+    if (h < 1) return bad("hidden", "every width must be >= 1");
+  }
+  if (pair_shared || vel_pool) {
+    const char* term = pair_shared ? "pair_shared" : "vel_pool";
+    if (gu_stride < 1)
+      return bad("gu_stride", std::string("must be >= 1 with ") + term);
+    if (gu_base < 0 ||
+        gu_base + static_cast<int64_t>(num_gus) * gu_stride > obs_dim)
+      return bad("gu_base", "the GU blocks end past obs_dim (" +
+                                std::to_string(obs_dim) + ")");
+  }
+  return Status::Ok();
+}
 
 PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   auto linear = [](int in, int out) {
@@ -174,13 +191,12 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
   for (int64_t h : options_.hidden)
     widest = std::max(widest, static_cast<int>(h));
   const size_t cap = static_cast<size_t>(K) * widest;
-  ForwardScratch& sc = Scratch();
-  if (sc.a.size() < cap) sc.a.resize(cap);
-  if (sc.b.size() < cap) sc.b.resize(cap);
-  MapRow x(sc.a.data(), K, options_.obs_dim);
+  std::vector<float>& buf_a = ThreadBuffer<float, kActivationA>(cap);
+  std::vector<float>& buf_b = ThreadBuffer<float, kActivationB>(cap);
+  MapRow x(buf_a.data(), K, options_.obs_dim);
   x = MapConstRow(obs, K, options_.obs_dim);
   LayerNorm(in_norm_.weight, in_norm_.bias, &x);
-  float *cur = sc.a.data(), *next = sc.b.data();
+  float *cur = buf_a.data(), *next = buf_b.data();
   for (size_t i = 0; i < body_.size(); ++i) {
     const Linear& l = body_[i];
     MapRow in(cur, K, l.in), y(next, K, l.out);
@@ -200,19 +216,17 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
   head(vel_, &out->vel_mean);
   if (options_.vel_pool) {
     const int N = options_.num_gus, S = options_.gu_stride;
-    const float* ws = vel_pool_score_.weight.data();
-    const float bs = vel_pool_score_.bias[0];
-    std::vector<float>& score = PoolScratch(static_cast<size_t>(N + S));
+    std::vector<float>& score =
+        ThreadBuffer<float, kPoolScores>(static_cast<size_t>(N + S));
     float* pooled = score.data() + N;
     for (int k = 0; k < K; ++k) {
       const float* g =
           obs + static_cast<size_t>(k) * options_.obs_dim + options_.gu_base;
       float mx = -std::numeric_limits<float>::infinity();
       for (int n = 0; n < N; ++n) {
-        float v = bs;
-        for (int i = 0; i < S; ++i) v += ws[i] * g[n * S + i];
-        score[n] = v;
-        mx = std::max(mx, v);
+        score[n] = GuScore(vel_pool_score_.weight, vel_pool_score_.bias[0],
+                           g + n * S, S);
+        mx = std::max(mx, score[n]);
       }
       float z = 0;
       for (int n = 0; n < N; ++n) z += score[n] = std::exp(score[n] - mx);
@@ -233,17 +247,12 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
   head(pair_, &out->pair_logits);
   if (options_.pair_shared) {
     const int N = options_.num_gus, S = options_.gu_stride;
-    const float* w = pair_gu_.weight.data();
-    const float b = pair_gu_.bias[0];
     for (int k = 0; k < K; ++k) {
       const float* g =
           obs + static_cast<size_t>(k) * options_.obs_dim + options_.gu_base;
       float* logit = &out->pair_logits[static_cast<size_t>(k) * N];
-      for (int n = 0; n < N; ++n, g += S) {
-        float v = b;
-        for (int i = 0; i < S; ++i) v += w[i] * g[i];
-        logit[n] += v;
-      }
+      for (int n = 0; n < N; ++n, g += S)
+        logit[n] += GuScore(pair_gu_.weight, pair_gu_.bias[0], g, S);
     }
   }
   head(power_, &out->power_logits);
@@ -256,7 +265,8 @@ double PairingLogProbRow(const float* logits, const uint8_t* allowed,
   // numer: log prod_n p^x (1 - p)^(1 - x) over the allowed GUs; dp[k]: the
   // probability that k of the GUs seen so far are taken.
   double numer = 0;
-  std::vector<double>& dp = DpScratch(static_cast<size_t>(N) + 1);
+  std::vector<double>& dp =
+      ThreadBuffer<double, kPairingDp>(static_cast<size_t>(N) + 1);
   std::fill_n(dp.begin(), N + 1, 0.0);
   dp[0] = 1.0;
   for (int n = 0; n < N; ++n) {
@@ -297,7 +307,7 @@ void SamplePairing(const double* p, const uint8_t* allowed, int N, int lo,
                    int hi, const double* u, uint8_t* out) {
   // suffix[n][k] = P(k of the allowed GUs in n..N-1 are taken).
   const size_t cells = static_cast<size_t>(N + 1) * (N + 1);
-  std::vector<double>& suffix = DpScratch(cells);
+  std::vector<double>& suffix = ThreadBuffer<double, kPairingDp>(cells);
   std::fill_n(suffix.begin(), cells, 0.0);
   auto S = [&](int n, int k) -> double& {
     return suffix[static_cast<size_t>(n) * (N + 1) + k];

@@ -52,6 +52,10 @@ struct PolicyNetOptions {
   // so it can steer to a weighted centroid of GU offsets (of the free GUs,
   // or those the margin favours) with a few weights.
   bool vel_pool = false;
+
+  // OK if the shapes are positive and, with either GU term, the blocks
+  // (gu_stride > 0) lie inside the observation; the error names the field.
+  Status Validate() const;
 };
 
 // Head outputs of K observations, row-major.

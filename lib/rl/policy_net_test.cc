@@ -227,5 +227,36 @@ TEST(PolicyNetTest, SetNamesTheTensorItRefuses) {
   }
 }
 
+// Validate names the field that is out of range; the terms over GU blocks
+// need blocks inside the observation.
+TEST(PolicyNetTest, ValidateNamesTheField) {
+  PolicyNetOptions o;
+  o.obs_dim = 7;
+  o.num_gus = 2;
+  o.hidden = {3};
+  EXPECT_TRUE(o.Validate().ok());
+  auto message = [](const PolicyNetOptions& x) {
+    return x.Validate().message();
+  };
+  PolicyNetOptions b = o;
+  b.obs_dim = 0;
+  EXPECT_EQ(message(b), "policy net: obs_dim: must be >= 1");
+  b = o;
+  b.hidden = {3, 0};
+  EXPECT_EQ(message(b), "policy net: hidden: every width must be >= 1");
+  b = o;
+  b.pair_shared = true;
+  EXPECT_EQ(message(b), "policy net: gu_stride: must be >= 1 with pair_shared");
+  b = o;
+  b.vel_pool = true;
+  EXPECT_EQ(message(b), "policy net: gu_stride: must be >= 1 with vel_pool");
+  b.gu_base = 1;
+  b.gu_stride = 3;  // blocks [1, 4) and [4, 7): inside
+  EXPECT_TRUE(b.Validate().ok()) << message(b);
+  b.gu_base = 2;  // [5, 8) ends past 7
+  EXPECT_EQ(message(b),
+            "policy net: gu_base: the GU blocks end past obs_dim (7)");
+}
+
 }  // namespace
 }  // namespace gamatr::rl

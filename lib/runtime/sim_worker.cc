@@ -224,6 +224,7 @@ Status SimWorker::Configure(const msg::Control& c) {
       no.pair_shared = cfg.pair_shared;
       no.vel_pool = cfg.vel_pool;
     }
+    GAMATR_RETURN_IF_ERROR(no.Validate());
     net_ = rl::PolicyNet(no);
     have_start_ = false;
     worlds_valid_ = false;  // new envs: a window that continues is refused

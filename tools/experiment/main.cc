@@ -30,6 +30,7 @@
 #include "common/paths.h"
 #include "common/process.h"
 #include "common/stats.h"
+#include "config/config.h"
 #include "grid.h"
 #include "jobs.h"
 #include "plots.h"
@@ -597,7 +598,7 @@ int main(int argc, char** argv) {
   CLI::App app{"gamatr-experiment: the paper's experiment grid"};
   app.require_subcommand(1);
   std::string scenarios = "paper-2x8", algos = "all", seeds = "1-5", out;
-  int episodes = 1000, envs = 4, last = 0, workers = 0;
+  int episodes = 1000, envs = kGridEnvs, last = 0, workers = 0;
   RunOptions ro;
   BrOptions br;
   std::vector<std::string> sets;
@@ -606,7 +607,9 @@ int main(int argc, char** argv) {
   run->add_option("--algos", algos, "comma-separated algorithms, or all");
   run->add_option("--seeds", seeds, "seeds: 1-5 or 1,3,7");
   run->add_option("--episodes", episodes, "episodes of T_max steps per run");
-  run->add_option("--envs", envs, "envs per iteration, in all");
+  run->add_option(
+      "--envs", envs,
+      "envs per iteration, in all (default " + std::to_string(kGridEnvs) + ")");
   run->add_option("--jobs", ro.jobs, "runs at a time (default 2)");
   run->add_option("--set", sets, "KEY=VALUE or train.KEY=VALUE for every run");
   run->add_option("--out", out, "grid directory")->required();
@@ -675,6 +678,12 @@ int main(int argc, char** argv) {
       g.envs = envs;
       g.workers = workers;
       g.sets = sets;
+      gamatr::config::Config given;
+      for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &given));
+      if (!given.sections["train"].count("rollout_steps")) {
+        g.sets.push_back("train.rollout_steps=" +
+                         std::to_string(kGridRolloutSteps));
+      }
       for (const auto& s : g.scenarios) Plan(g, s);  // validates early
       return RunGrid(g, out, ro);
     }
