@@ -233,20 +233,42 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
     if (!frozen_.empty() && frozen_[m]) continue;
     AgentData d = Slice(b, obs, m);
     Actor& actor = actors_[m];
-    // The old policy's outputs and log-probabilities of the batch.
+    torch::Tensor a_m = adv.select(1, m).contiguous();
+    const bool trust_region = spec_.update != UpdateKind::kPpo;
+    // The surrogate's weights: the advantage, times the compounding factor
+    // of the agents updated before this one in a sequential update.
+    const torch::Tensor w =
+        spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
+    // The old policy's outputs and log-probabilities of the batch. For a
+    // trust-region step the same pass, with a graph, gives the surrogate's
+    // value and gradient at the old parameters (the ratio is exp(0) = 1
+    // there): one forward of the batch serves both.
     HeadOutputs old_h;
     torch::Tensor old_total, old_pair;
+    SurrogateGradient first;
     {
-      torch::NoGradGuard no_grad;
+      std::optional<torch::NoGradGuard> no_grad;
+      if (!trust_region) no_grad.emplace();
+      const std::vector<torch::Tensor> params = actor->parameters();
       std::vector<HeadOutputs> heads;
       std::vector<torch::Tensor> totals, pairs;
       for (const auto& [r0, n] : chunks) {
-        heads.push_back(actor->forward(d.obs.narrow(0, r0, n)));
-        LogProbs lp = ComputeLogProbs(heads.back(), d.act.Narrow(r0, n));
-        totals.push_back(lp.total);
-        pairs.push_back(lp.pairing);
+        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+        LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
+        const torch::Tensor total = lp.total.detach();
+        if (trust_region) {
+          torch::Tensor l =
+              (torch::exp(lp.total - total) * w.narrow(0, r0, n)).sum() /
+              static_cast<double>(R);
+          first.value += l.item<double>();
+          torch::Tensor g = FlatGrad(l, params);
+          first.grad = first.grad.defined() ? first.grad + g : g;
+        }
+        heads.push_back(h.Detached());
+        totals.push_back(total);
+        pairs.push_back(lp.pairing.detach());
       }
-      old_h = HeadOutputs::Cat(heads).Detached();
+      old_h = HeadOutputs::Cat(heads);
       old_total = torch::cat(totals, 0);
       old_pair = torch::cat(pairs, 0);
     }
@@ -265,7 +287,6 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
       *total = torch::cat(totals, 0);
       *kl = torch::cat(kls, 0);
     };
-    torch::Tensor a_m = adv.select(1, m).contiguous();
     // Log-probabilities and KL of the updated actor on the batch.
     torch::Tensor accepted_total, accepted_kl;
     AgentUpdateStats as;
@@ -297,29 +318,13 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
         opt.step();
       }
     } else {
-      torch::Tensor w =
-          spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
       // One chunked forward pass per line-search trial; its
       // log-probabilities and KL at the accepted step are kept for the
       // statistics and the compounding factor below.
       torch::Tensor trial_total, trial_kl;
       TrustRegionProblem pb;
       pb.params = actor->parameters();
-      pb.gradient = [&] {
-        SurrogateGradient sg;
-        for (const auto& [r0, n] : chunks) {
-          LogProbs lp = ComputeLogProbs(actor->forward(d.obs.narrow(0, r0, n)),
-                                        d.act.Narrow(r0, n));
-          torch::Tensor l = (torch::exp(lp.total - old_total.narrow(0, r0, n)) *
-                             w.narrow(0, r0, n))
-                                .sum() /
-                            static_cast<double>(R);
-          sg.value += l.item<double>();
-          torch::Tensor g = FlatGrad(l, pb.params);
-          sg.grad = sg.grad.defined() ? sg.grad + g : g;
-        }
-        return sg;
-      };
+      pb.gradient = [&] { return first; };
       pb.evaluate = [&] {
         evaluate_rows(&trial_total, &trial_kl);
         LineSearchPoint pt;

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The update benchmark: `gamatr-train --bench-update 3` (paper-2x8, 2 agents
+# x 4,000 samples: one batch of 4 whole episodes) for hatrpo and ga-matr,
+# binaries alternated round by round, at 1 and 2 torch threads. Prints each
+# round's median update and phases, then the median of the rounds and the
+# fastest single update (the one least disturbed by a noisy machine).
+#
+#   bench/update.sh [--rounds R] [--threads "1 2"] NAME=BINDIR [NAME=BINDIR...]
+set -euo pipefail
+source "$(dirname "$0")/lib.sh"
+rounds=3 threads="1 2" builds=()
+while (($#)); do
+  case $1 in
+    --rounds) rounds=$2; shift 2 ;;
+    --threads) threads=$2; shift 2 ;;
+    *=*) builds+=("$1"); shift ;;
+    *) echo "update.sh: unknown argument '$1' (NAME=BINDIR, --rounds, --threads)" >&2; exit 2 ;;
+  esac
+done
+((${#builds[@]})) || { echo "update.sh: name at least one NAME=BINDIR" >&2; exit 2; }
+for b in "${builds[@]}"; do
+  [[ -x ${b#*=}/gamatr-train ]] || { echo "update.sh: ${b#*=}/gamatr-train not executable" >&2; exit 2; }
+done
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+for ((r = 1; r <= rounds; ++r)); do
+  for algo in hatrpo ga-matr; do
+    for t in $threads; do
+      for b in "${builds[@]}"; do
+        name=${b%%=*} dir=${b#*=}
+        "$dir/gamatr-train" --algo "$algo" --envs 4 --seed 1 --bench-update 3 \
+          --set train.rollout_steps=0 --set train.threads="$t" > "$out/log" 2>&1
+        line=$(grep '^median' "$out/log")
+        echo "round $r $algo threads=$t $name: $line"
+        echo "$line" > "$out/$algo-$t-$name-$r"
+        grep '^update ' "$out/log" | awk '{ print $4 }' >> "$out/all-$algo-$t-$name"
+      done
+    done
+  done
+done
+echo
+echo "| algo | threads | build | total | values | actors | critic | rounds' totals | fastest update |"
+echo "|---|---|---|---|---|---|---|---|---|"
+for algo in hatrpo ga-matr; do
+  for t in $threads; do
+    for b in "${builds[@]}"; do
+      name=${b%%=*}
+      files=("$out/$algo-$t-$name-"*)
+      col() { cat "${files[@]}" | awk -v k="$1" '{ for (i = 1; i < NF; ++i) if ($i == k) print $(i + 1) }' | median; }
+      totals=$(cat "${files[@]}" | awk '{ for (i = 1; i < NF; ++i) if ($i == "total") printf "%s ", $(i + 1) }')
+      fastest=$(sort -n "$out/all-$algo-$t-$name" | head -n 1)
+      echo "| $algo | $t | $name | $(col total) | $(col values) | $(col actors) | $(col critic) | ${totals% } | $fastest |"
+    done
+  done
+done
