@@ -3,10 +3,10 @@
 # 100 kills (and iterations to match), for each seed given; prints the
 # summary line of each run.
 #
-#   bench/chaos.sh [--kills 100] [--iterations 1000] [--seeds "1"]
+#   bench/chaos.sh [--kills 100] [--iterations 5000] [--seeds "1"]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-kills=100 iterations=1000 seeds="1"
+kills=100 iterations=5000 seeds="1"
 while (($#)); do
   case $1 in
     --kills) kills=$2; shift 2 ;;

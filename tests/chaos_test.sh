@@ -12,13 +12,16 @@
 #   - the monitor's database passes PRAGMA integrity_check, holds no
 #     duplicated row and has every iteration's metrics;
 #   - every group the learner discarded was broken by a sim kill (no
-#     timeouts), and no group broke without being discarded.
-# Prints one summary line. KILLS (20), SEED (1), ITERATIONS (250) and KEEP=1
+#     timeouts), and no group broke without being discarded;
+#   - after every sim kill the workers re-form: the restarted sim's group
+#     is formed and an iteration starts on all W workers (within 60 s, or
+#     the test fails; the time from the kill is reported, median and max).
+# Prints one summary line. KILLS (20), SEED (1), ITERATIONS (1000) and KEEP=1
 # (keep the work directory) from the environment; bench/chaos.sh runs 100.
 set -u
 BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
-KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-250}
+KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-1000}
 . "$here/tests/launcher_run.sh"
 launcher_run chaos 20
 SETS=(--set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
@@ -42,8 +45,36 @@ until grep -q '^iter 2/' "$run/logs/learner.log" 2>/dev/null; do
   ((SECONDS < deadline)) && kill -0 "$launch_pid" 2>/dev/null || fail "the run did not start"
   sleep 0.2
 done
+W=2
 kills=0 sim_kills=0 learner_kills=0 monitor_kills=0
-killed_pids=()
+killed_pids=() reform_s=() learner_s=()
+now_s() { date +%s.%N; }
+# wait_reformed TARGET OLD_PID KILL_TIME LOG_LINES: waits until the target
+# runs again and an iteration starts on all W workers: for a sim, after
+# the restarted sim's group is formed; for the learner or the monitor,
+# after the kill (the learner log had LOG_LINES lines then). Appends the
+# seconds since the kill to reform_s (sims) or learner_s.
+wait_reformed() {
+  local t=$1 old=$2 t0=$3 from=$(($4 + 1)) q="" deadline=$((SECONDS + 60)) f
+  until [[ -n $q && $q != "$old" ]]; do
+    ((SECONDS < deadline)) || fail "$t was not restarted after its kill"
+    sleep 0.05; q=$(current_pid "$t")
+  done
+  if [[ $t == sim* ]]; then
+    until f=$(grep -nE "learner: worker [0-9]+ formed: .*-$q-" "$run/logs/learner.log" | tail -n 1 | cut -d: -f1) && [[ -n $f ]]; do
+      ((SECONDS < deadline)) || fail "the group of $t (pid $q) did not form again within 60 s of its kill"
+      sleep 0.05
+    done
+    from=$f
+  fi
+  until tail -n +"$from" "$run/logs/learner.log" | grep -qE "learner: iteration [0-9]+ .* on $W worker\(s\)"; do
+    ((SECONDS < deadline)) || fail "no iteration on $W workers within 60 s of the kill of $t"
+    sleep 0.05
+  done
+  local dt
+  dt=$(awk -v a="$(now_s)" -v b="$t0" 'BEGIN { printf "%.2f", a - b }')
+  case $t in sim*) reform_s+=("$dt") ;; learner) learner_s+=("$dt") ;; esac
+}
 while ((kills < KILLS)); do
   due=$(( (kills + 1) * ITERATIONS / (KILLS + 2) ))
   deadline=$((SECONDS + 120))
@@ -64,9 +95,13 @@ while ((kills < KILLS)); do
   if [[ $t == learner && -f $run/checkpoint.pt ]]; then
     cp "$run/checkpoint.pt" "$work/ckpt/before-kill-$kills.pt"
   fi
+  t_kill=$(now_s) log_lines=$(wc -l < "$run/logs/learner.log")
   kill -9 "$p" 2>/dev/null || continue
   kills=$((kills + 1)); killed_pids+=("$t:$p")
   case $t in sim*) sim_kills=$((sim_kills + 1)) ;; learner) learner_kills=$((learner_kills + 1)) ;; monitor) monitor_kills=$((monitor_kills + 1)) ;; esac
+  # Unless the run is about to end (its last iteration may already be
+  # started without the killed sim's group).
+  (( $(iteration) < ITERATIONS - 3 )) && wait_reformed "$t" "$p" "$t_kill" "$log_lines"
 done
 wait "$launch_pid"; code=$?; launch_pid=""
 last=$(tail -n 1 "$work/launch.out")
@@ -131,5 +166,10 @@ attributed=$(awk -v killed="${killed_pids[*]}" '
   END { print ok + 0 }' "$run/logs/learner.log")
 ((silent == 0)) || fail "$silent groups dropped for silence"
 ((attributed == discarded)) || fail "$discarded groups discarded, $attributed after a killed sim of theirs"
-echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, learner resumes $resumes, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok"
+summary() {  # summary VALUES...: "n, median X s, max Y s"
+  printf '%s\n' "$@" | sort -g | awk 'NF { v[++n] = $1 } END { if (n == 0) { print "none"; exit }
+    m = n % 2 ? v[(n + 1) / 2] : (v[n / 2] + v[n / 2 + 1]) / 2; printf "%d, median %.1f s, max %.1f s", n, m, v[n] }'
+}
+reform="all $W back after each sim kill ($(summary "${reform_s[@]}")) and learner kill ($(summary "${learner_s[@]}"))"
+echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, learner resumes $resumes, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok, workers $reform"
 ((lost == 0)) || fail "$lost iterations lost"

@@ -54,6 +54,78 @@ bool LearnerService::Ready(const Group& g) const {
   return true;
 }
 
+void LearnerService::ReformGroups() {
+  std::map<int, std::vector<int>> open;  // K -> workers with vacancies
+  for (const auto& [w, g] : groups_) {
+    for (const auto& key : g.slots) {
+      if (key.empty()) {
+        open[g.K].push_back(w);
+        break;
+      }
+    }
+  }
+  for (const auto& [K, workers] : open) {
+    size_t lo = 0, hi = workers.size();
+    while (hi > 0 && lo < hi - 1) {
+      Group& dst = groups_[workers[lo]];
+      Group& src = groups_[workers[hi - 1]];
+      int vacancy = -1, member = -1;
+      for (size_t a = 0; a < dst.slots.size() && vacancy < 0; ++a)
+        if (dst.slots[a].empty()) vacancy = static_cast<int>(a);
+      if (vacancy < 0) {
+        ++lo;
+        continue;
+      }
+      for (size_t a = 0; a < src.slots.size(); ++a) {
+        if (src.slots[a].empty()) continue;
+        if (member < 0 || static_cast<int>(a) == vacancy)
+          member = static_cast<int>(a);
+      }
+      if (member < 0) {
+        --hi;
+        continue;
+      }
+      const std::string key = src.slots[member];
+      src.slots[member].clear();
+      dst.slots[vacancy] = key;
+      src.synced_through = -1;
+      dst.synced_through = -1;
+      SimInfo& info = sims_[key];
+      info.worker = workers[lo];
+      info.agent = vacancy;
+      info.confirmed = false;
+      assign_dirty_ = true;
+      spdlog::info(
+          "learner: sim {} -> worker {} agent {} (K={}, moved from group {})",
+          key, workers[lo], vacancy, K, workers[hi - 1]);
+    }
+  }
+  for (auto it = groups_.begin(); it != groups_.end();) {
+    bool empty = true;
+    for (const auto& key : it->second.slots) empty &= key.empty();
+    const bool running = active_.count(it->first) && !broken_.count(it->first);
+    if (empty && !running) {
+      it = groups_.erase(it);
+      assign_dirty_ = true;
+    } else {
+      ++it;
+    }
+  }
+}
+
+void LearnerService::NoteFormedGroups() {
+  for (auto& [w, g] : groups_) {
+    const bool ready = Ready(g);
+    if (ready && !g.formed) {
+      std::string members;
+      for (const auto& key : g.slots)
+        members += (members.empty() ? "" : ", ") + key;
+      spdlog::info("learner: worker {} formed: {}", w, members);
+    }
+    g.formed = ready;
+  }
+}
+
 LearnerService::LearnerService(const LearnerServiceOptions& o,
                                bus::Transport* t)
     : opt_(o), t_(t) {
@@ -481,7 +553,11 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
         OnSegment(static_cast<const msg::TrajectorySegment&>(*m.msg));
       }
     }
-    if (assign_dirty_) GAMATR_RETURN_IF_ERROR(PublishAssign());
+    if (assign_dirty_) {
+      ReformGroups();
+      GAMATR_RETURN_IF_ERROR(PublishAssign());
+    }
+    NoteFormedGroups();
     GAMATR_RETURN_IF_ERROR(Finish());
     if (learner_->iteration() < opt_.iterations)
       GAMATR_RETURN_IF_ERROR(MaybeStart());

@@ -8,7 +8,10 @@
 // start; when every started group has delivered or broken, it runs the
 // learner core's update on the union, publishes the next weights and starts
 // the next iteration. A sim whose liveliness is lost breaks its group: that
-// group's partial data is discarded and counted, the others go on. Chunks of
+// group's partial data is discarded and counted, the others go on. Groups
+// of the same K with vacancies are then merged (ReformGroups), so a sim
+// that restarted before its predecessor's loss was noticed, and was placed
+// in a group of its own, fills the broken group again. Chunks of
 // another start or of a stale policy version are rejected and counted.
 // With a checkpoint path it resumes from the checkpoint at start, writes one
 // every `checkpoint_every` iterations and at shutdown. Each iteration's
@@ -110,9 +113,19 @@ class LearnerService {
     // The last iteration whose window this group delivered with its current
     // members: its sims' worlds are where the next window begins. -1: none.
     int64_t synced_through = -1;
+    bool formed = false;  // Ready when last looked at (NoteFormedGroups)
   };
   // Every slot of group `g` filled by a sim that has taken it.
   bool Ready(const Group& g) const;
+  // Moves sims from the highest-numbered groups with vacancies into the
+  // vacancies of the lowest-numbered ones of the same K (a sim keeps its
+  // agent index where it can), and removes the groups left empty. A group
+  // that is running an iteration is complete, so it is never touched; a
+  // group whose members change begins its next window on fresh worlds.
+  void ReformGroups();
+  // Logs each group that has become Ready since the last call, with its
+  // members ("learner: worker W formed: ...").
+  void NoteFormedGroups();
 
   Status Init();
   Status PublishAssign();

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -486,6 +487,107 @@ TEST(RuntimeTest, ARestartedLearnerResumesAndTheSimsResync) {
     EXPECT_EQ(s->worker->stats().applied_versions, Versions(0, 5));
   }
   std::filesystem::remove_all(dir);
+}
+
+// A sim of one of two groups dies and its replacement starts (as under the
+// launcher's supervision). Whether the replacement's Hello comes before
+// the loss is noticed (it is placed in a group of its own, the broken
+// group keeps a vacancy) or after it (it fills the vacancy), the groups
+// re-form: both workers run every iteration again.
+void RestartedSimRejoins(bool gone_first) {
+  Cluster c;
+  Probe probe(c.hub());
+  std::vector<SimProc*> sims;
+  for (int i = 0; i < 4; ++i) sims.push_back(c.AddSim(2));
+  LearnerServiceOptions o = SmallRun(1000);
+  o.min_workers = 2;
+  auto l = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
+  {
+    std::lock_guard<std::mutex> g(l->mu);
+    EXPECT_EQ(l->reports.back().groups, 2);
+  }
+  SimProc* dead = sims[1];
+  c.Stop(dead, false);
+  const int before = l->reported();
+  SimProc* fresh = nullptr;
+  steady_clock::time_point t_gone;
+  if (gone_first) {
+    c.hub()->Gone(bus::kHelloTopic, dead->worker->instance());
+    t_gone = steady_clock::now();
+    fresh = c.AddSim(2);
+  } else {
+    fresh = c.AddSim(2);
+    // The learner places it while the dead sim still holds its slot.
+    msg::Control five;
+    ASSERT_TRUE(probe.Next(
+        msg::Control::ASSIGN,
+        [](const msg::Control& m) { return m.slots_size() == 5; }, &five));
+    int64_t own = -1;
+    std::set<uint32_t> workers;
+    for (const auto& s : five.slots()) {
+      workers.insert(s.worker());
+      if (s.instance() == fresh->worker->instance()) own = s.worker();
+    }
+    EXPECT_EQ(workers.size(), 3u);
+    EXPECT_EQ(own, 2);
+    c.hub()->Gone(bus::kHelloTopic, dead->worker->instance());
+    t_gone = steady_clock::now();
+  }
+  // The slot table that follows has the four live sims in workers 0 and 1.
+  msg::Control four;
+  ASSERT_TRUE(probe.Next(
+      msg::Control::ASSIGN,
+      [&](const msg::Control& m) {
+        if (m.slots_size() != 4) return false;
+        for (const auto& s : m.slots())
+          if (s.worker() > 1 || s.instance() == dead->worker->instance())
+            return false;
+        return true;
+      },
+      &four));
+  // Both groups deliver again (before the fix: never), and go on doing so.
+  auto groups_at = [&](int i) {
+    std::lock_guard<std::mutex> g(l->mu);
+    return l->reports[i].groups;
+  };
+  int whole = -1;
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        for (int i = before; i < l->reported(); ++i) {
+          if (groups_at(i) == 2) {
+            whole = i;
+            return true;
+          }
+        }
+        return false;
+      },
+      20));
+  testing::Test::RecordProperty(
+      "reform_ms",
+      static_cast<int>(
+          1000 *
+          std::chrono::duration<double>(steady_clock::now() - t_gone).count()));
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= whole + 4; }));
+  for (int i = whole; i < whole + 4; ++i) EXPECT_EQ(groups_at(i), 2) << i;
+  {
+    std::lock_guard<std::mutex> g(l->mu);
+    EXPECT_EQ(l->reports[whole + 3].sims, 4);
+    EXPECT_EQ(l->reports[whole + 3].env_steps, 10 * 4);
+  }
+  l->stop = true;
+  Cluster::Join(l.get());
+  EXPECT_TRUE(l->result.ok()) << l->result.message();
+  c.Stop(fresh, false);
+  EXPECT_GE(fresh->worker->stats().windows, 4);
+}
+
+TEST(RuntimeTest, ARestartedSimRejoinsWhenItsPredecessorsLossComesFirst) {
+  RestartedSimRejoins(true);
+}
+
+TEST(RuntimeTest, ARestartedSimRejoinsWhenItsPredecessorsLossComesLater) {
+  RestartedSimRejoins(false);
 }
 
 // Assignments that change a sim's slot while its window runs (as when a
