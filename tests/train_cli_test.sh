@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end checks of gamatr-train: rollout windows, the system reward,
-# best-response runs against a built-in policy and a checkpoint, --evaluate
+# best-response runs against a built-in policy and a checkpoint, built-in
+# deviations and fresh best responses with their known answers, --evaluate
 # of a checkpoint, with their input errors (exit code 2, naming the flag or
 # field).
 set -u
@@ -62,6 +63,57 @@ check "br checkpoint line" has "$out" 'against the checkpoint|under the checkpoi
 gain=$(grep '^best_response_gain:' <<< "$out" | awk '{print $2}')
 check "br checkpoint near-zero gain" awk -v g="$gain" 'BEGIN { exit !(g > -1 && g < 1) }'
 
+# --deviation: the UAV plays a built-in policy against the frozen others;
+# nothing is trained. Known answers: a deviation to the profile's own
+# policy gains exactly 0; against greedy-search, UAV 1's deviation to greedy
+# (the same pairing, straight flight to its one GU) gains about 0 (within
+# 1 %); UAV 2's deviation to greedy-search against greedy and UAV 1's
+# deviation to greedy against greedy-search play the same profile, so
+# every agent's reward under the response is the same in both, and UAV 2's
+# gain is that profile's UAV 2 reward minus greedy's own. (It is not
+# greedy-search's own UAV 2 reward minus greedy's: the frozen UAV 1 flies
+# differently in the two profiles, which changes the GUs it leaves UAV 2.)
+# Against a checkpoint it is deterministic and leaves the checkpoint as it
+# was.
+long=(--scenario paper-2x8 --seed 2 --set T_max=200)
+dev() { "$B" "${long[@]}" --eval-episodes 4 --best-response "$1" --against "$2" --deviation "$3" 2>&1; }
+field() { grep "^$1:" <<< "$2" | awk '{print $2}'; }
+response() { sed -nE 's/^best_response_rewards: response (.*) \| profile .*/\1/p' <<< "$1"; }
+profile() { sed -nE 's/^best_response_rewards: response .* \| profile (.*)/\1/p' <<< "$1"; }
+out=$(dev 2 greedy-search greedy-search)
+check "deviation exit" test $? -eq 0
+check "deviation kind" has "$out" '^best_response_kind: deviation greedy-search$'
+check "deviation to itself gains 0" test "$(field best_response_gain "$out")" = "0.000"
+check "deviation to itself: the same rewards" test "$(response "$out")" = "$(profile "$out")"
+out1=$(dev 1 greedy-search greedy)
+f=$(field best_response_gain_fraction "$out1")
+check "greedy against greedy-search, UAV 1: |gain| <= 1 % ($f)" awk -v f="$f" 'BEGIN { exit !(f >= -0.01 && f <= 0.01) }'
+out2=$(dev 2 greedy greedy-search)
+check "the mixed profile two ways" test "$(response "$out1")" = "$(response "$out2")"
+g=$(field best_response_gain "$out2")
+want=$(awk -v r="$(response "$out2")" -v p="$(profile "$out2")" 'BEGIN { split(r, a, " "); split(p, b, " "); printf "%.1f", a[2] - b[2] }')
+check "greedy-search against greedy, UAV 2: gain $g = $want" awk -v g="$g" -v w="$want" 'BEGIN { d = g - w; exit !(d > -0.11 && d < 0.11 && g > 0) }'
+cp "$work/ck.pt" "$work/ck-dev.pt"
+d1=$("$B" "${tiny[@]}" --algo hatrpo --best-response 1 --against "$work/ck.pt" --deviation nearest --eval-episodes 2 2>&1)
+check "deviation against a checkpoint" has "$d1" '^best_response: uav 1 against .*ck.pt: .* under the checkpoint'
+d2=$("$B" "${tiny[@]}" --algo hatrpo --best-response 1 --against "$work/ck.pt" --deviation nearest --eval-episodes 2 2>&1)
+check "deviation deterministic" test "$(grep '^best_response' <<< "$d1")" = "$(grep '^best_response' <<< "$d2")"
+check "deviation leaves the checkpoint" cmp -s "$work/ck.pt" "$work/ck-dev.pt"
+
+# --br-init fresh: UAV 2 trained from a new actor and critic against the
+# checkpoint; UAV 1's actor in the result is the checkpoint's bit for bit
+# (a deviation of UAV 2 against either checkpoint evaluates the same).
+out=$("$B" "${tiny[@]}" --algo hatrpo --iterations 2 --best-response 2 --against "$work/ck.pt" \
+  --br-init fresh --eval-episodes 2 --checkpoint "$work/fresh.pt" --csv "$work/fresh.csv" 2>&1)
+check "br fresh exit" test $? -eq 0
+check "br fresh kind" has "$out" '^best_response_kind: trained \(fresh\)$'
+own=$("$B" "${tiny[@]}" --algo hatrpo --iterations 2 --best-response 2 --against "$work/ck.pt" \
+  --eval-episodes 2 --csv "$work/own.csv" 2>&1)
+check "br own and fresh differ" test "$(grep '^best_response:' <<< "$out")" != "$(grep '^best_response:' <<< "$own")"
+e1=$("$B" "${tiny[@]}" --algo hatrpo --best-response 2 --against "$work/fresh.pt" --deviation greedy --eval-episodes 2 2>&1)
+e2=$("$B" "${tiny[@]}" --algo hatrpo --best-response 2 --against "$work/ck.pt" --deviation greedy --eval-episodes 2 2>&1)
+check "br fresh: frozen UAV 1 unchanged" test "$(response "$e1")" = "$(response "$e2")"
+
 # --evaluate: the checkpoint on fixed-seed evaluation episodes, sampled and
 # deterministic actions, one mean per UAV each; the same twice; the
 # checkpoint untouched.
@@ -93,6 +145,12 @@ bad "reward value" "reward: must be paper or system (got 'x')" --set reward=x
 bad "eval episodes" "--eval-episodes: must be >= 1" --best-response 1 --against greedy --eval-episodes 0
 bad "trace steps" "--trace-steps: must be >= 1" --trace "$work/x.csv" --trace-steps 0
 bad "evaluate without resume" "--evaluate: needs --resume" --evaluate
+bad "deviation without br" "--deviation: needs --best-response" --deviation greedy
+bad "deviation unknown" "--deviation: must be a built-in policy (random, nearest, greedy, greedy-search), got 'best'" --best-response 1 --against greedy --deviation best
+bad "deviation with resume" "--deviation: trains nothing; --resume has no use" --best-response 1 --against greedy --deviation greedy --resume "$work/ck.pt"
+bad "br-init value" "--br-init: must be own or fresh (got 'new')" --best-response 1 --against greedy --br-init new
+bad "br-init without br" "--br-init: needs --best-response" --br-init fresh
+bad "br-init fresh with resume" "--br-init: fresh starts a new actor and critic; --resume has no use" --best-response 1 --against greedy --br-init fresh --resume "$work/ck.pt"
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

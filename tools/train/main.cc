@@ -36,7 +36,8 @@ std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
                              int episodes, std::vector<rl::Actor> actors,
                              std::vector<const genv::Policy*> builtin,
                              std::vector<rl::TraceStep>* trace = nullptr,
-                             bool deterministic = false) {
+                             bool deterministic = false,
+                             rl::RolloutBatch* batch = nullptr) {
   rl::InProcessSource::Options o;
   o.deterministic = deterministic;
   o.params = params;
@@ -48,7 +49,28 @@ std::vector<double> Evaluate(const genv::EnvParams& params, uint64_t seed,
   Check(rl::InProcessSource::Create(o, std::move(actors), &src), 1);
   rl::RolloutBatch b;
   Check(src->Collect(0, 0, &b), 1);
-  return b.MeanEpisodeReward();
+  std::vector<double> r = b.MeanEpisodeReward();
+  if (batch) *batch = std::move(b);
+  return r;
+}
+
+// Per agent, the share of steps at each power and bandwidth option (1..4:
+// random, even, distance, mixed) in `b`:
+// "eval_<mode>_options uav M power a b c d bandwidth a b c d" (percent).
+void PrintOptionShares(const rl::RolloutBatch& b, const char* mode) {
+  const size_t steps = static_cast<size_t>(b.T) * b.E;
+  for (int m = 0; m < b.M; ++m) {
+    double power[4] = {}, band[4] = {};
+    for (size_t i = 0; i < steps; ++i) {
+      power[b.power[i * b.M + m]] += 100.0 / steps;
+      band[b.bandwidth[i * b.M + m]] += 100.0 / steps;
+    }
+    std::printf(
+        "eval_%s_options: uav %d power %.1f %.1f %.1f %.1f bandwidth "
+        "%.1f %.1f %.1f %.1f\n",
+        mode, m + 1, power[0], power[1], power[2], power[3], band[0], band[1],
+        band[2], band[3]);
+  }
 }
 
 // The last `steps` steps of one evaluation episode of the final policies:
@@ -81,6 +103,54 @@ void WriteTrace(const std::string& path, const genv::EnvParams& params,
       "trace: %s (steps %zu-%zu of one evaluation episode, seed %llu)\n",
       path.c_str(), from + 1, trace.size(),
       static_cast<unsigned long long>(seed));
+}
+
+// What a best-response report compares: agent `br` (0-based) under the
+// responder's profile against the profile it responds to, on
+// `eval_episodes` evaluation episodes of `eval_seed`.
+struct BestResponseReport {
+  const genv::EnvParams* params = nullptr;
+  uint64_t eval_seed = 0;
+  int eval_episodes = 0;
+  int br = 0;
+  std::string against;  // as given: a checkpoint or a built-in policy
+  bool against_checkpoint = false;
+  std::string kind;  // "trained (own)", "trained (fresh)", "deviation P"
+};
+
+// Prints the best_response lines: agent br's reward under `actors` /
+// `builtin` (the response) and under `base_actors` / `base_builtin` (the
+// profile responded to), the gain and its fraction of the latter.
+void PrintBestResponse(const BestResponseReport& r,
+                       std::vector<rl::Actor> actors,
+                       std::vector<const genv::Policy*> builtin,
+                       std::vector<rl::Actor> base_actors,
+                       std::vector<const genv::Policy*> base_builtin) {
+  const genv::EnvParams& params = *r.params;
+  const std::vector<double> with_br =
+      Evaluate(params, r.eval_seed, r.eval_episodes, std::move(actors),
+               std::move(builtin));
+  const std::vector<double> base =
+      Evaluate(params, r.eval_seed, r.eval_episodes, std::move(base_actors),
+               std::move(base_builtin));
+  const int br = r.br;
+  const double gain = with_br[br] - base[br];
+  std::printf(
+      "best_response: uav %d against %s: %.1f under the best response, "
+      "%.1f under %s (%d episodes, seed %llu)\n",
+      br + 1, r.against.c_str(), with_br[br], base[br],
+      r.against_checkpoint ? "the checkpoint" : r.against.c_str(),
+      r.eval_episodes, static_cast<unsigned long long>(r.eval_seed));
+  std::printf("best_response_kind: %s\n", r.kind.c_str());
+  // Every agent's reward under both profiles.
+  std::printf("best_response_rewards: response");
+  for (double v : with_br) std::printf(" %.1f", v);
+  std::printf(" | profile");
+  for (double v : base) std::printf(" %.1f", v);
+  std::printf("\n");
+  std::printf("best_response_gain: %.3f\n", gain);
+  std::printf("best_response_gain_fraction: %.4f\n",
+              base[br] != 0 ? gain / std::abs(base[br]) : 0.0);
 }
 
 double Median(std::vector<double> v) {
@@ -181,6 +251,15 @@ int main(int argc, char** argv) {
   app.add_option("--against", against,
                  "the frozen others: a checkpoint or a built-in policy "
                  "(random, nearest, greedy, greedy-search)");
+  std::string deviation_name, br_init = "own";
+  app.add_option("--deviation", deviation_name,
+                 "best response: play the UAV by this built-in policy "
+                 "(random, nearest, greedy, greedy-search) instead of "
+                 "training it, and report its gain");
+  app.add_option("--br-init", br_init,
+                 "best response: own (default; the --against checkpoint's "
+                 "actor, or --resume's actor and critic) or fresh (a new "
+                 "actor and critic)");
   app.add_option("--eval-episodes", eval_episodes,
                  "best response: evaluation episodes (default 8)");
   app.add_option("--eval-seed", eval_seed,
@@ -245,6 +324,29 @@ int main(int argc, char** argv) {
                                      : "--against: needs --best-response"};
     }
     if (eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
+    std::unique_ptr<genv::Policy> deviation;
+    if (!deviation_name.empty()) {
+      if (!best_response)
+        throw Failure{2, "--deviation: needs --best-response"};
+      if (!genv::MakeBuiltinPolicy(deviation_name, &deviation).ok()) {
+        throw Failure{2,
+                      "--deviation: must be a built-in policy (random, "
+                      "nearest, greedy, greedy-search), got '" +
+                          deviation_name + "'"};
+      }
+      if (!resume_path.empty())
+        throw Failure{2, "--deviation: trains nothing; --resume has no use"};
+    }
+    if (br_init != "own" && br_init != "fresh")
+      throw Failure{2,
+                    "--br-init: must be own or fresh (got '" + br_init + "')"};
+    if (app.count("--br-init") && !best_response)
+      throw Failure{2, "--br-init: needs --best-response"};
+    if (br_init == "fresh" && !resume_path.empty()) {
+      throw Failure{2,
+                    "--br-init: fresh starts a new actor and critic; "
+                    "--resume has no use"};
+    }
     if (trace_steps < 1) throw Failure{2, "--trace-steps: must be >= 1"};
     // Every file this run writes or reads, before any work.
     const std::pair<const char*, const std::string*> outputs[] = {
@@ -289,13 +391,34 @@ int main(int argc, char** argv) {
         Check(rl::Learner::Create(ro, params, seed, &ref));
         Check(ref->Load(against).WithContext("--against"));
         for (int m = 0; m < params.M; ++m) {
-          if (m == br && !resume_path.empty()) continue;
+          if (m == br && (!resume_path.empty() || br_init == "fresh")) continue;
           Check(learner->SetActorParameters(m, ref->ActorParameters(m)), 1);
         }
       }
       std::vector<bool> frozen(params.M, true);
       frozen[br] = false;
       Check(learner->SetFrozen(frozen));
+    }
+    BestResponseReport brr;
+    brr.params = &params;
+    brr.eval_seed = eval_seed;
+    brr.eval_episodes = eval_episodes;
+    brr.br = br;
+    brr.against = against;
+    brr.against_checkpoint = ref != nullptr;
+    brr.kind =
+        deviation ? "deviation " + deviation_name : "trained (" + br_init + ")";
+    std::vector<const genv::Policy*> base_builtin;
+    if (opponent) base_builtin.assign(params.M, opponent.get());
+    if (deviation) {
+      // The others as frozen (the checkpoint's actors or the built-in
+      // policy), agent br by the deviation; nothing is trained.
+      std::vector<const genv::Policy*> dev = builtin;
+      if (dev.empty()) dev.assign(params.M, nullptr);
+      dev[br] = deviation.get();
+      PrintBestResponse(brr, learner->actors(), dev,
+                        ref ? ref->actors() : learner->actors(), base_builtin);
+      return 0;
     }
     std::unique_ptr<rl::InProcessSource> source;
     {
@@ -313,12 +436,15 @@ int main(int argc, char** argv) {
     if (evaluate) {
       if (resume_path.empty()) throw Failure{2, "--evaluate: needs --resume"};
       for (const bool det : {false, true}) {
+        rl::RolloutBatch b;
         const std::vector<double> r =
             Evaluate(params, eval_seed, eval_episodes, learner->actors(),
-                     builtin, nullptr, det);
-        std::printf("eval_%s:", det ? "deterministic" : "sampled");
+                     builtin, nullptr, det, &b);
+        const char* mode = det ? "deterministic" : "sampled";
+        std::printf("eval_%s:", mode);
         for (double v : r) std::printf(" %.1f", v);
         std::printf("\n");
+        PrintOptionShares(b, mode);
       }
       return 0;
     }
@@ -422,26 +548,8 @@ int main(int argc, char** argv) {
                  trace_steps);
     }
     if (best_response) {
-      // Agent br's reward on the evaluation episodes under its best response
-      // and under the policy it responds to (the checkpoint's own actor, or
-      // the built-in policy for every agent).
-      const std::vector<double> with_br = Evaluate(
-          params, eval_seed, eval_episodes, learner->actors(), builtin);
-      std::vector<const genv::Policy*> base_builtin;
-      if (opponent) base_builtin.assign(params.M, opponent.get());
-      const std::vector<double> base =
-          Evaluate(params, eval_seed, eval_episodes,
-                   ref ? ref->actors() : learner->actors(), base_builtin);
-      const double gain = with_br[br] - base[br];
-      std::printf(
-          "best_response: uav %d against %s: %.1f under the best response, "
-          "%.1f under %s (%d episodes, seed %llu)\n",
-          br_uav, against.c_str(), with_br[br], base[br],
-          ref ? "the checkpoint" : against.c_str(), eval_episodes,
-          static_cast<unsigned long long>(eval_seed));
-      std::printf("best_response_gain: %.3f\n", gain);
-      std::printf("best_response_gain_fraction: %.4f\n",
-                  base[br] != 0 ? gain / std::abs(base[br]) : 0.0);
+      PrintBestResponse(brr, learner->actors(), builtin,
+                        ref ? ref->actors() : learner->actors(), base_builtin);
     }
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-train: error: %s\n", f.msg.c_str());
