@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gamatr-experiment: a grid killed mid-run resumes (no finished run is
 # repeated, the killed one continues from its checkpoint), the report's mean
-# and 95 % CI against a hand computation, and bad input (exit 2). KEEP=1
+# and 95 % CI against a hand computation, its normalised IQM, probability of
+# improvement and performance profile, and bad input (exit 2). KEEP=1
 # keeps the work directory.
 set -u
 BIN="${GAMATR_BIN:?}"
@@ -64,6 +65,20 @@ check "report rows" grep -qE '^\| hatrpo \| 2 \|' "$out/report/table-paper-2x8.m
 check "report policy rows" grep -qE '^\| greedy \| 2 \|' "$out/report/table-paper-2x8.md"
 check "report curves png" bash -c "head -c 8 '$out/report/curves-paper-2x8.png' | grep -q PNG"
 check "report box png" bash -c "head -c 8 '$out/report/box-paper-2x8.png' | grep -q PNG"
+# The normalised scores: with 2 seeds the IQM is the mean, so hatrpo's UAV 1
+# IQM is its table mean over greedy-search's; its interval holds it.
+check "report robust table" grep -qE '^\| hatrpo \| 2 \| [0-9.]+ \[[0-9.]+, [0-9.]+\]' "$out/report/robust-paper-2x8.md"
+col() { awk -F, -v m="$2" -v c="$3" 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == c) k = i } $1 == m { print $k }' "$1"; }
+t="$out/report/table-paper-2x8.csv" r="$out/report/robust-paper-2x8.csv"
+want=$(awk -v a="$(col "$t" hatrpo reward_uav1)" -v b="$(col "$t" greedy-search reward_uav1)" 'BEGIN { print a / b }')
+check "robust IQM = mean / greedy-search ($(col "$r" hatrpo iqm_uav1) vs $want)" \
+  awk -v x="$(col "$r" hatrpo iqm_uav1)" -v w="$want" 'BEGIN { d = x - w; exit !(d < 1e-4 && d > -1e-4) }'
+check "robust interval holds the point" awk -v p="$(col "$r" hatrpo iqm_uav1)" -v lo="$(col "$r" hatrpo lo_uav1)" -v hi="$(col "$r" hatrpo hi_uav1)" 'BEGIN { exit !(lo <= p && p <= hi) }'
+check "robust greedy-search is 1" test "$(col "$r" greedy-search iqm_all)" = 1
+check "report improvement table" grep -qE '^\| ippo \| 2 \| [0-9.]+ \[' "$out/report/improvement-paper-2x8.md"
+check "report improvement of the first algorithm" grep -q 'P(hatrpo > Y)' "$out/report/improvement-paper-2x8.md"
+check "report profile png" bash -c "head -c 8 '$out/report/profile-paper-2x8.png' | grep -q PNG"
+check "report profile csv" test "$(rows "$out/report/profile-paper-2x8.csv")" -eq 151
 for a in hatrpo ippo; do
   check "report trajectory png $a" bash -c "head -c 8 '$out/report/trajectory-paper-2x8-$a.png' | grep -q PNG"
   # The last 20 steps (T_max) of one episode, M + N = 10 rows a step.

@@ -31,9 +31,11 @@
 #include "common/process.h"
 #include "common/stats.h"
 #include "config/config.h"
+#include "finals.h"
 #include "grid.h"
 #include "jobs.h"
 #include "plots.h"
+#include "robust.h"
 
 namespace fs = std::filesystem;
 using gamatr::Status;
@@ -242,67 +244,6 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
 
 // ---- report -----------------------------------------------------------------
 
-struct Final {
-  std::vector<double> reward, gus;  // per UAV; gus NaN if not recorded
-};
-
-// Mean over the last `last` rows of a learning curve.
-bool FinalOfCsv(const std::string& path, int M, int last, Final* f) {
-  f->reward.assign(M, 0.0);
-  f->gus.assign(M, 0.0);
-  for (int m = 0; m < M; ++m) {
-    const std::vector<double> r =
-        CsvColumn(path, "reward_uav" + std::to_string(m + 1));
-    const std::vector<double> g =
-        CsvColumn(path, "gus_uav" + std::to_string(m + 1));
-    if (r.empty()) return false;
-    const size_t from =
-        r.size() > static_cast<size_t>(last) ? r.size() - last : 0;
-    for (size_t i = from; i < r.size(); ++i) f->reward[m] += r[i];
-    f->reward[m] /= r.size() - from;
-    if (g.size() != r.size()) {
-      f->gus[m] = std::nan("");
-      continue;
-    }
-    for (size_t i = from; i < g.size(); ++i) f->gus[m] += g[i];
-    f->gus[m] /= g.size() - from;
-  }
-  return true;
-}
-
-// "uav k: mean_episode_reward X mean_rate_mbps Y mean_paired_gus G".
-bool FinalOfRollout(const std::string& path, int M, Final* f) {
-  std::ifstream in(path);
-  f->reward.assign(M, 0.0);
-  f->gus.assign(M, 0.0);
-  int seen = 0;
-  for (std::string line; std::getline(in, line);) {
-    int k = 0;
-    double r = 0, rate = 0, g = 0;
-    if (std::sscanf(line.c_str(),
-                    "uav %d: mean_episode_reward %lf mean_rate_mbps %lf "
-                    "mean_paired_gus %lf",
-                    &k, &r, &rate, &g) == 4 &&
-        k >= 1 && k <= M) {
-      f->reward[k - 1] = r;
-      f->gus[k - 1] = g;
-      ++seen;
-    }
-  }
-  return seen == M;
-}
-
-std::string Cell(const gamatr::MeanCi& c, int decimals) {
-  char buf[64];
-  if (c.n == 0 || !std::isfinite(c.mean)) return "-";
-  if (c.n < 2)
-    std::snprintf(buf, sizeof buf, "%.*f", decimals, c.mean);
-  else
-    std::snprintf(buf, sizeof buf, "%.*f ± %.*f", decimals, c.mean, decimals,
-                  c.half_width);
-  return buf;
-}
-
 // Mean and CI of the finite values only (n counts those).
 gamatr::MeanCi FiniteMeanCi(const std::vector<double>& v) {
   std::vector<double> x;
@@ -343,17 +284,9 @@ void Table(const Grid& g, const std::string& out, const std::string& scenario,
   std::vector<std::string> methods = kPolicies;
   methods.insert(methods.end(), g.algos.begin(), g.algos.end());
   for (const auto& method : methods) {
-    const bool policy = std::find(kPolicies.begin(), kPolicies.end(), method) !=
-                        kPolicies.end();
     std::vector<std::vector<double>> r(M), gu(M);
     std::vector<double> sum;
-    for (uint64_t seed : g.seeds) {
-      const std::string dir = RunDir(out, scenario, method, seed);
-      Final f;
-      const bool ok = policy ? FinalOfRollout(dir + "/rollout.txt", M, &f)
-                             : (fs::exists(dir + "/done") &&
-                                FinalOfCsv(CurvePath(g, dir), M, last, &f));
-      if (!ok) continue;
+    for (const Final& f : FinalsOf(g, out, scenario, method, M, last)) {
       double s = 0;
       for (int m = 0; m < M; ++m) {
         r[m].push_back(f.reward[m]);
@@ -570,6 +503,9 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
     if (br.enabled) ExploitabilityTable(g, out, scenario, plan.params.M, br);
     Check(PlotCurves(g, out, scenario, plan), 1);
     Check(PlotBoxes(g, out, scenario, plan), 1);
+    Check(RobustReport(g, out, scenario, plan.params.M,
+                       last_arg > 0 ? last_arg : DefaultLast(plan)),
+          1);
     std::string traj;
     for (const auto& algo : g.algos) {
       bool drawn = false;
@@ -578,9 +514,10 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
     }
     std::printf(
         "report: %s/report/: table-%s.md, table-%s.csv, curves-%s.png, "
-        "box-%s.png%s\n\n",
+        "box-%s.png, robust-%s.md, improvement-%s.md, profile-%s.png%s\n\n",
         out.c_str(), scenario.c_str(), scenario.c_str(), scenario.c_str(),
-        scenario.c_str(), traj.c_str());
+        scenario.c_str(), scenario.c_str(), scenario.c_str(), scenario.c_str(),
+        traj.c_str());
   }
   return 0;
 }

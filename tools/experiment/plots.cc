@@ -204,6 +204,39 @@ Status PlotBoxes(const Grid& g, const std::string& out,
   return RunGnuplot(out, gp.str(), dat);
 }
 
+Status PlotProfile(const std::string& out, const std::string& scenario,
+                   const std::vector<std::string>& names,
+                   const std::vector<double>& tau,
+                   const std::vector<std::vector<double>>& share) {
+  if (names.empty()) return Status::Ok();
+  const std::string base = out + "/report/profile-" + scenario;
+  std::ofstream csv(base + ".csv");
+  csv << "tau";
+  for (const auto& n : names) csv << "," << n;
+  csv << "\n";
+  for (size_t i = 0; i < tau.size(); ++i) {
+    csv << tau[i];
+    for (const auto& s : share) csv << "," << s[i];
+    csv << "\n";
+  }
+  csv.close();
+  std::ostringstream gp;
+  gp << "set terminal pngcairo size 900,520 font ',11'\nset termoption "
+     << "noenhanced\nset output '" << base << ".png'\nset grid\n"
+     << "set datafile separator ','\nset key left bottom\nset title '"
+     << scenario << ": performance profile (every run and UAV)'\n"
+     << "set xlabel 'normalised reward tau (1: greedy-search)'\n"
+     << "set ylabel 'share of scores > tau'\nset yrange [0:1.02]\nplot ";
+  for (size_t a = 0; a < names.size(); ++a) {
+    gp << (a ? ", " : "") << "'" << base << ".csv' using 1:" << a + 2
+       << " with steps lw 2 lc " << Colour(a) << " title '" << names[a] << "'";
+  }
+  gp << "\n";
+  // The CSV stays beside the figure (RunGnuplot removes only its data
+  // file, here none).
+  return RunGnuplot(out, gp.str(), out + "/report/.profile-none");
+}
+
 Status PlotTrajectory(const Grid& g, const std::string& out,
                       const std::string& scenario, const std::string& algo,
                       bool* drawn) {

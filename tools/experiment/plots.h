@@ -27,6 +27,14 @@ Status PlotCurves(const Grid& g, const std::string& out,
 Status PlotBoxes(const Grid& g, const std::string& out,
                  const std::string& scenario, const ScenarioPlan& plan);
 
+// report/profile-<scenario>.png and .csv: per method, the share of its
+// (run, UAV) normalised scores above each threshold in `tau` (the
+// performance profile of tools/experiment/robust.h).
+Status PlotProfile(const std::string& out, const std::string& scenario,
+                   const std::vector<std::string>& names,
+                   const std::vector<double>& tau,
+                   const std::vector<std::vector<double>>& share);
+
 // report/trajectory-<scenario>-<algo>.png from the trace.csv of the first
 // seed that has one (gamatr-train --trace): the UAVs' and GUs' paths over
 // the traced steps, each GU labelled "GU n(a,b)" with the UAV serving it

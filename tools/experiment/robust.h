@@ -1,0 +1,30 @@
+// The report's statistics that tell algorithms apart (common/robust_stats.h,
+// the rliable protocol): per scenario, every run's final reward normalised
+// per UAV by greedy-search's mean final reward for the same UAV over the
+// grid's seeds (and the sum by greedy-search's summed reward), then
+//   report/robust-<scenario>.{md,csv}: per method, the IQM over runs of each
+//     UAV's normalised score, of the sum, and over all UAVs (tasks = UAVs),
+//     each with its stratified-bootstrap 95 % interval;
+//   report/improvement-<scenario>.{md,csv}: the probability of improvement
+//     of ga-matr (or of the grid's first algorithm) over each other method,
+//     per UAV and over all UAVs, with intervals;
+//   report/profile-<scenario>.png (and .csv): the performance profile, the
+//     share of (run, UAV) scores above each threshold tau.
+// Thread safety: writes files under DIR/report; not concurrent on one DIR.
+#ifndef GAMATR_TOOLS_EXPERIMENT_ROBUST_H_
+#define GAMATR_TOOLS_EXPERIMENT_ROBUST_H_
+
+#include <string>
+
+#include "common/status.h"
+#include "grid.h"
+
+namespace gamatr::experiment {
+
+// `last`: iterations averaged per learner run (as the reward table).
+Status RobustReport(const Grid& g, const std::string& out,
+                    const std::string& scenario, int M, int last);
+
+}  // namespace gamatr::experiment
+
+#endif  // GAMATR_TOOLS_EXPERIMENT_ROBUST_H_
