@@ -89,9 +89,14 @@ done
 # a second report trains none again.
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br.log" 2>&1
 check "exploitability exit" test $? -eq 0
-check "exploitability runs" grep -q '^exploitability: 8 best-response runs (own, 20 episodes each)' "$work/br.log"
+check "exploitability runs" grep -q '^exploitability: 40 responses (8 trained: own, 20 episodes each; 32 built-in deviations)' "$work/br.log"
 for r in hatrpo/s1 hatrpo/s2 ippo/s1 ippo/s2; do
-  for m in 1 2; do check "$r br-uav$m done" test -f "$runs/$r/br-uav$m/done"; done
+  for m in 1 2; do
+    check "$r br-uav$m done" test -f "$runs/$r/br-uav$m/done"
+    for p in random nearest greedy greedy-search; do
+      check "$r dev-$p-uav$m done" grep -q "^best_response_kind: deviation $p$" "$runs/$r/dev-$p-uav$m/train.log"
+    done
+  done
 done
 # "own": the run's algorithm continues from its checkpoint, so the best
 # response's first iteration follows the run's last.
@@ -99,7 +104,9 @@ last_it=$(tail -n 1 "$runs/hatrpo/s1/train.csv" | cut -d, -f1)
 first_br=$(sed -n 2p "$runs/hatrpo/s1/br-uav1/train.csv" | cut -d, -f1)
 check "own best response resumes the run ($last_it -> $first_br)" test "$first_br" -eq $((last_it + 1))
 check "own best response is the run's algorithm" grep -q '^gamatr-train: algo=hatrpo ' "$runs/hatrpo/s1/br-uav1/train.log"
-check "exploitability table" grep -qE '^\| hatrpo \| 2 \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \| -?[0-9.]+ ± [0-9.]+ \|$' "$out/report/exploitability-paper-2x8.md"
+# Per UAV own, dev and max, then NashConv.
+check "exploitability table" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ \|){7}$' "$out/report/exploitability-paper-2x8.md"
+check "exploitability header" grep -qF '| algo | n | UAV 1 own G % | UAV 1 dev G % | UAV 1 max G % | UAV 2 own G % | UAV 2 dev G % | UAV 2 max G % | NashConv % |' "$out/report/exploitability-paper-2x8.md"
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
 check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"
 
@@ -144,9 +151,25 @@ for s in 1 2 3; do
       "$m" "$d/../ckpt.pt" "$g" "$(awk -v g="$g" 'BEGIN { printf "%.4f", g / 100 }')" > "$d/train.log"
   done
 done
-"$X" report "$fake" --last 5 --exploitability > "$work/fake-br.log" 2>&1
+# NashConv: per seed (0.1 s + 0.01) x 1 over the summed reward 2: 5.5, 10.5,
+# 15.5 %: 10.5 +- 4.3027 * 5 / sqrt(3) = 12.42.
+"$X" report "$fake" --last 5 --exploitability --br-kinds own > "$work/fake-br.log" 2>&1
 check "hand exploitability exit" test $? -eq 0
-check "hand exploitability row" grep -qF '| matr | 3 | 20.0 ± 24.8 | 20.0 ± 24.8 | 1.0 ± 0.0 | 1.0 ± 0.0 |' "$fake/report/exploitability-paper-2x8.md"
+check "hand exploitability row" grep -qF '| matr | 3 | 20.0 ± 24.8 | 20.0 ± 24.8 | 1.0 ± 0.0 | 1.0 ± 0.0 | 10.5 ± 12.4 |' "$fake/report/exploitability-paper-2x8.md"
+# With deviations: UAV 2's best (greedy-search) gains 50 %, the others
+# lose; UAV 1's deviations lose. NashConv per seed (0.1 s + 0.5) / 2: 30,
+# 35, 40 %: 35 +- 12.42.
+for s in 1 2 3; do
+  for m in 1 2; do
+    for p in random nearest greedy greedy-search; do
+      d="$fake/runs/paper-2x8/matr/s$s/dev-$p-uav$m"; mkdir -p "$d"; touch "$d/done"
+      f=-0.2; [[ $m == 2 && $p == greedy-search ]] && f=0.5
+      printf 'best_response: uav %d against x: 1.0 under the best response, 1.0 under the checkpoint (2 episodes, seed 1)\nbest_response_gain: 0\nbest_response_gain_fraction: %s\n' "$m" "$f" > "$d/train.log"
+    done
+  done
+done
+"$X" report "$fake" --last 5 --exploitability --br-kinds own,deviations > "$work/fake-br2.log" 2>&1
+check "hand exploitability with deviations" grep -qF '| matr | 3 | 20.0 ± 24.8 | -20.0 ± 0.0 | 20.0 ± 24.8 | 1.0 ± 0.0 | 50.0 ± 0.0 | 50.0 ± 0.0 | 35.0 ± 12.4 |' "$fake/report/exploitability-paper-2x8.md"
 
 # A distributed grid: the run goes over the launcher's process set. It does
 # not set train.rollout_steps, so the grid records its default window of 10
@@ -183,6 +206,7 @@ bad "rollout_steps" "train.rollout_steps: must divide T_max (1000), got 300" run
 bad "report no grid" "not found" report "$work/nothing"
 bad "distributed envs" "--distributed: must be >= 1 and divide --envs (40)" run --distributed 3 --out "$work/x"
 bad "br algo" "--br-algo: unknown 'x'" report "$out" --exploitability --br-algo x
+bad "br kinds" "--br-kinds: unknown 'x' (own, fresh, deviations)" report "$out" --exploitability --br-kinds own,x
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

@@ -329,14 +329,92 @@ struct BrOptions {
   std::string algo = "own";
   int episodes = 100;  // its budget, episodes of T_max steps
   int eval_episodes = 8;
+  // Which responses: own (the learner above from the run's actor), fresh
+  // (the same learner from a new actor and critic), deviations (each
+  // built-in policy, untrained).
+  std::vector<std::string> kinds = {"own", "deviations"};
 };
+
+// One kind of response to a run's agent m: its directory run/<dir>-uav<m>
+// and the gamatr-train flags that make it.
+struct BrKind {
+  std::string name;  // own, fresh, or a built-in policy
+  std::string dir;   // br (own, for older grids), br-fresh, dev-<policy>
+  bool trained = true;
+};
+
+std::vector<BrKind> BrKinds(const BrOptions& br) {
+  std::vector<BrKind> out;
+  for (const auto& k : br.kinds) {
+    if (k == "own") out.push_back({"own", "br", true});
+    if (k == "fresh") out.push_back({"fresh", "br-fresh", true});
+    if (k == "deviations") {
+      for (const auto& p : kPolicies) out.push_back({p, "dev-" + p, false});
+    }
+  }
+  return out;
+}
+
+std::string BrDir(const std::string& run, const BrKind& k, int m) {
+  return run + "/" + k.dir + "-uav" + std::to_string(m);
+}
 
 std::string Checkpoint(const Grid& g, const std::string& run_dir) {
   return run_dir + (g.workers > 0 ? "/launch/checkpoint.pt" : "/ckpt.pt");
 }
 
-// Best responses to every finished run, agent by agent (run_dir/br-uav<m>,
-// started over if killed), `parallel` at a time.
+// The job of response kind `k` to agent m of `run`; an empty dir if it is
+// done already.
+Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
+          const std::string& algo, uint64_t seed, int m, const BrKind& k,
+          const ScenarioPlan& plan, const BrOptions& br, const RunOptions& o) {
+  Job j;
+  const std::string dir = BrDir(run, k, m);
+  if (fs::exists(dir + "/done")) return j;
+  j.dir = dir;
+  fs::create_directories(j.dir);
+  fs::remove(j.dir + "/train.csv");
+  j.log = j.dir + "/train.log";
+  j.append_log = false;
+  j.argv = {o.bin + "/gamatr-train",
+            "--scenario",
+            scenario,
+            "--algo",
+            br.algo == "own" ? algo : br.algo,
+            "--seed",
+            std::to_string(seed),
+            "--envs",
+            std::to_string(g.envs),
+            "--best-response",
+            std::to_string(m),
+            "--against",
+            Checkpoint(g, run),
+            "--eval-episodes",
+            std::to_string(br.eval_episodes)};
+  if (!k.trained) {
+    j.argv.push_back("--deviation");
+    j.argv.push_back(k.name);
+  } else {
+    j.curve = j.dir + "/train.csv";
+    j.rows = plan.iterations;
+    for (const std::string& a :
+         {std::string("--iterations"), std::to_string(plan.iterations),
+          std::string("--csv"), j.curve})
+      j.argv.push_back(a);
+    if (k.name == "fresh") {
+      j.argv.push_back("--br-init");
+      j.argv.push_back("fresh");
+    } else if (br.algo == "own") {
+      j.argv.push_back("--resume");
+      j.argv.push_back(Checkpoint(g, run));
+    }
+  }
+  AppendSets(g, &j.argv);
+  return j;
+}
+
+// Best responses of every kind to every finished run, agent by agent
+// (BrDir, started over if killed), `parallel` at a time.
 int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
                      const RunOptions& o) {
   std::vector<Job> todo;
@@ -349,47 +427,24 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
         const std::string run = RunDir(out, scenario, algo, seed);
         if (!fs::exists(run + "/done")) continue;
         for (int m = 1; m <= plan.params.M; ++m) {
-          Job j;
-          j.dir = run + "/br-uav" + std::to_string(m);
-          if (fs::exists(j.dir + "/done")) continue;
-          fs::create_directories(j.dir);
-          fs::remove(j.dir + "/train.csv");
-          j.log = j.dir + "/train.log";
-          j.append_log = false;
-          j.curve = j.dir + "/train.csv";
-          j.rows = plan.iterations;
-          j.argv = {o.bin + "/gamatr-train",
-                    "--scenario",
-                    scenario,
-                    "--algo",
-                    br.algo == "own" ? algo : br.algo,
-                    "--seed",
-                    std::to_string(seed),
-                    "--envs",
-                    std::to_string(g.envs),
-                    "--iterations",
-                    std::to_string(plan.iterations),
-                    "--best-response",
-                    std::to_string(m),
-                    "--against",
-                    Checkpoint(g, run),
-                    "--eval-episodes",
-                    std::to_string(br.eval_episodes),
-                    "--csv",
-                    j.curve};
-          if (br.algo == "own") {
-            j.argv.push_back("--resume");
-            j.argv.push_back(Checkpoint(g, run));
-          }
-          AppendSets(g, &j.argv);
-          todo.push_back(j);
+          for (const BrKind& k : BrKinds(br))
+            todo.push_back(
+                BrJob(g, run, scenario, algo, seed, m, k, plan, br, o));
         }
       }
     }
   }
+  todo.erase(std::remove_if(todo.begin(), todo.end(),
+                            [](const Job& j) { return j.dir.empty(); }),
+             todo.end());
   if (todo.empty()) return 0;
-  std::printf("exploitability: %zu best-response runs (%s, %d episodes each)\n",
-              todo.size(), br.algo.c_str(), br.episodes);
+  const size_t trained = std::count_if(
+      todo.begin(), todo.end(), [](const Job& j) { return !j.curve.empty(); });
+  std::printf(
+      "exploitability: %zu responses (%zu trained: %s, %d episodes each; %zu "
+      "built-in deviations)\n",
+      todo.size(), trained, br.algo.c_str(), br.episodes,
+      todo.size() - trained);
   const size_t total = todo.size();
   const RunStats st = RunJobs(&todo, o.jobs, [&](double el, int, int done) {
     std::printf("exploitability: %d/%zu done, elapsed %s\n", done, total,
@@ -425,58 +480,93 @@ bool ReadBestResponse(const std::string& log, BrResult* r) {
 }
 
 // report/exploitability-<scenario>.{md,csv}: per algorithm and agent, the
-// best response's gain G over the run's own policy, and G as a fraction of
-// the agent's reward under that policy, mean +- 95 % CI over seeds.
+// gain G of each kind of response over the run's own policy as a share of
+// the agent's reward under that policy (the trained ones, the best built-in
+// deviation) and the largest, and the NashConv of the profile: the sum over
+// agents of the largest gain (at least 0: not deviating is a response) as a
+// share of the summed reward; mean +- 95 % CI over the seeds that have every
+// response.
 void ExploitabilityTable(const Grid& g, const std::string& out,
                          const std::string& scenario, int M,
                          const BrOptions& br) {
+  const std::vector<BrKind> kinds = BrKinds(br);
+  std::vector<std::string> cols;  // per agent: trained kinds, "dev", "max"
+  for (const BrKind& k : kinds)
+    if (k.trained) cols.push_back(k.name);
+  const bool devs = std::any_of(kinds.begin(), kinds.end(),
+                                [](const BrKind& k) { return !k.trained; });
+  if (devs) cols.push_back("dev");
+  cols.push_back("max");
   std::ostringstream md, csv;
-  md << "NE gap, " << scenario << ": best response of one UAV (" << br.algo
-     << ", " << br.episodes << " episodes, the others frozen at the run's "
-     << "final policies); gain G = its mean episode reward under the best "
-     << "response minus under the run's policy (" << br.eval_episodes
-     << " evaluation episodes); G % = G / that reward; mean ± 95 % CI over "
-        "seeds.\n\n| algo | n |";
+  md << "NE gap, " << scenario << ": responses of one UAV, the others "
+     << "frozen at the run's final policies (own: "
+     << (br.algo == "own" ? "the run's algorithm resumed from its checkpoint"
+                          : br.algo + " from the run's actor")
+     << ", fresh: from a new actor and critic, " << br.episodes
+     << " episodes each; dev: the best built-in policy, untrained); G % = "
+     << "its mean episode reward minus the run's policy's, over the latter ("
+     << br.eval_episodes << " evaluation episodes); max: the largest; "
+     << "NashConv % = the sum over UAVs of max(0, the largest G) over the "
+     << "summed reward; mean ± 95 % CI over seeds.\n\n| algo | n |";
   csv << "algo,n";
   for (int m = 1; m <= M; ++m) {
-    md << " UAV " << m << " G | UAV " << m << " G % |";
-    csv << ",gain_uav" << m << ",gain_uav" << m << "_ci95,fraction_uav" << m
-        << ",fraction_uav" << m << "_ci95";
+    for (const auto& c : cols) {
+      md << " UAV " << m << " " << c << " G % |";
+      csv << ",uav" << m << "_" << c << ",uav" << m << "_" << c << "_ci95";
+    }
   }
-  md << "\n|---|---|";
-  for (int m = 0; m < 2 * M; ++m) md << "---|";
+  md << " NashConv % |\n|---|---|";
+  csv << ",nashconv,nashconv_ci95\n";
+  for (size_t i = 0; i < M * cols.size() + 1; ++i) md << "---|";
   md << "\n";
-  csv << "\n";
   for (const auto& algo : g.algos) {
-    std::vector<std::vector<double>> gain(M), frac(M);
-    int n = 0;
+    std::vector<std::vector<double>> pct(M * cols.size());
+    std::vector<double> nashconv;
+    std::vector<std::string> best_dev(M);
     for (uint64_t seed : g.seeds) {
       const std::string run = RunDir(out, scenario, algo, seed);
-      std::vector<BrResult> rs(M);
+      std::vector<std::vector<double>> row(M);
+      double conv = 0, total = 0;
       bool all = true;
-      for (int m = 0; m < M; ++m) {
-        const std::string d = run + "/br-uav" + std::to_string(m + 1);
-        all = all && fs::exists(d + "/done") &&
-              ReadBestResponse(d + "/train.log", &rs[m]);
+      for (int m = 0; m < M && all; ++m) {
+        double dev = -INFINITY, best = 0, base = 0;
+        for (const BrKind& k : kinds) {
+          BrResult r;
+          const std::string d = BrDir(run, k, m + 1);
+          all = all && fs::exists(d + "/done") &&
+                ReadBestResponse(d + "/train.log", &r);
+          if (!all) break;
+          base = r.base;
+          best = std::max(best, r.fraction);
+          if (k.trained) {
+            row[m].push_back(100 * r.fraction);
+          } else if (r.fraction > dev) {
+            dev = r.fraction;
+            best_dev[m] = k.name;
+          }
+        }
+        if (!all) break;
+        if (devs) row[m].push_back(100 * dev);
+        row[m].push_back(*std::max_element(row[m].begin(), row[m].end()));
+        conv += best * std::abs(base);
+        total += base;
       }
       if (!all) continue;
-      ++n;
-      for (int m = 0; m < M; ++m) {
-        gain[m].push_back(rs[m].gain);
-        frac[m].push_back(100 * rs[m].fraction);
-      }
+      for (int m = 0; m < M; ++m)
+        for (size_t c = 0; c < cols.size(); ++c)
+          pct[m * cols.size() + c].push_back(row[m][c]);
+      nashconv.push_back(total != 0 ? 100 * conv / std::abs(total) : 0);
     }
-    md << "| " << algo << " | " << n << " |";
-    csv << algo << "," << n;
-    for (int m = 0; m < M; ++m) {
-      const gamatr::MeanCi cg = gamatr::MeanWithCi95(gain[m]);
-      const gamatr::MeanCi cf = gamatr::MeanWithCi95(frac[m]);
-      md << " " << Cell(cg, 1) << " | " << Cell(cf, 1) << " |";
-      csv << "," << cg.mean << "," << cg.half_width << "," << cf.mean << ","
-          << cf.half_width;
+    md << "| " << algo << " | " << nashconv.size() << " |";
+    csv << algo << "," << nashconv.size();
+    for (const auto& v : pct) {
+      const gamatr::MeanCi c = gamatr::MeanWithCi95(v);
+      md << " " << Cell(c, 1) << " |";
+      csv << "," << c.mean << "," << c.half_width;
     }
-    md << "\n";
-    csv << "\n";
+    const gamatr::MeanCi c = gamatr::MeanWithCi95(nashconv);
+    md << " " << Cell(c, 1) << " |\n";
+    csv << "," << c.mean << "," << c.half_width << "\n";
   }
   const std::string base = out + "/report/exploitability-" + scenario;
   std::ofstream(base + ".md") << md.str();
@@ -573,6 +663,10 @@ int main(int argc, char** argv) {
                   "best-response learner: own (default: the run's algorithm, "
                   "resumed from its checkpoint with its critic) or an "
                   "algorithm started from the run's actor");
+  std::string br_kinds = "own,deviations";
+  rep->add_option("--br-kinds", br_kinds,
+                  "responses for --exploitability, comma-separated: own, "
+                  "fresh, deviations (default own,deviations)");
   rep->add_option("--br-episodes", br.episodes,
                   "best-response budget in episodes (default 100)");
   rep->add_option("--eval-episodes", br.eval_episodes,
@@ -627,6 +721,14 @@ int main(int argc, char** argv) {
     if (rep->count("--last") && last < 1)
       throw Failure{2, "--last: must be >= 1"};
     if (br.episodes < 1) throw Failure{2, "--br-episodes: must be >= 1"};
+    br.kinds = SplitComma(br_kinds);
+    for (const auto& k : br.kinds) {
+      if (k != "own" && k != "fresh" && k != "deviations") {
+        throw Failure{
+            2, "--br-kinds: unknown '" + k + "' (own, fresh, deviations)"};
+      }
+    }
+    if (br.kinds.empty()) throw Failure{2, "--br-kinds: names no response"};
     if (br.eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
     if (br.algo != "own" &&
         std::find(kAlgos.begin(), kAlgos.end(), br.algo) == kAlgos.end())
