@@ -128,6 +128,19 @@ launch scenario | --scenario: unknown preset 'paper-9x9' | gamatr-launch --scena
 launch max restarts | --max-restarts: must be a number | gamatr-launch --max-restarts x
 launch unknown flag | unknown argument '--colour' | gamatr-launch --colour blue
 launch resume | --resume: | gamatr-launch --resume $W/file
+train unknown flag | not expected: blue --colour | gamatr-train --colour blue
+train flag value | Could not convert: --iterations = ten | gamatr-train --iterations ten
+env unknown flag | not expected: --colour | gamatr-env rollout --colour
+env flag value | Could not convert: --episodes = x | gamatr-env rollout --episodes x
+experiment no subcommand | A subcommand is required | gamatr-experiment
+experiment unknown flag | not expected: --colour | gamatr-experiment run --out $W/g --colour
+bus unknown flag | not expected: --colour | gamatr-bus topics --colour
+sim unknown flag | not expected: --colour | gamatr-sim --colour
+sim flag value | Could not convert: --envs = 4x | gamatr-sim --envs 4x
+learner unknown flag | not expected: --colour | gamatr-learner --colour
+learner flag value | Could not convert: --iterations = 1.5 | gamatr-learner --iterations 1.5
+monitor unknown flag | not expected: --colour | gamatr-monitor record --db $W/m.db --colour
+monitor flag value | Could not convert: --http-port = abc | gamatr-monitor record --db $W/m.db --http-port abc
 CASES
 )
 head -c 3000 /dev/urandom > "$W/bingrid.txt"; mkdir -p "$W/bingrid"; cp "$W/bingrid.txt" "$W/bingrid/grid.txt"

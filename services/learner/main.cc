@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdio>
 
+#include "common/cli.h"
 #include "common/paths.h"
 #include "common/process.h"
 #include "config/config.h"
@@ -51,7 +52,8 @@ int main(int argc, char** argv) {
                "collect only; the policy stays fixed (benchmarks)");
   std::string csv_path;
   app.add_option("--csv", csv_path, "append one row per iteration to this CSV");
-  CLI11_PARSE(app, argc, argv);
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
     gamatr::config::RunFlags rf;

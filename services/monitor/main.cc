@@ -15,6 +15,7 @@
 #include <mutex>
 
 #include "bus/transport.h"
+#include "common/cli.h"
 #include "common/clock.h"
 #include "common/process.h"
 #include "monitor/chartjs.h"
@@ -111,7 +112,8 @@ int main(int argc, char** argv) {
   bench_http->add_option("--path", hb.path, "path to GET");
   bench_http->add_option("--clients", hb.clients, "connections at once");
   bench_http->add_option("--requests", hb.requests, "GETs per connection");
-  CLI11_PARSE(app, argc, argv);
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   if (*bench_http) {
     mon::HttpBenchResult r;
     Status s = mon::RunHttpBench(hb, &r);

@@ -5,6 +5,7 @@
 
 #include <atomic>
 
+#include "common/cli.h"
 #include "common/process.h"
 #include "runtime/sim_worker.h"
 #include "services/common_flags.h"
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--peer-timeout", opt.peer_timeout_s,
                  "seconds to wait for the group per step");
   app.add_option("--chunk-steps", opt.chunk_steps, "trajectory chunk length");
-  CLI11_PARSE(app, argc, argv);
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
     gamatr::Status s = opt.Validate();

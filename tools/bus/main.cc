@@ -10,7 +10,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <csignal>
@@ -24,6 +23,7 @@
 
 #include "bus/bus.h"
 #include "bus/transport.h"
+#include "common/cli.h"
 #include "common/clock.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
@@ -608,11 +608,8 @@ int main(int argc, char** argv) {
                   "stay S seconds to serve late subscribers");
   common.Add(pub);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   try {
     if (*topics) return RunTopics();
     if (*echo) return RunEcho(common, topic, echo_count, echo_timeout);

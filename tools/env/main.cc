@@ -2,7 +2,6 @@
 //   eval     one JSON case on stdin -> per-GU rates and per-UAV rewards
 //   rollout  whole episodes with a built-in policy -> mean episode reward
 //   bench    random actions for a few seconds -> uav_steps_per_s
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -13,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.h"
 #include "config/config.h"
 #include "env/channel.h"
 #include "env/digest.h"
@@ -239,11 +239,8 @@ int main(int argc, char** argv) {
   digest_cmd->add_option("--envs", digest.num_envs, "environments (K)");
   digest_cmd->add_option("--steps", digest.steps, "steps per env");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   try {
     if (*eval) return RunEval();
     if (*rollout) {

@@ -16,7 +16,6 @@
 // The layout of DIR is in grid.h.
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.h"
 #include "common/paths.h"
 #include "common/process.h"
 #include "common/stats.h"
@@ -674,11 +674,8 @@ int main(int argc, char** argv) {
   rep->add_option("--jobs", ro.jobs,
                   "best-response runs at a time (default 2)");
   rep->add_option("--bin", ro.bin, "directory of the gamatr binaries");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   try {
     if (ro.bin.empty()) ro.bin = SelfDir(argv[0]);
     if (ro.jobs < 1) throw Failure{2, "--jobs: must be >= 1"};

@@ -1,6 +1,5 @@
 // gamatr-train: trains one algorithm in one process (in-process rollouts).
 // Prints a progress line per iteration and writes the learning curve as CSV.
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.h"
 #include "common/csv_rows.h"
 #include "common/paths.h"
 #include "common/process.h"
@@ -284,11 +284,8 @@ int main(int argc, char** argv) {
                  "write the first batch's obs and rewards");
   app.add_option("--dump-batches", dump_dir,
                  "write every batch's obs and rewards to DIR/batch-<iter>.bin");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
+    return rc;
   try {
     gamatr::config::RunFlags rf;
     rf.config_path = config_path;
