@@ -64,6 +64,7 @@ endif()
 # Every fuzz target: cmake --build BUILD --target gamatr_fuzz_all.
 add_custom_target(gamatr_fuzz_all)
 
+add_subdirectory(proto)
 add_subdirectory(lib/common)
 add_subdirectory(lib/config)
 add_subdirectory(lib/env)

@@ -1,12 +1,5 @@
-# The message bus: protobuf schemas, the IDL topic type (idlc), and the C++
-# layer over Cyclone DDS's C API.
-protobuf_generate_cpp(GAMATR_PROTO_SRCS GAMATR_PROTO_HDRS ${PROJECT_SOURCE_DIR}/proto/gamatr.proto)
-add_library(gamatr_proto ${GAMATR_PROTO_SRCS})
-target_link_libraries(gamatr_proto PUBLIC protobuf::libprotobuf)
-target_include_directories(gamatr_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-target_compile_options(gamatr_proto PRIVATE -Wno-unused-parameter)
-
-idlc_generate(TARGET gamatr_topics FILES ${PROJECT_SOURCE_DIR}/proto/gamatr_topics.idl)
+# The message bus: the C++ layer over Cyclone DDS's C API, on the schemas
+# of proto/ (gamatr_proto, gamatr_topics).
 
 # The loopback config is compiled in, so tools need not locate deploy/.
 file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml GAMATR_LOOPBACK_XML)
