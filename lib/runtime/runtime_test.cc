@@ -509,7 +509,6 @@ void RestartedSimRejoins(bool gone_first) {
   }
   SimProc* dead = sims[1];
   c.Stop(dead, false);
-  const int before = l->reported();
   SimProc* fresh = nullptr;
   steady_clock::time_point t_gone;
   if (gone_first) {
@@ -547,6 +546,9 @@ void RestartedSimRejoins(bool gone_first) {
       },
       &four));
   // Both groups deliver again (before the fix: never), and go on doing so.
+  // Iterations that ended before the re-formed table may hold both groups
+  // (the dead sim's last window): the search starts after it.
+  const int reformed = l->reported();
   auto groups_at = [&](int i) {
     std::lock_guard<std::mutex> g(l->mu);
     return l->reports[i].groups;
@@ -554,7 +556,7 @@ void RestartedSimRejoins(bool gone_first) {
   int whole = -1;
   ASSERT_TRUE(WaitFor(
       [&] {
-        for (int i = before; i < l->reported(); ++i) {
+        for (int i = reformed; i < l->reported(); ++i) {
           if (groups_at(i) == 2) {
             whole = i;
             return true;
