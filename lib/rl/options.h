@@ -67,7 +67,7 @@ struct TrainOptions {
   // critic_minibatches of it; critic_minibatches 1: one step on the whole
   // batch, unshuffled. 1 x 5: five steps at a fifth of the passes of 5 x 1
   // (the update benchmark and the paired learning runs in
-  // docs/benchmarks.md).
+  // bench/results/history/update-critic-minibatches-2026-12-18.md).
   int critic_epochs = 1;
   int critic_minibatches = 5;
   double huber_delta = 10.0;
@@ -92,7 +92,7 @@ struct TrainOptions {
   // The Fisher-vector products of the conjugate gradient use every
   // fisher_every-th sample (1: all). The line search still checks the KL
   // bound on the whole batch. 5: the update benchmark and learning runs in
-  // docs/benchmarks.md.
+  // bench/results/history/update-gauss-newton-2026-12-18.md.
   int fisher_every = 5;
   // Samples (rows of the T x E batch) per chunk in the passes of the
   // update: critic_chunk for the critic's value pass and epochs, actor_chunk
@@ -104,7 +104,7 @@ struct TrainOptions {
   // The Fisher-vector products' graph (every fisher_every-th sample) is not
   // chunked. A critic sample is M views of M + N nodes, an actor sample one
   // observation, hence the two sizes. 512 and 4096: the update and memory
-  // benchmarks in docs/benchmarks.md.
+  // benchmarks in docs/benchmarks.md and bench/results/history/.
   int critic_chunk = 512;
   int actor_chunk = 4096;
   // PPO (ippo).
