@@ -229,7 +229,8 @@ Status PlotProfile(const std::string& out, const std::string& scenario,
      << "set ylabel 'share of scores > tau'\nset yrange [0:1.02]\nplot ";
   for (size_t a = 0; a < names.size(); ++a) {
     gp << (a ? ", " : "") << "'" << base << ".csv' using 1:" << a + 2
-       << " with steps lw 2 lc " << Colour(a) << " title '" << names[a] << "'";
+       << " with steps lw 2 lc " << Colour(a) << " dt " << a / 8 + 1
+       << " title '" << names[a] << "'";
   }
   gp << "\n";
   // The CSV stays beside the figure (RunGnuplot removes only its data
