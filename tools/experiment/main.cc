@@ -522,7 +522,6 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
   for (const auto& algo : g.algos) {
     std::vector<std::vector<double>> pct(M * cols.size());
     std::vector<double> nashconv;
-    std::vector<std::string> best_dev(M);
     for (uint64_t seed : g.seeds) {
       const std::string run = RunDir(out, scenario, algo, seed);
       std::vector<std::vector<double>> row(M);
@@ -540,9 +539,8 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
           best = std::max(best, r.fraction);
           if (k.trained) {
             row[m].push_back(100 * r.fraction);
-          } else if (r.fraction > dev) {
-            dev = r.fraction;
-            best_dev[m] = k.name;
+          } else {
+            dev = std::max(dev, r.fraction);
           }
         }
         if (!all) break;
