@@ -22,7 +22,9 @@ struct BusFlags {
 
   void Add(CLI::App* app) {
     app->add_option("--domain", domain,
-                    "DDS domain id of the run (env GAMATR_DOMAIN)");
+                    "DDS domain id of the run (env GAMATR_DOMAIN)")
+        ->envname("GAMATR_DOMAIN")
+        ->check(CLI::Range(0u, bus::kMaxDomainId));
     app->add_option("--prefix", prefix,
                     "topic prefix of the run (env GAMATR_PREFIX)");
     app->add_option(
@@ -33,8 +35,6 @@ struct BusFlags {
     app->add_option("--secure", secure_dir,
                     "DDS Security: credentials directory of this identity "
                     "(deploy/pki.sh; env GAMATR_DDS_SECURITY)");
-    if (const char* v = std::getenv("GAMATR_DOMAIN"))
-      domain = static_cast<uint32_t>(std::atoi(v));
     if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) dds_config = v;
     if (const char* v = std::getenv("GAMATR_DDS_SECURITY")) secure_dir = v;

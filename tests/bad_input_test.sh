@@ -140,9 +140,14 @@ sim flag value | Could not convert: --envs = 4x | gamatr-sim --envs 4x
 learner unknown flag | not expected: --colour | gamatr-learner --colour
 learner flag value | Could not convert: --iterations = 1.5 | gamatr-learner --iterations 1.5
 monitor unknown flag | not expected: --colour | gamatr-monitor record --db $W/m.db --colour
-monitor flag value | Could not convert: --http-port = abc | gamatr-monitor record --db $W/m.db --http-port abc
+monitor flag value | --http-port: Value abc not in range | gamatr-monitor record --db $W/m.db --http-port abc
+monitor http port range | --http-port: Value 70000 not in range 0 to 65535 | gamatr-monitor record --db $W/m.db --http-port 70000
+sim domain env | --domain: Value abc not in range 0 to 230 | GAMATR_DOMAIN=abc gamatr-sim --envs 2
+bus domain env | --domain: Value 400 not in range 0 to 230 | GAMATR_DOMAIN=400 gamatr-bus echo pairing --timeout 1
+experiment grid file integer | grid.txt: episodes: expected an integer, got '12x' | gamatr-experiment report $W/intgrid
 CASES
 )
+mkdir -p "$W/intgrid"; printf 'scenarios=paper-2x8\nalgos=hatrpo\nseeds=1\nepisodes=12x\n' > "$W/intgrid/grid.txt"
 head -c 3000 /dev/urandom > "$W/bingrid.txt"; mkdir -p "$W/bingrid"; cp "$W/bingrid.txt" "$W/bingrid/grid.txt"
 cp "$W/truncated.pt" "$W/truncated-copy.pt"; cp "$W/3x9.pt" "$W/3x9-copy.pt"
 : > "$W/empty.db"
@@ -154,9 +159,12 @@ while IFS= read -r line; do
   want=${rest%% | *}; cmdline=${rest#* | }
   want=$(eval "printf '%s' \"$want\"")
   n=$((n + 1))
+  # Leading NAME=VALUE words are the command's environment.
+  vars=(GAMATR_BIN="$BIN")
+  while [[ ${cmdline%% *} == *=* ]]; do vars+=("${cmdline%% *}"); cmdline=${cmdline#* }; done
   tool=${cmdline%% *}
   if [[ $tool == gamatr-launch ]]; then exe="$HERE/../deploy/gamatr-launch"; else exe="$BIN/$tool"; fi
-  err=$(cd "$W" && GAMATR_BIN="$BIN" eval "timeout 30 \"$exe\" ${cmdline#"$tool"}" 2>&1 >/dev/null); code=$?
+  err=$(cd "$W" && eval "env ${vars[*]@Q} timeout 30 \"$exe\" ${cmdline#"$tool"}" 2>&1 >/dev/null); code=$?
   if ((code == 124)); then
     echo "FAIL: $name: hung (30 s)"; fails=$((fails + 1))
   elif ((code != 2)); then

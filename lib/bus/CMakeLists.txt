@@ -16,14 +16,16 @@ if(NOT GAMATR_DDS_SECURITY_PLUGIN_DIR)
   message(FATAL_ERROR "Cyclone DDS security plugins (libdds_security_auth.so) not found")
 endif()
 
-add_library(gamatr_bus topics.cc qos.cc bus.cc transport.cc metrics.cc security.cc)
+add_library(gamatr_bus topics.cc qos.cc bus.cc transport.cc dispatch.cc metrics.cc
+            security.cc)
 target_compile_definitions(gamatr_bus PRIVATE
   GAMATR_DDS_SECURITY_PLUGIN_DIR="${GAMATR_DDS_SECURITY_PLUGIN_DIR}")
 target_include_directories(gamatr_bus PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gamatr_bus PUBLIC gamatr_common gamatr_proto
                       CycloneDDS::ddsc spdlog::spdlog PRIVATE gamatr_topics xxhash)
 
-gamatr_test(decode_test SOURCES decode_test.cc metrics_test.cc security_test.cc LIBS gamatr_bus)
+gamatr_test(decode_test SOURCES decode_test.cc dispatch_test.cc metrics_test.cc
+            security_test.cc LIBS gamatr_bus)
 gamatr_test(bus_test SOURCES bus_test.cc LIBS gamatr_bus LABELS "bus"
             DEFINES GAMATR_BIN_DIR="${GAMATR_BIN_DIR}")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS

@@ -43,9 +43,10 @@ void Entity::Reset() {
 }
 
 Status BusOptions::Validate() const {
-  if (domain_id > 230) {
-    return Status::InvalidArgument("domain_id: must be <= 230 (got " +
-                                   std::to_string(domain_id) + ")");
+  if (domain_id > kMaxDomainId) {
+    return Status::InvalidArgument(
+        "domain_id: must be <= " + std::to_string(kMaxDomainId) + " (got " +
+        std::to_string(domain_id) + ")");
   }
   if (topic_prefix.empty())
     return Status::InvalidArgument("topic_prefix: must not be empty");
@@ -232,7 +233,8 @@ bool RawWriter::WaitMatched(int n, double timeout_s) const {
     if (Matched() >= n) return true;
     double left = deadline - MonotonicSeconds();
     if (left <= 0) return false;
-    dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(left));
+    if (dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(left)) < 0)
+      return false;  // a deleted writer: nothing will match
   }
 }
 
@@ -255,16 +257,25 @@ Status RawReader::Open(Participant& p, const std::string& base) {
   if (r < 0) return Status::Unavailable("reader " + base + ": " + DdsError(r));
   reader_ = Entity(r);
   topic_ = p.TopicName(base);
-  cond_ = Entity(dds_create_readcondition(r, DDS_ANY_STATE));
-  waitset_ = Entity(dds_create_waitset(p.handle()));
+  auto failed = [&](const char* what, dds_return_t rc) {
+    return Status::Unavailable("reader " + base + ": " + what + ": " +
+                               DdsError(rc));
+  };
+  const dds_entity_t cond = dds_create_readcondition(r, DDS_ANY_STATE);
+  if (cond < 0) return failed("read condition", cond);
+  cond_ = Entity(cond);
+  const dds_entity_t ws = dds_create_waitset(p.handle());
+  if (ws < 0) return failed("waitset", ws);
+  waitset_ = Entity(ws);
   dds_return_t rc = dds_waitset_attach(waitset_.get(), cond_.get(), r);
-  if (rc != DDS_RETCODE_OK)
-    return Status::Internal("reader " + base + ": waitset: " + DdsError(rc));
-  dds_set_status_mask(r, DDS_LIVELINESS_CHANGED_STATUS);
-  status_waitset_ = Entity(dds_create_waitset(p.handle()));
+  if (rc != DDS_RETCODE_OK) return failed("waitset attach", rc);
+  rc = dds_set_status_mask(r, DDS_LIVELINESS_CHANGED_STATUS);
+  if (rc != DDS_RETCODE_OK) return failed("status mask", rc);
+  const dds_entity_t sws = dds_create_waitset(p.handle());
+  if (sws < 0) return failed("status waitset", sws);
+  status_waitset_ = Entity(sws);
   rc = dds_waitset_attach(status_waitset_.get(), r, r);
-  if (rc != DDS_RETCODE_OK)
-    return Status::Internal("reader " + base + ": waitset: " + DdsError(rc));
+  if (rc != DDS_RETCODE_OK) return failed("status waitset attach", rc);
   return Status::Ok();
 }
 
@@ -306,7 +317,9 @@ Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
       visit(v);
     }
     if (n > 0) {
-      dds_return_loan(reader_.get(), samples, n);
+      const dds_return_t rc = dds_return_loan(reader_.get(), samples, n);
+      if (rc != DDS_RETCODE_OK)
+        return Status::Internal(topic_ + ": return loan: " + DdsError(rc));
       any = true;
     }
     if (n == kMax) continue;  // more may be waiting
@@ -363,7 +376,9 @@ bool RawReader::WaitAlive(uint32_t alive, double timeout_s) const {
     if (Liveliness().alive == alive) return true;
     double left = deadline - MonotonicSeconds();
     if (left <= 0) return false;
-    dds_waitset_wait(status_waitset_.get(), nullptr, 0, ToDuration(left));
+    if (dds_waitset_wait(status_waitset_.get(), nullptr, 0, ToDuration(left)) <
+        0)
+      return false;  // a deleted reader: the status will not change
   }
 }
 

@@ -34,8 +34,11 @@
 
 namespace gamatr::bus {
 
+// The largest DDS domain id (the spec's port mapping leaves room for 230).
+constexpr uint32_t kMaxDomainId = 230;
+
 struct BusOptions {
-  uint32_t domain_id = 0;
+  uint32_t domain_id = 0;  // 0..kMaxDomainId
   // Cyclone configuration: XML text, "file://..." URI, "loopback" (the
   // shipped loopback-only config, built in), or empty for the process
   // environment (CYCLONEDDS_URI) / Cyclone defaults.
@@ -84,7 +87,6 @@ class Participant {
  public:
   Participant() = default;
   static Status Open(const BusOptions& options, Participant* out);
-  bool is_open() const { return static_cast<bool>(participant_); }
   dds_entity_t handle() const { return participant_.get(); }
   const BusOptions& options() const { return options_; }
   std::string TopicName(const std::string& base) const;

@@ -51,7 +51,7 @@ dds_qos_t* MakeQos(QosClass c, const QosOptions& o) {
       latched(1);
       break;
     case QosClass::kMetrics:
-      latched(256);
+      latched(kMetricsKeepLast);
       break;
     case QosClass::kHeartbeat:
       latched(1);

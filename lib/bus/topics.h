@@ -14,7 +14,7 @@ namespace gamatr::bus {
 
 // Version of the envelope payload schemas (proto/gamatr.proto); a reader
 // drops samples with another version.
-constexpr uint32_t kSchemaVersion = 1;
+constexpr uint32_t kSchemaVersion = 2;
 
 enum class QosClass {
   kPairing,     // reliable, keep-last deep enough for one step of every agent
@@ -55,6 +55,12 @@ constexpr const char* kWeightsTopic = "weights";
 constexpr const char* kControlTopic = "control";
 constexpr const char* kMetricsTopic = "metrics";
 constexpr const char* kHelloTopic = "hello";
+// Every process's Hello heartbeat period, seconds (liveliness itself is
+// automatic; the heartbeat carries a sim's slot and a monitor's receipt).
+constexpr double kHelloPeriodS = 2.0;
+// Samples of the metrics topic kept per key (source/name) for late
+// joiners: a monitor restarted within this many iterations misses nothing.
+constexpr int kMetricsKeepLast = 256;
 constexpr const char* kTraceTopic = "trace";
 constexpr const char* kPingTopic = "ping";
 constexpr const char* kPongTopic = "pong";

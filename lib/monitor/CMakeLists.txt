@@ -25,10 +25,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)
 # Metrics registry and exposition: Debian's prometheus-cpp (core only).
 pkg_check_modules(PROMETHEUS_CPP REQUIRED IMPORTED_TARGET prometheus-cpp-core>=1.0)
-add_library(gamatr_monitor recorder.cc live.cc http.cc http_bench.cc views.cc import.cc)
+add_library(gamatr_monitor recorder.cc live.cc http.cc http_bench.cc views.cc import.cc
+            service.cc)
 target_include_directories(gamatr_monitor PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gamatr_monitor PUBLIC gamatr_bus SQLite::SQLite3 nlohmann_json::nlohmann_json
                       Threads::Threads PRIVATE PkgConfig::CPPHTTPLIB PkgConfig::PROMETHEUS_CPP)
-gamatr_test(monitor_test SOURCES monitor_test.cc LIBS gamatr_monitor LABELS "monitor")
+gamatr_test(monitor_test SOURCES monitor_test.cc service_test.cc LIBS gamatr_monitor
+            LABELS "monitor")
 gamatr_test(http_test SOURCES http_test.cc LIBS gamatr_monitor PkgConfig::CPPHTTPLIB
             LABELS "monitor")

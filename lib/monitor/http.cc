@@ -47,9 +47,11 @@ Status HttpServer::Listen(const std::string& host, int port, Handler handler,
   // SO_REUSEADDR only: the library's default adds SO_REUSEPORT, which lets
   // a second server bind the same port and take half its connections.
   auto listen_fd = std::make_shared<int>(-1);
-  server->set_socket_options([listen_fd](int sock) {
+  auto sockopt_errno = std::make_shared<int>(0);
+  server->set_socket_options([listen_fd, sockopt_errno](int sock) {
     int yes = 1;
-    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    if (::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes) != 0)
+      *sockopt_errno = errno;
     *listen_fd = sock;
   });
   server->set_default_headers({{"Cache-Control", "no-store"}});
@@ -87,7 +89,14 @@ Status HttpServer::Listen(const std::string& host, int port, Handler handler,
   // The library listens with a backlog of 5 (CPPHTTPLIB_LISTEN_BACKLOG,
   // fixed when Debian built it): 50 clients connecting at once overflow it
   // and wait out a 1 s SYN retry. listen() again sets the backlog.
-  if (*listen_fd >= 0) ::listen(*listen_fd, SOMAXCONN);
+  if (*sockopt_errno != 0) {
+    return Status::Unavailable("http_port: SO_REUSEADDR: " +
+                               std::string(std::strerror(*sockopt_errno)));
+  }
+  if (*listen_fd >= 0 && ::listen(*listen_fd, SOMAXCONN) != 0) {
+    return Status::Unavailable("http_port: listen: " +
+                               std::string(std::strerror(errno)));
+  }
   server_ = std::move(server);
   httplib::Server* s = server_.get();
   finished_ = false;

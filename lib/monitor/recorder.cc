@@ -13,6 +13,10 @@ namespace gamatr::monitor {
 
 namespace {
 
+// How long a statement waits for another connection's lock (a report
+// reading the database while the monitor writes) before it fails.
+constexpr int kBusyTimeoutMs = 5000;
+
 std::string LabelsText(const msg::Metric& m) {
   // Sorted key=value pairs (protobuf maps are unordered).
   std::map<std::string, std::string> sorted(m.labels().begin(),
@@ -68,7 +72,10 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
     return Status::IoError(
         path + ": cannot open database: " + sqlite3_errmsg(out->db_));
   }
-  sqlite3_busy_timeout(out->db_, 5000);
+  if (sqlite3_busy_timeout(out->db_, kBusyTimeoutMs) != SQLITE_OK) {
+    return Status::IoError(path + ": cannot set the busy timeout: " +
+                           sqlite3_errmsg(out->db_));
+  }
   GAMATR_RETURN_IF_ERROR(
       out->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
   GAMATR_RETURN_IF_ERROR(out->Exec(

@@ -1,8 +1,8 @@
 # Acting without LibTorch: the actor's forward pass in Eigen, the action
 # sampler and log-probability, the rollout batch. A sim links only this.
-add_library(gamatr_policy policy_net.cc policy.cc batch.cc)
+add_library(gamatr_policy policy_net.cc actor_shape.cc policy.cc batch.cc)
 target_link_libraries(gamatr_policy PUBLIC gamatr_env gamatr_common
-                      Eigen3::Eigen)
+                      gamatr_proto Eigen3::Eigen)
 
 # The learner core: LibTorch actor and critics, trust-region updates, all six
 # algorithms, checkpoints, rollout sources. torch/torch.h is precompiled once

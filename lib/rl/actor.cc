@@ -10,7 +10,8 @@ void InitLinear(torch::nn::Linear& layer, double gain) {
   if (layer->bias.defined()) layer->bias.zero_();
 }
 
-ActorImpl::ActorImpl(const ActorOptions& o) : options_(o) {
+ActorImpl::ActorImpl(const ActorOptions& options) : options_(options) {
+  const PolicyNetOptions& o = options.net;
   in_norm_ = register_module(
       "in_norm",
       torch::nn::LayerNorm(torch::nn::LayerNormOptions({o.obs_dim})));
@@ -28,40 +29,29 @@ ActorImpl::ActorImpl(const ActorOptions& o) : options_(o) {
   pair_ = register_module("pair", torch::nn::Linear(prev, o.num_gus));
   power_ = register_module("power", torch::nn::Linear(prev, kNumOptions));
   bw_ = register_module("bw", torch::nn::Linear(prev, kNumOptions));
-  for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, o.output_gain);
+  const double gain = options.output_gain;
+  for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, gain);
   if (o.pair_shared) {
     pair_gu_ = register_module("pair_gu", torch::nn::Linear(o.gu_stride, 1));
-    InitLinear(pair_gu_, o.output_gain);
+    InitLinear(pair_gu_, gain);
   }
   if (o.vel_pool) {
     vel_pool_score_ =
         register_module("vel_pool_score", torch::nn::Linear(o.gu_stride, 1));
     vel_pool_ =
         register_module("vel_pool", torch::nn::Linear(o.gu_stride, kVelDim));
-    InitLinear(vel_pool_score_, o.output_gain);
-    InitLinear(vel_pool_, o.output_gain);
+    InitLinear(vel_pool_score_, gain);
+    InitLinear(vel_pool_, gain);
   }
-  log_std_ =
-      register_parameter("log_std", torch::full({kVelDim}, o.init_log_std));
+  log_std_ = register_parameter("log_std",
+                                torch::full({kVelDim}, options.init_log_std));
 }
 
 Status CopyToPolicyNet(const Actor& actor, PolicyNet* net) {
-  const ActorOptions& o = actor->options();
-  const PolicyNetOptions& no = net->options();
-  if (no.obs_dim != o.obs_dim || no.num_gus != o.num_gus ||
-      no.hidden != o.hidden || no.gu_base != o.gu_base ||
-      no.gu_stride != o.gu_stride || no.pair_shared != o.pair_shared ||
-      no.vel_pool != o.vel_pool) {
-    PolicyNetOptions want;
-    want.obs_dim = o.obs_dim;
-    want.num_gus = o.num_gus;
-    want.hidden = o.hidden;
-    want.gu_base = o.gu_base;
-    want.gu_stride = o.gu_stride;
-    want.pair_shared = o.pair_shared;
-    want.vel_pool = o.vel_pool;
-    GAMATR_RETURN_IF_ERROR(want.Validate());
-    *net = PolicyNet(want);
+  const PolicyNetOptions& o = actor->options().net;
+  if (!SameShape(net->options(), o)) {
+    GAMATR_RETURN_IF_ERROR(o.Validate());
+    *net = PolicyNet(o);
   }
   for (const auto& kv : actor->named_parameters()) {
     torch::Tensor t = kv.value().detach().to(torch::kFloat32).contiguous();
@@ -78,11 +68,11 @@ HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   torch::Tensor blocks;
   if (pair_gu_ || vel_pool_) {
     // obs [..., D] -> GU blocks [..., N, S].
-    const int64_t N = options_.num_gus, S = options_.gu_stride;
+    const int64_t N = options_.net.num_gus, S = options_.net.gu_stride;
     std::vector<int64_t> shape(obs.sizes().begin(), obs.sizes().end() - 1);
     shape.push_back(N);
     shape.push_back(S);
-    blocks = obs.narrow(-1, options_.gu_base, N * S).reshape(shape);
+    blocks = obs.narrow(-1, options_.net.gu_base, N * S).reshape(shape);
   }
   h.vel_mean = vel_(x);
   if (vel_pool_) {

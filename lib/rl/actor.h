@@ -23,16 +23,11 @@
 namespace gamatr::rl {
 
 struct ActorOptions {
-  int obs_dim = 0;
-  int num_gus = 0;
-  std::vector<int64_t> hidden = {128, 128};
+  // The layers and their shapes: as the acting copy's (rl/actor_shape.h
+  // ActorNetOptions makes them from a run's actor shape).
+  PolicyNetOptions net;
   double output_gain = 0.01;
   double init_log_std = -0.6931471805599453;  // std 0.5
-  // The GU blocks and the terms over them: as PolicyNetOptions.
-  int gu_base = 0;
-  int gu_stride = 0;
-  bool pair_shared = false;
-  bool vel_pool = false;
 };
 
 class ActorImpl : public torch::nn::Module {

@@ -104,7 +104,6 @@ class CriticImpl : public torch::nn::Module {
   torch::Tensor HeadViews(const torch::Tensor& obs) const;
   // Number of views the centralised kinds evaluate per sample: M, or 1 for
   // local.
-  int64_t num_views() const { return num_views_; }
   GatLayer gat_layer(int i) const { return i == 0 ? gat1_ : gat2_; }
 
  private:

@@ -179,9 +179,9 @@ TEST(HeadsTest, KlOfPolicyWithItselfIsZeroWithZeroGradient) {
   torch::manual_seed(3);
   std::mt19937 rng(3);
   ActorOptions o;
-  o.obs_dim = 7;
-  o.num_gus = 5;
-  o.hidden = {16, 16};
+  o.net.obs_dim = 7;
+  o.net.num_gus = 5;
+  o.net.hidden = {16, 16};
   o.output_gain = 1.0;  // non-trivial heads
   Actor actor(o);
   torch::Tensor obs = torch::randn({32, 7});
@@ -207,7 +207,7 @@ TEST(HeadsTest, KlOfPolicyWithItselfIsZeroWithZeroGradient) {
 TEST(HeadsTest, KlIsPositiveForAPerturbedPolicy) {
   torch::manual_seed(4);
   std::mt19937 rng(4);
-  ActorOptions o{6, 4, {8}, 1.0};
+  ActorOptions o{{6, 4, {8}}, 1.0};
   Actor a1(o);
   Actor a2(o);
   torch::Tensor obs = torch::randn({64, 6});

@@ -11,6 +11,8 @@
 
 #include "env/env.h"
 #include "env/rng.h"
+#include "gamatr.pb.h"
+#include "rl/actor_shape.h"
 
 namespace gamatr::rl {
 
@@ -96,7 +98,186 @@ class CriticChunks {
   std::vector<std::pair<int64_t, int64_t>> ranges_;
 };
 
+using Chunks = std::vector<std::pair<int64_t, int64_t>>;
+
+// The old policy on one agent's batch: its outputs and log-probabilities,
+// and for a trust-region step the surrogate's value and gradient at the
+// old parameters (the ratio is exp(0) = 1 there): one forward of the batch
+// serves both.
+struct OldPolicy {
+  HeadOutputs h;
+  torch::Tensor total, pair;
+  SurrogateGradient first;
+};
+
+// `w`: the surrogate's weights; R: the batch's rows.
+OldPolicy EvaluateOldPolicy(Actor& actor, const AgentData& d,
+                            const torch::Tensor& w, const Chunks& chunks,
+                            int64_t R, bool trust_region) {
+  OldPolicy old;
+  std::optional<torch::NoGradGuard> no_grad;
+  if (!trust_region) no_grad.emplace();
+  const std::vector<torch::Tensor> params = actor->parameters();
+  std::vector<HeadOutputs> heads;
+  std::vector<torch::Tensor> totals, pairs;
+  for (const auto& [r0, n] : chunks) {
+    HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+    LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
+    const torch::Tensor total = lp.total.detach();
+    if (trust_region) {
+      torch::Tensor l =
+          (torch::exp(lp.total - total) * w.narrow(0, r0, n)).sum() /
+          static_cast<double>(R);
+      old.first.value += l.item<double>();
+      torch::Tensor g = FlatGrad(l, params);
+      old.first.grad = old.first.grad.defined() ? old.first.grad + g : g;
+    }
+    heads.push_back(h.Detached());
+    totals.push_back(total);
+    pairs.push_back(lp.pairing.detach());
+  }
+  old.h = HeadOutputs::Cat(heads);
+  old.total = torch::cat(totals, 0);
+  old.pair = torch::cat(pairs, 0);
+  return old;
+}
+
+// The current actor's log-probabilities and KL(old || current) on the
+// whole batch, chunk by chunk, without a graph.
+void EvaluateRows(Actor& actor, const AgentData& d, const OldPolicy& old,
+                  const Chunks& chunks, torch::Tensor* total,
+                  torch::Tensor* kl) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> totals, kls;
+  for (const auto& [r0, n] : chunks) {
+    HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+    const ActionBatch a = d.act.Narrow(r0, n);
+    totals.push_back(ComputeLogProbs(h, a).total);
+    kls.push_back(
+        JointKl(old.h.Narrow(r0, n), h, a, old.pair.narrow(0, r0, n)));
+  }
+  *total = torch::cat(totals, 0);
+  *kl = torch::cat(kls, 0);
+}
+
+// ippo: PPO-clip epochs with an entropy bonus on advantages `a_m`.
+void PpoEpochs(Actor& actor, torch::optim::Adam& opt, const AgentData& d,
+               const torch::Tensor& a_m, const OldPolicy& old,
+               const Chunks& chunks, int64_t R, const TrainOptions& o) {
+  for (int ep = 0; ep < o.ppo_epochs; ++ep) {
+    // The loss is a mean over the batch: each chunk adds its sum / R to
+    // the gradient.
+    opt.zero_grad();
+    for (const auto& [r0, n] : chunks) {
+      HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+      LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
+      torch::Tensor ratio = torch::exp(lp.total - old.total.narrow(0, r0, n));
+      torch::Tensor a_c = a_m.narrow(0, r0, n);
+      torch::Tensor surr =
+          torch::min(ratio * a_c,
+                     torch::clamp(ratio, 1 - o.ppo_clip, 1 + o.ppo_clip) * a_c);
+      torch::Tensor ent = JointEntropy(h, lp.pairing);
+      torch::Tensor loss =
+          (-surr.sum() - o.entropy_coef * ent.sum()) / static_cast<double>(R);
+      loss.backward();
+    }
+    torch::nn::utils::clip_grad_norm_(actor->parameters(), o.max_grad_norm);
+    opt.step();
+  }
+}
+
+// The trust region of the train options; the penalty form's C from the
+// surrogate's weights `w`.
+TrustRegionOptions TrustRegionOf(const TrainOptions& o,
+                                 const torch::Tensor& w) {
+  TrustRegionOptions tr;  // every field from the train options
+  tr.kl_threshold = o.kl_threshold;
+  tr.cg_iters = o.cg_iters;
+  tr.cg_damping = o.cg_damping;
+  tr.ls_coef = o.ls_coef;
+  tr.ls_steps = o.ls_steps;
+  tr.accept_ratio = o.accept_ratio;
+  tr.ls_kl_rescale = o.ls_kl_rescale;
+  tr.penalty = o.trust_region == "penalty";
+  if (tr.penalty) {
+    double eps = w.abs().max().item<double>();
+    tr.penalty_c = 4 * o.gamma * eps / ((1 - o.gamma) * (1 - o.gamma));
+  }
+  return tr;
+}
+
+// One trust-region step of `actor` on surrogate weights `w`. One chunked
+// forward pass per line-search trial; if the step is accepted, *total and
+// *kl are its log-probabilities and KL on the batch.
+TrustRegionResult TrustRegionUpdate(Actor& actor, const AgentData& d,
+                                    const torch::Tensor& w,
+                                    const OldPolicy& old, const Chunks& chunks,
+                                    const TrainOptions& o, torch::Tensor* total,
+                                    torch::Tensor* kl) {
+  torch::Tensor trial_total, trial_kl;
+  TrustRegionProblem pb;
+  pb.params = actor->parameters();
+  pb.gradient = [&] { return old.first; };
+  pb.evaluate = [&] {
+    EvaluateRows(actor, d, old, chunks, &trial_total, &trial_kl);
+    LineSearchPoint pt;
+    pt.surrogate =
+        (torch::exp(trial_total - old.total) * w).mean().item<double>();
+    pt.kl = trial_kl.mean().item<double>();
+    pt.kl_max = trial_kl.max().item<double>();
+    return pt;
+  };
+  const TrustRegionOptions tr = TrustRegionOf(o, w);
+  // F v as J^T H J v with the heads' output-space Fisher at the old policy
+  // (the Hessian of the mean KL, without differentiating the pairing head's
+  // count DP twice), on every fisher_every-th sample.
+  const int64_t every = o.fisher_every;
+  const torch::Tensor fisher_obs =
+      every == 1 ? d.obs : d.obs.slice(0, 0, d.obs.size(0), every);
+  const OutputFisher fisher(old.h.EveryRow(every), d.act.EveryRow(every));
+  pb.fisher = GaussNewtonProduct(
+      [&] { return actor->forward(fisher_obs).List(); }, pb.params,
+      [&](const std::vector<torch::Tensor>& u) {
+        return fisher.Apply(HeadOutputs::FromList(u)).List();
+      });
+  // The step size from the whole batch's curvature along the direction
+  // (J v chunk by chunk, no backward pass): the KL the line search checks
+  // is the whole batch's.
+  std::optional<OutputFisher> fisher_all;
+  if (every > 1 && o.step_curvature) {
+    fisher_all.emplace(old.h, d.act);
+    pb.curvature = [&](const torch::Tensor& v) {
+      std::vector<HeadOutputs> jv;
+      for (const auto& [r0, n] : chunks) {
+        jv.push_back(HeadOutputs::FromList(GaussNewtonProduct::JacobianVector(
+            [&, r0 = r0, n = n] {
+              return actor->forward(d.obs.narrow(0, r0, n)).List();
+            },
+            pb.params, v)));
+      }
+      return fisher_all->Quadratic(HeadOutputs::Cat(jv));
+    };
+  }
+  TrustRegionResult r = TrustRegionStep(pb, tr);
+  if (r.accepted) {
+    *total = trial_total;
+    *kl = trial_kl;
+  }
+  return r;
+}
+
 }  // namespace
+
+// What the actors' and the critic's phases of an update share: the batch's
+// observations, the critic's old outputs, its targets and the advantages.
+struct Learner::Targets {
+  torch::Tensor obs;     // [T + 1, E, M, D]
+  torch::Tensor starts;  // [T + 1, E]: no episode starts inside a batch
+  torch::Tensor v_old;   // critic outputs (normalised space if value_norm)
+  torch::Tensor targets;
+  torch::Tensor adv;  // [T * E, M]
+  double value_mean = 0;
+};
 
 Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
                        uint64_t seed, std::unique_ptr<Learner>* out) {
@@ -105,12 +286,15 @@ Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
   GAMATR_RETURN_IF_ERROR(CheckRolloutSteps(o, p.T_max));
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(o.algo, &spec));
-  out->reset(new Learner(o, spec, p, seed));
+  ActorOptions actor;
+  GAMATR_RETURN_IF_ERROR(
+      ActorNetOptions(ActorShapeOf(o), env::MakeObsLayout(p), &actor.net));
+  out->reset(new Learner(o, spec, p, seed, actor));
   return Status::Ok();
 }
 
 Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
-                 const env::EnvParams& p, uint64_t seed)
+                 const env::EnvParams& p, uint64_t seed, const ActorOptions& ao)
     : options_(o),
       spec_(spec),
       seed_(seed),
@@ -118,17 +302,6 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
       N_(p.N),
       D_(env::ObservationDim(p)) {
   torch::manual_seed(seed);
-  ActorOptions ao;
-  ao.obs_dim = D_;
-  ao.num_gus = N_;
-  ao.hidden = {o.actor_hidden, o.actor_hidden};
-  if (o.pair_shared || o.vel_pool) {
-    const env::ObsLayout l = env::MakeObsLayout(p);
-    ao.gu_base = l.gu_base;
-    ao.gu_stride = l.gu_stride;
-    ao.pair_shared = o.pair_shared;
-    ao.vel_pool = o.vel_pool;
-  }
   for (int m = 0; m < M_; ++m) actors_.emplace_back(ao);
   CriticOptions co;
   co.kind = spec.critic;
@@ -169,6 +342,153 @@ std::vector<int> Learner::UpdateOrder() const {
   return order;
 }
 
+Learner::Targets Learner::ComputeTargets(const RolloutBatch& b) {
+  const int64_t T = b.T, E = b.E, M = M_;
+  const TrainOptions& o = options_;
+  Targets t;
+  t.obs = torch::from_blob(const_cast<float*>(b.obs.data()), {T + 1, E, M, D_},
+                           torch::kFloat32)
+              .clone();
+  t.starts = torch::zeros({T + 1, E}, torch::kBool);
+  torch::Tensor rewards = torch::from_blob(const_cast<float*>(b.reward.data()),
+                                           {T, E, M}, torch::kFloat32)
+                              .clone();
+  torch::Tensor values;
+  {
+    torch::NoGradGuard no_grad;
+    const CriticChunks cc(T + 1, E, o.critic_gru, o.critic_chunk);
+    std::vector<torch::Tensor> parts;
+    for (size_t i = 0; i < cc.size(); ++i)
+      parts.push_back(
+          critic_->forward(cc.Take(t.obs, i), cc.Take(t.starts, i)));
+    t.v_old = cc.Join(parts);  // [T+1, E, M]
+    values = o.value_norm ? value_norm_->Denormalize(t.v_old) : t.v_old;
+  }
+  // The batch ends at the time limit or at a rollout cut; the value is
+  // bootstrapped at either. Episodes never end inside a batch (the window
+  // divides T_max).
+  torch::Tensor episode_end = torch::zeros({T, E, M});
+  episode_end[T - 1].fill_(1.0);
+  torch::Tensor terminal = torch::zeros({T, E, M});
+  GaeResult g = Gae(rewards, values.narrow(0, 0, T), values.narrow(0, 1, T),
+                    terminal, episode_end, o.gamma, o.gae_lambda);
+  t.targets = g.returns;
+  if (o.value_norm) {
+    value_norm_->Update(g.returns.reshape({-1, M}));
+    t.targets = value_norm_->Normalize(g.returns);
+  }
+  t.adv = g.advantages.reshape({T * E, M});
+  if (o.adv_norm) {
+    t.adv = (t.adv - t.adv.mean(0, true)) / (t.adv.std(0, true, true) + 1e-5);
+  }
+  t.value_mean = values.mean().item<double>();
+  return t;
+}
+
+void Learner::UpdateActors(const RolloutBatch& b, const Targets& t,
+                           UpdateStats* st) {
+  const TrainOptions& o = options_;
+  st->order = UpdateOrder();
+  st->agents.clear();
+  const int64_t R = static_cast<int64_t>(b.T) * b.E;
+  const Chunks chunks = RowChunks(R, o.actor_chunk);
+  torch::Tensor factor = torch::ones({R});
+  const bool trust_region = spec_.update != UpdateKind::kPpo;
+  const bool sequential = spec_.update == UpdateKind::kSequential;
+  for (int m : st->order) {
+    if (!frozen_.empty() && frozen_[m]) continue;
+    const AgentData d = Slice(b, t.obs, m);
+    Actor& actor = actors_[m];
+    torch::Tensor a_m = t.adv.select(1, m).contiguous();
+    // The surrogate's weights: the advantage, times the compounding factor
+    // of the agents updated before this one in a sequential update.
+    const torch::Tensor w = sequential ? a_m * factor : a_m;
+    const OldPolicy old =
+        EvaluateOldPolicy(actor, d, w, chunks, R, trust_region);
+    // Log-probabilities and KL of the updated actor on the batch.
+    torch::Tensor accepted_total, accepted_kl;
+    AgentUpdateStats as;
+    as.agent = m;
+    as.factor = sequential ? factor.clone() : torch::ones_like(factor);
+    if (!trust_region) {
+      PpoEpochs(actor, *actor_opts_[m], d, a_m, old, chunks, R, o);
+    } else {
+      const TrustRegionResult r = TrustRegionUpdate(
+          actor, d, w, old, chunks, o, &accepted_total, &accepted_kl);
+      as.accepted = r.accepted;
+      as.backtracks = r.backtracks;
+      as.improvement = r.accepted ? r.improvement : 0.0;
+    }
+    if (!accepted_total.defined())
+      EvaluateRows(actor, d, old, chunks, &accepted_total, &accepted_kl);
+    as.kl = accepted_kl.mean().item<double>();
+    factor = factor * torch::exp(accepted_total - old.total);
+    st->agents.push_back(as);
+  }
+}
+
+double Learner::UpdateCritic(const Targets& t) {
+  // Per epoch, one clipped step per minibatch (the whole batch unless
+  // critic_minibatches > 1). A minibatch's loss is a mean over its values;
+  // each chunk adds its sum / count to the gradient.
+  const TrainOptions& o = options_;
+  const int64_t T = t.obs.size(0) - 1, E = t.obs.size(1), M = M_;
+  const torch::Tensor obs_t = t.obs.narrow(0, 0, T);
+  const torch::Tensor starts_t = t.starts.narrow(0, 0, T);
+  const torch::Tensor v_prev = t.v_old.narrow(0, 0, T);
+  // The units a minibatch is drawn from: the T * E rows, or with a GRU the
+  // E env columns (a recurrent pass needs whole columns).
+  const int64_t units = o.critic_gru ? E : T * E;
+  const int64_t k = std::min<int64_t>(o.critic_minibatches, units);
+  // A minibatch's tensors as [T', E', ...]: the units it holds, in the
+  // shuffled order.
+  auto gather = [&](const torch::Tensor& x, const torch::Tensor& idx) {
+    if (o.critic_gru) return x.index_select(1, idx);
+    return x.flatten(0, 1).index_select(0, idx).unsqueeze(0);
+  };
+  double loss_sum = 0;
+  for (int ep = 0; ep < o.critic_epochs; ++ep) {
+    const std::vector<int64_t> perm =
+        k > 1 ? MinibatchOrder(seed_, iteration_, ep, units)
+              : std::vector<int64_t>();
+    double epoch_loss = 0;
+    for (int64_t mb = 0; mb < k; ++mb) {
+      const int64_t lo = units * mb / k, hi = units * (mb + 1) / k;
+      torch::Tensor ob = obs_t, stb = starts_t, vpb = v_prev, tgb = t.targets;
+      int64_t Tb = T, Eb = E;
+      if (k > 1) {
+        const torch::Tensor idx = torch::from_blob(
+            const_cast<int64_t*>(perm.data()) + lo, {hi - lo}, torch::kLong);
+        ob = gather(obs_t, idx);
+        stb = gather(starts_t, idx);
+        vpb = gather(v_prev, idx);
+        tgb = gather(t.targets, idx);
+        Tb = ob.size(0);
+        Eb = ob.size(1);
+      }
+      const CriticChunks cc(Tb, Eb, o.critic_gru, o.critic_chunk);
+      const double count = static_cast<double>(Tb * Eb * M);
+      critic_opt_->zero_grad();
+      for (size_t i = 0; i < cc.size(); ++i) {
+        torch::Tensor v = critic_->forward(cc.Take(ob, i), cc.Take(stb, i));
+        torch::Tensor vp = cc.Take(vpb, i), tg = cc.Take(tgb, i);
+        torch::Tensor clipped =
+            vp + (v - vp).clamp(-o.value_clip, o.value_clip);
+        torch::Tensor loss = torch::max(Huber(v - tg, o.huber_delta),
+                                        Huber(clipped - tg, o.huber_delta))
+                                 .sum() /
+                             count;
+        loss.backward();
+        epoch_loss += loss.item<double>() / static_cast<double>(k);
+      }
+      torch::nn::utils::clip_grad_norm_(critic_->parameters(), o.max_grad_norm);
+      critic_opt_->step();
+    }
+    loss_sum += epoch_loss;
+  }
+  return o.critic_epochs > 0 ? loss_sum / o.critic_epochs : 0.0;
+}
+
 Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   if (b.M != M_ || b.N != N_ || b.D != D_) {
     return Status::InvalidArgument(
@@ -179,283 +499,16 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   auto seconds_since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
   };
+  // 1. Values and GAE targets; 2. the actors; 3. the critic.
   Clock::time_point phase = Clock::now();
-  const int64_t T = b.T, E = b.E, M = M_;
-  const TrainOptions& o = options_;
-  torch::Tensor obs = torch::from_blob(const_cast<float*>(b.obs.data()),
-                                       {T + 1, E, M, D_}, torch::kFloat32)
-                          .clone();
-  torch::Tensor starts = torch::zeros({T + 1, E}, torch::kBool);
-  torch::Tensor rewards = torch::from_blob(const_cast<float*>(b.reward.data()),
-                                           {T, E, M}, torch::kFloat32)
-                              .clone();
-
-  // 1. Values and GAE targets.
-  torch::Tensor v_old;  // critic outputs (normalised space if value_norm)
-  torch::Tensor values;
-  {
-    torch::NoGradGuard no_grad;
-    const CriticChunks cc(T + 1, E, o.critic_gru, o.critic_chunk);
-    std::vector<torch::Tensor> parts;
-    for (size_t i = 0; i < cc.size(); ++i)
-      parts.push_back(critic_->forward(cc.Take(obs, i), cc.Take(starts, i)));
-    v_old = cc.Join(parts);  // [T+1, E, M]
-    values = o.value_norm ? value_norm_->Denormalize(v_old) : v_old;
-  }
-  // The batch ends at the time limit or at a rollout cut; the value is
-  // bootstrapped at either. Episodes never end inside a batch (the window
-  // divides T_max).
-  torch::Tensor episode_end = torch::zeros({T, E, M});
-  episode_end[T - 1].fill_(1.0);
-  torch::Tensor terminal = torch::zeros({T, E, M});
-  GaeResult g = Gae(rewards, values.narrow(0, 0, T), values.narrow(0, 1, T),
-                    terminal, episode_end, o.gamma, o.gae_lambda);
-  torch::Tensor targets = g.returns;
-  if (o.value_norm) {
-    value_norm_->Update(g.returns.reshape({-1, M}));
-    targets = value_norm_->Normalize(g.returns);
-  }
-  torch::Tensor adv = g.advantages.reshape({T * E, M});
-  if (o.adv_norm) {
-    adv = (adv - adv.mean(0, true)) / (adv.std(0, true, true) + 1e-5);
-  }
-  st->value_mean = values.mean().item<double>();
+  const Targets t = ComputeTargets(b);
+  st->value_mean = t.value_mean;
   st->values_s = seconds_since(phase);
   phase = Clock::now();
-
-  // 2. Actors.
-  st->order = UpdateOrder();
-  st->agents.clear();
-  const int64_t R = T * E;
-  const auto chunks = RowChunks(R, o.actor_chunk);
-  torch::Tensor factor = torch::ones({R});
-  for (int m : st->order) {
-    if (!frozen_.empty() && frozen_[m]) continue;
-    AgentData d = Slice(b, obs, m);
-    Actor& actor = actors_[m];
-    torch::Tensor a_m = adv.select(1, m).contiguous();
-    const bool trust_region = spec_.update != UpdateKind::kPpo;
-    // The surrogate's weights: the advantage, times the compounding factor
-    // of the agents updated before this one in a sequential update.
-    const torch::Tensor w =
-        spec_.update == UpdateKind::kSequential ? a_m * factor : a_m;
-    // The old policy's outputs and log-probabilities of the batch. For a
-    // trust-region step the same pass, with a graph, gives the surrogate's
-    // value and gradient at the old parameters (the ratio is exp(0) = 1
-    // there): one forward of the batch serves both.
-    HeadOutputs old_h;
-    torch::Tensor old_total, old_pair;
-    SurrogateGradient first;
-    {
-      std::optional<torch::NoGradGuard> no_grad;
-      if (!trust_region) no_grad.emplace();
-      const std::vector<torch::Tensor> params = actor->parameters();
-      std::vector<HeadOutputs> heads;
-      std::vector<torch::Tensor> totals, pairs;
-      for (const auto& [r0, n] : chunks) {
-        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
-        LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
-        const torch::Tensor total = lp.total.detach();
-        if (trust_region) {
-          torch::Tensor l =
-              (torch::exp(lp.total - total) * w.narrow(0, r0, n)).sum() /
-              static_cast<double>(R);
-          first.value += l.item<double>();
-          torch::Tensor g = FlatGrad(l, params);
-          first.grad = first.grad.defined() ? first.grad + g : g;
-        }
-        heads.push_back(h.Detached());
-        totals.push_back(total);
-        pairs.push_back(lp.pairing.detach());
-      }
-      old_h = HeadOutputs::Cat(heads);
-      old_total = torch::cat(totals, 0);
-      old_pair = torch::cat(pairs, 0);
-    }
-    // The current actor's log-probabilities and KL(old || current) on the
-    // whole batch, chunk by chunk, without a graph.
-    auto evaluate_rows = [&](torch::Tensor* total, torch::Tensor* kl) {
-      torch::NoGradGuard no_grad;
-      std::vector<torch::Tensor> totals, kls;
-      for (const auto& [r0, n] : chunks) {
-        HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
-        const ActionBatch a = d.act.Narrow(r0, n);
-        totals.push_back(ComputeLogProbs(h, a).total);
-        kls.push_back(
-            JointKl(old_h.Narrow(r0, n), h, a, old_pair.narrow(0, r0, n)));
-      }
-      *total = torch::cat(totals, 0);
-      *kl = torch::cat(kls, 0);
-    };
-    // Log-probabilities and KL of the updated actor on the batch.
-    torch::Tensor accepted_total, accepted_kl;
-    AgentUpdateStats as;
-    as.agent = m;
-    as.factor = spec_.update == UpdateKind::kSequential
-                    ? factor.clone()
-                    : torch::ones_like(factor);
-    if (spec_.update == UpdateKind::kPpo) {
-      auto& opt = *actor_opts_[m];
-      for (int ep = 0; ep < o.ppo_epochs; ++ep) {
-        // The loss is a mean over the batch: each chunk adds its sum / R
-        // to the gradient.
-        opt.zero_grad();
-        for (const auto& [r0, n] : chunks) {
-          HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
-          LogProbs lp = ComputeLogProbs(h, d.act.Narrow(r0, n));
-          torch::Tensor ratio =
-              torch::exp(lp.total - old_total.narrow(0, r0, n));
-          torch::Tensor a_c = a_m.narrow(0, r0, n);
-          torch::Tensor surr = torch::min(
-              ratio * a_c,
-              torch::clamp(ratio, 1 - o.ppo_clip, 1 + o.ppo_clip) * a_c);
-          torch::Tensor ent = JointEntropy(h, lp.pairing);
-          torch::Tensor loss = (-surr.sum() - o.entropy_coef * ent.sum()) /
-                               static_cast<double>(R);
-          loss.backward();
-        }
-        torch::nn::utils::clip_grad_norm_(actor->parameters(), o.max_grad_norm);
-        opt.step();
-      }
-    } else {
-      // One chunked forward pass per line-search trial; its
-      // log-probabilities and KL at the accepted step are kept for the
-      // statistics and the compounding factor below.
-      torch::Tensor trial_total, trial_kl;
-      TrustRegionProblem pb;
-      pb.params = actor->parameters();
-      pb.gradient = [&] { return first; };
-      pb.evaluate = [&] {
-        evaluate_rows(&trial_total, &trial_kl);
-        LineSearchPoint pt;
-        pt.surrogate =
-            (torch::exp(trial_total - old_total) * w).mean().item<double>();
-        pt.kl = trial_kl.mean().item<double>();
-        pt.kl_max = trial_kl.max().item<double>();
-        return pt;
-      };
-      TrustRegionOptions tr;
-      tr.kl_threshold = o.kl_threshold;
-      tr.cg_iters = o.cg_iters;
-      tr.cg_damping = o.cg_damping;
-      tr.ls_coef = o.ls_coef;
-      tr.ls_steps = o.ls_steps;
-      tr.accept_ratio = o.accept_ratio;
-      tr.ls_kl_rescale = o.ls_kl_rescale;
-      tr.penalty = o.trust_region == "penalty";
-      if (tr.penalty) {
-        double eps = w.abs().max().item<double>();
-        tr.penalty_c = 4 * o.gamma * eps / ((1 - o.gamma) * (1 - o.gamma));
-      }
-      // F v as J^T H J v with the heads' output-space Fisher at the old
-      // policy (the Hessian of the mean KL, without differentiating the
-      // pairing head's count DP twice), on every fisher_every-th sample.
-      const int64_t every = o.fisher_every;
-      const torch::Tensor fisher_obs =
-          every == 1 ? d.obs : d.obs.slice(0, 0, d.obs.size(0), every);
-      const OutputFisher fisher(old_h.EveryRow(every), d.act.EveryRow(every));
-      pb.fisher = GaussNewtonProduct(
-          [&] { return actor->forward(fisher_obs).List(); }, pb.params,
-          [&](const std::vector<torch::Tensor>& u) {
-            return fisher.Apply(HeadOutputs::FromList(u)).List();
-          });
-      // The step size from the whole batch's curvature along the direction
-      // (J v chunk by chunk, no backward pass): the KL the line search
-      // checks is the whole batch's.
-      std::optional<OutputFisher> fisher_all;
-      if (every > 1 && o.step_curvature) {
-        fisher_all.emplace(old_h, d.act);
-        pb.curvature = [&](const torch::Tensor& v) {
-          std::vector<HeadOutputs> jv;
-          for (const auto& [r0, n] : chunks) {
-            jv.push_back(
-                HeadOutputs::FromList(GaussNewtonProduct::JacobianVector(
-                    [&, r0 = r0, n = n] {
-                      return actor->forward(d.obs.narrow(0, r0, n)).List();
-                    },
-                    pb.params, v)));
-          }
-          return fisher_all->Quadratic(HeadOutputs::Cat(jv));
-        };
-      }
-      TrustRegionResult r = TrustRegionStep(pb, tr);
-      if (r.accepted) {
-        accepted_total = trial_total;
-        accepted_kl = trial_kl;
-      }
-      as.accepted = r.accepted;
-      as.backtracks = r.backtracks;
-      as.improvement = r.accepted ? r.improvement : 0.0;
-    }
-    if (!accepted_total.defined()) evaluate_rows(&accepted_total, &accepted_kl);
-    as.kl = accepted_kl.mean().item<double>();
-    factor = factor * torch::exp(accepted_total - old_total);
-    st->agents.push_back(as);
-  }
-
+  UpdateActors(b, t, st);
   st->actors_s = seconds_since(phase);
   phase = Clock::now();
-
-  // 3. Critic: per epoch, one clipped step per minibatch (the whole batch
-  // unless critic_minibatches > 1). A minibatch's loss is a mean over its
-  // values; each chunk adds its sum / count to the gradient.
-  double loss_sum = 0;
-  {
-    const torch::Tensor obs_t = obs.narrow(0, 0, T);
-    const torch::Tensor starts_t = starts.narrow(0, 0, T);
-    const torch::Tensor v_prev = v_old.narrow(0, 0, T);
-    // The units a minibatch is drawn from: the T * E rows, or with a GRU the
-    // E env columns (a recurrent pass needs whole columns).
-    const int64_t units = o.critic_gru ? E : T * E;
-    const int64_t k = std::min<int64_t>(o.critic_minibatches, units);
-    // A minibatch's tensors as [T', E', ...]: the units it holds, in the
-    // shuffled order.
-    auto gather = [&](const torch::Tensor& x, const torch::Tensor& idx) {
-      if (o.critic_gru) return x.index_select(1, idx);
-      return x.flatten(0, 1).index_select(0, idx).unsqueeze(0);
-    };
-    for (int ep = 0; ep < o.critic_epochs; ++ep) {
-      const std::vector<int64_t> perm =
-          k > 1 ? MinibatchOrder(seed_, iteration_, ep, units)
-                : std::vector<int64_t>();
-      double epoch_loss = 0;
-      for (int64_t mb = 0; mb < k; ++mb) {
-        const int64_t lo = units * mb / k, hi = units * (mb + 1) / k;
-        torch::Tensor ob = obs_t, stb = starts_t, vpb = v_prev, tgb = targets;
-        int64_t Tb = T, Eb = E;
-        if (k > 1) {
-          const torch::Tensor idx = torch::from_blob(
-              const_cast<int64_t*>(perm.data()) + lo, {hi - lo}, torch::kLong);
-          ob = gather(obs_t, idx);
-          stb = gather(starts_t, idx);
-          vpb = gather(v_prev, idx);
-          tgb = gather(targets, idx);
-          Tb = ob.size(0);
-          Eb = ob.size(1);
-        }
-        const CriticChunks cc(Tb, Eb, o.critic_gru, o.critic_chunk);
-        const double count = static_cast<double>(Tb * Eb * M);
-        critic_opt_->zero_grad();
-        for (size_t i = 0; i < cc.size(); ++i) {
-          torch::Tensor v = critic_->forward(cc.Take(ob, i), cc.Take(stb, i));
-          torch::Tensor vp = cc.Take(vpb, i), tg = cc.Take(tgb, i);
-          torch::Tensor clipped =
-              vp + (v - vp).clamp(-o.value_clip, o.value_clip);
-          torch::Tensor loss = torch::max(Huber(v - tg, o.huber_delta),
-                                          Huber(clipped - tg, o.huber_delta))
-                                   .sum() /
-                               count;
-          loss.backward();
-          epoch_loss += loss.item<double>() / static_cast<double>(k);
-        }
-        torch::nn::utils::clip_grad_norm_(critic_->parameters(),
-                                          o.max_grad_norm);
-        critic_opt_->step();
-      }
-      loss_sum += epoch_loss;
-    }
-  }
-  st->critic_loss = o.critic_epochs > 0 ? loss_sum / o.critic_epochs : 0.0;
+  st->critic_loss = UpdateCritic(t);
   st->critic_s = seconds_since(phase);
   ++iteration_;
   ++version_;

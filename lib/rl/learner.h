@@ -93,8 +93,15 @@ class Learner {
 
  private:
   Learner(const TrainOptions& o, const AlgoSpec& spec, const env::EnvParams& p,
-          uint64_t seed);
+          uint64_t seed, const ActorOptions& actor);
   std::vector<int> UpdateOrder() const;
+  // The phases of Update: 1. the critic's values, the GAE targets and the
+  // advantages; 2. the actors (in UpdateOrder, PPO or trust region); 3.
+  // the critic's epochs (returns the mean loss).
+  struct Targets;
+  Targets ComputeTargets(const RolloutBatch& b);
+  void UpdateActors(const RolloutBatch& b, const Targets& t, UpdateStats* st);
+  double UpdateCritic(const Targets& t);
 
   TrainOptions options_;
   AlgoSpec spec_;

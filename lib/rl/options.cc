@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "common/fields.h"
+#include "gamatr.pb.h"
 
 namespace gamatr::rl {
 
@@ -132,6 +133,14 @@ Status ApplyTrainOverrides(const std::map<std::string, std::string>& kv,
   for (const auto& [k, v] : kv)
     GAMATR_RETURN_IF_ERROR(ApplyTrainOverride(k, v, o));
   return Status::Ok();
+}
+
+msg::ActorShape ActorShapeOf(const TrainOptions& o) {
+  msg::ActorShape s;
+  s.set_actor_hidden(static_cast<uint32_t>(o.actor_hidden));
+  s.set_pair_shared(o.pair_shared);
+  s.set_vel_pool(o.vel_pool);
+  return s;
 }
 
 std::string DescribeTrainOptions(const TrainOptions& o) {

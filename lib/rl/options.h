@@ -11,7 +11,13 @@
 
 #include "common/status.h"
 #include "rl/critic.h"
+#include "rl/policy.h"
 #include "rl/rollout.h"
+#include "rl/trust_region.h"
+
+namespace gamatr::msg {
+class ActorShape;
+}
 
 namespace gamatr::rl {
 
@@ -38,15 +44,15 @@ struct TrainOptions {
   // episode per env). Must divide T_max. Envs keep their state across
   // iterations, so an episode spans T_max / rollout_steps iterations; the
   // value is bootstrapped at every cut as at the time limit. 100 and the
-  // KL bound 0.02: the sweep in docs/benchmarks.md.
+  // KL bound 0.02 (TrustRegionOptions): the sweep in docs/benchmarks.md.
   int rollout_steps = kDefaultRolloutSteps;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]
   // A turn's envs are acted on in up to turn_groups groups of at least
   // turn_group_min envs (rl/policy.h: TurnGroupCount); part of the run
   // config, since a group's shape sets the actions' rounding.
-  int turn_groups = 2;
-  int turn_group_min = 32;
+  int turn_groups = kDefaultTurnGroups;
+  int turn_group_min = kDefaultTurnGroupMin;
   // The pairing head gains a term shared over GUs: one linear map of each
   // GU's observation block added to its logit (rl/actor.h).
   bool pair_shared = false;
@@ -73,17 +79,17 @@ struct TrainOptions {
   double huber_delta = 10.0;
   double value_clip = 0.2;
   double max_grad_norm = 10.0;
-  // Trust region (matr, hatrpo, graph-matr, attention-matr, ga-matr).
+  // Trust region (matr, hatrpo, graph-matr, attention-matr, ga-matr): the
+  // defaults of TrustRegionOptions (rl/trust_region.h), which documents
+  // each.
   std::string trust_region = "kl";  // "kl" (constrained) or "penalty"
-  double kl_threshold = 0.02;
-  int cg_iters = 10;
-  double cg_damping = 0.1;
-  double ls_coef = 0.8;
-  int ls_steps = 10;
-  double accept_ratio = 0.5;
-  // A line-search trial over the KL bound sets the next one's size from its
-  // KL (see TrustRegionOptions::ls_kl_rescale; 0: backtrack by ls_coef).
-  double ls_kl_rescale = 0.95;
+  double kl_threshold = TrustRegionOptions().kl_threshold;
+  int cg_iters = TrustRegionOptions().cg_iters;
+  double cg_damping = TrustRegionOptions().cg_damping;
+  double ls_coef = TrustRegionOptions().ls_coef;
+  int ls_steps = TrustRegionOptions().ls_steps;
+  double accept_ratio = TrustRegionOptions().accept_ratio;
+  double ls_kl_rescale = TrustRegionOptions().ls_kl_rescale;
   // With fisher_every > 1: the step size from the whole batch's curvature
   // along the conjugate gradient's direction (one forward-mode pass over
   // the batch); false: from the subsample's Fisher, the line search
@@ -124,6 +130,11 @@ inline int RolloutSteps(const TrainOptions& o, int T_max) {
 inline Status CheckRolloutSteps(const TrainOptions& o, int T_max) {
   return CheckRolloutSteps(o.rollout_steps, T_max);
 }
+
+// The actor's shape these options choose (each field from the option of
+// its name): the learner builds its actors from it and the run config
+// carries it to the sims (rl/actor_shape.h).
+msg::ActorShape ActorShapeOf(const TrainOptions& o);
 
 Status ApplyTrainOverride(const std::string& key, const std::string& value,
                           TrainOptions* o);

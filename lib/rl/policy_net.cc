@@ -91,6 +91,13 @@ Status PolicyNetOptions::Validate() const {
   return Status::Ok();
 }
 
+bool SameShape(const PolicyNetOptions& a, const PolicyNetOptions& b) {
+  return a.obs_dim == b.obs_dim && a.num_gus == b.num_gus &&
+         a.hidden == b.hidden && a.gu_base == b.gu_base &&
+         a.gu_stride == b.gu_stride && a.pair_shared == b.pair_shared &&
+         a.vel_pool == b.vel_pool;
+}
+
 PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   auto linear = [](int in, int out) {
     Linear l;

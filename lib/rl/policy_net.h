@@ -57,6 +57,8 @@ struct PolicyNetOptions {
   // (gu_stride > 0) lie inside the observation; the error names the field.
   Status Validate() const;
 };
+// The same layers with the same shapes (every field above).
+bool SameShape(const PolicyNetOptions& a, const PolicyNetOptions& b);
 
 // Head outputs of K observations, row-major.
 struct PolicyHeads {

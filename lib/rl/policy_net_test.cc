@@ -12,13 +12,13 @@ Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0,
                   bool pair_shared = false, bool vel_pool = false) {
   torch::manual_seed(11);
   ActorOptions o;
-  o.obs_dim = D;
-  o.num_gus = N;
-  o.gu_base = gu_base;
-  o.gu_stride = gu_stride;
-  o.pair_shared = pair_shared;
-  o.vel_pool = vel_pool;
-  o.hidden = {32, 16};
+  o.net.obs_dim = D;
+  o.net.num_gus = N;
+  o.net.gu_base = gu_base;
+  o.net.gu_stride = gu_stride;
+  o.net.pair_shared = pair_shared;
+  o.net.vel_pool = vel_pool;
+  o.net.hidden = {32, 16};
   o.output_gain = 1.0;  // logits of order 1, not 0.01
   Actor a(o);
   torch::NoGradGuard no_grad;
@@ -203,18 +203,18 @@ TEST(PolicyNetTest, SetNamesTheTensorItRefuses) {
   for (int terms = 0; terms < 4; ++terms) {
     SCOPED_TRACE("terms " + std::to_string(terms));
     ActorOptions ao;
-    ao.obs_dim = 4;
-    ao.num_gus = 2;
-    ao.hidden = {3};
-    ao.gu_base = 1;
-    ao.gu_stride = terms ? 1 : 0;
-    ao.pair_shared = terms & 1;
-    ao.vel_pool = terms & 2;
+    ao.net.obs_dim = 4;
+    ao.net.num_gus = 2;
+    ao.net.hidden = {3};
+    ao.net.gu_base = 1;
+    ao.net.gu_stride = terms ? 1 : 0;
+    ao.net.pair_shared = terms & 1;
+    ao.net.vel_pool = terms & 2;
     PolicyNetOptions no = o;
-    no.gu_base = ao.gu_base;
-    no.gu_stride = ao.gu_stride;
-    no.pair_shared = ao.pair_shared;
-    no.vel_pool = ao.vel_pool;
+    no.gu_base = ao.net.gu_base;
+    no.gu_stride = ao.net.gu_stride;
+    no.pair_shared = ao.net.pair_shared;
+    no.vel_pool = ao.net.vel_pool;
     PolicyNet shaped(no);
     Actor actor(ao);
     auto named = actor->named_parameters();

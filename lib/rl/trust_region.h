@@ -19,7 +19,9 @@
 namespace gamatr::rl {
 
 struct TrustRegionOptions {
-  double kl_threshold = 0.01;  // delta
+  // delta, the bound on the mean KL of a step; 0.02: the sweep of
+  // train.kl_threshold in docs/benchmarks.md.
+  double kl_threshold = 0.02;
   int cg_iters = 10;
   double cg_damping = 0.1;
   double ls_coef = 0.8;  // step fraction multiplier per backtrack

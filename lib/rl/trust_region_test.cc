@@ -32,7 +32,7 @@ struct Fixture {
   torch::Tensor adv;
   Fixture() {
     torch::manual_seed(6);
-    ActorOptions o{5, 3, {6}, 1.0};
+    ActorOptions o{{5, 3, {6}}, 1.0};
     actor = Actor(o);
     actor->to(torch::kFloat64);
     obs = torch::randn({40, 5}, torch::kFloat64);
@@ -132,6 +132,7 @@ TEST(TrustRegionTest, GaussNewtonProductOfOutputFisherEqualsKlHessian) {
   // A step on these products and a one-forward line search lands where the
   // closure form (double backprop) does.
   TrustRegionOptions o;
+  o.kl_threshold = 0.01;  // the bound these cases were built for
   const torch::Tensor start = FlatParams(params);
   TrustRegionResult by_closures = TrustRegionStep(
       params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
@@ -225,6 +226,7 @@ TEST(TrustRegionTest, OneStepImprovesSurrogateWithinKl) {
   double before = f.Surrogate().item<double>();
   torch::Tensor old_flat = FlatParams(params);
   TrustRegionOptions o;
+  o.kl_threshold = 0.01;  // the bound these cases were built for
   TrustRegionResult r = TrustRegionStep(
       params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
       o);
@@ -247,6 +249,7 @@ TEST(TrustRegionTest, RejectedStepRestoresParameters) {
   std::vector<torch::Tensor> params = f.actor->parameters();
   torch::Tensor old_flat = FlatParams(params);
   TrustRegionOptions o;
+  o.kl_threshold = 0.01;  // the bound these cases were built for
   o.accept_ratio = 1e9;  // unreachable
   TrustRegionResult r = TrustRegionStep(
       params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,

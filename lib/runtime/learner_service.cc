@@ -4,11 +4,11 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <random>
 #include <sstream>
 
 #include "bus/metrics.h"
 #include "common/clock.h"
+#include "common/instance.h"
 #include "env/env.h"
 #include "rl/source.h"
 #include "runtime/protocol.h"
@@ -17,15 +17,7 @@ namespace gamatr::runtime {
 
 namespace metrics = bus::metrics;
 
-namespace {
-
-uint64_t RandomId() {
-  std::random_device rd;
-  uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
-  return r == 0 ? 1 : r;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 Status LearnerServiceOptions::Validate() const {
   GAMATR_RETURN_IF_ERROR(train.Validate());
@@ -126,22 +118,48 @@ void LearnerService::NoteFormedGroups() {
   }
 }
 
+msg::RunConfig FromTrainOptions(const RunSpec& run,
+                                const rl::TrainOptions& train) {
+  msg::RunConfig c;
+  c.set_run(run.run);
+  c.set_scenario(run.scenario);
+  c.mutable_env()->insert(run.env.begin(), run.env.end());
+  c.set_seed(run.seed);
+  *c.mutable_actor() = rl::ActorShapeOf(train);
+  c.set_turn_groups(static_cast<uint32_t>(train.turn_groups));
+  c.set_turn_group_min(static_cast<uint32_t>(train.turn_group_min));
+  return c;
+}
+
 LearnerService::LearnerService(const LearnerServiceOptions& o,
                                bus::Transport* t)
     : opt_(o), t_(t) {
-  instance_ = "learner-" + HostName() + "-" + std::to_string(::getpid()) + "-" +
-              std::to_string(RandomId() % 100000);
+  instance_ = MakeInstanceId("learner");
+  auto on_hello = [this](const std::string& key, msg::Hello* h) {
+    OnHello(key, h);  // nullptr: the sim or monitor went away
+    return Status::Ok();
+  };
+  run_dispatch_.On<msg::Hello>(bus::kHelloTopic, on_hello)
+      .On<msg::TrajectorySegment>(
+          bus::kTrajectoryTopic,
+          [this](const std::string&, msg::TrajectorySegment* s) {
+            if (s == nullptr) return Status::Ok();
+            last_progress_ = MonotonicSeconds();
+            OnSegment(*s);
+            return Status::Ok();
+          });
+  // While draining only receipts matter, not losses.
+  drain_dispatch_.On<msg::Hello>(bus::kHelloTopic,
+                                 [this](const std::string& key, msg::Hello* h) {
+                                   if (h != nullptr) OnHello(key, h);
+                                   return Status::Ok();
+                                 });
 }
 
 Status LearnerService::Init() {
   GAMATR_RETURN_IF_ERROR(opt_.Validate());
   GAMATR_RETURN_IF_ERROR(
       env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
-  opt_.run.actor_hidden = opt_.train.actor_hidden;
-  opt_.run.pair_shared = opt_.train.pair_shared;
-  opt_.run.vel_pool = opt_.train.vel_pool;
-  opt_.run.turn_groups = opt_.train.turn_groups;
-  opt_.run.turn_group_min = opt_.train.turn_group_min;
   GAMATR_RETURN_IF_ERROR(
       rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
@@ -150,13 +168,11 @@ Status LearnerService::Init() {
                  opt_.checkpoint, learner_->iteration(), learner_->version());
   }
   if (!opt_.checkpoint.empty()) {
-    GAMATR_RETURN_IF_ERROR(
-        MetricJournal::Open(opt_.checkpoint + ".metrics", 256, &journal_));
+    GAMATR_RETURN_IF_ERROR(MetricJournal::Open(
+        opt_.checkpoint + ".metrics", bus::kMetricsKeepLast, &journal_));
   }
   started_ = MonotonicSeconds();
-  for (const char* topic : {bus::kHelloTopic, bus::kTrajectoryTopic}) {
-    GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
-  }
+  GAMATR_RETURN_IF_ERROR(run_dispatch_.Subscribe(t_));
   GAMATR_RETURN_IF_ERROR(PublishWeights());
   // The run's configuration, once, as labels of a "run_config" metric (the
   // monitor's runs table records it).
@@ -193,7 +209,7 @@ Status LearnerService::PublishAssign() {
   c.set_learner(instance_);
   c.set_policy_version(learner_->version());
   c.set_iteration(learner_->iteration());
-  PutRunConfig(opt_.run, &c);
+  *c.mutable_run_config() = FromTrainOptions(opt_.run, opt_.train);
   for (const auto& [w, g] : groups_) {
     for (size_t a = 0; a < g.slots.size(); ++a) {
       if (g.slots[a].empty()) continue;
@@ -235,7 +251,9 @@ Status LearnerService::PublishMetric(const std::string& name, double value,
 
 Status LearnerService::MaybeReplay() {
   if (replayed_ || !journal_) return Status::Ok();
-  if (monitor_recorded_ < 0 && MonotonicSeconds() - started_ < 2.0)
+  // A monitor reports its receipt within one heartbeat period.
+  if (monitor_recorded_ < 0 &&
+      MonotonicSeconds() - started_ < bus::kHelloPeriodS)
     return Status::Ok();
   replayed_ = true;
   const auto records = journal_->Since(monitor_recorded_);
@@ -362,7 +380,7 @@ Status LearnerService::MaybeStart() {
     return Status::Ok();
   started_once_ = true;
   running_ = true;
-  start_id_ = RandomId();
+  start_id_ = RandomNonZeroId();
   start_time_ = MonotonicSeconds();
   last_progress_ = start_time_;
   active_.clear();
@@ -544,15 +562,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
     ExpireSilentSims();
     GAMATR_RETURN_IF_ERROR(MaybeReplay());
-    for (auto& m : in) {
-      if (m.topic == bus::kHelloTopic) {
-        OnHello(m.key, m.valid ? static_cast<const msg::Hello*>(m.msg.get())
-                               : nullptr);
-      } else if (m.topic == bus::kTrajectoryTopic && m.valid) {
-        last_progress_ = MonotonicSeconds();
-        OnSegment(static_cast<const msg::TrajectorySegment&>(*m.msg));
-      }
-    }
+    GAMATR_RETURN_IF_ERROR(run_dispatch_.Dispatch(&in));
     if (assign_dirty_) {
       ReformGroups();
       GAMATR_RETURN_IF_ERROR(PublishAssign());
@@ -584,10 +594,7 @@ Status LearnerService::DrainMetrics() {
     }
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.2));
-    for (auto& m : in) {
-      if (m.topic == bus::kHelloTopic && m.valid)
-        OnHello(m.key, static_cast<const msg::Hello*>(m.msg.get()));
-    }
+    GAMATR_RETURN_IF_ERROR(drain_dispatch_.Dispatch(&in));
   }
   spdlog::info("learner: the monitor recorded iteration {} ({:.2f} s)", want,
                MonotonicSeconds() - t0);

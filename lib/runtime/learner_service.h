@@ -30,17 +30,25 @@
 #include <string>
 #include <vector>
 
+#include "bus/dispatch.h"
 #include "bus/metrics.h"
 #include "bus/transport.h"
 #include "rl/learner.h"
 #include "runtime/assembly.h"
 #include "runtime/metric_journal.h"
+#include "runtime/run_config.h"
 #include "runtime/weights.h"
 
 namespace gamatr::runtime {
 
+// The run config a learner with these train options sends its sims: each
+// field from the option of its name (rl/options.h ActorShapeOf for the
+// actor's shape).
+msg::RunConfig FromTrainOptions(const RunSpec& run,
+                                const rl::TrainOptions& train);
+
 struct LearnerServiceOptions {
-  RunConfig run;
+  RunSpec run;
   rl::TrainOptions train;
   int iterations = 10;  // stop after this many (total, incl. resumed)
   // Path; empty: no checkpoints. The metrics journal is <checkpoint>.metrics.
@@ -148,6 +156,8 @@ class LearnerService {
 
   LearnerServiceOptions opt_;
   bus::Transport* t_;
+  // hello and trajectory while training; hello only while draining.
+  bus::Dispatcher run_dispatch_, drain_dispatch_;
   std::string instance_;
   env::EnvParams params_;
   std::unique_ptr<rl::Learner> learner_;

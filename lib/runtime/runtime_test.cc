@@ -204,47 +204,6 @@ std::vector<int64_t> Versions(int from, int to) {
   return v;
 }
 
-TEST(RuntimeTest, RunConfigRoundTripsAndNamesABadField) {
-  RunConfig c;
-  c.scenario = "paper-3x9";
-  c.env["obs_margin"] = "true";
-  c.actor_hidden = 24;
-  c.pair_shared = true;
-  c.vel_pool = true;
-  c.turn_groups = 3;
-  c.turn_group_min = 5;
-  c.seed = 9;
-  msg::Control m;
-  PutRunConfig(c, &m);
-  RunConfig back;
-  env::EnvParams p;
-  ASSERT_TRUE(GetRunConfig(m, &back, &p).ok());
-  EXPECT_EQ(back.actor_hidden, 24);
-  EXPECT_TRUE(back.pair_shared);
-  EXPECT_TRUE(back.vel_pool);
-  EXPECT_EQ(back.turn_groups, 3);
-  EXPECT_EQ(back.turn_group_min, 5);
-  EXPECT_EQ(back.seed, 9u);
-  EXPECT_TRUE(p.obs_margin);
-  EXPECT_EQ(p.M, 3);
-  for (const char* key :
-       {"train.turn_groups", "train.turn_group_min", "train.actor_hidden",
-        "train.pair_shared", "train.vel_pool"}) {
-    for (const char* bad : {"x", "0", "-2"}) {
-      msg::Control w = m;
-      (*w.mutable_config())[key] = bad;
-      Status s = GetRunConfig(w, &back, &p);
-      // The flags accept 0 (false).
-      if ((std::string(key) == "train.pair_shared" ||
-           std::string(key) == "train.vel_pool") &&
-          std::string(bad) == "0")
-        continue;
-      ASSERT_FALSE(s.ok()) << key << "=" << bad;
-      EXPECT_NE(s.message().find(key), std::string::npos) << s.message();
-    }
-  }
-}
-
 TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
   Cluster c;
   SimProc* a = c.AddSim(2);
@@ -258,9 +217,9 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
     env::EnvParams p;
     ASSERT_TRUE(env::MakeParams("paper-2x8", {{"T_max", "20"}}, &p).ok());
     rl::ActorOptions ao;
-    ao.obs_dim = env::ObservationDim(p.M, p.N);
-    ao.num_gus = p.N;
-    ao.hidden = {16, 16};
+    ao.net.obs_dim = env::ObservationDim(p.M, p.N);
+    ao.net.num_gus = p.N;
+    ao.net.hidden = {16, 16};
     rl::Actor actor(ao);
     rl::PolicyNet named;
     ASSERT_TRUE(rl::CopyToPolicyNet(actor, &named).ok());

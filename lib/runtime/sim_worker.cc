@@ -5,10 +5,10 @@
 
 #include <algorithm>
 #include <cstring>
-#include <random>
 
 #include "bus/metrics.h"
 #include "common/clock.h"
+#include "common/instance.h"
 #include "rl/policy.h"
 #include "runtime/trajectory.h"
 
@@ -17,15 +17,6 @@ namespace gamatr::runtime {
 namespace metrics = bus::metrics;
 
 namespace {
-
-std::string MakeInstance() {
-  std::random_device rd;
-  uint64_t r = (static_cast<uint64_t>(rd()) << 32) ^ rd();
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(r));
-  return "sim-" + HostName() + "-" + std::to_string(::getpid()) + "-" +
-         std::string(buf, 8);
-}
 
 // Whether the START `c` names worker group `worker`.
 bool Names(const msg::Control& c, uint32_t worker) {
@@ -56,7 +47,24 @@ Status SimOptions::Validate() const {
 }
 
 SimWorker::SimWorker(const SimOptions& o, bus::Transport* t) : opt_(o), t_(t) {
-  if (opt_.instance.empty()) opt_.instance = MakeInstance();
+  if (opt_.instance.empty()) opt_.instance = MakeInstanceId("sim");
+  // A gone instance (nullptr) changes nothing here: a learner's loss shows
+  // as its next assignment, a peer's as its missing broadcasts.
+  dispatch_
+      .On<msg::Control>(bus::kControlTopic,
+                        [this](const std::string&, msg::Control* c) {
+                          return c ? OnControl(*c) : Status::Ok();
+                        })
+      .On<msg::PolicyWeights>(
+          bus::kWeightsTopic,
+          [this](const std::string&, msg::PolicyWeights* w) {
+            return w ? OnWeights(w) : Status::Ok();
+          })
+      .On<msg::PairingBroadcast>(
+          bus::kPairingTopic,
+          [this](const std::string&, msg::PairingBroadcast* b) {
+            return b ? OnPairing(*b) : Status::Ok();
+          });
 }
 
 Status SimWorker::PublishHello() {
@@ -79,10 +87,7 @@ Status SimWorker::PublishHello() {
 
 Status SimWorker::Run(const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(opt_.Validate());
-  for (const char* topic :
-       {bus::kControlTopic, bus::kWeightsTopic, bus::kPairingTopic}) {
-    GAMATR_RETURN_IF_ERROR(t_->Subscribe(topic));
-  }
+  GAMATR_RETURN_IF_ERROR(dispatch_.Subscribe(t_));
   for (const char* topic :
        {bus::kPairingTopic, bus::kTrajectoryTopic, bus::kMetricsTopic}) {
     GAMATR_RETURN_IF_ERROR(t_->Advertise(topic));
@@ -93,7 +98,7 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
   while (!stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
-    for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+    GAMATR_RETURN_IF_ERROR(dispatch_.Dispatch(&in));
     GAMATR_RETURN_IF_ERROR(TakePendingAssign());
     metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
     if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
@@ -137,58 +142,61 @@ Status SimWorker::TakePendingAssign() {
   return Status::Ok();
 }
 
-Status SimWorker::Handle(bus::Incoming& in) {
-  if (!in.valid) return Status::Ok();
-  if (in.topic == bus::kControlTopic) {
-    const auto& c = static_cast<const msg::Control&>(*in.msg);
-    if (c.kind() == msg::Control::ASSIGN) return Configure(c);
-    if (c.kind() == msg::Control::START_ITERATION && assigned_ &&
-        c.learner() == learner_ && Names(c, worker_)) {
-      start_ = c;
-      have_start_ = true;
-    }
-    if (c.kind() == msg::Control::START_ITERATION && assign_pending_ &&
-        c.learner() == pending_assign_.learner()) {
-      const int64_t w = WorkerOf(pending_assign_, opt_.instance);
-      if (w >= 0 && Names(c, static_cast<uint32_t>(w))) {
-        pending_start_ = c;
-        start_pending_ = true;
-      }
-    }
-    if (c.kind() == msg::Control::STOP) {
-      assigned_ = false;
-      have_start_ = false;
-    }
-  } else if (in.topic == bus::kWeightsTopic) {
-    auto& w = static_cast<msg::PolicyWeights&>(*in.msg);
-    auto& by_version = weights_[w.agent()];
-    by_version[w.version()] = std::move(w);
-    while (by_version.size() > 2) by_version.erase(by_version.begin());
-  } else if (in.topic == bus::kPairingTopic) {
-    const auto& b = static_cast<const msg::PairingBroadcast&>(*in.msg);
-    if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run ||
-        b.start_id() == 0) {
-      return Status::Ok();
-    }
-    inbox_.Add(b);
+Status SimWorker::OnControl(const msg::Control& c) {
+  if (c.kind() == msg::Control::ASSIGN) return Configure(c);
+  if (c.kind() == msg::Control::START_ITERATION && assigned_ &&
+      c.learner() == learner_ && Names(c, worker_)) {
+    start_ = c;
+    have_start_ = true;
   }
+  if (c.kind() == msg::Control::START_ITERATION && assign_pending_ &&
+      c.learner() == pending_assign_.learner()) {
+    const int64_t w = WorkerOf(pending_assign_, opt_.instance);
+    if (w >= 0 && Names(c, static_cast<uint32_t>(w))) {
+      pending_start_ = c;
+      start_pending_ = true;
+    }
+  }
+  if (c.kind() == msg::Control::STOP) {
+    assigned_ = false;
+    have_start_ = false;
+  }
+  return Status::Ok();
+}
+
+Status SimWorker::OnWeights(msg::PolicyWeights* w) {
+  auto& by_version = weights_[w->agent()];
+  by_version[w->version()] = std::move(*w);
+  while (by_version.size() > 2) by_version.erase(by_version.begin());
+  return Status::Ok();
+}
+
+Status SimWorker::OnPairing(const msg::PairingBroadcast& b) {
+  if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run() ||
+      b.start_id() == 0) {
+    return Status::Ok();
+  }
+  inbox_.Add(b);
   return Status::Ok();
 }
 
 Status SimWorker::Configure(const msg::Control& c) {
   for (const auto& slot : c.slots()) {
     if (slot.instance() != opt_.instance) continue;
-    RunConfig cfg;
-    env::EnvParams params;
-    Status s = GetRunConfig(c, &cfg, &params);
+    RunSetup setup;
+    Status s =
+        c.has_run_config()
+            ? ReadRunConfig(c.run_config(), &setup)
+            : Status::InvalidArgument("control: ASSIGN without run_config");
     if (!s.ok()) {
       spdlog::error("sim {}: bad run config from the learner: {}",
                     opt_.instance, s.message());
       return Status::Ok();  // keep running; a later assignment may be good
     }
+    const msg::RunConfig& cfg = setup.config;
     const bool same = assigned_ && learner_ == c.learner() &&
                       worker_ == slot.worker() && agent_ == slot.agent() &&
-                      cfg.run == cfg_.run;
+                      cfg.run() == cfg_.run();
     // This assignment supersedes any deferred one (and the START kept for
     // it, unless both come from the same learner).
     if (!assign_pending_ || pending_assign_.learner() != c.learner())
@@ -207,32 +215,21 @@ Status SimWorker::Configure(const msg::Control& c) {
     worker_ = slot.worker();
     agent_ = slot.agent();
     cfg_ = cfg;
-    params_ = params;
+    params_ = setup.params;
     env::BatchEnv::Options eo;
-    eo.params = params;
-    eo.seed = cfg.seed;
+    eo.params = setup.params;
+    eo.seed = cfg.seed();
     eo.num_envs = opt_.num_envs;
     eo.first_env_id = FirstEnvId(worker_);
     GAMATR_RETURN_IF_ERROR(env::BatchEnv::Create(eo, &env_));
-    rl::PolicyNetOptions no;
-    no.obs_dim = env_->layout().dim;
-    no.num_gus = params.N;
-    no.hidden = {cfg.actor_hidden, cfg.actor_hidden};
-    if (cfg.pair_shared || cfg.vel_pool) {
-      no.gu_base = env_->layout().gu_base;
-      no.gu_stride = env_->layout().gu_stride;
-      no.pair_shared = cfg.pair_shared;
-      no.vel_pool = cfg.vel_pool;
-    }
-    GAMATR_RETURN_IF_ERROR(no.Validate());
-    net_ = rl::PolicyNet(no);
+    net_ = rl::PolicyNet(setup.net);
     have_start_ = false;
     worlds_valid_ = false;  // new envs: a window that continues is refused
     assigned_ = true;
     ++stats_.assignments;
     stats_.last_applied_version = -1;
     spdlog::info("sim {}: slot worker {} agent {} (M={}, N={}, K={})",
-                 opt_.instance, worker_, agent_, params.M, params.N,
+                 opt_.instance, worker_, agent_, params_.M, params_.N,
                  opt_.num_envs);
     // The Hello tells the learner the slot is taken: it starts the group
     // only then.
@@ -253,7 +250,7 @@ const msg::PolicyWeights* SimWorker::WeightsFor(int64_t version) const {
   auto a = weights_.find(agent_);
   if (a == weights_.end()) return nullptr;
   auto v = a->second.find(version);
-  if (v == a->second.end() || v->second.run() != cfg_.run) return nullptr;
+  if (v == a->second.end() || v->second.run() != cfg_.run()) return nullptr;
   return &v->second;
 }
 
@@ -297,7 +294,7 @@ void SimWorker::BeginEpisode(const msg::Control& start, bool from_step_zero) {
   ep_std_.assign(K, 0.0);
   ep_served_.assign(K, 0.0);
   trace_.Clear();
-  trace_.set_run(cfg_.run);
+  trace_.set_run(cfg_.run());
   trace_.set_worker(worker_);
   trace_.set_agent(agent_);
   trace_.set_iteration(start.iteration());
@@ -362,7 +359,7 @@ Status SimWorker::Pump(double timeout) {
     GAMATR_RETURN_IF_ERROR(PublishHello());  // the heartbeat, mid-window too
   std::vector<bus::Incoming> in;
   GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
-  for (auto& m : in) GAMATR_RETURN_IF_ERROR(Handle(m));
+  GAMATR_RETURN_IF_ERROR(dispatch_.Dispatch(&in));
   if (!assigned_ || assign_pending_ || cur_start_ != win_.start.start_id()) {
     return Status::Unavailable("reassigned during the window");
   }
@@ -402,7 +399,7 @@ Status SimWorker::WaitUntil(int t, const std::function<bool()>& ready,
 }
 
 std::string SimWorker::Key() const {
-  return cfg_.run + "/" + std::to_string(worker_) + "/" +
+  return cfg_.run() + "/" + std::to_string(worker_) + "/" +
          std::to_string(agent_);
 }
 
@@ -411,7 +408,7 @@ Status SimWorker::Broadcast(int t, int k, const std::vector<int>& envs) {
   const int N = params_.N;
   msg::PairingBroadcast& b = bcast_;
   b.Clear();
-  b.set_run(cfg_.run);
+  b.set_run(cfg_.run());
   b.set_worker(worker_);
   b.set_episode(win_.start.episode());
   b.set_step(static_cast<uint32_t>(t));
@@ -451,7 +448,8 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
       if (env.Order(e)[k] == me) envs_.push_back(e);
     if (envs_.empty()) continue;
     const int n = static_cast<int>(envs_.size());
-    const int G = rl::TurnGroupCount(n, cfg_.turn_groups, cfg_.turn_group_min);
+    const int G =
+        rl::TurnGroupCount(n, cfg_.turn_groups(), cfg_.turn_group_min());
     for (int g = 0; g < G; ++g) {
       rl::TurnGroup(envs_, g, G, &group_);
       GAMATR_RETURN_IF_ERROR(WaitUntil(
@@ -463,7 +461,7 @@ Status SimWorker::TakeTurns(int row, const std::atomic<bool>& stop) {
           },
           stop));
       GAMATR_RETURN_IF_ERROR(
-          rl::TakeTurn(net_, env, group_, me, cfg_.seed, rec, &turn_));
+          rl::TakeTurn(net_, env, group_, me, cfg_.seed(), rec, &turn_));
       GAMATR_RETURN_IF_ERROR(Broadcast(t, k, group_));
     }
   }
@@ -536,7 +534,7 @@ Status SimWorker::FlushChunk(int row_end, bool final) {
   const int K = env.num_envs(), D = env.layout().dim;
   const int n = row_end - win_.chunk_begin;
   SegmentMeta meta;
-  meta.run = cfg_.run;
+  meta.run = cfg_.run();
   meta.worker = worker_;
   meta.agent = agent_;
   meta.policy_version = win_.start.policy_version();
@@ -590,7 +588,8 @@ Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
   }
   envs_.resize(K);
   for (int e = 0; e < K; ++e) envs_[e] = e;
-  const int G = rl::TurnGroupCount(K, cfg_.turn_groups, cfg_.turn_group_min);
+  const int G =
+      rl::TurnGroupCount(K, cfg_.turn_groups(), cfg_.turn_group_min());
   std::vector<std::vector<int>> groups(G);
   for (int g = 0; g < G; ++g) rl::TurnGroup(envs_, g, G, &groups[g]);
   std::vector<int> row(G, 0);        // each group's next window row
@@ -618,7 +617,7 @@ Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
       if (!acted[g] && all_next(groups[g], me)) {
         rec.t = row[g] - win_.chunk_begin;
         GAMATR_RETURN_IF_ERROR(
-            rl::TakeTurn(net_, env, groups[g], me, cfg_.seed, rec, &turn_));
+            rl::TakeTurn(net_, env, groups[g], me, cfg_.seed(), rec, &turn_));
         GAMATR_RETURN_IF_ERROR(Broadcast(t, k, groups[g]));
         acted[g] = 1;
         progressed = true;
@@ -707,7 +706,7 @@ Status SimWorker::PublishMetric(const msg::Control& start,
   m.set_value(value);
   if (hist) hist->Fill(&m);
   auto& lb = *m.mutable_labels();
-  lb[metrics::label::kRun] = cfg_.run;
+  lb[metrics::label::kRun] = cfg_.run();
   lb[metrics::label::kWorker] = std::to_string(worker_);
   lb[metrics::label::kUav] = std::to_string(agent_ + 1);
   lb[metrics::label::kPolicyVersion] = std::to_string(start.policy_version());
@@ -734,7 +733,7 @@ Status SimWorker::PublishRejected(const msg::Control& start) {
       m.set_wall_time(WallSeconds());
       m.set_value(static_cast<double>(n));
       auto& lb = *m.mutable_labels();
-      lb[metrics::label::kRun] = cfg_.run;
+      lb[metrics::label::kRun] = cfg_.run();
       lb[metrics::label::kWorker] = std::to_string(worker_);
       lb[metrics::label::kUav] = std::to_string(agent_ + 1);
       lb[metrics::label::kTopic] = topic;

@@ -1,15 +1,15 @@
 // SimWorker: one UAV-BS agent of one rollout worker (SPEC section 4).
 //
 // It starts knowing only its transport: it announces itself (Hello), takes
-// the slot (worker group, agent) and run config the learner assigns on the
-// control topic, and for every START_ITERATION of its group runs the
-// iteration's window (steps [first_step, first_step + num_steps) of one
+// the slot (worker group, agent) and run config (msg::RunConfig) the learner
+// assigns on the control topic, and for every START_ITERATION of its group runs
+// the iteration's window (steps [first_step, first_step + num_steps) of one
 // episode; the whole episode by default) in each of its K envs, continuing
 // the worlds its last window left unless told to begin on fresh ones, in
 // lockstep with the other M - 1 sims of the group:
 // per step and pairing round it waits for the broadcasts of the agents
-// before it, acts (LibTorch, batched over the envs where it is at that
-// position), broadcasts its pairings and position, and when all M are in
+// before it, acts (rl::PolicyNet in Eigen, batched over the envs where it is at
+// that position), broadcasts its pairings and position, and when all M are in
 // advances its UAV and computes its reward. GU motion and all randomness are
 // counter-based, so the group agrees on the world without a world process.
 // It sends its trajectory in chunks tagged with the policy version, and
@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/dispatch.h"
 #include "bus/metrics.h"
 #include "bus/transport.h"
 #include "env/env.h"
@@ -37,6 +38,7 @@
 #include "rl/policy.h"
 #include "runtime/inbox.h"
 #include "runtime/protocol.h"
+#include "runtime/run_config.h"
 #include "runtime/weights.h"
 
 namespace gamatr::runtime {
@@ -45,8 +47,8 @@ struct SimOptions {
   int num_envs = 16;           // K
   std::string instance;        // unique id; generated if empty
   double peer_timeout_s = 15;  // a step waits this long for the group
-  double hello_every_s = 2.0;  // heartbeat period (liveliness is automatic)
-  int chunk_steps = 100;       // trajectory chunk length
+  double hello_every_s = bus::kHelloPeriodS;  // heartbeat period
+  int chunk_steps = 100;                      // trajectory chunk length
   // On stop, wait up to this long for the metrics readers (the monitor) to
   // acknowledge every metric published; only if one was ever matched.
   double metrics_drain_s = 5;
@@ -71,7 +73,10 @@ class SimWorker {
   const std::string& instance() const { return opt_.instance; }
 
  private:
-  Status Handle(bus::Incoming& in);
+  // The handlers of the subscribed topics (dispatch_).
+  Status OnControl(const msg::Control& c);
+  Status OnWeights(msg::PolicyWeights* w);
+  Status OnPairing(const msg::PairingBroadcast& b);
   Status Configure(const msg::Control& assign);
   // Takes a deferred assignment once no window is in progress.
   Status TakePendingAssign();
@@ -139,7 +144,8 @@ class SimWorker {
   bool assigned_ = false;
   std::string learner_;
   uint32_t worker_ = 0, agent_ = 0;
-  RunConfig cfg_;
+  bus::Dispatcher dispatch_;  // control, weights, pairing
+  msg::RunConfig cfg_;
   env::EnvParams params_;
   std::unique_ptr<env::BatchEnv> env_;
   rl::PolicyNet net_;  // the acting policy of this slot's agent

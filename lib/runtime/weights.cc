@@ -1,7 +1,6 @@
 #include "runtime/weights.h"
 
 #include "bus/bus.h"
-#include "common/fields.h"
 
 namespace gamatr::runtime {
 
@@ -53,66 +52,6 @@ Status ApplyWeights(const msg::PolicyWeights& w, rl::PolicyNet* net) {
     std::vector<int64_t> shape(t.shape().begin(), t.shape().end());
     GAMATR_RETURN_IF_ERROR(net->Set(t.name(), shape, t.data().data()));
   }
-  return Status::Ok();
-}
-
-void PutRunConfig(const RunConfig& c, msg::Control* m) {
-  auto& cfg = *m->mutable_config();
-  cfg["run"] = c.run;
-  cfg["scenario"] = c.scenario;
-  cfg["train.actor_hidden"] = std::to_string(c.actor_hidden);
-  cfg["train.pair_shared"] = c.pair_shared ? "true" : "false";
-  cfg["train.vel_pool"] = c.vel_pool ? "true" : "false";
-  cfg["train.turn_groups"] = std::to_string(c.turn_groups);
-  cfg["train.turn_group_min"] = std::to_string(c.turn_group_min);
-  cfg["seed"] = std::to_string(c.seed);
-  for (const auto& [k, v] : c.env) cfg["env." + k] = v;
-}
-
-Status GetRunConfig(const msg::Control& m, RunConfig* c,
-                    env::EnvParams* params) {
-  RunConfig out;
-  for (const auto& [k, v] : m.config()) {
-    if (k == "run")
-      out.run = v;
-    else if (k == "scenario")
-      out.scenario = v;
-    else if (k == "train.actor_hidden")
-      GAMATR_RETURN_IF_ERROR(
-          ParseIntField("train.actor_hidden", v, &out.actor_hidden)
-              .WithContext("control.config"));
-    else if (k == "train.pair_shared")
-      GAMATR_RETURN_IF_ERROR(
-          ParseBoolField("train.pair_shared", v, &out.pair_shared)
-              .WithContext("control.config"));
-    else if (k == "train.vel_pool")
-      GAMATR_RETURN_IF_ERROR(ParseBoolField("train.vel_pool", v, &out.vel_pool)
-                                 .WithContext("control.config"));
-    else if (k == "train.turn_groups")
-      GAMATR_RETURN_IF_ERROR(
-          ParseIntField("train.turn_groups", v, &out.turn_groups)
-              .WithContext("control.config"));
-    else if (k == "train.turn_group_min")
-      GAMATR_RETURN_IF_ERROR(
-          ParseIntField("train.turn_group_min", v, &out.turn_group_min)
-              .WithContext("control.config"));
-    else if (k == "seed")
-      out.seed = std::strtoull(v.c_str(), nullptr, 10);
-    else if (k.rfind("env.", 0) == 0)
-      out.env[k.substr(4)] = v;
-    else
-      return Status::InvalidArgument("control.config: unknown key '" + k + "'");
-  }
-  if (out.turn_groups < 1 || out.turn_group_min < 1)
-    return Status::InvalidArgument(
-        "control.config: train.turn_groups and train.turn_group_min must be "
-        ">= 1");
-  if (out.actor_hidden < 1)
-    return Status::InvalidArgument(
-        "control.config: train.actor_hidden must be >= 1");
-  GAMATR_RETURN_IF_ERROR(env::MakeParams(out.scenario, out.env, params)
-                             .WithContext("control.config"));
-  *c = out;
   return Status::Ok();
 }
 

@@ -25,6 +25,7 @@
 #include "bus/transport.h"
 #include "common/cli.h"
 #include "common/clock.h"
+#include "common/instance.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
 #include "garble.h"
@@ -49,12 +50,12 @@ struct CommonFlags {
   std::string config = "loopback";
   void Add(CLI::App* a) {
     // The same environment defaults as the services.
-    if (const char* v = std::getenv("GAMATR_DOMAIN"))
-      domain = static_cast<uint32_t>(std::atoi(v));
     if (const char* v = std::getenv("GAMATR_PREFIX")) prefix = v;
     if (const char* v = std::getenv("GAMATR_DDS_CONFIG")) config = v;
     if (const char* v = std::getenv("GAMATR_DDS_SECURITY")) secure = v;
-    a->add_option("--domain", domain, "DDS domain id");
+    a->add_option("--domain", domain, "DDS domain id (env GAMATR_DOMAIN)")
+        ->envname("GAMATR_DOMAIN")
+        ->check(CLI::Range(0u, bus::kMaxDomainId));
     a->add_option("--prefix", prefix, "topic prefix of the run");
     a->add_option("--dds-config", config,
                   "Cyclone config: loopback, XML text, file://PATH, or '' for "
@@ -384,7 +385,7 @@ int RunHello(const CommonFlags& f, const std::string& role, double lease) {
   Check(w.Open(p, bus::kHelloTopic));
   msg::Hello h;
   h.set_role(role);
-  h.set_instance(role + "-" + std::to_string(::getpid()));
+  h.set_instance(gamatr::MakeInstanceId(role));
   h.set_pid(::getpid());
   h.set_host(gamatr::HostName());
   std::printf("hello: instance %s\n", h.instance().c_str());

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/fields.h"
 #include "common/process.h"
 #include "config/config.h"
 #include "rl/rollout.h"
@@ -61,6 +62,18 @@ bool Grid::Extends(const Grid& old) const {
          holds(seeds, old.seeds);
 }
 
+namespace {
+
+// A grid file's integer: the whole value must parse (usage error naming the
+// key otherwise).
+void ParseGridInt(const std::string& where, const char* key,
+                  const std::string& value, int* out) {
+  const Status s = ParseIntField(key, value, out);
+  if (!s.ok()) throw Failure{2, where + ": " + s.message()};
+}
+
+}  // namespace
+
 Grid Grid::Parse(const std::string& text, const std::string& where) {
   for (unsigned char c : text) {
     if (c < 0x20 && c != '\n' && c != '\t' && c != '\r')
@@ -79,11 +92,11 @@ Grid Grid::Parse(const std::string& text, const std::string& where) {
     else if (k == "seeds")
       g.seeds = ParseSeeds(v);
     else if (k == "episodes")
-      g.episodes = std::atoi(v.c_str());
+      ParseGridInt(where, "episodes", v, &g.episodes);
     else if (k == "envs")
-      g.envs = std::atoi(v.c_str());
+      ParseGridInt(where, "envs", v, &g.envs);
     else if (k == "workers")
-      g.workers = std::atoi(v.c_str());
+      ParseGridInt(where, "workers", v, &g.workers);
     else if (k == "set")
       g.sets.push_back(v);
     else
@@ -103,10 +116,13 @@ ScenarioPlan Plan(const Grid& g, const std::string& scenario) {
   const auto& train = cfg.sections["train"];
   if (train.count("envs"))
     throw Failure{2, "--set train.envs: use --envs (the grid records it)"};
+  // The trainer's default (rl/rollout.h) and check of the rollout length.
+  p.rollout_steps = rl::kDefaultRolloutSteps;
   auto r = train.find("rollout_steps");
-  p.rollout_steps = r == train.end() ? rl::kDefaultRolloutSteps
-                                     : std::atoi(r->second.c_str());
-  const Status rs = rl::CheckRolloutSteps(p.rollout_steps, p.params.T_max);
+  Status rs = r == train.end()
+                  ? Status::Ok()
+                  : ParseIntField("rollout_steps", r->second, &p.rollout_steps);
+  if (rs.ok()) rs = rl::CheckRolloutSteps(p.rollout_steps, p.params.T_max);
   if (!rs.ok()) throw Failure{2, "train." + rs.message()};
   const int R = rl::RolloutSteps(p.rollout_steps, p.params.T_max);
   p.window = R;
@@ -207,7 +223,13 @@ std::vector<double> CsvColumn(const std::string& path,
     std::string c;
     for (int k = 0; k <= col && std::getline(ss, c, ','); ++k) {
     }
-    out.push_back(std::atof(c.c_str()));
+    if (!c.empty() && c.back() == '\r') c.pop_back();
+    char* end = nullptr;
+    const double v = std::strtod(c.c_str(), &end);  // nan where undefined
+    if (c.empty() || *end != '\0')
+      throw Failure{2,
+                    path + ": column " + name + ": not a number: '" + c + "'"};
+    out.push_back(v);
   }
   return out;
 }

@@ -29,6 +29,10 @@ namespace {
 using gamatr::tool::Check;
 using gamatr::tool::Failure;
 
+// The evaluation episodes' seed unless --eval-seed: far from the training
+// seeds (1, 2, ...), so no evaluation world is a training world.
+constexpr uint64_t kEvalSeed = 1000003;
+
 // Mean episode reward per agent over `episodes` whole episodes (one per
 // env) of the evaluation seed, every agent playing its actor (sampled, or
 // its modes if `deterministic`) or its entry of `builtin`.
@@ -211,343 +215,427 @@ int64_t TrimCsv(const std::string& path, int64_t keep) {
   return c1 == std::string::npos ? 0 : std::atoll(last.c_str() + c1 + 1);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  gamatr::TuneAllocator();
-  CLI::App app{"gamatr-train: in-process training of the six algorithms"};
+// Every flag's value, as parsed.
+struct TrainFlags {
   std::string scenario = "paper-2x8", algo, config_path, csv_path, ckpt_path,
               resume_path;
   std::vector<std::string> sets;
   int iterations = 10, envs = 0, ckpt_every = 0;
   int64_t until = 0;
   uint64_t seed = 1;
-  app.add_option("--scenario", scenario,
+  std::string against, deviation, br_init = "own";
+  int br_uav = 0, eval_episodes = 8;
+  uint64_t eval_seed = kEvalSeed;
+  std::string trace_path;
+  int trace_steps = 25;
+  bool evaluate = false;
+  int bench_update = 0;
+  std::string dump_path, dump_dir;
+};
+
+void AddFlags(CLI::App& app, TrainFlags* f) {
+  app.add_option("--scenario", f->scenario,
                  "preset: paper-2x8, paper-3x9, paper-4x16");
-  app.add_option("--algo", algo,
+  app.add_option("--algo", f->algo,
                  "ippo, matr, hatrpo, graph-matr, attention-matr, ga-matr");
-  app.add_option("--iterations", iterations, "training iterations");
-  app.add_option("--until", until,
+  app.add_option("--iterations", f->iterations, "training iterations");
+  app.add_option("--until", f->until,
                  "train until this many iterations in all (with --resume: "
                  "those of the checkpoint count)");
-  app.add_option("--seed", seed, "run seed");
-  app.add_option("--envs", envs, "environments per iteration (train.envs)");
-  app.add_option("--config", config_path,
+  app.add_option("--seed", f->seed, "run seed");
+  app.add_option("--envs", f->envs, "environments per iteration (train.envs)");
+  app.add_option("--config", f->config_path,
                  "YAML config file (sections env, train)");
-  app.add_option("--set", sets, "override: KEY=VALUE (env) or train.KEY=VALUE");
+  app.add_option("--set", f->sets,
+                 "override: KEY=VALUE (env) or train.KEY=VALUE");
   app.add_option(
-      "--csv", csv_path,
+      "--csv", f->csv_path,
       "learning-curve CSV (default runs/<algo>-<scenario>-s<seed>.csv)");
-  app.add_option("--checkpoint", ckpt_path,
+  app.add_option("--checkpoint", f->ckpt_path,
                  "checkpoint file written at the end");
-  app.add_option("--checkpoint-every", ckpt_every,
+  app.add_option("--checkpoint-every", f->ckpt_every,
                  "also write the checkpoint every N iterations");
-  app.add_option("--resume", resume_path, "continue from this checkpoint");
-  std::string against;
-  int br_uav = 0, eval_episodes = 8;
-  uint64_t eval_seed = 1000003;
-  app.add_option("--best-response", br_uav,
+  app.add_option("--resume", f->resume_path, "continue from this checkpoint");
+  app.add_option("--best-response", f->br_uav,
                  "train only this UAV (1..M) against --against, frozen");
-  app.add_option("--against", against,
+  app.add_option("--against", f->against,
                  "the frozen others: a checkpoint or a built-in policy "
                  "(random, nearest, greedy, greedy-search)");
-  std::string deviation_name, br_init = "own";
-  app.add_option("--deviation", deviation_name,
+  app.add_option("--deviation", f->deviation,
                  "best response: play the UAV by this built-in policy "
                  "(random, nearest, greedy, greedy-search) instead of "
                  "training it, and report its gain");
-  app.add_option("--br-init", br_init,
+  app.add_option("--br-init", f->br_init,
                  "best response: own (default; the --against checkpoint's "
                  "actor, or --resume's actor and critic) or fresh (a new "
                  "actor and critic)");
-  app.add_option("--eval-episodes", eval_episodes,
+  app.add_option("--eval-episodes", f->eval_episodes,
                  "best response: evaluation episodes (default 8)");
-  app.add_option("--eval-seed", eval_seed,
+  app.add_option("--eval-seed", f->eval_seed,
                  "best response and --trace: seed of the evaluation episodes");
-  std::string trace_path;
-  int trace_steps = 25;
-  app.add_option("--trace", trace_path,
+  app.add_option("--trace", f->trace_path,
                  "after training, write the positions and pairing of the "
                  "last --trace-steps steps of one evaluation episode (CSV)");
-  app.add_option("--trace-steps", trace_steps,
+  app.add_option("--trace-steps", f->trace_steps,
                  "steps in the --trace file (default 25; at most T_max)");
-  bool evaluate = false;
-  app.add_flag("--evaluate", evaluate,
+  app.add_flag("--evaluate", f->evaluate,
                "evaluate the --resume checkpoint on --eval-episodes episodes "
                "of --eval-seed, sampled and deterministic, and exit");
-  int bench_update = 0;
-  app.add_option("--bench-update", bench_update,
+  app.add_option("--bench-update", f->bench_update,
                  "benchmark: time this many updates on one collected batch "
                  "and exit");
-  std::string dump_path, dump_dir;
-  app.add_option("--dump-first-batch", dump_path,
+  app.add_option("--dump-first-batch", f->dump_path,
                  "write the first batch's obs and rewards");
-  app.add_option("--dump-batches", dump_dir,
+  app.add_option("--dump-batches", f->dump_dir,
                  "write every batch's obs and rewards to DIR/batch-<iter>.bin");
+}
+
+// What the run is: the config file and flags resolved.
+struct Run {
+  std::string scenario;
+  uint64_t seed = 1;
+  genv::EnvParams params;
+  rl::TrainOptions opts;
+};
+
+Run ResolveRun(const CLI::App& app, const TrainFlags& f) {
+  gamatr::config::RunFlags rf;
+  rf.config_path = f.config_path;
+  rf.sets = f.sets;
+  if (app.count("--scenario")) rf.scenario = f.scenario;
+  rf.seed_given = app.count("--seed") > 0;
+  rf.seed = f.seed;
+  gamatr::config::ResolvedRun resolved;
+  Check(gamatr::config::ResolveRun(rf, &resolved));
+  gamatr::config::Config& cfg = resolved.config;
+  Run run;
+  run.scenario = resolved.scenario;
+  run.seed = resolved.seed;
+  Check(genv::MakeParams(run.scenario, cfg.sections["env"], &run.params));
+  Check(rl::ApplyTrainOverrides(cfg.sections["train"], &run.opts));
+  if (!f.algo.empty()) run.opts.algo = f.algo;
+  if (f.envs > 0) run.opts.envs = f.envs;
+  Check(run.opts.Validate());
+  return run;
+}
+
+// The flags' checks against each other and the run (usage errors, exit 2),
+// and the files the run reads or writes, before any work.
+void CheckFlags(const CLI::App& app, const TrainFlags& f, const Run& run) {
+  if (f.iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
+  if (app.count("--until") && f.until < 1)
+    throw Failure{2, "--until: must be >= 1"};
+  const bool best_response = app.count("--best-response") > 0;
+  const int M = run.params.M;
+  if (best_response && (f.br_uav < 1 || f.br_uav > M)) {
+    throw Failure{2, "--best-response: must be a UAV in 1.." +
+                         std::to_string(M) + " (got " +
+                         std::to_string(f.br_uav) + ")"};
+  }
+  if (best_response != !f.against.empty()) {
+    throw Failure{2, best_response ? "--against: needed by --best-response"
+                                   : "--against: needs --best-response"};
+  }
+  if (f.eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
+  if (!f.deviation.empty()) {
+    if (!best_response) throw Failure{2, "--deviation: needs --best-response"};
+    std::unique_ptr<genv::Policy> p;
+    if (!genv::MakeBuiltinPolicy(f.deviation, &p).ok()) {
+      throw Failure{2,
+                    "--deviation: must be a built-in policy (random, "
+                    "nearest, greedy, greedy-search), got '" +
+                        f.deviation + "'"};
+    }
+    if (!f.resume_path.empty())
+      throw Failure{2, "--deviation: trains nothing; --resume has no use"};
+  }
+  if (f.br_init != "own" && f.br_init != "fresh")
+    throw Failure{2,
+                  "--br-init: must be own or fresh (got '" + f.br_init + "')"};
+  if (app.count("--br-init") && !best_response)
+    throw Failure{2, "--br-init: needs --best-response"};
+  if (f.br_init == "fresh" && !f.resume_path.empty()) {
+    throw Failure{2,
+                  "--br-init: fresh starts a new actor and critic; "
+                  "--resume has no use"};
+  }
+  if (f.trace_steps < 1) throw Failure{2, "--trace-steps: must be >= 1"};
+  const std::pair<const char*, const std::string*> outputs[] = {
+      {"--csv", &f.csv_path},
+      {"--checkpoint", &f.ckpt_path},
+      {"--trace", &f.trace_path},
+      {"--dump-first-batch", &f.dump_path}};
+  for (const auto& [flag, path] : outputs)
+    if (!path->empty()) Check(gamatr::CheckWritableFile(flag, *path));
+  if (!f.resume_path.empty())
+    Check(gamatr::CheckReadableFile("--resume", f.resume_path));
+}
+
+// Who plays what in a best response: the others play the --against
+// checkpoint's actors (`ref`) or a built-in policy (`opponent`), frozen;
+// agent `br` learns (from the checkpoint's actor unless --resume or
+// --br-init fresh) or plays the built-in `deviation`.
+struct BestResponse {
+  int br = 0;
+  std::unique_ptr<genv::Policy> opponent, deviation;
+  std::unique_ptr<rl::Learner> ref;
+  std::vector<const genv::Policy*> builtin;       // the response's profile
+  std::vector<const genv::Policy*> base_builtin;  // the profile responded to
+  BestResponseReport report;
+};
+
+// Sets up the best response of --best-response against --against and
+// freezes the learner's other agents.
+void SetUpBestResponse(const TrainFlags& f, const Run& run,
+                       rl::Learner* learner, BestResponse* b) {
+  const int M = run.params.M;
+  b->br = f.br_uav - 1;
+  if (genv::MakeBuiltinPolicy(f.against, &b->opponent).ok()) {
+    b->builtin.assign(M, b->opponent.get());
+    b->builtin[b->br] = nullptr;
+    b->base_builtin.assign(M, b->opponent.get());
+  } else {
+    std::string ref_algo;
+    Status s = rl::Learner::CheckpointAlgo(f.against, &ref_algo);
+    if (!s.ok()) {
+      throw Failure{2, "--against: '" + f.against +
+                           "' is neither a built-in policy (random, "
+                           "nearest, greedy, greedy-search) nor a "
+                           "checkpoint: " +
+                           s.message()};
+    }
+    rl::TrainOptions ro = run.opts;
+    ro.algo = ref_algo;
+    Check(rl::Learner::Create(ro, run.params, run.seed, &b->ref));
+    Check(b->ref->Load(f.against).WithContext("--against"));
+    for (int m = 0; m < M; ++m) {
+      if (m == b->br && (!f.resume_path.empty() || f.br_init == "fresh"))
+        continue;
+      Check(learner->SetActorParameters(m, b->ref->ActorParameters(m)), 1);
+    }
+  }
+  std::vector<bool> frozen(M, true);
+  frozen[b->br] = false;
+  Check(learner->SetFrozen(frozen));
+  if (!f.deviation.empty())
+    Check(genv::MakeBuiltinPolicy(f.deviation, &b->deviation));
+  BestResponseReport& r = b->report;
+  r.params = &run.params;
+  r.eval_seed = f.eval_seed;
+  r.eval_episodes = f.eval_episodes;
+  r.br = b->br;
+  r.against = f.against;
+  r.against_checkpoint = b->ref != nullptr;
+  r.kind =
+      b->deviation ? "deviation " + f.deviation : "trained (" + f.br_init + ")";
+}
+
+// Agent br's deviation: the others as frozen, agent br by the built-in
+// deviation; nothing is trained.
+void ReportDeviation(const BestResponse& b, rl::Learner* learner, int M) {
+  std::vector<const genv::Policy*> dev = b.builtin;
+  if (dev.empty()) dev.assign(M, nullptr);
+  dev[b.br] = b.deviation.get();
+  PrintBestResponse(b.report, learner->actors(), dev,
+                    b.ref ? b.ref->actors() : learner->actors(),
+                    b.base_builtin);
+}
+
+// --evaluate: the checkpoint's rewards and option shares, sampled and
+// deterministic.
+void EvaluateCheckpoint(const TrainFlags& f, const Run& run,
+                        rl::Learner* learner,
+                        const std::vector<const genv::Policy*>& builtin) {
+  if (f.resume_path.empty()) throw Failure{2, "--evaluate: needs --resume"};
+  for (const bool det : {false, true}) {
+    rl::RolloutBatch b;
+    const std::vector<double> r =
+        Evaluate(run.params, f.eval_seed, f.eval_episodes, learner->actors(),
+                 builtin, nullptr, det, &b);
+    const char* mode = det ? "deterministic" : "sampled";
+    std::printf("eval_%s:", mode);
+    for (double v : r) std::printf(" %.1f", v);
+    std::printf("\n");
+    PrintOptionShares(b, mode);
+  }
+}
+
+// The learning curve: one CSV row per iteration. Resuming appends to the
+// run's CSV after dropping rows past the checkpoint (a run killed between
+// its CSV row and its checkpoint), so no iteration is recorded twice.
+class CurveCsv {
+ public:
+  CurveCsv(const std::string& path, bool resume, int64_t iteration, int M)
+      : path_(path) {
+    const bool append = resume && std::filesystem::exists(path);
+    if (append) env_steps_ = TrimCsv(path, iteration);
+    out_.open(path, append ? std::ios::app : std::ios::trunc);
+    if (!out_) throw Failure{1, path + ": cannot open for writing"};
+    if (append) return;
+    out_ << "iteration,env_steps,uav_steps,samples_per_s,collect_s,update_s,"
+            "critic_loss";
+    for (const char* col : {"reward_uav", "rate_mbps_uav", "kl_uav", "gus_uav"})
+      for (int m = 0; m < M; ++m) out_ << "," << col << m + 1;
+    out_ << "\n";
+  }
+  // env_steps so far, the rows before this run's included.
+  int64_t Add(int64_t env_steps) { return env_steps_ += env_steps; }
+  void Row(int64_t iteration, int M, double sps, double collect_s,
+           double update_s, double critic_loss,
+           const std::vector<std::vector<double>>& per_agent) {
+    out_ << iteration << "," << env_steps_ << "," << env_steps_ * M << ","
+         << sps << "," << collect_s << "," << update_s << "," << critic_loss;
+    for (const auto& col : per_agent)
+      for (double v : col) out_ << "," << v;
+    out_ << "\n";
+    out_.flush();
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+  int64_t env_steps_ = 0;
+};
+
+// One iteration's progress line.
+void PrintIteration(int64_t iteration, double sps,
+                    const std::vector<double>& reward, double critic_loss,
+                    const std::vector<double>& kl,
+                    const std::vector<double>& gus) {
+  std::printf("iter %lld  samples/s %.0f  reward",
+              static_cast<long long>(iteration), sps);
+  for (double r : reward) std::printf(" %.1f", r);
+  std::printf("  critic_loss %.4f  kl", critic_loss);
+  for (double k : kl) std::printf(" %.4f", k);
+  std::printf("  gus");
+  for (double g : gus) std::printf(" %.2f", g);
+  std::printf("\n");
+  std::fflush(stdout);
+}
+
+// The training loop: collect, update, log, checkpoint. Returns the last
+// iteration's mean episode reward per agent.
+std::vector<double> Train(const TrainFlags& f, const Run& run,
+                          rl::Learner* learner, rl::InProcessSource* source,
+                          CurveCsv* csv) {
+  const int M = run.params.M;
+  std::vector<double> last_reward;
+  const int64_t start_iter = learner->iteration();
+  const int64_t iterations =
+      f.until > 0 ? f.until - start_iter : static_cast<int64_t>(f.iterations);
+  for (int64_t it = start_iter; it < start_iter + iterations; ++it) {
+    auto t0 = std::chrono::steady_clock::now();
+    rl::RolloutBatch batch;
+    Check(source->Collect(learner->iteration(), learner->version(), &batch), 1);
+    if (!f.dump_path.empty() && it == start_iter)
+      Check(rl::WriteBatchDump(batch, f.dump_path), 1);
+    if (!f.dump_dir.empty())
+      Check(rl::WriteBatchDump(batch, rl::BatchDumpPath(f.dump_dir, it)), 1);
+    auto t1 = std::chrono::steady_clock::now();
+    rl::UpdateStats st;
+    Check(learner->Update(batch, &st), 1);
+    auto t2 = std::chrono::steady_clock::now();
+    const double collect_s = std::chrono::duration<double>(t1 - t0).count();
+    const double update_s = std::chrono::duration<double>(t2 - t1).count();
+    const int64_t env_steps = static_cast<int64_t>(batch.T) * batch.E;
+    csv->Add(env_steps);
+    const double sps = env_steps * M / (collect_s + update_s);
+    last_reward = batch.MeanEpisodeReward();
+    std::vector<double> rate(M, 0.0), kl(M, 0.0);
+    for (size_t s = 0; s < batch.mean_rate.size(); ++s)
+      rate[s % M] += batch.mean_rate[s];
+    for (double& r : rate) r /= static_cast<double>(env_steps);
+    for (const auto& a : st.agents) kl[a.agent] = a.kl;
+    const std::vector<double> gus = batch.MeanPairedGus();
+    PrintIteration(it + 1, sps, last_reward, st.critic_loss, kl, gus);
+    csv->Row(it + 1, M, sps, collect_s, update_s, st.critic_loss,
+             {last_reward, rate, kl, gus});
+    if (!f.ckpt_path.empty() && f.ckpt_every > 0 &&
+        (it + 1) % f.ckpt_every == 0) {
+      Check(learner->Save(f.ckpt_path), 1);
+    }
+  }
+  return last_reward;
+}
+
+// The run: what the flags ask for, after they were checked.
+void RunTrain(const CLI::App& app, TrainFlags f) {
+  const Run run = ResolveRun(app, f);
+  CheckFlags(app, f, run);
+  torch::set_num_threads(run.opts.threads);
+  const genv::EnvParams& params = run.params;
+  std::unique_ptr<rl::Learner> learner;
+  Check(rl::Learner::Create(run.opts, params, run.seed, &learner));
+  if (!f.resume_path.empty()) {
+    const Status s = learner->Load(f.resume_path).WithContext("--resume");
+    Check(s, s.code() == Status::Code::kInvalidArgument ? 2 : 1);
+  }
+  const bool best_response = app.count("--best-response") > 0;
+  BestResponse b;
+  if (best_response) SetUpBestResponse(f, run, learner.get(), &b);
+  if (b.deviation) return ReportDeviation(b, learner.get(), params.M);
+  std::unique_ptr<rl::InProcessSource> source;
+  {
+    rl::InProcessSource::Options so;
+    so.params = params;
+    so.seed = run.seed;
+    so.num_envs = run.opts.envs;
+    so.rollout_steps = run.opts.rollout_steps;
+    so.turn_groups = run.opts.turn_groups;
+    so.turn_group_min = run.opts.turn_group_min;
+    so.builtin = b.builtin;
+    Check(rl::InProcessSource::Create(so, learner->actors(), &source));
+  }
+  if (f.evaluate) return EvaluateCheckpoint(f, run, learner.get(), b.builtin);
+  if (app.count("--bench-update")) {
+    if (f.bench_update < 1) throw Failure{2, "--bench-update: must be >= 1"};
+    return BenchUpdate(learner.get(), source.get(), f.bench_update);
+  }
+  if (f.csv_path.empty()) {
+    std::filesystem::create_directories("runs");
+    f.csv_path = "runs/" + run.opts.algo + "-" + run.scenario + "-s" +
+                 std::to_string(run.seed) + ".csv";
+  }
+  CurveCsv csv(f.csv_path, !f.resume_path.empty(), learner->iteration(),
+               params.M);
+  std::printf(
+      "gamatr-train: algo=%s scenario=%s M=%d N=%d T_max=%d envs=%d "
+      "rollout_steps=%d seed=%llu\n",
+      run.opts.algo.c_str(), run.scenario.c_str(), params.M, params.N,
+      params.T_max, run.opts.envs, rl::RolloutSteps(run.opts, params.T_max),
+      static_cast<unsigned long long>(run.seed));
+  const std::vector<double> last_reward =
+      Train(f, run, learner.get(), source.get(), &csv);
+  if (!f.ckpt_path.empty()) Check(learner->Save(f.ckpt_path), 1);
+  std::printf("csv: %s\n", csv.path().c_str());
+  if (!f.ckpt_path.empty())
+    std::printf("checkpoint: %s\n", f.ckpt_path.c_str());
+  std::printf("final_mean_episode_reward:");
+  for (double r : last_reward) std::printf(" %.3f", r);
+  std::printf("\n");
+  if (!f.trace_path.empty()) {
+    WriteTrace(f.trace_path, params, f.eval_seed, learner->actors(), b.builtin,
+               f.trace_steps);
+  }
+  if (best_response) {
+    PrintBestResponse(b.report, learner->actors(), b.builtin,
+                      b.ref ? b.ref->actors() : learner->actors(),
+                      b.base_builtin);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  gamatr::TuneAllocator();
+  CLI::App app{"gamatr-train: in-process training of the six algorithms"};
+  TrainFlags flags;
+  AddFlags(app, &flags);
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
-    gamatr::config::RunFlags rf;
-    rf.config_path = config_path;
-    rf.sets = sets;
-    if (app.count("--scenario")) rf.scenario = scenario;
-    rf.seed_given = app.count("--seed") > 0;
-    rf.seed = seed;
-    gamatr::config::ResolvedRun run;
-    Check(gamatr::config::ResolveRun(rf, &run));
-    gamatr::config::Config& cfg = run.config;
-    scenario = run.scenario;
-    seed = run.seed;
-    genv::EnvParams params;
-    Check(genv::MakeParams(scenario, cfg.sections["env"], &params));
-    rl::TrainOptions opts;
-    Check(rl::ApplyTrainOverrides(cfg.sections["train"], &opts));
-    if (!algo.empty()) opts.algo = algo;
-    if (envs > 0) opts.envs = envs;
-    Check(opts.Validate());
-    if (iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
-    if (app.count("--until") && until < 1)
-      throw Failure{2, "--until: must be >= 1"};
-    torch::set_num_threads(opts.threads);
-
-    const bool best_response = app.count("--best-response") > 0;
-    if (best_response && (br_uav < 1 || br_uav > params.M)) {
-      throw Failure{2, "--best-response: must be a UAV in 1.." +
-                           std::to_string(params.M) + " (got " +
-                           std::to_string(br_uav) + ")"};
-    }
-    if (best_response != !against.empty()) {
-      throw Failure{2, best_response ? "--against: needed by --best-response"
-                                     : "--against: needs --best-response"};
-    }
-    if (eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
-    std::unique_ptr<genv::Policy> deviation;
-    if (!deviation_name.empty()) {
-      if (!best_response)
-        throw Failure{2, "--deviation: needs --best-response"};
-      if (!genv::MakeBuiltinPolicy(deviation_name, &deviation).ok()) {
-        throw Failure{2,
-                      "--deviation: must be a built-in policy (random, "
-                      "nearest, greedy, greedy-search), got '" +
-                          deviation_name + "'"};
-      }
-      if (!resume_path.empty())
-        throw Failure{2, "--deviation: trains nothing; --resume has no use"};
-    }
-    if (br_init != "own" && br_init != "fresh")
-      throw Failure{2,
-                    "--br-init: must be own or fresh (got '" + br_init + "')"};
-    if (app.count("--br-init") && !best_response)
-      throw Failure{2, "--br-init: needs --best-response"};
-    if (br_init == "fresh" && !resume_path.empty()) {
-      throw Failure{2,
-                    "--br-init: fresh starts a new actor and critic; "
-                    "--resume has no use"};
-    }
-    if (trace_steps < 1) throw Failure{2, "--trace-steps: must be >= 1"};
-    // Every file this run writes or reads, before any work.
-    const std::pair<const char*, const std::string*> outputs[] = {
-        {"--csv", &csv_path},
-        {"--checkpoint", &ckpt_path},
-        {"--trace", &trace_path},
-        {"--dump-first-batch", &dump_path}};
-    for (const auto& [flag, path] : outputs)
-      if (!path->empty()) Check(gamatr::CheckWritableFile(flag, *path));
-    if (!resume_path.empty())
-      Check(gamatr::CheckReadableFile("--resume", resume_path));
-
-    std::unique_ptr<rl::Learner> learner;
-    Check(rl::Learner::Create(opts, params, seed, &learner));
-    if (!resume_path.empty()) {
-      const Status s = learner->Load(resume_path).WithContext("--resume");
-      Check(s, s.code() == Status::Code::kInvalidArgument ? 2 : 1);
-    }
-
-    // Best response: the others play the checkpoint's actors or a built-in
-    // policy, frozen; agent br starts from the checkpoint's actor.
-    const int br = br_uav - 1;
-    std::unique_ptr<genv::Policy> opponent;
-    std::unique_ptr<rl::Learner> ref;
-    std::vector<const genv::Policy*> builtin;
-    if (best_response) {
-      if (genv::MakeBuiltinPolicy(against, &opponent).ok()) {
-        builtin.assign(params.M, opponent.get());
-        builtin[br] = nullptr;
-      } else {
-        std::string ref_algo;
-        Status s = rl::Learner::CheckpointAlgo(against, &ref_algo);
-        if (!s.ok()) {
-          throw Failure{2, "--against: '" + against +
-                               "' is neither a built-in policy (random, "
-                               "nearest, greedy, greedy-search) nor a "
-                               "checkpoint: " +
-                               s.message()};
-        }
-        rl::TrainOptions ro = opts;
-        ro.algo = ref_algo;
-        Check(rl::Learner::Create(ro, params, seed, &ref));
-        Check(ref->Load(against).WithContext("--against"));
-        for (int m = 0; m < params.M; ++m) {
-          if (m == br && (!resume_path.empty() || br_init == "fresh")) continue;
-          Check(learner->SetActorParameters(m, ref->ActorParameters(m)), 1);
-        }
-      }
-      std::vector<bool> frozen(params.M, true);
-      frozen[br] = false;
-      Check(learner->SetFrozen(frozen));
-    }
-    BestResponseReport brr;
-    brr.params = &params;
-    brr.eval_seed = eval_seed;
-    brr.eval_episodes = eval_episodes;
-    brr.br = br;
-    brr.against = against;
-    brr.against_checkpoint = ref != nullptr;
-    brr.kind =
-        deviation ? "deviation " + deviation_name : "trained (" + br_init + ")";
-    std::vector<const genv::Policy*> base_builtin;
-    if (opponent) base_builtin.assign(params.M, opponent.get());
-    if (deviation) {
-      // The others as frozen (the checkpoint's actors or the built-in
-      // policy), agent br by the deviation; nothing is trained.
-      std::vector<const genv::Policy*> dev = builtin;
-      if (dev.empty()) dev.assign(params.M, nullptr);
-      dev[br] = deviation.get();
-      PrintBestResponse(brr, learner->actors(), dev,
-                        ref ? ref->actors() : learner->actors(), base_builtin);
-      return 0;
-    }
-    std::unique_ptr<rl::InProcessSource> source;
-    {
-      rl::InProcessSource::Options so;
-      so.params = params;
-      so.seed = seed;
-      so.num_envs = opts.envs;
-      so.rollout_steps = opts.rollout_steps;
-      so.turn_groups = opts.turn_groups;
-      so.turn_group_min = opts.turn_group_min;
-      so.builtin = builtin;
-      Check(rl::InProcessSource::Create(so, learner->actors(), &source));
-    }
-
-    if (evaluate) {
-      if (resume_path.empty()) throw Failure{2, "--evaluate: needs --resume"};
-      for (const bool det : {false, true}) {
-        rl::RolloutBatch b;
-        const std::vector<double> r =
-            Evaluate(params, eval_seed, eval_episodes, learner->actors(),
-                     builtin, nullptr, det, &b);
-        const char* mode = det ? "deterministic" : "sampled";
-        std::printf("eval_%s:", mode);
-        for (double v : r) std::printf(" %.1f", v);
-        std::printf("\n");
-        PrintOptionShares(b, mode);
-      }
-      return 0;
-    }
-
-    if (app.count("--bench-update")) {
-      if (bench_update < 1) throw Failure{2, "--bench-update: must be >= 1"};
-      BenchUpdate(learner.get(), source.get(), bench_update);
-      return 0;
-    }
-
-    if (csv_path.empty()) {
-      std::filesystem::create_directories("runs");
-      csv_path = "runs/" + opts.algo + "-" + scenario + "-s" +
-                 std::to_string(seed) + ".csv";
-    }
-    const bool append =
-        !resume_path.empty() && std::filesystem::exists(csv_path);
-    int64_t total_env_steps = 0;
-    if (append) {
-      // Rows past the checkpoint (a run killed between its CSV row and its
-      // checkpoint) are dropped, so no iteration is recorded twice.
-      total_env_steps = TrimCsv(csv_path, learner->iteration());
-    }
-    std::ofstream csv(csv_path, append ? std::ios::app : std::ios::trunc);
-    if (!csv) throw Failure{1, csv_path + ": cannot open for writing"};
-    if (!append) {
-      csv << "iteration,env_steps,uav_steps,samples_per_s,collect_s,update_s,"
-             "critic_loss";
-      for (int m = 0; m < params.M; ++m) csv << ",reward_uav" << m + 1;
-      for (int m = 0; m < params.M; ++m) csv << ",rate_mbps_uav" << m + 1;
-      for (int m = 0; m < params.M; ++m) csv << ",kl_uav" << m + 1;
-      for (int m = 0; m < params.M; ++m) csv << ",gus_uav" << m + 1;
-      csv << "\n";
-    }
-    std::printf(
-        "gamatr-train: algo=%s scenario=%s M=%d N=%d T_max=%d envs=%d "
-        "rollout_steps=%d seed=%llu\n",
-        opts.algo.c_str(), scenario.c_str(), params.M, params.N, params.T_max,
-        opts.envs, rl::RolloutSteps(opts, params.T_max),
-        static_cast<unsigned long long>(seed));
-    std::vector<double> last_reward;
-    const int64_t start_iter = learner->iteration();
-    if (until > 0) iterations = static_cast<int>(until - start_iter);
-    for (int64_t it = start_iter; it < start_iter + iterations; ++it) {
-      auto t0 = std::chrono::steady_clock::now();
-      rl::RolloutBatch batch;
-      Check(source->Collect(learner->iteration(), learner->version(), &batch),
-            1);
-      if (!dump_path.empty() && it == start_iter) {
-        Check(rl::WriteBatchDump(batch, dump_path), 1);
-      }
-      if (!dump_dir.empty()) {
-        Check(rl::WriteBatchDump(batch, rl::BatchDumpPath(dump_dir, it)), 1);
-      }
-      auto t1 = std::chrono::steady_clock::now();
-      rl::UpdateStats st;
-      Check(learner->Update(batch, &st), 1);
-      auto t2 = std::chrono::steady_clock::now();
-      double collect_s = std::chrono::duration<double>(t1 - t0).count();
-      double update_s = std::chrono::duration<double>(t2 - t1).count();
-      const int64_t env_steps = static_cast<int64_t>(batch.T) * batch.E;
-      total_env_steps += env_steps;
-      const double sps = env_steps * params.M / (collect_s + update_s);
-      last_reward = batch.MeanEpisodeReward();
-      std::vector<double> rate(params.M, 0.0), kl(params.M, 0.0);
-      for (size_t s = 0; s < batch.mean_rate.size(); ++s)
-        rate[s % params.M] += batch.mean_rate[s];
-      for (double& r : rate) r /= static_cast<double>(env_steps);
-      for (const auto& a : st.agents) kl[a.agent] = a.kl;
-      const std::vector<double> gus = batch.MeanPairedGus();
-      std::printf("iter %lld  samples/s %.0f  reward",
-                  static_cast<long long>(it + 1), sps);
-      for (double r : last_reward) std::printf(" %.1f", r);
-      std::printf("  critic_loss %.4f  kl", st.critic_loss);
-      for (double k : kl) std::printf(" %.4f", k);
-      std::printf("  gus");
-      for (double g : gus) std::printf(" %.2f", g);
-      std::printf("\n");
-      std::fflush(stdout);
-      csv << it + 1 << "," << total_env_steps << ","
-          << total_env_steps * params.M << "," << sps << "," << collect_s << ","
-          << update_s << "," << st.critic_loss;
-      for (double r : last_reward) csv << "," << r;
-      for (double r : rate) csv << "," << r;
-      for (double k : kl) csv << "," << k;
-      for (double g : gus) csv << "," << g;
-      csv << "\n";
-      csv.flush();
-      if (!ckpt_path.empty() && ckpt_every > 0 && (it + 1) % ckpt_every == 0) {
-        Check(learner->Save(ckpt_path), 1);
-      }
-    }
-    if (!ckpt_path.empty()) Check(learner->Save(ckpt_path), 1);
-    std::printf("csv: %s\n", csv_path.c_str());
-    if (!ckpt_path.empty()) std::printf("checkpoint: %s\n", ckpt_path.c_str());
-    std::printf("final_mean_episode_reward:");
-    for (double r : last_reward) std::printf(" %.3f", r);
-    std::printf("\n");
-    if (!trace_path.empty()) {
-      WriteTrace(trace_path, params, eval_seed, learner->actors(), builtin,
-                 trace_steps);
-    }
-    if (best_response) {
-      PrintBestResponse(brr, learner->actors(), builtin,
-                        ref ? ref->actors() : learner->actors(), base_builtin);
-    }
+    RunTrain(app, flags);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-train: error: %s\n", f.msg.c_str());
     return f.code;
