@@ -38,7 +38,7 @@ const json& ArrayField(const json& c, const char* name) {
   return a;
 }
 
-void Eval(const std::string& text, std::string* result) {
+json ParseObject(const std::string& text) {
   json c;
   try {
     c = json::parse(text);
@@ -57,73 +57,67 @@ void Eval(const std::string& text, std::string* result) {
   for (auto it = c.begin(); it != c.end(); ++it) {
     if (!kKnown.count(it.key())) Fail(it.key() + ": unknown field");
   }
+  return c;
+}
 
+// The case's "params" over the defaults (M and N are set by the caller).
+EnvParams ParseParams(const json& c) {
   EnvParams p;
-  if (c.contains("params")) {
-    const json& jp = c.at("params");
-    if (!jp.is_object()) Fail("params: expected an object");
-    static const std::set<std::string> kParams = {
-        "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0",     "b_min_Hz",
-        "p_min_frac",  "alpha",      "c1",  "c2",         "lambda", "reward"};
-    for (auto it = jp.begin(); it != jp.end(); ++it) {
-      if (!kParams.count(it.key()))
-        Fail("params." + it.key() + ": unknown parameter");
-      if (it.key() == "reward") {
-        if (!it.value().is_string())
-          Fail("params.reward: expected \"paper\" or \"system\"");
-        Check(ApplyOverride("reward", it.value().get<std::string>(), &p)
-                  .WithContext("params"));
-        continue;
-      }
-      double v = NumberAt(it.value(), "params." + it.key());
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%.17g", v);
-      Check(ApplyOverride(it.key(), buf, &p).WithContext("params"));
+  if (!c.contains("params")) return p;
+  const json& jp = c.at("params");
+  if (!jp.is_object()) Fail("params: expected an object");
+  static const std::set<std::string> kParams = {
+      "P_total_dBm", "B_total_Hz", "f_c", "eta_LoS_dB", "n0",     "b_min_Hz",
+      "p_min_frac",  "alpha",      "c1",  "c2",         "lambda", "reward"};
+  for (auto it = jp.begin(); it != jp.end(); ++it) {
+    if (!kParams.count(it.key()))
+      Fail("params." + it.key() + ": unknown parameter");
+    if (it.key() == "reward") {
+      if (!it.value().is_string())
+        Fail("params.reward: expected \"paper\" or \"system\"");
+      Check(ApplyOverride("reward", it.value().get<std::string>(), &p)
+                .WithContext("params"));
+      continue;
     }
+    double v = NumberAt(it.value(), "params." + it.key());
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    Check(ApplyOverride(it.key(), buf, &p).WithContext("params"));
   }
+  return p;
+}
 
-  const json& uavs = ArrayField(c, "uavs");
-  const json& gus = ArrayField(c, "gus");
-  const int M = static_cast<int>(uavs.size());
-  const int N = static_cast<int>(gus.size());
-  if (M < 1) Fail("uavs: need at least one UAV");
-  p.M = M;
-  p.N = N;
-  // Positions in the case need not lie in the default area.
-  Check(p.Validate().WithContext("params"));
-
-  std::vector<double> upos(3 * M), gpos(2 * N);
-  for (int m = 0; m < M; ++m) {
-    const json& u = uavs[m];
-    std::string w = "uavs[" + std::to_string(m) + "]";
-    if (!u.is_array() || u.size() != 3) Fail(w + ": expected [x, y, z]");
-    for (int i = 0; i < 3; ++i) upos[3 * m + i] = NumberAt(u[i], w);
+// `width` coordinates per entry of the array `a` ("uavs" or "gus").
+std::vector<double> ParsePositions(const json& a, const char* name, int width,
+                                   const char* shape) {
+  std::vector<double> pos(width * a.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    const json& e = a[i];
+    std::string w = std::string(name) + "[" + std::to_string(i) + "]";
+    if (!e.is_array() || static_cast<int>(e.size()) != width)
+      Fail(w + ": expected " + shape);
+    for (int k = 0; k < width; ++k) pos[width * i + k] = NumberAt(e[k], w);
   }
-  for (int n = 0; n < N; ++n) {
-    const json& g = gus[n];
-    std::string w = "gus[" + std::to_string(n) + "]";
-    if (!g.is_array() || g.size() != 2) Fail(w + ": expected [x, y]");
-    for (int i = 0; i < 2; ++i) gpos[2 * n + i] = NumberAt(g[i], w);
+  return pos;
+}
+
+// The per-UAV array `name` (one entry per UAV), or nullptr if absent and
+// not required.
+const json* PerUav(const json& c, const char* name, bool required, int M) {
+  if (!c.contains(name)) {
+    if (required) Fail(std::string(name) + ": missing");
+    return nullptr;
   }
+  const json& a = c.at(name);
+  if (!a.is_array() || static_cast<int>(a.size()) != M) {
+    Fail(std::string(name) + ": expected an array with one entry per UAV (" +
+         std::to_string(M) + ")");
+  }
+  return &a;
+}
 
-  auto per_uav = [&](const char* name, bool required) -> const json* {
-    if (!c.contains(name)) {
-      if (required) Fail(std::string(name) + ": missing");
-      return nullptr;
-    }
-    const json& a = c.at(name);
-    if (!a.is_array() || static_cast<int>(a.size()) != M) {
-      Fail(std::string(name) + ": expected an array with one entry per UAV (" +
-           std::to_string(M) + ")");
-    }
-    return &a;
-  };
-  const json& pairing = *per_uav("pairing", true);
-  const json& popt = *per_uav("power_option", true);
-  const json& bopt = *per_uav("bandwidth_option", true);
-  const json* rp = per_uav("random_power", false);
-  const json* rb = per_uav("random_bandwidth", false);
-
+// Each UAV's GU indices: every GU at most once, every UAV at least one.
+std::vector<std::vector<int>> ParsePairing(const json& pairing, int M, int N) {
   std::vector<int> owner(N, -1);
   std::vector<std::vector<int>> pair(M);
   for (int m = 0; m < M; ++m) {
@@ -147,6 +141,60 @@ void Eval(const std::string& text, std::string* result) {
       pair[m].push_back(static_cast<int>(n));
     }
   }
+  return pair;
+}
+
+// UAV m's allocation option in `a` (1-4).
+AllocOption ParseOption(const json& a, const char* name, int m) {
+  std::string w = std::string(name) + "[" + std::to_string(m) + "]";
+  if (!a[m].is_number_integer()) Fail(w + ": expected an integer 1-4");
+  int v = a[m].get<int>();
+  if (v < 1 || v > 4) Fail(w + ": must be 1-4 (got " + std::to_string(v) + ")");
+  return static_cast<AllocOption>(v);
+}
+
+// UAV m's uniform draws for its s GUs where option `o` needs them (0.5
+// where it does not).
+std::vector<double> ParseDraws(const json* a, const char* name, AllocOption o,
+                               int m, int s) {
+  std::vector<double> u(s, 0.5);
+  bool needed = o == AllocOption::kRandom || o == AllocOption::kMixed;
+  if (!needed) return u;
+  std::string w = std::string(name) + "[" + std::to_string(m) + "]";
+  if (!a)
+    Fail(std::string(name) + ": missing (needed by option " +
+         std::to_string(static_cast<int>(o)) + " of UAV " + std::to_string(m) +
+         ")");
+  const json& v = (*a)[m];
+  if (!v.is_array() || static_cast<int>(v.size()) != s)
+    Fail(w + ": expected " + std::to_string(s) + " draws, one per paired GU");
+  for (int i = 0; i < s; ++i) {
+    u[i] = NumberAt(v[i], w);
+    if (!(u[i] > 0 && u[i] <= 1)) Fail(w + ": draws must be in (0, 1]");
+  }
+  return u;
+}
+
+void Eval(const std::string& text, std::string* result) {
+  const json c = ParseObject(text);
+  EnvParams p = ParseParams(c);
+  const json& uavs = ArrayField(c, "uavs");
+  const json& gus = ArrayField(c, "gus");
+  const int M = static_cast<int>(uavs.size());
+  const int N = static_cast<int>(gus.size());
+  if (M < 1) Fail("uavs: need at least one UAV");
+  p.M = M;
+  p.N = N;
+  // Positions in the case need not lie in the default area.
+  Check(p.Validate().WithContext("params"));
+  const std::vector<double> upos = ParsePositions(uavs, "uavs", 3, "[x, y, z]");
+  const std::vector<double> gpos = ParsePositions(gus, "gus", 2, "[x, y]");
+  const json& pairing = *PerUav(c, "pairing", true, M);
+  const json& popt = *PerUav(c, "power_option", true, M);
+  const json& bopt = *PerUav(c, "bandwidth_option", true, M);
+  const json* rp = PerUav(c, "random_power", false, M);
+  const json* rb = PerUav(c, "random_bandwidth", false, M);
+  const std::vector<std::vector<int>> pair = ParsePairing(pairing, M, N);
 
   ChannelConsts k(p);
   json rates = json::array(), rewards = json::array();
@@ -154,38 +202,10 @@ void Eval(const std::string& text, std::string* result) {
   std::vector<int> counts(M);
   for (int m = 0; m < M; ++m) {
     const int s = static_cast<int>(pair[m].size());
-    auto option = [&](const json& a, const char* name) {
-      std::string w = std::string(name) + "[" + std::to_string(m) + "]";
-      if (!a[m].is_number_integer()) Fail(w + ": expected an integer 1-4");
-      int v = a[m].get<int>();
-      if (v < 1 || v > 4)
-        Fail(w + ": must be 1-4 (got " + std::to_string(v) + ")");
-      return static_cast<AllocOption>(v);
-    };
-    AllocOption po = option(popt, "power_option");
-    AllocOption bo = option(bopt, "bandwidth_option");
-    auto draws = [&](const json* a, const char* name, AllocOption o) {
-      std::vector<double> u(s, 0.5);
-      bool needed = o == AllocOption::kRandom || o == AllocOption::kMixed;
-      if (!needed) return u;
-      std::string w = std::string(name) + "[" + std::to_string(m) + "]";
-      if (!a)
-        Fail(std::string(name) + ": missing (needed by option " +
-             std::to_string(static_cast<int>(o)) + " of UAV " +
-             std::to_string(m) + ")");
-      const json& v = (*a)[m];
-      if (!v.is_array() || static_cast<int>(v.size()) != s) {
-        Fail(w + ": expected " + std::to_string(s) +
-             " draws, one per paired GU");
-      }
-      for (int i = 0; i < s; ++i) {
-        u[i] = NumberAt(v[i], w);
-        if (!(u[i] > 0 && u[i] <= 1)) Fail(w + ": draws must be in (0, 1]");
-      }
-      return u;
-    };
-    std::vector<double> up = draws(rp, "random_power", po);
-    std::vector<double> ub = draws(rb, "random_bandwidth", bo);
+    const AllocOption po = ParseOption(popt, "power_option", m);
+    const AllocOption bo = ParseOption(bopt, "bandwidth_option", m);
+    std::vector<double> up = ParseDraws(rp, "random_power", po, m, s);
+    std::vector<double> ub = ParseDraws(rb, "random_bandwidth", bo, m, s);
     std::vector<double> gxy(2 * s), work(4 * s), r(s);
     for (int i = 0; i < s; ++i) {
       gxy[2 * i] = gpos[2 * pair[m][i]];

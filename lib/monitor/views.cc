@@ -194,22 +194,15 @@ Status Gnuplot(const std::string& script, const std::string& out_dir) {
 
 }  // namespace
 
-Status WriteReport(const Recorder& r, const std::string& out) {
-  std::error_code ec;
-  std::filesystem::create_directories(out, ec);
-  if (ec) return Status::IoError(out + ": " + ec.message());
-  std::vector<Recorder::CurvePoint> pts;
-  GAMATR_RETURN_IF_ERROR(r.Curves(&pts));
-  if (pts.empty())
-    return Status::NotFound(
-        "report: no learner curves recorded in the database");
-  // Final reward per (run, algo, uav): mean of the last 5 iterations.
-  std::map<std::pair<std::string, std::string>,
-           std::map<int, std::vector<double>>>
-      series;
-  for (const auto& p : pts) series[{p.run, p.algo}][p.uav].push_back(p.value);
-  int M = 0;
-  for (auto& [k, m] : series) M = std::max(M, m.rbegin()->first);
+namespace {
+
+// A learner curve per (run, algo): values per UAV in step order.
+using Series = std::map<std::pair<std::string, std::string>,
+                        std::map<int, std::vector<double>>>;
+
+// table.md and table.csv: per run and algorithm, the final reward per UAV
+// (mean of the last 5 iterations).
+Status WriteFinalTable(const Series& series, int M, const std::string& out) {
   std::ofstream md(out + "/table.md"), csv(out + "/table.csv");
   md << "| run | algorithm |";
   csv << "run,algorithm";
@@ -220,11 +213,13 @@ Status WriteReport(const Recorder& r, const std::string& out) {
   md << "\n|---|---|";
   for (int u = 1; u <= M; ++u) md << "---|";
   md << "\n";
-  for (auto& [k, m] : series) {
+  for (const auto& [k, m] : series) {
     md << "| " << k.first << " | " << k.second << " |";
     csv << k.first << "," << k.second;
     for (int u = 1; u <= M; ++u) {
-      const auto& v = m[u];
+      auto it = m.find(u);
+      const std::vector<double> none;
+      const auto& v = it == m.end() ? none : it->second;
       size_t n = std::min<size_t>(5, v.size());
       double s = 0;
       for (size_t i = v.size() - n; i < v.size(); ++i) s += v[i];
@@ -238,12 +233,18 @@ Status WriteReport(const Recorder& r, const std::string& out) {
   }
   md.close();
   csv.close();
-  // Data files for gnuplot.
+  if (!md || !csv) return Status::IoError(out + "/table.md: cannot write");
+  return Status::Ok();
+}
+
+// curves.png: every (run, algo, UAV) curve.
+Status PlotCurves(const std::vector<Recorder::CurvePoint>& pts,
+                  const Series& series, const std::string& out) {
   std::ofstream dat(out + "/.curves.dat");
   int block = 0;
   std::string plot_cmd;
-  for (auto& [k, m] : series) {
-    for (auto& [u, v] : m) {
+  for (const auto& [k, m] : series) {
+    for (const auto& [u, v] : m) {
       for (const auto& p : pts) {
         if (p.run == k.first && p.uav == u)
           dat << p.step << " " << p.value << "\n";
@@ -256,7 +257,7 @@ Status WriteReport(const Recorder& r, const std::string& out) {
     }
   }
   dat.close();
-  GAMATR_RETURN_IF_ERROR(Gnuplot(
+  return Gnuplot(
       "set terminal pngcairo size 1000,600 font ',11'\nset output '" + out +
           "/curves.png'\n"
           "set title 'Mean episode reward per UAV BS'\nset xlabel 'iteration'\n"
@@ -264,10 +265,12 @@ Status WriteReport(const Recorder& r, const std::string& out) {
           "Mbit/s)'\nset key top left box opaque\n"
           "set grid\nplot " +
           plot_cmd + "\n",
-      out));
-  // Box plots of the sims' episode rewards per UAV.
-  std::vector<Recorder::EpisodeRow> eps;
-  GAMATR_RETURN_IF_ERROR(r.Episodes(&eps));
+      out);
+}
+
+// boxplot.png: the sims' episode rewards per UAV (none: no figure).
+Status PlotBoxes(const std::vector<Recorder::EpisodeRow>& eps,
+                 const std::string& out) {
   std::ofstream bd(out + "/.box.dat");
   int nb = 0, max_uav = 1;
   for (const auto& e : eps) {
@@ -276,81 +279,106 @@ Status WriteReport(const Recorder& r, const std::string& out) {
     max_uav = std::max(max_uav, e.uav);
   }
   bd.close();
-  if (nb > 0) {
-    GAMATR_RETURN_IF_ERROR(Gnuplot(
-        "set terminal pngcairo size 800,600 font ',11'\nset output '" + out +
-            "/boxplot.png'\n"
-            "set title 'Episode reward per UAV BS (all recorded "
-            "episodes)'\nset xlabel 'UAV BS'\n"
-            "set ylabel 'episode reward'\nset style fill solid 0.3\nset "
-            "boxwidth 0.5\nset grid y\n"
-            "set xtics 1\nset xrange [0.5:" +
-            std::to_string(max_uav) +
-            ".5]\nunset key\n"
-            "plot '" +
-            out + "/.box.dat' using (1):2:(0.5):1 with boxplot\n",
-        out));
+  if (nb == 0) return Status::Ok();
+  return Gnuplot(
+      "set terminal pngcairo size 800,600 font ',11'\nset output '" + out +
+          "/boxplot.png'\n"
+          "set title 'Episode reward per UAV BS (all recorded "
+          "episodes)'\nset xlabel 'UAV BS'\n"
+          "set ylabel 'episode reward'\nset style fill solid 0.3\nset "
+          "boxwidth 0.5\nset grid y\n"
+          "set xtics 1\nset xrange [0.5:" +
+          std::to_string(max_uav) +
+          ".5]\nunset key\n"
+          "plot '" +
+          out + "/.box.dat' using (1):2:(0.5):1 with boxplot\n",
+      out);
+}
+
+// trajectory.png: the UAV paths and GU paths of one worker's traced
+// episode, each GU labelled with its UAV at the first and the last step.
+Status PlotTrajectory(const WorkerTrace& w, const std::string& out) {
+  std::ofstream td(out + "/.trace.dat");
+  std::string cmd;
+  int idx = 0;
+  const int N = static_cast<int>(w.agents[0]->num_gus());
+  std::vector<int> start(N, -1), end(N, -1);
+  for (const auto* t : w.agents) {
+    for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3)
+      td << t->uav_xyz(i) << " " << t->uav_xyz(i + 1) << "\n";
+    td << "\n\n";
+    cmd += std::string(cmd.empty() ? "" : ", ") + "'" + out +
+           "/.trace.dat' index " + std::to_string(idx++) +
+           " with lines lw 3 title 'UAV BS " + std::to_string(t->agent() + 1) +
+           "'";
+    for (uint32_t g : t->pairing_start())
+      if (g < static_cast<uint32_t>(N)) start[g] = static_cast<int>(t->agent());
+    for (uint32_t g : t->pairing_end())
+      if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
   }
-  // Trajectory and pairing of the latest traced episode of worker 0.
+  const auto* t0 = w.agents[0];
+  const int T = N > 0 ? t0->gu_xy_size() / (2 * N) : 0;
+  std::string labels;
+  for (int g = 0; g < N; ++g) {
+    for (int s = 0; s < T; ++s)
+      td << t0->gu_xy((s * N + g) * 2) << " " << t0->gu_xy((s * N + g) * 2 + 1)
+         << "\n";
+    td << "\n\n";
+    cmd += ", '" + out + "/.trace.dat' index " + std::to_string(idx++) +
+           " with lines dt 2 lc rgb '#999999' " +
+           (g == 0 ? "title 'GU paths'" : "notitle");
+    if (T > 0) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "set label 'GU %d(%d,%d)' at %f,%f font ',9'\n", g + 1,
+                    start[g] + 1, end[g] + 1, t0->gu_xy(((T - 1) * N + g) * 2),
+                    t0->gu_xy(((T - 1) * N + g) * 2 + 1));
+      labels += buf;
+    }
+  }
+  td.close();
+  GAMATR_RETURN_IF_ERROR(Gnuplot(
+      "set terminal pngcairo size 800,800 font ',11'\nset output '" + out +
+          "/trajectory.png'\n"
+          "set title 'Trajectories and pairing, worker " +
+          std::to_string(w.worker) + ", iteration " +
+          std::to_string(w.iteration) +
+          " (GU n(start UAV, end UAV))'\nset xlabel 'x (m)'\nset ylabel 'y "
+          "(m)'\n"
+          "set xrange [-100:100]\nset yrange [-100:100]\nset size "
+          "square\nset grid\n" +
+          labels + "plot " + cmd + "\n",
+      out));
+  std::filesystem::remove(out + "/.trace.dat");
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status WriteReport(const Recorder& r, const std::string& out) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return Status::IoError(out + ": " + ec.message());
+  std::vector<Recorder::CurvePoint> pts;
+  GAMATR_RETURN_IF_ERROR(r.Curves(&pts));
+  if (pts.empty())
+    return Status::NotFound(
+        "report: no learner curves recorded in the database");
+  Series series;
+  for (const auto& p : pts) series[{p.run, p.algo}][p.uav].push_back(p.value);
+  int M = 0;
+  for (const auto& [k, m] : series) M = std::max(M, m.rbegin()->first);
+  GAMATR_RETURN_IF_ERROR(WriteFinalTable(series, M, out));
+  GAMATR_RETURN_IF_ERROR(PlotCurves(pts, series, out));
+  std::vector<Recorder::EpisodeRow> eps;
+  GAMATR_RETURN_IF_ERROR(r.Episodes(&eps));
+  GAMATR_RETURN_IF_ERROR(PlotBoxes(eps, out));
+  // The latest traced episode of worker 0.
   std::vector<msg::EpisodeTrace> all;
   GAMATR_RETURN_IF_ERROR(r.Traces(&all));
-  auto groups = GroupTraces(all);
-  if (!groups.empty() && !groups[0].agents.empty()) {
-    const auto& w = groups[0];
-    std::ofstream td(out + "/.trace.dat");
-    std::string cmd;
-    int idx = 0;
-    const int N = static_cast<int>(w.agents[0]->num_gus());
-    std::vector<int> start(N, -1), end(N, -1);
-    for (const auto* t : w.agents) {
-      for (int i = 0; i + 2 < t->uav_xyz_size(); i += 3)
-        td << t->uav_xyz(i) << " " << t->uav_xyz(i + 1) << "\n";
-      td << "\n\n";
-      cmd += std::string(cmd.empty() ? "" : ", ") + "'" + out +
-             "/.trace.dat' index " + std::to_string(idx++) +
-             " with lines lw 3 title 'UAV BS " +
-             std::to_string(t->agent() + 1) + "'";
-      for (uint32_t g : t->pairing_start())
-        if (g < static_cast<uint32_t>(N))
-          start[g] = static_cast<int>(t->agent());
-      for (uint32_t g : t->pairing_end())
-        if (g < static_cast<uint32_t>(N)) end[g] = static_cast<int>(t->agent());
-    }
-    const auto* t0 = w.agents[0];
-    const int T = N > 0 ? t0->gu_xy_size() / (2 * N) : 0;
-    std::string labels;
-    for (int g = 0; g < N; ++g) {
-      for (int s = 0; s < T; ++s)
-        td << t0->gu_xy((s * N + g) * 2) << " "
-           << t0->gu_xy((s * N + g) * 2 + 1) << "\n";
-      td << "\n\n";
-      cmd += ", '" + out + "/.trace.dat' index " + std::to_string(idx++) +
-             " with lines dt 2 lc rgb '#999999' " +
-             (g == 0 ? "title 'GU paths'" : "notitle");
-      if (T > 0) {
-        char buf[160];
-        std::snprintf(
-            buf, sizeof buf, "set label 'GU %d(%d,%d)' at %f,%f font ',9'\n",
-            g + 1, start[g] + 1, end[g] + 1, t0->gu_xy(((T - 1) * N + g) * 2),
-            t0->gu_xy(((T - 1) * N + g) * 2 + 1));
-        labels += buf;
-      }
-    }
-    td.close();
-    GAMATR_RETURN_IF_ERROR(Gnuplot(
-        "set terminal pngcairo size 800,800 font ',11'\nset output '" + out +
-            "/trajectory.png'\n"
-            "set title 'Trajectories and pairing, worker " +
-            std::to_string(w.worker) + ", iteration " +
-            std::to_string(w.iteration) +
-            " (GU n(start UAV, end UAV))'\nset xlabel 'x (m)'\nset ylabel 'y "
-            "(m)'\n"
-            "set xrange [-100:100]\nset yrange [-100:100]\nset size "
-            "square\nset grid\n" +
-            labels + "plot " + cmd + "\n",
-        out));
-    std::filesystem::remove(out + "/.trace.dat");
-  }
+  const auto groups = GroupTraces(all);
+  if (!groups.empty() && !groups[0].agents.empty())
+    GAMATR_RETURN_IF_ERROR(PlotTrajectory(groups[0], out));
   std::filesystem::remove(out + "/.curves.dat");
   std::filesystem::remove(out + "/.box.dat");
   return Status::Ok();

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -495,6 +496,178 @@ int RunGarble(const CommonFlags& f, const std::vector<std::string>& topics,
   return failures == 0 ? 0 : 1;
 }
 
+// A subcommand: its flags, registered on the app, and how it runs (its
+// flag values live in the closure).
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+
+Command AddGarble(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::vector<std::string> topics = {
+        bus::kPairingTopic, bus::kTrajectoryTopic, bus::kWeightsTopic,
+        bus::kControlTopic, bus::kMetricsTopic,    bus::kHelloTopic,
+        bus::kTraceTopic};
+    int64_t count = 600;
+    int burst = 1000;
+    uint64_t seed = 1;
+    double settle = 1.0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c = app.add_subcommand(
+      "garble",
+      "garbled samples (truncated, bit-flipped, wrong schema or "
+      "version, inconsistent, huge declared size) into topics");
+  c->add_option("--topics", f->topics, "topics (default: all a run receives)")
+      ->delimiter(',');
+  c->add_option("--count", f->count, "samples per topic (600)");
+  c->add_option("--burst", f->burst,
+                "samples between acknowledgement waits (1000)");
+  c->add_option("--seed", f->seed, "seed of the garbling (1)");
+  c->add_option("--settle", f->settle,
+                "seconds with no new reader before writing (1)");
+  common.Add(c);
+  return {c, [f, &common] {
+            return RunGarble(common, f->topics, f->count, f->burst, f->seed,
+                             f->settle);
+          }};
+}
+
+Command AddEcho(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::string topic;
+    int count = 0;
+    double timeout = 0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c = app.add_subcommand("echo", "print live samples of a topic");
+  c->add_option("topic", f->topic,
+                "pairing, trajectory, weights, control, metrics, hello, ...")
+      ->required();
+  c->add_option("--count", f->count, "stop after N samples");
+  c->add_option("--timeout", f->timeout, "stop after S seconds");
+  common.Add(c);
+  return {c, [f, &common] {
+            return RunEcho(common, f->topic, f->count, f->timeout);
+          }};
+}
+
+Command AddTopics(CLI::App& app) {
+  CLI::App* c = app.add_subcommand(
+      "topics",
+      "list the topics: name, QoS class, schema, writers (learner or any)");
+  return {c, [] { return RunTopics(); }};
+}
+
+Command AddPublish(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::string topic, text, key = "bus-tool";
+    int readers = 0;
+    double linger = 0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c =
+      app.add_subcommand("publish", "publish one sample of any topic");
+  c->add_option("topic", f->topic, "a topic of the table")->required();
+  c->add_option("--text", f->text,
+                "the message in protobuf text format (default: empty)");
+  c->add_option("--key", f->key, "instance key");
+  c->add_option("--wait-readers", f->readers,
+                "wait (up to 10 s) until this many readers match");
+  c->add_option("--linger", f->linger,
+                "stay S seconds to serve late subscribers");
+  common.Add(c);
+  return {c, [f, &common] {
+            return RunPublish(common, f->topic, f->text, f->key, f->readers,
+                              f->linger);
+          }};
+}
+
+Command AddPong(CLI::App& app, CommonFlags& common) {
+  auto timeout = std::make_shared<double>(0);
+  CLI::App* c = app.add_subcommand("pong", "echo ping probes back");
+  c->add_option("--timeout", *timeout, "exit after S seconds");
+  common.Add(c);
+  return {c, [timeout, &common] { return RunPong(common, *timeout); }};
+}
+
+Command AddPing(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::vector<int> sizes = {64, 65536};
+    int count = 2000, warmup = 100;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c =
+      app.add_subcommand("ping", "round-trip latency against a pong process");
+  c->add_option("--sizes", f->sizes, "payload sizes in bytes");
+  c->add_option("--count", f->count, "round trips per size");
+  c->add_option("--warmup", f->warmup, "round trips discarded first");
+  common.Add(c);
+  return {c, [f, &common] {
+            return RunPing(common, f->sizes, f->count, f->warmup);
+          }};
+}
+
+Command AddThroughput(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    int count = 500;
+    size_t bytes = 1 << 20;
+    bool reader = false;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c = app.add_subcommand(
+      "throughput", "1 MB policy weights, writer -> reader process");
+  c->add_option("--count", f->count, "messages");
+  c->add_option("--bytes", f->bytes, "tensor bytes per message");
+  c->add_flag("--reader", f->reader, "(internal) act as the reader process");
+  common.Add(c);
+  return {c, [f, &common] {
+            if (f->reader) return RunThroughputReader(common, f->count);
+            return RunThroughput(common, "/proc/self/exe", f->count, f->bytes);
+          }};
+}
+
+Command AddHello(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::string role = "bus-tool";
+    double lease = 2.0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c = app.add_subcommand("hello", "publish heartbeats until killed");
+  c->add_option("--role", f->role, "role name");
+  c->add_option("--lease", f->lease, "liveliness lease in seconds");
+  common.Add(c);
+  return {c, [f, &common] { return RunHello(common, f->role, f->lease); }};
+}
+
+Command AddPublishMetric(CLI::App& app, CommonFlags& common) {
+  struct Flags {
+    std::string source = "test", name;
+    std::vector<std::string> labels;
+    int64_t step = 0;
+    int count = 1;
+    double value = 0, linger = 0;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* c = app.add_subcommand("publish-metric",
+                                   "publish metric samples (tests, scripts)");
+  c->add_option("--source", f->source, "source");
+  c->add_option("--name", f->name, "metric name")->required();
+  c->add_option("--label", f->labels, "KEY=VALUE label");
+  c->add_option("--step", f->step, "first step");
+  c->add_option("--count", f->count,
+                "samples (steps step .. step + count - 1, value + i)");
+  c->add_option("--value", f->value, "value of the first sample");
+  c->add_option("--linger", f->linger,
+                "stay S seconds to serve late subscribers");
+  common.Add(c);
+  return {c, [f, &common] {
+            return RunPublishMetric(common, f->source, f->name, f->labels,
+                                    f->step, f->count, f->value, f->linger);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -504,132 +677,20 @@ int main(int argc, char** argv) {
   CLI::App app{"gamatr-bus: the gamatr message bus"};
   app.require_subcommand(1);
   CommonFlags common;
-
-  std::string topic;
-  int echo_count = 0;
-  double echo_timeout = 0;
-  std::vector<std::string> garble_topics = {
-      bus::kPairingTopic, bus::kTrajectoryTopic, bus::kWeightsTopic,
-      bus::kControlTopic, bus::kMetricsTopic,    bus::kHelloTopic,
-      bus::kTraceTopic};
-  int64_t garble_count = 600;
-  int garble_burst = 1000;
-  uint64_t garble_seed = 1;
-  double garble_settle = 1.0;
-  CLI::App* garble = app.add_subcommand(
-      "garble",
-      "garbled samples (truncated, bit-flipped, wrong schema or "
-      "version, inconsistent, huge declared size) into topics");
-  garble
-      ->add_option("--topics", garble_topics,
-                   "topics (default: all a run receives)")
-      ->delimiter(',');
-  garble->add_option("--count", garble_count, "samples per topic (600)");
-  garble->add_option("--burst", garble_burst,
-                     "samples between acknowledgement waits (1000)");
-  garble->add_option("--seed", garble_seed, "seed of the garbling (1)");
-  garble->add_option("--settle", garble_settle,
-                     "seconds with no new reader before writing (1)");
-  common.Add(garble);
-
-  CLI::App* echo = app.add_subcommand("echo", "print live samples of a topic");
-  echo->add_option("topic", topic,
-                   "pairing, trajectory, weights, control, metrics, hello, ...")
-      ->required();
-  echo->add_option("--count", echo_count, "stop after N samples");
-  echo->add_option("--timeout", echo_timeout, "stop after S seconds");
-  common.Add(echo);
-
-  CLI::App* topics = app.add_subcommand(
-      "topics",
-      "list the topics: name, QoS class, schema, writers (learner or any)");
-
-  CLI::App* publish =
-      app.add_subcommand("publish", "publish one sample of any topic");
-  std::string pub_text, pub_key = "bus-tool";
-  int pub_readers = 0;
-  double pub_linger = 0;
-  publish->add_option("topic", topic, "a topic of the table")->required();
-  publish->add_option("--text", pub_text,
-                      "the message in protobuf text format (default: empty)");
-  publish->add_option("--key", pub_key, "instance key");
-  publish->add_option("--wait-readers", pub_readers,
-                      "wait (up to 10 s) until this many readers match");
-  publish->add_option("--linger", pub_linger,
-                      "stay S seconds to serve late subscribers");
-  common.Add(publish);
-
-  CLI::App* pong = app.add_subcommand("pong", "echo ping probes back");
-  double pong_timeout = 0;
-  pong->add_option("--timeout", pong_timeout, "exit after S seconds");
-  common.Add(pong);
-
-  CLI::App* ping =
-      app.add_subcommand("ping", "round-trip latency against a pong process");
-  std::vector<int> sizes = {64, 65536};
-  int ping_count = 2000, warmup = 100;
-  ping->add_option("--sizes", sizes, "payload sizes in bytes");
-  ping->add_option("--count", ping_count, "round trips per size");
-  ping->add_option("--warmup", warmup, "round trips discarded first");
-  common.Add(ping);
-
-  CLI::App* tput = app.add_subcommand(
-      "throughput", "1 MB policy weights, writer -> reader process");
-  int tput_count = 500;
-  size_t tput_bytes = 1 << 20;
-  bool reader = false;
-  tput->add_option("--count", tput_count, "messages");
-  tput->add_option("--bytes", tput_bytes, "tensor bytes per message");
-  tput->add_flag("--reader", reader, "(internal) act as the reader process");
-  common.Add(tput);
-
-  CLI::App* hello =
-      app.add_subcommand("hello", "publish heartbeats until killed");
-  std::string role = "bus-tool";
-  double lease = 2.0;
-  hello->add_option("--role", role, "role name");
-  hello->add_option("--lease", lease, "liveliness lease in seconds");
-  common.Add(hello);
-
-  CLI::App* pub = app.add_subcommand("publish-metric",
-                                     "publish metric samples (tests, scripts)");
-  std::string m_source = "test", m_name;
-  std::vector<std::string> m_labels;
-  int64_t m_step = 0;
-  int m_count = 1;
-  double m_value = 0, m_linger = 0;
-  pub->add_option("--source", m_source, "source");
-  pub->add_option("--name", m_name, "metric name")->required();
-  pub->add_option("--label", m_labels, "KEY=VALUE label");
-  pub->add_option("--step", m_step, "first step");
-  pub->add_option("--count", m_count,
-                  "samples (steps step .. step + count - 1, value + i)");
-  pub->add_option("--value", m_value, "value of the first sample");
-  pub->add_option("--linger", m_linger,
-                  "stay S seconds to serve late subscribers");
-  common.Add(pub);
-
+  const std::vector<Command> commands = {AddGarble(app, common),
+                                         AddEcho(app, common),
+                                         AddTopics(app),
+                                         AddPublish(app, common),
+                                         AddPong(app, common),
+                                         AddPing(app, common),
+                                         AddThroughput(app, common),
+                                         AddHello(app, common),
+                                         AddPublishMetric(app, common)};
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
-    if (*topics) return RunTopics();
-    if (*echo) return RunEcho(common, topic, echo_count, echo_timeout);
-    if (*publish)
-      return RunPublish(common, topic, pub_text, pub_key, pub_readers,
-                        pub_linger);
-    if (*pong) return RunPong(common, pong_timeout);
-    if (*ping) return RunPing(common, sizes, ping_count, warmup);
-    if (*tput) {
-      if (reader) return RunThroughputReader(common, tput_count);
-      return RunThroughput(common, "/proc/self/exe", tput_count, tput_bytes);
-    }
-    if (*hello) return RunHello(common, role, lease);
-    if (*garble)
-      return RunGarble(common, garble_topics, garble_count, garble_burst,
-                       garble_seed, garble_settle);
-    if (*pub)
-      return RunPublishMetric(common, m_source, m_name, m_labels, m_step,
-                              m_count, m_value, m_linger);
+    for (const Command& c : commands)
+      if (*c.app) return c.run();
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-bus: error: %s\n", f.msg.c_str());
     return f.code;

@@ -617,117 +617,143 @@ std::string SelfDir(const char* argv0) {
   return p.parent_path().string();
 }
 
+// `run`'s flags.
+struct GridFlags {
+  std::string scenarios = "paper-2x8", algos = "all", seeds = "1-5", out;
+  int episodes = 1000, envs = kGridEnvs, workers = 0;
+  std::vector<std::string> sets;
+};
+
+// The grid `run` asks for, checked (usage errors exit 2); fills the
+// launcher's default for a distributed grid.
+Grid GridOf(const GridFlags& f, bool distributed, RunOptions* ro) {
+  Grid g;
+  g.scenarios = SplitComma(f.scenarios);
+  g.algos = f.algos == "all" ? kAlgos : SplitComma(f.algos);
+  for (const auto& a : g.algos) {
+    if (std::find(kAlgos.begin(), kAlgos.end(), a) == kAlgos.end())
+      throw Failure{2, "--algos: unknown '" + a + "'"};
+  }
+  g.seeds = ParseSeeds(f.seeds);
+  if (f.episodes < 1) throw Failure{2, "--episodes: must be >= 1"};
+  if (f.envs < 1) throw Failure{2, "--envs: must be >= 1"};
+  if (distributed) {
+    if (f.workers < 1 || f.envs % f.workers != 0) {
+      throw Failure{2, "--distributed: must be >= 1 and divide --envs (" +
+                           std::to_string(f.envs) + ")"};
+    }
+    if (ro->domain_base < 0 || ro->domain_base + 79 > 232)
+      throw Failure{2, "--domain-base: must be in 0..153"};
+    if (ro->launcher.empty())
+      ro->launcher = ro->bin + "/../../deploy/gamatr-launch";
+    if (access(ro->launcher.c_str(), X_OK) != 0)
+      throw Failure{2, "--launcher: " + ro->launcher + " not executable"};
+  }
+  g.episodes = f.episodes;
+  g.envs = f.envs;
+  g.workers = f.workers;
+  g.sets = f.sets;
+  gamatr::config::Config given;
+  for (const auto& s : f.sets) Check(gamatr::config::ApplySetFlag(s, &given));
+  if (!given.sections["train"].count("rollout_steps")) {
+    g.sets.push_back("train.rollout_steps=" +
+                     std::to_string(kGridRolloutSteps));
+  }
+  for (const auto& s : g.scenarios) Plan(g, s);  // validates early
+  return g;
+}
+
+// `report`'s best-response flags, checked (usage errors exit 2).
+void CheckReportFlags(const std::string& kinds, bool last_given, int last,
+                      BrOptions* br) {
+  if (last_given && last < 1) throw Failure{2, "--last: must be >= 1"};
+  if (br->episodes < 1) throw Failure{2, "--br-episodes: must be >= 1"};
+  br->kinds = SplitComma(kinds);
+  for (const auto& k : br->kinds) {
+    if (k != "own" && k != "fresh" && k != "deviations") {
+      throw Failure{2,
+                    "--br-kinds: unknown '" + k + "' (own, fresh, deviations)"};
+    }
+  }
+  if (br->kinds.empty()) throw Failure{2, "--br-kinds: names no response"};
+  if (br->eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
+  if (br->algo != "own" &&
+      std::find(kAlgos.begin(), kAlgos.end(), br->algo) == kAlgos.end())
+    throw Failure{2, "--br-algo: unknown '" + br->algo + "'"};
+}
+
+void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
+  run->add_option("--scenarios", f->scenarios, "comma-separated presets");
+  run->add_option("--algos", f->algos, "comma-separated algorithms, or all");
+  run->add_option("--seeds", f->seeds, "seeds: 1-5 or 1,3,7");
+  run->add_option("--episodes", f->episodes, "episodes of T_max steps per run");
+  run->add_option(
+      "--envs", f->envs,
+      "envs per iteration, in all (default " + std::to_string(kGridEnvs) + ")");
+  run->add_option("--jobs", ro->jobs, "runs at a time (default 2)");
+  run->add_option("--set", f->sets,
+                  "KEY=VALUE or train.KEY=VALUE for every run");
+  run->add_option("--out", f->out, "grid directory")->required();
+  run->add_option("--bin", ro->bin, "directory of the gamatr binaries");
+  run->add_option("--distributed", f->workers,
+                  "run each run over deploy/gamatr-launch with this many "
+                  "rollout workers (each sim steps envs / W envs)");
+  run->add_option("--launcher", ro->launcher,
+                  "the launcher (default: deploy/gamatr-launch beside the "
+                  "build)");
+  run->add_option("--domain-base", ro->domain_base,
+                  "distributed: the DDS domain of the first run; run k "
+                  "uses base + k % 80 (default 150)");
+}
+
+void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
+                    std::string* kinds, BrOptions* br, RunOptions* ro) {
+  rep->add_option("DIR", *dir, "grid directory")->required();
+  rep->add_option("--last", *last,
+                  "iterations averaged per run (default: those of the last "
+                  "20 episodes, at least 5)");
+  rep->add_flag("--exploitability", br->enabled,
+                "first train a best response to every finished run and agent, "
+                "then add the NE-gap table");
+  rep->add_option("--br-algo", br->algo,
+                  "best-response learner: own (default: the run's algorithm, "
+                  "resumed from its checkpoint with its critic) or an "
+                  "algorithm started from the run's actor");
+  rep->add_option("--br-kinds", *kinds,
+                  "responses for --exploitability, comma-separated: own, "
+                  "fresh, deviations (default own,deviations)");
+  rep->add_option("--br-episodes", br->episodes,
+                  "best-response budget in episodes (default 100)");
+  rep->add_option("--eval-episodes", br->eval_episodes,
+                  "best response: evaluation episodes (default 8)");
+  rep->add_option("--jobs", ro->jobs,
+                  "best-response runs at a time (default 2)");
+  rep->add_option("--bin", ro->bin, "directory of the gamatr binaries");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"gamatr-experiment: the paper's experiment grid"};
   app.require_subcommand(1);
-  std::string scenarios = "paper-2x8", algos = "all", seeds = "1-5", out;
-  int episodes = 1000, envs = kGridEnvs, last = 0, workers = 0;
+  GridFlags gf;
   RunOptions ro;
   BrOptions br;
-  std::vector<std::string> sets;
+  std::string dir, br_kinds = "own,deviations";
+  int last = 0;
   CLI::App* run = app.add_subcommand("run", "run (or resume) the grid");
-  run->add_option("--scenarios", scenarios, "comma-separated presets");
-  run->add_option("--algos", algos, "comma-separated algorithms, or all");
-  run->add_option("--seeds", seeds, "seeds: 1-5 or 1,3,7");
-  run->add_option("--episodes", episodes, "episodes of T_max steps per run");
-  run->add_option(
-      "--envs", envs,
-      "envs per iteration, in all (default " + std::to_string(kGridEnvs) + ")");
-  run->add_option("--jobs", ro.jobs, "runs at a time (default 2)");
-  run->add_option("--set", sets, "KEY=VALUE or train.KEY=VALUE for every run");
-  run->add_option("--out", out, "grid directory")->required();
-  run->add_option("--bin", ro.bin, "directory of the gamatr binaries");
-  run->add_option("--distributed", workers,
-                  "run each run over deploy/gamatr-launch with this many "
-                  "rollout workers (each sim steps envs / W envs)");
-  run->add_option("--launcher", ro.launcher,
-                  "the launcher (default: deploy/gamatr-launch beside the "
-                  "build)");
-  run->add_option("--domain-base", ro.domain_base,
-                  "distributed: the DDS domain of the first run; run k "
-                  "uses base + k % 80 (default 150)");
-  std::string dir;
+  AddRunFlags(run, &gf, &ro);
   CLI::App* rep = app.add_subcommand("report", "tables and figures of a grid");
-  rep->add_option("DIR", dir, "grid directory")->required();
-  rep->add_option("--last", last,
-                  "iterations averaged per run (default: those of the last "
-                  "20 episodes, at least 5)");
-  rep->add_flag("--exploitability", br.enabled,
-                "first train a best response to every finished run and agent, "
-                "then add the NE-gap table");
-  rep->add_option("--br-algo", br.algo,
-                  "best-response learner: own (default: the run's algorithm, "
-                  "resumed from its checkpoint with its critic) or an "
-                  "algorithm started from the run's actor");
-  std::string br_kinds = "own,deviations";
-  rep->add_option("--br-kinds", br_kinds,
-                  "responses for --exploitability, comma-separated: own, "
-                  "fresh, deviations (default own,deviations)");
-  rep->add_option("--br-episodes", br.episodes,
-                  "best-response budget in episodes (default 100)");
-  rep->add_option("--eval-episodes", br.eval_episodes,
-                  "best response: evaluation episodes (default 8)");
-  rep->add_option("--jobs", ro.jobs,
-                  "best-response runs at a time (default 2)");
-  rep->add_option("--bin", ro.bin, "directory of the gamatr binaries");
+  AddReportFlags(rep, &dir, &last, &br_kinds, &br, &ro);
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
     if (ro.bin.empty()) ro.bin = SelfDir(argv[0]);
     if (ro.jobs < 1) throw Failure{2, "--jobs: must be >= 1"};
-    if (*run) {
-      Grid g;
-      g.scenarios = SplitComma(scenarios);
-      g.algos = algos == "all" ? kAlgos : SplitComma(algos);
-      for (const auto& a : g.algos) {
-        if (std::find(kAlgos.begin(), kAlgos.end(), a) == kAlgos.end())
-          throw Failure{2, "--algos: unknown '" + a + "'"};
-      }
-      g.seeds = ParseSeeds(seeds);
-      if (episodes < 1) throw Failure{2, "--episodes: must be >= 1"};
-      if (envs < 1) throw Failure{2, "--envs: must be >= 1"};
-      if (run->count("--distributed")) {
-        if (workers < 1 || envs % workers != 0) {
-          throw Failure{2, "--distributed: must be >= 1 and divide --envs (" +
-                               std::to_string(envs) + ")"};
-        }
-        if (ro.domain_base < 0 || ro.domain_base + 79 > 232)
-          throw Failure{2, "--domain-base: must be in 0..153"};
-        if (ro.launcher.empty())
-          ro.launcher = ro.bin + "/../../deploy/gamatr-launch";
-        if (access(ro.launcher.c_str(), X_OK) != 0)
-          throw Failure{2, "--launcher: " + ro.launcher + " not executable"};
-      }
-      g.episodes = episodes;
-      g.envs = envs;
-      g.workers = workers;
-      g.sets = sets;
-      gamatr::config::Config given;
-      for (const auto& s : sets) Check(gamatr::config::ApplySetFlag(s, &given));
-      if (!given.sections["train"].count("rollout_steps")) {
-        g.sets.push_back("train.rollout_steps=" +
-                         std::to_string(kGridRolloutSteps));
-      }
-      for (const auto& s : g.scenarios) Plan(g, s);  // validates early
-      return RunGrid(g, out, ro);
-    }
-    if (rep->count("--last") && last < 1)
-      throw Failure{2, "--last: must be >= 1"};
-    if (br.episodes < 1) throw Failure{2, "--br-episodes: must be >= 1"};
-    br.kinds = SplitComma(br_kinds);
-    for (const auto& k : br.kinds) {
-      if (k != "own" && k != "fresh" && k != "deviations") {
-        throw Failure{
-            2, "--br-kinds: unknown '" + k + "' (own, fresh, deviations)"};
-      }
-    }
-    if (br.kinds.empty()) throw Failure{2, "--br-kinds: names no response"};
-    if (br.eval_episodes < 1) throw Failure{2, "--eval-episodes: must be >= 1"};
-    if (br.algo != "own" &&
-        std::find(kAlgos.begin(), kAlgos.end(), br.algo) == kAlgos.end())
-      throw Failure{2, "--br-algo: unknown '" + br.algo + "'"};
+    if (*run)
+      return RunGrid(GridOf(gf, run->count("--distributed") > 0, &ro), gf.out,
+                     ro);
+    CheckReportFlags(br_kinds, rep->count("--last") > 0, last, &br);
     return Report(dir, last, br, ro);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-experiment: error: %s\n", f.msg.c_str());
