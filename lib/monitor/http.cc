@@ -21,6 +21,24 @@ Status HttpOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+// 405 with Allow: GET, HEAD for every method but GET and HEAD.
+void RouteNotAllowed(httplib::Server* server) {
+  const auto not_allowed = [](const httplib::Request&, httplib::Response& res) {
+    res.status = 405;
+    res.set_header("Allow", "GET, HEAD");
+    res.set_content("only GET and HEAD\n", "text/plain; charset=utf-8");
+  };
+  server->Post(".*", not_allowed);
+  server->Put(".*", not_allowed);
+  server->Patch(".*", not_allowed);
+  server->Delete(".*", not_allowed);
+  server->Options(".*", not_allowed);
+}
+
+}  // namespace
+
 HttpServer::HttpServer() = default;
 
 HttpServer::~HttpServer() { Stop(); }
@@ -61,16 +79,7 @@ Status HttpServer::Listen(const std::string& host, int port, Handler handler,
     res.status = r.status;
     res.set_content(std::move(r.body), r.content_type.c_str());
   });
-  const auto not_allowed = [](const httplib::Request&, httplib::Response& res) {
-    res.status = 405;
-    res.set_header("Allow", "GET, HEAD");
-    res.set_content("only GET and HEAD\n", "text/plain; charset=utf-8");
-  };
-  server->Post(".*", not_allowed);
-  server->Put(".*", not_allowed);
-  server->Patch(".*", not_allowed);
-  server->Delete(".*", not_allowed);
-  server->Options(".*", not_allowed);
+  RouteNotAllowed(server.get());
   errno = 0;
   if (port == 0) {
     port_ = server->bind_to_any_port(host);

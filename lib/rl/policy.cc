@@ -15,6 +15,84 @@ struct ActScratch {
   std::vector<double> pp, pwp, bwp, u;
 };
 
+// The heads' probabilities in double, as the sampler's DP wants them: the
+// pairing sigmoids (pp) and the option softmaxes (pwp, bwp).
+void HeadProbabilities(const PolicyHeads& h, int K, int N, ActScratch* s) {
+  s->pp.resize(static_cast<size_t>(K) * N);
+  s->pwp.resize(static_cast<size_t>(K) * kNumOptions);
+  s->bwp.resize(static_cast<size_t>(K) * kNumOptions);
+  for (size_t i = 0; i < s->pp.size(); ++i)
+    s->pp[i] = 1.0 / (1.0 + std::exp(-static_cast<double>(h.pair_logits[i])));
+  auto softmax = [&](const std::vector<float>& logits, std::vector<double>* p) {
+    for (int k = 0; k < K; ++k) {
+      const float* l = &logits[static_cast<size_t>(k) * kNumOptions];
+      double mx = l[0], sum = 0;
+      for (int i = 1; i < kNumOptions; ++i) mx = std::max(mx, double(l[i]));
+      double* o = &(*p)[static_cast<size_t>(k) * kNumOptions];
+      for (int i = 0; i < kNumOptions; ++i) sum += o[i] = std::exp(l[i] - mx);
+      for (int i = 0; i < kNumOptions; ++i) o[i] /= sum;
+    }
+  };
+  softmax(h.power_logits, &s->pwp);
+  softmax(h.bw_logits, &s->bwp);
+}
+
+// The option drawn by the uniform v from its four probabilities.
+int PickOption(const double* probs, double v) {
+  double c = 0;
+  for (int i = 0; i < kNumOptions - 1; ++i) {
+    c += probs[i];
+    if (v < c) return i;
+  }
+  return kNumOptions - 1;
+}
+
+int MostLikelyOption(const double* probs) {
+  int best = 0;
+  for (int i = 1; i < kNumOptions; ++i)
+    if (probs[i] > probs[best]) best = i;
+  return best;
+}
+
+// Row k's action from its counter stream (seed, env, episode, step,
+// agent): the velocity by Box-Muller, the pairing, then the two options.
+void SampleRow(const ActRequest& r, const float* mu, const float* sd, int k,
+               int N, ActScratch* s, ActResult* out) {
+  env::Counter c;
+  c.env = r.env_ids[k];
+  c.episode = r.episodes[k];
+  c.step = static_cast<uint32_t>(r.steps[k]);
+  c.entity = static_cast<uint32_t>(r.agent);
+  c.purpose = env::Purpose::kLearner;
+  env::CounterStream rs(r.seed, c);
+  double normals[4];
+  for (int i = 0; i < 4; i += 2) {
+    double u1 = rs.Next(), u2 = rs.Next();
+    double rad = std::sqrt(-2.0 * std::log(u1));
+    normals[i] = rad * std::cos(6.28318530717958647692 * u2);
+    normals[i + 1] = rad * std::sin(6.28318530717958647692 * u2);
+  }
+  for (int i = 0; i < 3; ++i) {
+    out->vel[3 * k + i] =
+        r.deterministic
+            ? mu[3 * k + i]
+            : static_cast<float>(mu[3 * k + i] + sd[i] * normals[i]);
+  }
+  std::vector<double>& u = s->u;
+  for (int n = 0; n < N; ++n) u[n] = r.deterministic ? 0.5 : rs.Next();
+  SamplePairing(s->pp.data() + static_cast<size_t>(k) * N,
+                r.allowed + static_cast<size_t>(k) * N, N, r.count_lo[k],
+                r.count_hi[k], u.data(),
+                out->pairing.data() + static_cast<size_t>(k) * N);
+  double up = rs.Next(), ub = rs.Next();
+  const double* pw = &s->pwp[4 * k];
+  const double* bw = &s->bwp[4 * k];
+  out->power[k] = static_cast<int8_t>(r.deterministic ? MostLikelyOption(pw)
+                                                      : PickOption(pw, up));
+  out->bandwidth[k] = static_cast<int8_t>(r.deterministic ? MostLikelyOption(bw)
+                                                          : PickOption(bw, ub));
+}
+
 }  // namespace
 
 void Act(const PolicyNet& net, const ActRequest& r, ActResult* out) {
@@ -22,81 +100,16 @@ void Act(const PolicyNet& net, const ActRequest& r, ActResult* out) {
   thread_local ActScratch scratch;
   PolicyHeads& h = scratch.heads;
   net.Forward(r.obs, K, &h);
-  const float* mu = h.vel_mean.data();
   float sd[kVelDim];
   for (int i = 0; i < kVelDim; ++i) sd[i] = std::exp(h.log_std[i]);
-  // Probabilities in double, as the sampler's DP wants them.
-  std::vector<double>&pp = scratch.pp, &pwp = scratch.pwp, &bwp = scratch.bwp;
-  pp.resize(static_cast<size_t>(K) * N);
-  pwp.resize(static_cast<size_t>(K) * kNumOptions);
-  bwp.resize(static_cast<size_t>(K) * kNumOptions);
-  for (size_t i = 0; i < pp.size(); ++i)
-    pp[i] = 1.0 / (1.0 + std::exp(-static_cast<double>(h.pair_logits[i])));
-  auto softmax = [&](const std::vector<float>& logits, std::vector<double>* p) {
-    for (int k = 0; k < K; ++k) {
-      const float* l = &logits[static_cast<size_t>(k) * kNumOptions];
-      double mx = l[0], s = 0;
-      for (int i = 1; i < kNumOptions; ++i) mx = std::max(mx, double(l[i]));
-      double* o = &(*p)[static_cast<size_t>(k) * kNumOptions];
-      for (int i = 0; i < kNumOptions; ++i) s += o[i] = std::exp(l[i] - mx);
-      for (int i = 0; i < kNumOptions; ++i) o[i] /= s;
-    }
-  };
-  softmax(h.power_logits, &pwp);
-  softmax(h.bw_logits, &bwp);
+  HeadProbabilities(h, K, N, &scratch);
   out->vel.assign(static_cast<size_t>(K) * 3, 0.f);
   out->pairing.assign(static_cast<size_t>(K) * N, 0);
   out->power.assign(K, 0);
   out->bandwidth.assign(K, 0);
-  std::vector<double>& u = scratch.u;
-  u.resize(N);
-  auto pick = [](const double* probs, double v) {
-    double c = 0;
-    for (int i = 0; i < kNumOptions - 1; ++i) {
-      c += probs[i];
-      if (v < c) return i;
-    }
-    return kNumOptions - 1;
-  };
-  auto argmax = [](const double* probs) {
-    int best = 0;
-    for (int i = 1; i < kNumOptions; ++i)
-      if (probs[i] > probs[best]) best = i;
-    return best;
-  };
-  for (int k = 0; k < K; ++k) {
-    env::Counter c;
-    c.env = r.env_ids[k];
-    c.episode = r.episodes[k];
-    c.step = static_cast<uint32_t>(r.steps[k]);
-    c.entity = static_cast<uint32_t>(r.agent);
-    c.purpose = env::Purpose::kLearner;
-    env::CounterStream rs(r.seed, c);
-    // Gaussian velocity by Box-Muller (two normals per pair of uniforms).
-    double normals[4];
-    for (int i = 0; i < 4; i += 2) {
-      double u1 = rs.Next(), u2 = rs.Next();
-      double rad = std::sqrt(-2.0 * std::log(u1));
-      normals[i] = rad * std::cos(6.28318530717958647692 * u2);
-      normals[i + 1] = rad * std::sin(6.28318530717958647692 * u2);
-    }
-    for (int i = 0; i < 3; ++i) {
-      out->vel[3 * k + i] =
-          r.deterministic
-              ? mu[3 * k + i]
-              : static_cast<float>(mu[3 * k + i] + sd[i] * normals[i]);
-    }
-    for (int n = 0; n < N; ++n) u[n] = r.deterministic ? 0.5 : rs.Next();
-    SamplePairing(pp.data() + static_cast<size_t>(k) * N,
-                  r.allowed + static_cast<size_t>(k) * N, N, r.count_lo[k],
-                  r.count_hi[k], u.data(),
-                  out->pairing.data() + static_cast<size_t>(k) * N);
-    double up = rs.Next(), ub = rs.Next();
-    out->power[k] = static_cast<int8_t>(
-        r.deterministic ? argmax(&pwp[4 * k]) : pick(&pwp[4 * k], up));
-    out->bandwidth[k] = static_cast<int8_t>(
-        r.deterministic ? argmax(&bwp[4 * k]) : pick(&bwp[4 * k], ub));
-  }
+  scratch.u.resize(N);
+  for (int k = 0; k < K; ++k)
+    SampleRow(r, h.vel_mean.data(), sd, k, N, &scratch, out);
   // Log-probability of exactly these actions under the distribution the
   // learner evaluates (ComputeLogProbs, rl/heads.h).
   out->logp.resize(K);
