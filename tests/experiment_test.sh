@@ -65,6 +65,15 @@ check "report rows" grep -qE '^\| hatrpo \| 2 \|' "$out/report/table-paper-2x8.m
 check "report policy rows" grep -qE '^\| greedy \| 2 \|' "$out/report/table-paper-2x8.md"
 check "report curves png" bash -c "head -c 8 '$out/report/curves-paper-2x8.png' | grep -q PNG"
 check "report box png" bash -c "head -c 8 '$out/report/box-paper-2x8.png' | grep -q PNG"
+# The same grid through the monitor's report (the figures' shared gnuplot
+# runner): imported into a database, then its table and figures.
+"$BIN/gamatr-monitor" import --grid "$out" --db "$work/m.db" > "$work/import.log" 2>&1
+check "monitor import exit" test $? -eq 0
+"$BIN/gamatr-monitor" report --db "$work/m.db" --out "$work/mrep" > "$work/mrep.log" 2>&1
+check "monitor report exit" test $? -eq 0
+check "monitor report table" grep -q hatrpo "$work/mrep/table.md"
+check "monitor report curves png" bash -c "head -c 8 '$work/mrep/curves.png' | grep -q PNG"
+check "monitor report leaves no script" test ! -e "$work/mrep/.plot.gp"
 # The normalised scores: with 2 seeds the IQM is the mean, so hatrpo's UAV 1
 # IQM is its table mean over greedy-search's; its interval holds it.
 check "report robust table" grep -qE '^\| hatrpo \| 2 \| [0-9.]+ \[[0-9.]+, [0-9.]+\]' "$out/report/robust-paper-2x8.md"

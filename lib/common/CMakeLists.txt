@@ -1,4 +1,5 @@
 add_library(gamatr_common status.cc process.cc fields.cc stats.cc robust_stats.cc paths.cc
+                          gnuplot.cc
                           csv_rows.cc)
 target_include_directories(gamatr_common PUBLIC ${PROJECT_SOURCE_DIR}/lib)
 # Position-independent: the Python extension (python/) links it.

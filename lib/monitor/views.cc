@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/gnuplot.h"
 #include "common/paths.h"
 #include "common/stats.h"
 
@@ -170,32 +171,6 @@ std::string TraceJson(const Recorder& r) {
 
 namespace {
 
-Status Gnuplot(const std::string& script, const std::string& out_dir) {
-  const std::string path = out_dir + "/.plot.gp";
-  {
-    // Plain text labels: run names contain '_', which is a subscript in
-    // gnuplot's enhanced mode.
-    std::ofstream f(path);
-    f << script.substr(0, script.find('\n') + 1)
-      << "set termoption noenhanced\n"
-      << script.substr(script.find('\n') + 1);
-  }
-  std::string cmd = "gnuplot '" + path + "' 2>'" + out_dir + "/.gnuplot.err'";
-  int rc = std::system(cmd.c_str());
-  std::filesystem::remove(path);
-  if (rc != 0) {
-    std::string err;
-    (void)ReadFileToString(out_dir + "/.gnuplot.err", &err);
-    return Status::Internal("gnuplot failed: " + err);
-  }
-  std::filesystem::remove(out_dir + "/.gnuplot.err");
-  return Status::Ok();
-}
-
-}  // namespace
-
-namespace {
-
 // A learner curve per (run, algo): values per UAV in step order.
 using Series = std::map<std::pair<std::string, std::string>,
                         std::map<int, std::vector<double>>>;
@@ -258,14 +233,13 @@ Status PlotCurves(const std::vector<Recorder::CurvePoint>& pts,
   }
   dat.close();
   return Gnuplot(
-      "set terminal pngcairo size 1000,600 font ',11'\nset output '" + out +
-          "/curves.png'\n"
+      out,
+      GnuplotPng(out + "/curves.png", 1000, 600) +
           "set title 'Mean episode reward per UAV BS'\nset xlabel 'iteration'\n"
           "set ylabel 'mean episode reward (sum over the episode of r_m, "
           "Mbit/s)'\nset key top left box opaque\n"
           "set grid\nplot " +
-          plot_cmd + "\n",
-      out);
+          plot_cmd + "\n");
 }
 
 // boxplot.png: the sims' episode rewards per UAV (none: no figure).
@@ -281,18 +255,16 @@ Status PlotBoxes(const std::vector<Recorder::EpisodeRow>& eps,
   bd.close();
   if (nb == 0) return Status::Ok();
   return Gnuplot(
-      "set terminal pngcairo size 800,600 font ',11'\nset output '" + out +
-          "/boxplot.png'\n"
-          "set title 'Episode reward per UAV BS (all recorded "
-          "episodes)'\nset xlabel 'UAV BS'\n"
-          "set ylabel 'episode reward'\nset style fill solid 0.3\nset "
-          "boxwidth 0.5\nset grid y\n"
-          "set xtics 1\nset xrange [0.5:" +
-          std::to_string(max_uav) +
-          ".5]\nunset key\n"
-          "plot '" +
-          out + "/.box.dat' using (1):2:(0.5):1 with boxplot\n",
-      out);
+      out, GnuplotPng(out + "/boxplot.png", 800, 600) +
+               "set title 'Episode reward per UAV BS (all recorded "
+               "episodes)'\nset xlabel 'UAV BS'\n"
+               "set ylabel 'episode reward'\nset style fill solid 0.3\nset "
+               "boxwidth 0.5\nset grid y\n"
+               "set xtics 1\nset xrange [0.5:" +
+               std::to_string(max_uav) +
+               ".5]\nunset key\n"
+               "plot '" +
+               out + "/.box.dat' using (1):2:(0.5):1 with boxplot\n");
 }
 
 // trajectory.png: the UAV paths and GU paths of one worker's traced
@@ -338,8 +310,8 @@ Status PlotTrajectory(const WorkerTrace& w, const std::string& out) {
   }
   td.close();
   GAMATR_RETURN_IF_ERROR(Gnuplot(
-      "set terminal pngcairo size 800,800 font ',11'\nset output '" + out +
-          "/trajectory.png'\n"
+      out,
+      GnuplotPng(out + "/trajectory.png", 800, 800) +
           "set title 'Trajectories and pairing, worker " +
           std::to_string(w.worker) + ", iteration " +
           std::to_string(w.iteration) +
@@ -347,8 +319,7 @@ Status PlotTrajectory(const WorkerTrace& w, const std::string& out) {
           "(m)'\n"
           "set xrange [-100:100]\nset yrange [-100:100]\nset size "
           "square\nset grid\n" +
-          labels + "plot " + cmd + "\n",
-      out));
+          labels + "plot " + cmd + "\n"));
   std::filesystem::remove(out + "/.trace.dat");
   return Status::Ok();
 }

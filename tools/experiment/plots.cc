@@ -9,6 +9,7 @@
 #include <sstream>
 #include <vector>
 
+#include "common/gnuplot.h"
 #include "common/paths.h"
 #include "common/stats.h"
 
@@ -47,31 +48,18 @@ std::vector<double> Smooth(const std::vector<double>& v, int w) {
   return out;
 }
 
-// Runs gnuplot on `script`; the script and `data` are removed on success.
+// Runs gnuplot on `script` in the report folder; `data` (the script's data
+// file) is removed on success.
 Status RunGnuplot(const std::string& out, const std::string& script_text,
                   const std::string& data) {
-  const std::string script = out + "/report/.plot.gp";
-  const std::string err = out + "/report/.gnuplot.err";
-  std::ofstream(script) << script_text;
-  const int rc =
-      std::system(("gnuplot '" + script + "' 2>'" + err + "'").c_str());
-  if (rc != 0) {
-    std::string text;
-    (void)ReadFileToString(err, &text);
-    return Status::Internal("gnuplot failed: " + text);
-  }
-  fs::remove(script);
-  fs::remove(err);
+  GAMATR_RETURN_IF_ERROR(Gnuplot(out + "/report", script_text));
   fs::remove(data);
   return Status::Ok();
 }
 
 std::string Header(const std::string& png, int width, int height, int rows) {
-  std::ostringstream gp;
-  gp << "set terminal pngcairo size " << width << "," << height
-     << " font ',11'\nset termoption noenhanced\nset output '" << png
-     << "'\nset multiplot layout " << rows << ",1\nset grid\n";
-  return gp.str();
+  return GnuplotPng(png, width, height) + "set multiplot layout " +
+         std::to_string(rows) + ",1\nset grid\n";
 }
 
 struct TraceRow {
@@ -221,8 +209,7 @@ Status PlotProfile(const std::string& out, const std::string& scenario,
   }
   csv.close();
   std::ostringstream gp;
-  gp << "set terminal pngcairo size 900,520 font ',11'\nset termoption "
-     << "noenhanced\nset output '" << base << ".png'\nset grid\n"
+  gp << GnuplotPng(base + ".png", 900, 520) << "set grid\n"
      << "set datafile separator ','\nset key left bottom\nset title '"
      << scenario << ": performance profile (every run and UAV)'\n"
      << "set xlabel 'normalised reward tau (1: greedy-search)'\n"
@@ -233,9 +220,8 @@ Status PlotProfile(const std::string& out, const std::string& scenario,
        << " title '" << names[a] << "'";
   }
   gp << "\n";
-  // The CSV stays beside the figure (RunGnuplot removes only its data
-  // file, here none).
-  return RunGnuplot(out, gp.str(), out + "/report/.profile-none");
+  // The CSV stays beside the figure.
+  return Gnuplot(out + "/report", gp.str());
 }
 
 Status PlotTrajectory(const Grid& g, const std::string& out,
