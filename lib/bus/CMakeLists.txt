@@ -1,6 +1,13 @@
 # The message bus: the C++ layer over Cyclone DDS's C API, on the schemas
 # of proto/ (gamatr_proto, gamatr_topics).
 
+# Build trees from before proto/ had its own target generated the schemas
+# here; this directory is on the include path (bus/loopback_config.h), so a
+# stale copy would shadow proto/'s gamatr.pb.h and gamatr_topics.h and mix
+# two layouts of the messages in one binary.
+file(REMOVE ${CMAKE_CURRENT_BINARY_DIR}/gamatr.pb.h ${CMAKE_CURRENT_BINARY_DIR}/gamatr.pb.cc
+     ${CMAKE_CURRENT_BINARY_DIR}/gamatr_topics.h ${CMAKE_CURRENT_BINARY_DIR}/gamatr_topics.c)
+
 # The loopback config is compiled in, so tools need not locate deploy/.
 file(READ ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml GAMATR_LOOPBACK_XML)
 configure_file(loopback_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/bus/loopback_config.h @ONLY)
