@@ -37,7 +37,7 @@ bool ParseDouble(const std::string& s, double* out) {
 
 Status ImportRun(const fs::path& csv, const std::string& scenario,
                  const std::string& algo, const std::string& seed, Recorder* r,
-                 ImportStats* stats) {
+                 ImportStats* stats, int64_t* last_iteration) {
   std::ifstream in(csv);
   if (!in) return Status::IoError(csv.string() + ": cannot open");
   std::string line;
@@ -80,6 +80,7 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
                                      ": iteration '" + cells[it_col] +
                                      "' is not a whole number >= 0");
     }
+    *last_iteration = static_cast<int64_t>(it);
     for (const auto& [c, uav] : uav_cols) {
       double v = 0;
       if (!ParseDouble(cells[c], &v)) {
@@ -106,6 +107,104 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
   GAMATR_RETURN_IF_ERROR(r->RecordMetrics(ptrs));
   ++stats->runs;
   stats->metrics += static_cast<int64_t>(rows.size());
+  return Status::Ok();
+}
+
+// trace.csv of a run (gamatr-train --trace: "step,kind,id,x,y,z,uav" rows,
+// ids and uav 1-based) -> one EpisodeTrace per UAV, worker 0, tagged with
+// the run's last iteration. Its episode_reward is 0: the file does not
+// hold it.
+Status ImportTrace(const fs::path& csv, const std::string& run,
+                   int64_t iteration, Recorder* r, ImportStats* stats) {
+  std::ifstream in(csv);
+  if (!in) return Status::IoError(csv.string() + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line) || line != "step,kind,id,x,y,z,uav")
+    return Status::InvalidArgument(csv.string() +
+                                   ": header is not step,kind,id,x,y,z,uav");
+  struct Row {
+    int64_t step;
+    bool uav;
+    int id, owner;
+    double x, y, z;
+  };
+  std::vector<Row> rows;
+  std::vector<int64_t> steps;
+  int M = 0, N = 0;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    const std::vector<std::string> c = SplitCsv(line);
+    const std::string where = csv.string() + ":" + std::to_string(n);
+    double v[6];
+    const int num[6] = {0, 2, 3, 4, 5, 6};
+    bool ok = c.size() == 7 && (c[1] == "uav" || c[1] == "gu");
+    for (int k = 0; ok && k < 6; ++k) ok = ParseDouble(c[num[k]], &v[k]);
+    if (!ok || v[1] < 1 || v[5] < 1 || v[1] > 65536 || v[5] > 65536)
+      return Status::InvalidArgument(where + ": not a trace row: '" + line +
+                                     "'");
+    Row row{static_cast<int64_t>(v[0]),
+            c[1] == "uav",
+            static_cast<int>(v[1]),
+            static_cast<int>(v[5]),
+            v[2],
+            v[3],
+            v[4]};
+    (row.uav ? M : N) = std::max(row.uav ? M : N, row.id);
+    if (steps.empty() || steps.back() != row.step) steps.push_back(row.step);
+    rows.push_back(row);
+  }
+  const size_t T = steps.size();
+  if (T == 0 || M == 0 || N == 0 || rows.size() != T * (M + N))
+    return Status::InvalidArgument(csv.string() +
+                                   ": not every step has every UAV and GU");
+  std::vector<msg::EpisodeTrace> traces(M);
+  for (int m = 0; m < M; ++m) {
+    msg::EpisodeTrace& t = traces[m];
+    t.set_run(run);
+    t.set_agent(static_cast<uint32_t>(m));
+    t.set_iteration(iteration);
+    t.set_num_gus(static_cast<uint32_t>(N));
+    t.mutable_pairing()->assign(T * N, '\0');
+  }
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const Row& row = rows[i];
+    const size_t s = i / (M + N);
+    const int pos = static_cast<int>(i % (M + N));
+    if (row.uav != (pos < M) || row.id != (pos < M ? pos : pos - M) + 1)
+      return Status::InvalidArgument(
+          csv.string() + ": step " + std::to_string(row.step) +
+          ": rows not in order (UAVs 1..M, then GUs 1..N)");
+    if (row.step != steps[s])
+      return Status::InvalidArgument(csv.string() + ": step " +
+                                     std::to_string(row.step) +
+                                     " out of order");
+    if (row.uav) {
+      msg::EpisodeTrace& t = traces[row.id - 1];
+      for (double v : {row.x, row.y, row.z})
+        t.add_uav_xyz(static_cast<float>(v));
+      continue;
+    }
+    for (msg::EpisodeTrace& t : traces) {
+      t.add_gu_xy(static_cast<float>(row.x));
+      t.add_gu_xy(static_cast<float>(row.y));
+    }
+    if (row.owner > M)
+      return Status::InvalidArgument(
+          csv.string() + ": GU " + std::to_string(row.id) + " served by UAV " +
+          std::to_string(row.owner) + " of " + std::to_string(M));
+    msg::EpisodeTrace& o = traces[row.owner - 1];
+    (*o.mutable_pairing())[s * N + row.id - 1] = 1;
+    if (s == 0) o.add_pairing_start(static_cast<uint32_t>(row.id - 1));
+    if (s + 1 == T) o.add_pairing_end(static_cast<uint32_t>(row.id - 1));
+  }
+  for (const msg::EpisodeTrace& t : traces) {
+    if (t.uav_xyz_size() != static_cast<int>(3 * T))
+      return Status::InvalidArgument(csv.string() + ": UAV " +
+                                     std::to_string(t.agent() + 1) +
+                                     " is not at every step");
+    GAMATR_RETURN_IF_ERROR(r->RecordTrace(t));
+  }
+  ++stats->traces;
   return Status::Ok();
 }
 
@@ -136,9 +235,18 @@ Status ImportGrid(const std::string& grid_dir, Recorder* r,
         if (name.size() < 2 || name[0] != 's') continue;
         const fs::path csv = sd / "train.csv";
         if (!fs::exists(csv)) continue;
+        int64_t last = 0;
         GAMATR_RETURN_IF_ERROR(ImportRun(csv, sc.filename().string(),
                                          al.filename().string(), name.substr(1),
-                                         r, stats));
+                                         r, stats, &last));
+        const fs::path trace = sd / "trace.csv";
+        if (fs::exists(trace)) {
+          GAMATR_RETURN_IF_ERROR(ImportTrace(trace,
+                                             sc.filename().string() + "/" +
+                                                 al.filename().string() + "/" +
+                                                 name,
+                                             last, r, stats));
+        }
       }
     }
   }

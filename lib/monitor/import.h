@@ -3,8 +3,11 @@
 // grid's runs: DIR/runs/<scenario>/<algo>/s<seed>/train.csv, one row per
 // iteration, columns `iteration` and `reward_uav<m>` (m = 1..M). Each row
 // becomes the learner's mean_episode_reward of run <scenario>/<algo>/s<seed>
-// (labels run, algo, scenario, seed, uav). Runs without a train.csv (the
-// built-in policies) are skipped. Importing again inserts nothing twice.
+// (labels run, algo, scenario, seed, uav). A run's trace.csv (the last
+// steps of an evaluation episode, gamatr-train --trace) becomes one
+// EpisodeTrace per UAV of worker 0 at the run's last iteration, so the
+// dashboard shows its trajectories. Runs without a train.csv (the built-in
+// policies) are skipped. Importing again inserts nothing twice.
 // Thread safety: as the Recorder.
 #ifndef GAMATR_MONITOR_IMPORT_H_
 #define GAMATR_MONITOR_IMPORT_H_
@@ -19,6 +22,7 @@ namespace gamatr::monitor {
 struct ImportStats {
   int runs = 0;         // train.csv files read
   int64_t metrics = 0;  // mean_episode_reward samples recorded
+  int traces = 0;       // trace.csv files read
 };
 
 // Errors name the file, its line and the column.

@@ -373,6 +373,13 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
         header + "1,400,10,20\n2,800,11,21\n");
   write("runs/paper-2x8/matr/s2/train.csv", header + "1,400,12,22\n");
   write("runs/paper-2x8/greedy/s1/rollout.txt", "a built-in policy\n");
+  // Two steps of 2 UAVs and 3 GUs: GU 2 moves from UAV 2 to UAV 1.
+  write("runs/paper-2x8/matr/s1/trace.csv",
+        "step,kind,id,x,y,z,uav\n"
+        "9,uav,1,1,2,10,1\n9,uav,2,-1,-2,12,2\n"
+        "9,gu,1,5,5,0,1\n9,gu,2,6,6,0,2\n9,gu,3,7,7,0,2\n"
+        "10,uav,1,1.5,2.5,10,1\n10,uav,2,-1.5,-2.5,12,2\n"
+        "10,gu,1,5,5.5,0,1\n10,gu,2,6,6.5,0,1\n10,gu,3,7,7.5,0,2\n");
   Recorder r;
   ASSERT_TRUE(Recorder::Open(TempDb("import"), &r).ok());
   ImportStats st;
@@ -387,7 +394,25 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
   EXPECT_EQ(j[0]["runs"],
             nlohmann::json({"paper-2x8/matr/s1", "paper-2x8/matr/s2"}));
   EXPECT_DOUBLE_EQ(j[0]["points"][0][1].get<double>(), 11);
+  EXPECT_EQ(st.traces, 1);
+  const auto tj = nlohmann::json::parse(TraceJson(r));
+  ASSERT_EQ(tj.size(), 1u);
+  EXPECT_EQ(tj[0]["run"], "paper-2x8/matr/s1");
+  EXPECT_EQ(tj[0]["iteration"], 2);  // the run's last iteration
+  EXPECT_EQ(tj[0]["steps"], 2);
+  EXPECT_EQ(tj[0]["uavs"][1]["path"], nlohmann::json({{-1, -2}, {-1.5, -2.5}}));
+  EXPECT_EQ(tj[0]["gus"][1], nlohmann::json({{6, 6}, {6, 6.5}}));
+  EXPECT_EQ(tj[0]["start_owner"], nlohmann::json({0, 1, 1}));
+  EXPECT_EQ(tj[0]["end_owner"], nlohmann::json({0, 0, 1}));
+  EXPECT_EQ(tj[0]["owner"], nlohmann::json({{0, 1, 1}, {0, 0, 1}}));
+  EXPECT_EQ(r.Count("traces"), 2);
 
+  write("runs/paper-2x8/matr/s1/trace.csv",
+        "step,kind,id,x,y,z,uav\n9,uav,1,1,2,10,1\n9,gu,1,5,5,0,3\n");
+  Status bad = ImportGrid(grid.string(), &r, &st);
+  EXPECT_NE(bad.message().find("s1/trace.csv"), std::string::npos)
+      << bad.message();
+  fs::remove(grid / "runs/paper-2x8/matr/s1/trace.csv");
   write("runs/paper-2x8/matr/s3/train.csv", header + "1,400,x,22\n");
   Status s = ImportGrid(grid.string(), &r, &st);
   EXPECT_FALSE(s.ok());
