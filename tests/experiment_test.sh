@@ -73,7 +73,8 @@ check "monitor import exit" test $? -eq 0
 check "monitor report exit" test $? -eq 0
 check "monitor report table" grep -q hatrpo "$work/mrep/table.md"
 check "monitor report curves png" bash -c "head -c 8 '$work/mrep/curves.png' | grep -q PNG"
-check "monitor import traces" grep -qE ', 4 traces from' "$work/import.log"
+check "monitor import traces" grep -qE ', 4 traces, [1-9][0-9]* episode rewards from' "$work/import.log"
+check "monitor report box png" bash -c "head -c 8 '$work/mrep/boxplot.png' | grep -q PNG"
 check "monitor report trajectory png" bash -c "head -c 8 '$work/mrep/trajectory.png' | grep -q PNG"
 check "monitor report leaves no script" test ! -e "$work/mrep/.plot.gp"
 # The normalised scores: with 2 seeds the IQM is the mean, so hatrpo's UAV 1

@@ -24,6 +24,30 @@ check "windows banner" has "$out" 'rollout_steps=5 '
 check "windows rows" test "$(grep -c '^iter ' <<< "$out")" -eq 2
 check "windows csv env_steps" test "$(tail -1 "$work/w.csv" | cut -d, -f2)" = 20
 
+# --episodes-csv: 8 iterations of 5-step windows are 2 episodes of 20 steps
+# in 2 envs: 4 rows. An episode's mean over the envs is the mean of the
+# curve's reward over its 4 windows (each window's rate times 20 steps);
+# a resume mid-episode (after iteration 6) drops nothing it kept and adds
+# no incomplete episode.
+out=$("$B" "${tiny[@]}" --algo ippo --iterations 8 --set train.rollout_steps=5 \
+      --csv "$work/e.csv" --episodes-csv "$work/e-ep.csv" 2>&1)
+check "episodes exit" test $? -eq 0
+check "episodes header" test "$(head -1 "$work/e-ep.csv")" = "iteration,episode,env,reward_uav1,reward_uav2"
+check "episodes rows" test "$(cut -d, -f1-3 "$work/e-ep.csv" | tail -n +2 | tr '\n' ' ')" = "4,0,0 4,0,1 8,1,0 8,1,1 "
+for ep in 0 1; do
+  check "episode $ep mean matches the curve" awk -F, -v ep="$ep" '
+    FNR == 1 { next }
+    FILENAME ~ /e-ep.csv$/ { if ($2 == ep) { s1 += $4; s2 += $5; n++ } next }
+    { if ($1 > 4 * ep && $1 <= 4 * ep + 4) { c1 += $8; c2 += $9; k++ } }
+    END { d1 = s1 / n - c1 / k; d2 = s2 / n - c2 / k
+          exit !(n == 2 && k == 4 && d1 * d1 < 1e-4 && d2 * d2 < 1e-4) }' "$work/e-ep.csv" "$work/e.csv"
+done
+"$B" "${tiny[@]}" --algo ippo --iterations 6 --set train.rollout_steps=5 --csv "$work/r.csv" \
+  --episodes-csv "$work/r-ep.csv" --checkpoint "$work/r.pt" > /dev/null 2>&1
+"$B" "${tiny[@]}" --algo ippo --iterations 6 --set train.rollout_steps=5 --csv "$work/r.csv" \
+  --episodes-csv "$work/r-ep.csv" --resume "$work/r.pt" > /dev/null 2>&1
+check "episodes after a resume" test "$(cut -d, -f1-3 "$work/r-ep.csv" | tail -n +2 | tr '\n' ' ')" = "4,0,0 4,0,1 12,2,0 12,2,1 "
+
 out=$("$B" "${tiny[@]}" --algo hatrpo --iterations 1 --set reward=system --csv "$work/s.csv" 2>&1)
 check "system exit" test $? -eq 0
 check "system reward shared" bash -c "grep '^final_mean' <<< '$out' | awk '{ exit !(\$2 == \$3) }'"

@@ -208,6 +208,64 @@ Status ImportTrace(const fs::path& csv, const std::string& run,
   return Status::Ok();
 }
 
+// episodes.csv of a run (gamatr-train --episodes-csv: iteration, episode,
+// env, reward_uav<m>) -> the sims' episode_reward metrics of worker 0, one
+// per env, episode and UAV, so the episodes table (the box plots) holds
+// every training episode.
+Status ImportEpisodes(const fs::path& csv, const std::string& run, Recorder* r,
+                      ImportStats* stats) {
+  std::ifstream in(csv);
+  if (!in) return Status::IoError(csv.string() + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line) || line.rfind("iteration,episode,env,", 0) != 0)
+    return Status::InvalidArgument(
+        csv.string() + ": header is not iteration,episode,env,reward_uav...");
+  const std::vector<std::string> header = SplitCsv(line);
+  for (size_t c = 3; c < header.size(); ++c) {
+    if (header[c] != "reward_uav" + std::to_string(c - 2))
+      return Status::InvalidArgument(csv.string() + ": header column '" +
+                                     header[c] + "' is not reward_uav" +
+                                     std::to_string(c - 2));
+  }
+  std::vector<msg::Metric> rows;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.empty()) continue;
+    const std::vector<std::string> c = SplitCsv(line);
+    const std::string where = csv.string() + ":" + std::to_string(n);
+    double v[3] = {0, 0, 0};
+    bool ok = c.size() == header.size();
+    for (int k = 0; ok && k < 3; ++k)
+      ok = ParseDouble(c[k], &v[k]) && v[k] >= 0 &&
+           v[k] == static_cast<double>(static_cast<int64_t>(v[k]));
+    if (!ok)
+      return Status::InvalidArgument(where + ": not an episode row: '" + line +
+                                     "'");
+    for (size_t k = 3; k < c.size(); ++k) {
+      double reward = 0;
+      if (!ParseDouble(c[k], &reward))
+        return Status::InvalidArgument(where + ": " + header[k] + " '" + c[k] +
+                                       "' is not a number");
+      const int uav = static_cast<int>(k - 2);
+      msg::Metric m;
+      m.set_source("sim/0/" + std::to_string(uav - 1));
+      m.set_name(mt::kEpisodeReward);
+      m.set_step(static_cast<int64_t>(v[1]));
+      m.set_value(reward);
+      auto& l = *m.mutable_labels();
+      l[lb::kRun] = run;
+      l[lb::kWorker] = "0";
+      l[lb::kEnv] = std::to_string(static_cast<int64_t>(v[2]));
+      l[lb::kUav] = std::to_string(uav);
+      rows.push_back(std::move(m));
+    }
+  }
+  std::vector<const msg::Metric*> ptrs;
+  for (const msg::Metric& m : rows) ptrs.push_back(&m);
+  GAMATR_RETURN_IF_ERROR(r->RecordMetrics(ptrs));
+  stats->episodes += static_cast<int64_t>(rows.size());
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ImportGrid(const std::string& grid_dir, Recorder* r,
@@ -239,6 +297,11 @@ Status ImportGrid(const std::string& grid_dir, Recorder* r,
         GAMATR_RETURN_IF_ERROR(ImportRun(csv, sc.filename().string(),
                                          al.filename().string(), name.substr(1),
                                          r, stats, &last));
+        const std::string run_name =
+            sc.filename().string() + "/" + al.filename().string() + "/" + name;
+        const fs::path episodes = sd / "episodes.csv";
+        if (fs::exists(episodes))
+          GAMATR_RETURN_IF_ERROR(ImportEpisodes(episodes, run_name, r, stats));
         const fs::path trace = sd / "trace.csv";
         if (fs::exists(trace)) {
           GAMATR_RETURN_IF_ERROR(ImportTrace(trace,

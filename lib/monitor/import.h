@@ -6,7 +6,9 @@
 // (labels run, algo, scenario, seed, uav). A run's trace.csv (the last
 // steps of an evaluation episode, gamatr-train --trace) becomes one
 // EpisodeTrace per UAV of worker 0 at the run's last iteration, so the
-// dashboard shows its trajectories. Runs without a train.csv (the built-in
+// dashboard shows its trajectories; its episodes.csv (gamatr-train
+// --episodes-csv) fills the episodes table, one row per training episode,
+// env and UAV (the box plots). Runs without a train.csv (the built-in
 // policies) are skipped. Importing again inserts nothing twice.
 // Thread safety: as the Recorder.
 #ifndef GAMATR_MONITOR_IMPORT_H_
@@ -20,9 +22,10 @@
 namespace gamatr::monitor {
 
 struct ImportStats {
-  int runs = 0;         // train.csv files read
-  int64_t metrics = 0;  // mean_episode_reward samples recorded
-  int traces = 0;       // trace.csv files read
+  int runs = 0;          // train.csv files read
+  int64_t metrics = 0;   // mean_episode_reward samples recorded
+  int traces = 0;        // trace.csv files read
+  int64_t episodes = 0;  // episode rewards recorded (per env and UAV)
 };
 
 // Errors name the file, its line and the column.

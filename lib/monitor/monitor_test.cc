@@ -373,6 +373,9 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
         header + "1,400,10,20\n2,800,11,21\n");
   write("runs/paper-2x8/matr/s2/train.csv", header + "1,400,12,22\n");
   write("runs/paper-2x8/greedy/s1/rollout.txt", "a built-in policy\n");
+  write("runs/paper-2x8/matr/s1/episodes.csv",
+        "iteration,episode,env,reward_uav1,reward_uav2\n"
+        "2,0,0,100.5,7\n2,0,1,99.5,9\n");
   // Two steps of 2 UAVs and 3 GUs: GU 2 moves from UAV 2 to UAV 1.
   write("runs/paper-2x8/matr/s1/trace.csv",
         "step,kind,id,x,y,z,uav\n"
@@ -387,7 +390,7 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
   EXPECT_EQ(st.runs, 2);
   EXPECT_EQ(st.metrics, 6);
   ASSERT_TRUE(ImportGrid(grid.string(), &r, &st).ok());  // again: no dups
-  EXPECT_EQ(r.Count("metrics"), 6);
+  EXPECT_EQ(r.Count("metrics"), 10);  // 6 curve points, 4 episode rewards
   const auto j = nlohmann::json::parse(GroupsJson(r));
   ASSERT_EQ(j.size(), 2u);  // matr UAV 1 and 2
   EXPECT_EQ(j[0]["algo"], "matr");
@@ -406,7 +409,21 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
   EXPECT_EQ(tj[0]["end_owner"], nlohmann::json({0, 0, 1}));
   EXPECT_EQ(tj[0]["owner"], nlohmann::json({{0, 1, 1}, {0, 0, 1}}));
   EXPECT_EQ(r.Count("traces"), 2);
+  EXPECT_EQ(st.episodes, 4);
+  const auto bj = nlohmann::json::parse(BoxJson(r));
+  ASSERT_EQ(bj.size(), 2u);  // s1's UAV 1 and 2
+  EXPECT_EQ(bj[0]["run"], "paper-2x8/matr/s1");
+  EXPECT_EQ(bj[0]["algo"], "matr");
+  EXPECT_EQ(bj[0]["rewards"], nlohmann::json({100.5, 99.5}));
+  EXPECT_EQ(bj[1]["rewards"], nlohmann::json({7, 9}));
 
+  write("runs/paper-2x8/matr/s2/episodes.csv",
+        "iteration,episode,env,reward_uav1\n1,0,x,3\n");
+  Status bad_episode = ImportGrid(grid.string(), &r, &st);
+  EXPECT_NE(bad_episode.message().find("s2/episodes.csv:2: not an episode row"),
+            std::string::npos)
+      << bad_episode.message();
+  fs::remove(grid / "runs/paper-2x8/matr/s2/episodes.csv");
   write("runs/paper-2x8/matr/s1/trace.csv",
         "step,kind,id,x,y,z,uav\n9,uav,1,1,2,10,1\n9,gu,1,5,5,0,3\n");
   Status bad = ImportGrid(grid.string(), &r, &st);

@@ -58,9 +58,10 @@ int RunImport(const std::string& grid, const std::string& db) {
   if (s.ok()) s = mon::ImportGrid(grid, &rec, &st);
   if (!s.ok()) return Fail(s, 2);
   std::printf(
-      "import: %d runs, %lld reward samples, %d traces from %s into %s\n",
-      st.runs, static_cast<long long>(st.metrics), st.traces, grid.c_str(),
-      db.c_str());
+      "import: %d runs, %lld reward samples, %d traces, %lld episode rewards "
+      "from %s into %s\n",
+      st.runs, static_cast<long long>(st.metrics), st.traces,
+      static_cast<long long>(st.episodes), grid.c_str(), db.c_str());
   return 0;
 }
 

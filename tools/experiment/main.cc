@@ -101,7 +101,8 @@ Job TrainJob(const Grid& g, const std::string& dir, const std::string& scenario,
             // About 100 checkpoints per run: a killed run loses at most
             // 1 % of its iterations.
             std::to_string(std::max<int64_t>(1, plan.iterations / 100)),
-            "--trace", dir + "/trace.csv"};
+            "--trace", dir + "/trace.csv", "--episodes-csv",
+            dir + "/episodes.csv"};
   if (fs::exists(ckpt)) {
     j.argv.push_back("--resume");
     j.argv.push_back(ckpt);

@@ -226,7 +226,7 @@ struct TrainFlags {
   std::string against, deviation, br_init = "own";
   int br_uav = 0, eval_episodes = 8;
   uint64_t eval_seed = kEvalSeed;
-  std::string trace_path;
+  std::string trace_path, episodes_path;
   int trace_steps = 25;
   bool evaluate = false;
   int bench_update = 0;
@@ -276,6 +276,10 @@ void AddFlags(CLI::App& app, TrainFlags* f) {
   app.add_option("--trace", f->trace_path,
                  "after training, write the positions and pairing of the "
                  "last --trace-steps steps of one evaluation episode (CSV)");
+  app.add_option("--episodes-csv", f->episodes_path,
+                 "write every training episode's reward per UAV: one row "
+                 "per env when its episode ends (iteration, episode, env, "
+                 "reward_uav1..M)");
   app.add_option("--trace-steps", f->trace_steps,
                  "steps in the --trace file (default 25; at most T_max)");
   app.add_flag("--evaluate", f->evaluate,
@@ -364,6 +368,7 @@ void CheckFlags(const CLI::App& app, const TrainFlags& f, const Run& run) {
       {"--csv", &f.csv_path},
       {"--checkpoint", &f.ckpt_path},
       {"--trace", &f.trace_path},
+      {"--episodes-csv", &f.episodes_path},
       {"--dump-first-batch", &f.dump_path}};
   for (const auto& [flag, path] : outputs)
     if (!path->empty()) Check(gamatr::CheckWritableFile(flag, *path));
@@ -498,6 +503,54 @@ class CurveCsv {
   int64_t env_steps_ = 0;
 };
 
+// Every training episode's reward per UAV: the envs' rewards summed over
+// the windows of an episode, one row per env when it ends. An episode whose
+// first window this process did not collect (a resume mid-episode) is not
+// written. Resuming drops rows past the checkpoint, as CurveCsv does.
+class EpisodeCsv {
+ public:
+  EpisodeCsv(const std::string& path, bool resume, int64_t iteration, int M)
+      : M_(M) {
+    const bool append = resume && std::filesystem::exists(path);
+    if (append) TrimCsv(path, iteration);
+    out_.open(path, append ? std::ios::app : std::ios::trunc);
+    if (!out_) throw Failure{1, path + ": cannot open for writing"};
+    if (append) return;
+    out_ << "iteration,episode,env";
+    for (int m = 0; m < M; ++m) out_ << ",reward_uav" << m + 1;
+    out_ << "\n";
+  }
+  // The batch of `iteration` (1-based, as in the curve) over window `w`.
+  void Add(const rl::RolloutBatch& b, const rl::RolloutWindow& w,
+           int64_t iteration) {
+    if (w.first_step == 0) {
+      sums_.assign(static_cast<size_t>(b.E) * M_, 0.0);
+      started_ = true;
+    }
+    if (!started_) return;
+    for (int t = 0; t < b.T; ++t)
+      for (int e = 0; e < b.E; ++e)
+        for (int m = 0; m < M_; ++m)
+          sums_[static_cast<size_t>(e) * M_ + m] +=
+              b.reward[b.StepIndex(t, e, m)];
+    if (!w.ends_episode()) return;
+    for (int e = 0; e < b.E; ++e) {
+      out_ << iteration << "," << w.episode << "," << e;
+      for (int m = 0; m < M_; ++m)
+        out_ << "," << sums_[static_cast<size_t>(e) * M_ + m];
+      out_ << "\n";
+    }
+    out_.flush();
+    started_ = false;
+  }
+
+ private:
+  int M_;
+  std::ofstream out_;
+  std::vector<double> sums_;
+  bool started_ = false;
+};
+
 // One iteration's progress line.
 void PrintIteration(int64_t iteration, double sps,
                     const std::vector<double>& reward, double critic_loss,
@@ -518,7 +571,7 @@ void PrintIteration(int64_t iteration, double sps,
 // iteration's mean episode reward per agent.
 std::vector<double> Train(const TrainFlags& f, const Run& run,
                           rl::Learner* learner, rl::InProcessSource* source,
-                          CurveCsv* csv) {
+                          CurveCsv* csv, EpisodeCsv* episodes) {
   const int M = run.params.M;
   std::vector<double> last_reward;
   const int64_t start_iter = learner->iteration();
@@ -528,6 +581,11 @@ std::vector<double> Train(const TrainFlags& f, const Run& run,
     auto t0 = std::chrono::steady_clock::now();
     rl::RolloutBatch batch;
     Check(source->Collect(learner->iteration(), learner->version(), &batch), 1);
+    if (episodes) {
+      episodes->Add(batch,
+                    rl::WindowOf(it, run.opts.rollout_steps, run.params.T_max),
+                    it + 1);
+    }
     if (!f.dump_path.empty() && it == start_iter)
       Check(rl::WriteBatchDump(batch, f.dump_path), 1);
     if (!f.dump_dir.empty())
@@ -605,8 +663,14 @@ void RunTrain(const CLI::App& app, TrainFlags f) {
       run.opts.algo.c_str(), run.scenario.c_str(), params.M, params.N,
       params.T_max, run.opts.envs, rl::RolloutSteps(run.opts, params.T_max),
       static_cast<unsigned long long>(run.seed));
+  std::unique_ptr<EpisodeCsv> episodes;
+  if (!f.episodes_path.empty()) {
+    episodes =
+        std::make_unique<EpisodeCsv>(f.episodes_path, !f.resume_path.empty(),
+                                     learner->iteration(), params.M);
+  }
   const std::vector<double> last_reward =
-      Train(f, run, learner.get(), source.get(), &csv);
+      Train(f, run, learner.get(), source.get(), &csv, episodes.get());
   if (!f.ckpt_path.empty()) Check(learner->Save(f.ckpt_path), 1);
   std::printf("csv: %s\n", csv.path().c_str());
   if (!f.ckpt_path.empty())
