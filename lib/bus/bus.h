@@ -30,12 +30,10 @@
 
 #include "bus/qos.h"
 #include "bus/topics.h"
+#include "bus/domain.h"
 #include "common/status.h"
 
 namespace gamatr::bus {
-
-// The largest DDS domain id (the spec's port mapping leaves room for 230).
-constexpr uint32_t kMaxDomainId = 230;
 
 struct BusOptions {
   uint32_t domain_id = 0;  // 0..kMaxDomainId

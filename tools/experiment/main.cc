@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/domain.h"
 #include "common/cli.h"
 #include "common/paths.h"
 #include "common/process.h"
@@ -46,11 +47,16 @@ namespace {
 using gamatr::tool::Check;
 using gamatr::tool::Failure;
 
+// A distributed grid's runs use kDomains DDS domains from --domain-base, in
+// turn.
+constexpr int kDomains = 80;
+constexpr int kMaxDomainId = static_cast<int>(gamatr::bus::kMaxDomainId);
+
 struct RunOptions {
   int jobs = 2;
   std::string bin;        // gamatr-train, gamatr-env (and the services)
   std::string launcher;   // deploy/gamatr-launch, for a distributed grid
-  int domain_base = 150;  // distributed run k: DDS domain base + k % 80
+  int domain_base = 150;  // distributed run k: DDS domain base + k % kDomains
 };
 
 void AppendSets(const Grid& g, std::vector<std::string>* argv) {
@@ -133,7 +139,7 @@ Job LaunchJob(const Grid& g, const std::string& dir,
             "--envs", std::to_string(g.envs / g.workers), "--iterations",
             std::to_string(plan.iterations), "--run-dir", run,
             // A DDS domain of its own per concurrent run; any HTTP port.
-            "--domain", std::to_string(o.domain_base + index % 80),
+            "--domain", std::to_string(o.domain_base + index % kDomains),
             "--http-port", "0"};
   AppendSets(g, &j.argv);
   return j;
@@ -643,8 +649,9 @@ Grid GridOf(const GridFlags& f, bool distributed, RunOptions* ro) {
       throw Failure{2, "--distributed: must be >= 1 and divide --envs (" +
                            std::to_string(f.envs) + ")"};
     }
-    if (ro->domain_base < 0 || ro->domain_base + 79 > 232)
-      throw Failure{2, "--domain-base: must be in 0..153"};
+    if (ro->domain_base < 0 || ro->domain_base + kDomains - 1 > kMaxDomainId)
+      throw Failure{2, "--domain-base: must be in 0.." +
+                           std::to_string(kMaxDomainId - kDomains + 1)};
     if (ro->launcher.empty())
       ro->launcher = ro->bin + "/../../deploy/gamatr-launch";
     if (access(ro->launcher.c_str(), X_OK) != 0)
@@ -704,7 +711,7 @@ void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
                   "build)");
   run->add_option("--domain-base", ro->domain_base,
                   "distributed: the DDS domain of the first run; run k "
-                  "uses base + k % 80 (default 150)");
+                  "uses base + k % 80 (default 150, at most 151)");
 }
 
 void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
