@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
+#include "bus/domain.h"
 #include "bus/qos.h"
 #include "bus/topics.h"
-#include "bus/domain.h"
 #include "common/status.h"
 
 namespace gamatr::bus {

@@ -73,8 +73,8 @@ Status Recorder::Open(const std::string& path, Recorder* out) {
         path + ": cannot open database: " + sqlite3_errmsg(out->db_));
   }
   if (sqlite3_busy_timeout(out->db_, kBusyTimeoutMs) != SQLITE_OK) {
-    return Status::IoError(path + ": cannot set the busy timeout: " +
-                           sqlite3_errmsg(out->db_));
+    return Status::IoError(
+        path + ": cannot set the busy timeout: " + sqlite3_errmsg(out->db_));
   }
   GAMATR_RETURN_IF_ERROR(
       out->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));

@@ -250,7 +250,7 @@ TEST(TrustRegionTest, RejectedStepRestoresParameters) {
   torch::Tensor old_flat = FlatParams(params);
   TrustRegionOptions o;
   o.kl_threshold = 0.01;  // the bound these cases were built for
-  o.accept_ratio = 1e9;  // unreachable
+  o.accept_ratio = 1e9;   // unreachable
   TrustRegionResult r = TrustRegionStep(
       params, [&] { return f.Surrogate(); }, [&] { return f.Kl(); }, nullptr,
       o);
