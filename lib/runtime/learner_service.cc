@@ -17,8 +17,6 @@ namespace gamatr::runtime {
 
 namespace metrics = bus::metrics;
 
-namespace {}  // namespace
-
 Status LearnerServiceOptions::Validate() const {
   GAMATR_RETURN_IF_ERROR(train.Validate());
   if (iterations < 0)
