@@ -95,6 +95,27 @@ TEST(MonitorTest, RecorderRoundTripOnARealFile) {
   EXPECT_TRUE(r.IntegrityCheck().ok());
 }
 
+// An episode metric whose worker, env or uav label is not a small integer
+// (garbled traffic, another tool) is kept in the metrics table and names
+// no episodes cell; it never throws.
+TEST(MonitorTest, EpisodeLabelsThatAreNotIntegersFillNoCell) {
+  const std::string db = TempDb("badlabel");
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(db, &r).ok());
+  int step = 1;
+  for (const char* key : {"worker", "env", "uav"}) {
+    for (const char* v : {"99999999999999999999999", "x", "-3", "1e3", ""}) {
+      msg::Metric m = SimEpisode(step++, 0, 1, 5);
+      (*m.mutable_labels())[key] = v;
+      EXPECT_NO_THROW(EXPECT_TRUE(r.RecordMetric(m).ok())) << key << "=" << v;
+    }
+  }
+  ASSERT_TRUE(r.RecordMetric(SimEpisode(step, 1, 2, 5)).ok());
+  EXPECT_EQ(r.Count("metrics"), step);
+  // The env label empty is no episode metric either; only the last counts.
+  EXPECT_EQ(r.Count("episodes"), 1);
+}
+
 TEST(MonitorTest, RestartedRecorderDoesNotDuplicate) {
   const std::string db = TempDb("dup");
   for (int pass = 0; pass < 3; ++pass) {  // three monitor lives, same history

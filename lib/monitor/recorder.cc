@@ -1,6 +1,8 @@
 #include "monitor/recorder.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -38,6 +40,16 @@ std::string HistogramText(const msg::Metric& m) {
 }
 
 using bus::metrics::Label;
+
+// A label's value as an integer in [lo, hi]; false if it is not one whole.
+bool LabelInt(const msg::Metric& m, const char* key, int64_t lo, int64_t hi,
+              int64_t* out) {
+  const std::string v = Label(m, key);
+  const char* end = v.data() + v.size();
+  auto [p, ec] = std::from_chars(v.data(), end, *out);
+  return ec == std::errc() && p == end && !v.empty() && *out >= lo &&
+         *out <= hi;
+}
 namespace mt = bus::metrics;
 namespace lb = bus::metrics::label;
 
@@ -216,34 +228,43 @@ Status Recorder::RecordMetrics(const std::vector<const msg::Metric*>& ms) {
 
 Status Recorder::InsertMetric(const msg::Metric& m) {
   const std::string run = Label(m, lb::kRun);
-  {
-    Stmt st;
-    GAMATR_RETURN_IF_ERROR(
-        Prepare("INSERT OR IGNORE INTO metrics(run, source, name, step, "
-                "labels, wall_time, value, uav, histogram)"
-                " VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                &st));
-    const std::string labels = LabelsText(m);
-    sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st.s, 2, m.source().c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_text(st.s, 3, m.name().c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st.s, 4, m.step());
-    sqlite3_bind_text(st.s, 5, labels.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_double(st.s, 6, m.wall_time());
-    sqlite3_bind_double(st.s, 7, m.value());
-    const std::string uav = Label(m, lb::kUav);
-    if (uav.empty())
-      sqlite3_bind_null(st.s, 8);
-    else
-      sqlite3_bind_int64(st.s, 8, std::atoll(uav.c_str()));
-    const std::string hist = HistogramText(m);
-    if (hist.empty())
-      sqlite3_bind_null(st.s, 9);
-    else
-      sqlite3_bind_text(st.s, 9, hist.c_str(), -1, SQLITE_TRANSIENT);
-    if (sqlite3_step(st.s) != SQLITE_DONE)
-      return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
-  }
+  GAMATR_RETURN_IF_ERROR(InsertMetricRow(m, run));
+  GAMATR_RETURN_IF_ERROR(InsertEpisodeCell(m, run));
+  return InsertRunOf(m, run);
+}
+
+Status Recorder::InsertMetricRow(const msg::Metric& m, const std::string& run) {
+  Stmt st;
+  GAMATR_RETURN_IF_ERROR(
+      Prepare("INSERT OR IGNORE INTO metrics(run, source, name, step, "
+              "labels, wall_time, value, uav, histogram)"
+              " VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?)",
+              &st));
+  const std::string labels = LabelsText(m);
+  sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st.s, 2, m.source().c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st.s, 3, m.name().c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st.s, 4, m.step());
+  sqlite3_bind_text(st.s, 5, labels.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_double(st.s, 6, m.wall_time());
+  sqlite3_bind_double(st.s, 7, m.value());
+  int64_t uav = 0;
+  if (LabelInt(m, lb::kUav, INT64_MIN, INT64_MAX, &uav))
+    sqlite3_bind_int64(st.s, 8, uav);
+  else
+    sqlite3_bind_null(st.s, 8);
+  const std::string hist = HistogramText(m);
+  if (hist.empty())
+    sqlite3_bind_null(st.s, 9);
+  else
+    sqlite3_bind_text(st.s, 9, hist.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st.s) != SQLITE_DONE)
+    return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  return Status::Ok();
+}
+
+Status Recorder::InsertEpisodeCell(const msg::Metric& m,
+                                   const std::string& run) {
   // Per-episode metrics of the sims also fill the episodes table.
   static const std::map<std::string, int> kEpisodeColumn = {
       {mt::kEpisodeReward, 5},
@@ -251,8 +272,14 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
       {mt::kFairnessStdMbps, 7},
       {mt::kGusServed, 8}};
   auto col = kEpisodeColumn.find(m.name());
+  // Its cell: worker, env and uav (1-based) as integers; a metric without
+  // them is in the metrics table only.
+  constexpr int64_t kMaxIndex = 1 << 30;
+  int64_t worker = 0, env = 0, uav = 0;
   if (col != kEpisodeColumn.end() && mt::IsSimSource(m.source()) &&
-      !Label(m, lb::kEnv).empty()) {
+      LabelInt(m, lb::kWorker, 0, kMaxIndex, &worker) &&
+      LabelInt(m, lb::kEnv, 0, kMaxIndex, &env) &&
+      LabelInt(m, lb::kUav, 1, kMaxIndex, &uav)) {
     static const char* kCols[] = {"",          "",
                                   "",          "",
                                   "",          "episode_reward",
@@ -266,14 +293,18 @@ Status Recorder::InsertMetric(const msg::Metric& m) {
     Stmt st;
     GAMATR_RETURN_IF_ERROR(Prepare(sql.c_str(), &st));
     sqlite3_bind_text(st.s, 1, run.c_str(), -1, SQLITE_TRANSIENT);
-    sqlite3_bind_int64(st.s, 2, std::stoll("0" + Label(m, lb::kWorker)));
-    sqlite3_bind_int64(st.s, 3, std::stoll("0" + Label(m, lb::kEnv)));
+    sqlite3_bind_int64(st.s, 2, worker);
+    sqlite3_bind_int64(st.s, 3, env);
     sqlite3_bind_int64(st.s, 4, m.step());
-    sqlite3_bind_int64(st.s, 5, std::stoll("0" + Label(m, lb::kUav)) - 1);
+    sqlite3_bind_int64(st.s, 5, uav - 1);
     sqlite3_bind_double(st.s, 6, m.value());
     if (sqlite3_step(st.s) != SQLITE_DONE)
       return Status::IoError(std::string("sqlite: ") + sqlite3_errmsg(db_));
   }
+  return Status::Ok();
+}
+
+Status Recorder::InsertRunOf(const msg::Metric& m, const std::string& run) {
   if (!run.empty() && m.source() == mt::kLearner) {
     if (m.name() == mt::kRunConfig) {
       // The full configuration replaces the summary an earlier metric made.

@@ -92,7 +92,12 @@ class Recorder {
   Status Prepare(const std::string& sql, Stmt* st) const;
   Status Migrate();
   // The inserts of one metric, inside RecordMetric's transaction.
+  // One metric: its metrics row, its episodes cell (a sim's per-episode
+  // metric), its runs row (the learner's).
   Status InsertMetric(const msg::Metric& m);
+  Status InsertMetricRow(const msg::Metric& m, const std::string& run);
+  Status InsertEpisodeCell(const msg::Metric& m, const std::string& run);
+  Status InsertRunOf(const msg::Metric& m, const std::string& run);
   sqlite3* db_ = nullptr;
   std::map<std::string, std::string> algo_of_run_;
   std::map<std::string, int64_t> recorded_iterations_;
