@@ -37,6 +37,41 @@ void RouteNotAllowed(httplib::Server* server) {
   server->Options(".*", not_allowed);
 }
 
+// A server with the options' threads and keep-alive, GET routed to the
+// handler, other methods refused; its socket option callback records the
+// listening socket in *listen_fd and a setsockopt failure's errno.
+std::unique_ptr<httplib::Server> MakeServer(
+    const HttpOptions& options, HttpServer::Handler handler,
+    std::shared_ptr<int> listen_fd, std::shared_ptr<int> sockopt_errno) {
+  auto server = std::make_unique<httplib::Server>();
+  const int threads = options.threads;
+  server->new_task_queue = [threads] {
+    return new httplib::ThreadPool(static_cast<size_t>(threads));
+  };
+  server->set_keep_alive_timeout(options.keep_alive_s);
+  server->set_keep_alive_max_count(
+      static_cast<size_t>(options.keep_alive_max_requests));
+  server->set_payload_max_length(64 * 1024);
+  server->set_tcp_nodelay(true);
+  // SO_REUSEADDR only: the library's default adds SO_REUSEPORT, which lets
+  // a second server bind the same port and take half its connections.
+  server->set_socket_options([listen_fd, sockopt_errno](int sock) {
+    int yes = 1;
+    if (::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes) != 0)
+      *sockopt_errno = errno;
+    *listen_fd = sock;
+  });
+  server->set_default_headers({{"Cache-Control", "no-store"}});
+  server->Get(".*", [handler = std::move(handler)](const httplib::Request& req,
+                                                   httplib::Response& res) {
+    HttpResponse r = handler(req.path);
+    res.status = r.status;
+    res.set_content(std::move(r.body), r.content_type.c_str());
+  });
+  RouteNotAllowed(server.get());
+  return server;
+}
+
 }  // namespace
 
 HttpServer::HttpServer() = default;
@@ -52,34 +87,11 @@ Status HttpServer::Listen(const std::string& host, int port, Handler handler,
     return Status::InvalidArgument("http_host: not an IPv4 address: " + host);
   if (port < 0 || port > 65535)
     return Status::InvalidArgument("http_port: must be in [0, 65535]");
-  auto server = std::make_unique<httplib::Server>();
-  const int threads = options.threads;
-  server->new_task_queue = [threads] {
-    return new httplib::ThreadPool(static_cast<size_t>(threads));
-  };
-  server->set_keep_alive_timeout(options.keep_alive_s);
-  server->set_keep_alive_max_count(
-      static_cast<size_t>(options.keep_alive_max_requests));
-  server->set_payload_max_length(64 * 1024);
-  server->set_tcp_nodelay(true);
-  // SO_REUSEADDR only: the library's default adds SO_REUSEPORT, which lets
-  // a second server bind the same port and take half its connections.
+  // The listening socket and setsockopt's errno, filled when it binds.
   auto listen_fd = std::make_shared<int>(-1);
   auto sockopt_errno = std::make_shared<int>(0);
-  server->set_socket_options([listen_fd, sockopt_errno](int sock) {
-    int yes = 1;
-    if (::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes) != 0)
-      *sockopt_errno = errno;
-    *listen_fd = sock;
-  });
-  server->set_default_headers({{"Cache-Control", "no-store"}});
-  server->Get(".*", [handler = std::move(handler)](const httplib::Request& req,
-                                                   httplib::Response& res) {
-    HttpResponse r = handler(req.path);
-    res.status = r.status;
-    res.set_content(std::move(r.body), r.content_type.c_str());
-  });
-  RouteNotAllowed(server.get());
+  std::unique_ptr<httplib::Server> server =
+      MakeServer(options, std::move(handler), listen_fd, sockopt_errno);
   errno = 0;
   if (port == 0) {
     port_ = server->bind_to_any_port(host);

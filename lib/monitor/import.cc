@@ -110,81 +110,86 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
   return Status::Ok();
 }
 
-// trace.csv of a run (gamatr-train --trace: "step,kind,id,x,y,z,uav" rows,
-// ids and uav 1-based) -> one EpisodeTrace per UAV, worker 0, tagged with
-// the run's last iteration. Its episode_reward is 0: the file does not
-// hold it.
-Status ImportTrace(const fs::path& csv, const std::string& run,
-                   int64_t iteration, Recorder* r, ImportStats* stats) {
+// One row of trace.csv (gamatr-train --trace: step, kind, id, x, y, z, uav).
+struct TraceRow {
+  int64_t step;
+  bool uav;
+  int id, owner;
+  double x, y, z;
+};
+
+// trace.csv's rows, with the number of UAVs (M), GUs (N) and the steps in
+// order of first appearance.
+struct TraceRows {
+  std::vector<TraceRow> rows;
+  std::vector<int64_t> steps;
+  int M = 0, N = 0;
+};
+
+Status ReadTraceRows(const fs::path& csv, TraceRows* out) {
   std::ifstream in(csv);
   if (!in) return Status::IoError(csv.string() + ": cannot open");
   std::string line;
   if (!std::getline(in, line) || line != "step,kind,id,x,y,z,uav")
     return Status::InvalidArgument(csv.string() +
                                    ": header is not step,kind,id,x,y,z,uav");
-  struct Row {
-    int64_t step;
-    bool uav;
-    int id, owner;
-    double x, y, z;
-  };
-  std::vector<Row> rows;
-  std::vector<int64_t> steps;
-  int M = 0, N = 0;
   for (int n = 2; std::getline(in, line); ++n) {
     if (line.empty()) continue;
     const std::vector<std::string> c = SplitCsv(line);
-    const std::string where = csv.string() + ":" + std::to_string(n);
     double v[6];
     const int num[6] = {0, 2, 3, 4, 5, 6};
     bool ok = c.size() == 7 && (c[1] == "uav" || c[1] == "gu");
     for (int k = 0; ok && k < 6; ++k) ok = ParseDouble(c[num[k]], &v[k]);
     if (!ok || v[1] < 1 || v[5] < 1 || v[1] > 65536 || v[5] > 65536)
-      return Status::InvalidArgument(where + ": not a trace row: '" + line +
-                                     "'");
-    Row row{static_cast<int64_t>(v[0]),
-            c[1] == "uav",
-            static_cast<int>(v[1]),
-            static_cast<int>(v[5]),
-            v[2],
-            v[3],
-            v[4]};
-    (row.uav ? M : N) = std::max(row.uav ? M : N, row.id);
-    if (steps.empty() || steps.back() != row.step) steps.push_back(row.step);
-    rows.push_back(row);
+      return Status::InvalidArgument(csv.string() + ":" + std::to_string(n) +
+                                     ": not a trace row: '" + line + "'");
+    TraceRow row{static_cast<int64_t>(v[0]),
+                 c[1] == "uav",
+                 static_cast<int>(v[1]),
+                 static_cast<int>(v[5]),
+                 v[2],
+                 v[3],
+                 v[4]};
+    int& count = row.uav ? out->M : out->N;
+    count = std::max(count, row.id);
+    if (out->steps.empty() || out->steps.back() != row.step)
+      out->steps.push_back(row.step);
+    out->rows.push_back(row);
   }
-  const size_t T = steps.size();
-  if (T == 0 || M == 0 || N == 0 || rows.size() != T * (M + N))
+  const size_t T = out->steps.size();
+  if (T == 0 || out->M == 0 || out->N == 0 ||
+      out->rows.size() != T * (out->M + out->N))
     return Status::InvalidArgument(csv.string() +
                                    ": not every step has every UAV and GU");
-  std::vector<msg::EpisodeTrace> traces(M);
-  for (int m = 0; m < M; ++m) {
-    msg::EpisodeTrace& t = traces[m];
-    t.set_run(run);
-    t.set_agent(static_cast<uint32_t>(m));
-    t.set_iteration(iteration);
-    t.set_num_gus(static_cast<uint32_t>(N));
-    t.mutable_pairing()->assign(T * N, '\0');
-  }
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& row = rows[i];
+  return Status::Ok();
+}
+
+// The rows as one EpisodeTrace per UAV: its path, the GUs' paths and the
+// GUs it served at each step. The rows must come step by step, each step
+// with UAVs 1..M, then GUs 1..N.
+Status BuildTraces(const fs::path& csv, const TraceRows& in,
+                   std::vector<msg::EpisodeTrace>* traces) {
+  const int M = in.M, N = in.N;
+  const size_t T = in.steps.size();
+  for (size_t i = 0; i < in.rows.size(); ++i) {
+    const TraceRow& row = in.rows[i];
     const size_t s = i / (M + N);
     const int pos = static_cast<int>(i % (M + N));
     if (row.uav != (pos < M) || row.id != (pos < M ? pos : pos - M) + 1)
       return Status::InvalidArgument(
           csv.string() + ": step " + std::to_string(row.step) +
           ": rows not in order (UAVs 1..M, then GUs 1..N)");
-    if (row.step != steps[s])
+    if (row.step != in.steps[s])
       return Status::InvalidArgument(csv.string() + ": step " +
                                      std::to_string(row.step) +
                                      " out of order");
     if (row.uav) {
-      msg::EpisodeTrace& t = traces[row.id - 1];
+      msg::EpisodeTrace& t = (*traces)[row.id - 1];
       for (double v : {row.x, row.y, row.z})
         t.add_uav_xyz(static_cast<float>(v));
       continue;
     }
-    for (msg::EpisodeTrace& t : traces) {
+    for (msg::EpisodeTrace& t : *traces) {
       t.add_gu_xy(static_cast<float>(row.x));
       t.add_gu_xy(static_cast<float>(row.y));
     }
@@ -192,18 +197,39 @@ Status ImportTrace(const fs::path& csv, const std::string& run,
       return Status::InvalidArgument(
           csv.string() + ": GU " + std::to_string(row.id) + " served by UAV " +
           std::to_string(row.owner) + " of " + std::to_string(M));
-    msg::EpisodeTrace& o = traces[row.owner - 1];
+    msg::EpisodeTrace& o = (*traces)[row.owner - 1];
     (*o.mutable_pairing())[s * N + row.id - 1] = 1;
     if (s == 0) o.add_pairing_start(static_cast<uint32_t>(row.id - 1));
     if (s + 1 == T) o.add_pairing_end(static_cast<uint32_t>(row.id - 1));
   }
-  for (const msg::EpisodeTrace& t : traces) {
+  for (const msg::EpisodeTrace& t : *traces)
     if (t.uav_xyz_size() != static_cast<int>(3 * T))
       return Status::InvalidArgument(csv.string() + ": UAV " +
                                      std::to_string(t.agent() + 1) +
                                      " is not at every step");
-    GAMATR_RETURN_IF_ERROR(r->RecordTrace(t));
+  return Status::Ok();
+}
+
+// trace.csv of a run (gamatr-train --trace: "step,kind,id,x,y,z,uav" rows,
+// ids and uav 1-based) -> one EpisodeTrace per UAV, worker 0, tagged with
+// the run's last iteration. Its episode_reward is 0: the file does not
+// hold it.
+Status ImportTrace(const fs::path& csv, const std::string& run,
+                   int64_t iteration, Recorder* r, ImportStats* stats) {
+  TraceRows rows;
+  GAMATR_RETURN_IF_ERROR(ReadTraceRows(csv, &rows));
+  std::vector<msg::EpisodeTrace> traces(rows.M);
+  for (int m = 0; m < rows.M; ++m) {
+    msg::EpisodeTrace& t = traces[m];
+    t.set_run(run);
+    t.set_agent(static_cast<uint32_t>(m));
+    t.set_iteration(iteration);
+    t.set_num_gus(static_cast<uint32_t>(rows.N));
+    t.mutable_pairing()->assign(rows.steps.size() * rows.N, '\0');
   }
+  GAMATR_RETURN_IF_ERROR(BuildTraces(csv, rows, &traces));
+  for (const msg::EpisodeTrace& t : traces)
+    GAMATR_RETURN_IF_ERROR(r->RecordTrace(t));
   ++stats->traces;
   return Status::Ok();
 }

@@ -178,10 +178,10 @@ class Probe {
       while (!queue_.empty()) {
         bus::Incoming m = std::move(queue_.front());
         queue_.pop_front();
-        if (!m.valid || m.topic != bus::kControlTopic) continue;
-        const auto& c = static_cast<const msg::Control&>(*m.msg);
-        if (c.kind() == kind && pred(c)) {
-          *out = c;
+        const auto* c = dynamic_cast<const msg::Control*>(m.msg.get());
+        if (!m.valid || c == nullptr) continue;
+        if (c->kind() == kind && pred(*c)) {
+          *out = *c;
           return true;
         }
       }

@@ -575,23 +575,41 @@ Status SimWorker::RunRows(const std::atomic<bool>& stop) {
   return Status::Ok();
 }
 
-Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
-  env::BatchEnv& env = *env_;
-  const int K = env.num_envs(), me = static_cast<int>(agent_);
-  const int C = opt_.chunk_steps;
-  const int k = env.OrderPosition(0, me);
-  for (int e = 1; e < K; ++e) {
-    if (env.OrderPosition(e, me) != k) {
+namespace {
+
+// Agent me's position in the order of moves, the same in every env (the
+// pipelined rows need a fixed order).
+Status FixedOrderPosition(const env::BatchEnv& env, int me, int* k) {
+  *k = env.OrderPosition(0, me);
+  for (int e = 1; e < env.num_envs(); ++e) {
+    if (env.OrderPosition(e, me) != *k) {
       return Status::Internal("fixed order: agent " + std::to_string(me) +
                               " at different positions across envs");
     }
   }
+  return Status::Ok();
+}
+
+// The envs in G turn groups (rl::TurnGroup).
+std::vector<std::vector<int>> TurnGroups(const std::vector<int>& envs, int G) {
+  std::vector<std::vector<int>> groups(G);
+  for (int g = 0; g < G; ++g) rl::TurnGroup(envs, g, G, &groups[g]);
+  return groups;
+}
+
+}  // namespace
+
+Status SimWorker::RunRowsPipelined(const std::atomic<bool>& stop) {
+  env::BatchEnv& env = *env_;
+  const int K = env.num_envs(), me = static_cast<int>(agent_);
+  const int C = opt_.chunk_steps;
+  int k = 0;
+  GAMATR_RETURN_IF_ERROR(FixedOrderPosition(env, me, &k));
   envs_.resize(K);
   for (int e = 0; e < K; ++e) envs_[e] = e;
-  const int G =
-      rl::TurnGroupCount(K, cfg_.turn_groups(), cfg_.turn_group_min());
-  std::vector<std::vector<int>> groups(G);
-  for (int g = 0; g < G; ++g) rl::TurnGroup(envs_, g, G, &groups[g]);
+  const std::vector<std::vector<int>> groups = TurnGroups(
+      envs_, rl::TurnGroupCount(K, cfg_.turn_groups(), cfg_.turn_group_min()));
+  const int G = static_cast<int>(groups.size());
   std::vector<int> row(G, 0);        // each group's next window row
   std::vector<uint8_t> acted(G, 0);  // its turn of that row is taken
   rl::TurnRecord rec;

@@ -9,62 +9,75 @@ namespace gamatr::tool {
 
 namespace {
 
-// A well-formed message of `topic` whose fields disagree (CheckMessage
-// rejects it); empty if the topic has no consistency check.
-std::string InconsistentPayload(const std::string& topic) {
-  if (topic == bus::kPairingTopic) {
-    msg::PairingBroadcast b;
-    b.set_run("garble");
-    auto* e = b.add_envs();
-    e->add_gus(3);
-    e->add_gus(1);  // not ascending
-    return b.SerializeAsString();
-  }
-  if (topic == bus::kTrajectoryTopic) {
-    msg::TrajectorySegment s;
-    s.set_run("garble");
-    s.set_num_steps(1000000000);  // a declared shape far beyond its arrays
-    s.set_num_envs(1);
-    s.set_num_gus(8);
-    s.set_obs_dim(16);
-    return s.SerializeAsString();
-  }
-  if (topic == bus::kWeightsTopic) {
-    msg::PolicyWeights w;
-    w.set_run("garble");
-    auto* t = w.add_tensors();
-    t->set_name("body.0.weight");
-    t->add_shape(2);
-    t->add_shape(3);
-    for (int i = 0; i < 5; ++i) t->add_data(1);  // 5 values for 2 x 3
-    w.set_checksum(bus::WeightsChecksum(w));
-    return w.SerializeAsString();
-  }
-  if (topic == bus::kControlTopic) {
-    msg::Control c;
-    c.set_run("garble");
-    c.set_kind(static_cast<msg::Control::Kind>(77));
-    return c.SerializeAsString();
-  }
-  if (topic == bus::kMetricsTopic) {
-    msg::Metric m;
-    m.set_source("garble");  // and no name
-    m.set_value(1);
-    return m.SerializeAsString();
-  }
-  if (topic == bus::kHelloTopic) {
-    msg::Hello h;
-    h.set_role("sim");  // and no instance
-    return h.SerializeAsString();
-  }
-  if (topic == bus::kTraceTopic) {
-    msg::EpisodeTrace t;
-    t.set_run("garble");
-    t.set_num_gus(2);
-    for (int i = 0; i < 4; ++i) t.add_uav_xyz(0);  // not 3 per step
-    return t.SerializeAsString();
-  }
-  return "";
+// A well-formed message of each schema whose fields disagree (CheckMessage
+// rejects it). Chosen by the topic table's schema, not the topic's name.
+void MakeInconsistent(msg::PairingBroadcast* b) {
+  auto* e = b->add_envs();
+  e->add_gus(3);
+  e->add_gus(1);  // not ascending
+}
+void MakeInconsistent(msg::TrajectorySegment* s) {
+  s->set_num_steps(1000000000);  // a declared shape far beyond its arrays
+  s->set_num_envs(1);
+  s->set_num_gus(8);
+  s->set_obs_dim(16);
+}
+void MakeInconsistent(msg::PolicyWeights* w) {
+  auto* t = w->add_tensors();
+  t->set_name("body.0.weight");
+  t->add_shape(2);
+  t->add_shape(3);
+  for (int i = 0; i < 5; ++i) t->add_data(1);  // 5 values for 2 x 3
+  w->set_checksum(bus::WeightsChecksum(*w));
+}
+void MakeInconsistent(msg::Control* c) {
+  c->set_kind(static_cast<msg::Control::Kind>(77));
+}
+void MakeInconsistent(msg::Metric* m) {
+  m->set_source("garble");  // and no name
+  m->set_value(1);
+}
+void MakeInconsistent(msg::Hello* h) {
+  h->set_role("sim");  // and no instance
+}
+void MakeInconsistent(msg::EpisodeTrace* t) {
+  t->set_num_gus(2);
+  for (int i = 0; i < 4; ++i) t->add_uav_xyz(0);  // not 3 per step
+}
+
+// The message's run, if its schema has one, is "garble".
+void SetRun(google::protobuf::Message* m) {
+  const auto* f = m->GetDescriptor()->FindFieldByName("run");
+  if (f && f->type() == google::protobuf::FieldDescriptor::TYPE_STRING &&
+      !f->is_repeated())
+    m->GetReflection()->SetString(m, f, "garble");
+}
+
+// *out: an inconsistent message of T, if the topic's schema is T.
+template <class T>
+bool TryInconsistent(const google::protobuf::Message& prototype,
+                     std::string* out) {
+  if (prototype.GetDescriptor() != T::descriptor()) return false;
+  T m;
+  SetRun(&m);
+  MakeInconsistent(&m);
+  *out = m.SerializeAsString();
+  return true;
+}
+
+// The serialised inconsistent message of the topic's schema; empty if the
+// schema has no consistency check (the probe topics).
+std::string InconsistentPayload(const bus::TopicInfo& info) {
+  std::string out;
+  const google::protobuf::Message& p = *info.prototype;
+  (TryInconsistent<msg::PairingBroadcast>(p, &out) ||
+   TryInconsistent<msg::TrajectorySegment>(p, &out) ||
+   TryInconsistent<msg::PolicyWeights>(p, &out) ||
+   TryInconsistent<msg::Control>(p, &out) ||
+   TryInconsistent<msg::Metric>(p, &out) ||
+   TryInconsistent<msg::Hello>(p, &out) ||
+   TryInconsistent<msg::EpisodeTrace>(p, &out));
+  return out;
 }
 
 }  // namespace
@@ -73,7 +86,7 @@ Status Garbler::Create(const std::string& topic, uint64_t seed,
                        std::unique_ptr<Garbler>* out) {
   const bus::TopicInfo* info = bus::FindTopic(topic);
   if (!info) return Status::InvalidArgument("topic: unknown '" + topic + "'");
-  if (InconsistentPayload(topic).empty()) {
+  if (InconsistentPayload(*info).empty()) {
     return Status::InvalidArgument("topic: '" + topic +
                                    "' is not received by a gamatr service");
   }
@@ -84,7 +97,7 @@ Status Garbler::Create(const std::string& topic, uint64_t seed,
 Garbler::Garbler(const bus::TopicInfo* info, uint64_t seed)
     : info_(info),
       rng_(seed ^ std::hash<std::string>{}(info->name)),
-      valid_(InconsistentPayload(info->name)),
+      valid_(InconsistentPayload(*info)),
       inconsistent_(valid_) {}
 
 GarbledSample Garbler::Make(uint64_t i) {

@@ -168,11 +168,17 @@ void CheckSameGrid(const Grid& g, const std::string& out) {
   if (!o) throw Failure{1, grid_path + ": cannot write"};
 }
 
-int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
-  CheckSameGrid(g, out);
+// The jobs a grid has left to do, with the iterations of all its runs and
+// the runs finished before.
+struct GridPlan {
   std::vector<Job> todo;
   int64_t total_iters = 0;
-  int skipped = 0, index = 0;
+  int skipped = 0;
+};
+
+GridPlan PlanJobs(const Grid& g, const std::string& out, const RunOptions& o) {
+  GridPlan p;
+  int index = 0;
   // Seed by seed, so that a grid stopped part-way holds whole seeds; the
   // costliest runs of a seed first; the built-in policies' short
   // evaluations last, where they fill the cores the last runs leave.
@@ -182,13 +188,13 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
     for (uint64_t seed : g.seeds) {
       for (const auto& algo : algos) {
         const std::string dir = RunDir(out, scenario, algo, seed);
-        total_iters += plan.iterations;
+        p.total_iters += plan.iterations;
         if (fs::exists(dir + "/done")) {
-          ++skipped;
+          ++p.skipped;
           continue;
         }
         fs::create_directories(dir);
-        todo.push_back(
+        p.todo.push_back(
             g.workers > 0
                 ? LaunchJob(g, dir, scenario, algo, seed, plan, index++, o)
                 : TrainJob(g, dir, scenario, algo, seed, plan, o));
@@ -201,22 +207,34 @@ int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
         const std::string dir = RunDir(out, scenario, policy, seed);
         if (fs::exists(dir + "/done")) continue;
         fs::create_directories(dir);
-        todo.push_back(PolicyJob(g, dir, scenario, policy, seed, o));
+        p.todo.push_back(PolicyJob(g, dir, scenario, policy, seed, o));
       }
     }
   }
-  auto done_iters = [&] {
-    int64_t n = 0;
-    for (const auto& scenario : g.scenarios) {
-      const ScenarioPlan plan = Plan(g, scenario);
-      for (const auto& algo : g.algos)
-        for (uint64_t seed : g.seeds)
-          n += std::min<int64_t>(
-              plan.iterations,
-              CsvRows(CurvePath(g, RunDir(out, scenario, algo, seed))));
-    }
-    return n;
-  };
+  return p;
+}
+
+// The training iterations the grid's runs have logged so far.
+int64_t DoneIterations(const Grid& g, const std::string& out) {
+  int64_t n = 0;
+  for (const auto& scenario : g.scenarios) {
+    const ScenarioPlan plan = Plan(g, scenario);
+    for (const auto& algo : g.algos)
+      for (uint64_t seed : g.seeds)
+        n += std::min<int64_t>(
+            plan.iterations,
+            CsvRows(CurvePath(g, RunDir(out, scenario, algo, seed))));
+  }
+  return n;
+}
+
+int RunGrid(const Grid& g, const std::string& out, const RunOptions& o) {
+  CheckSameGrid(g, out);
+  GridPlan p = PlanJobs(g, out, o);
+  std::vector<Job>& todo = p.todo;
+  const int64_t total_iters = p.total_iters;
+  const int skipped = p.skipped;
+  auto done_iters = [&] { return DoneIterations(g, out); };
   const int runs_total =
       static_cast<int>(g.scenarios.size() * g.algos.size() * g.seeds.size());
   std::printf(
@@ -486,6 +504,39 @@ bool ReadBestResponse(const std::string& log, BrResult* r) {
   return seen == 3;
 }
 
+// One run's row of the NE-gap table: per agent, the G % of each trained
+// kind, of the best deviation (if devs) and the largest (*row), and the
+// NashConv % (*nashconv). False if a response of the run is not done.
+bool ExploitabilityRow(const std::string& run, const std::vector<BrKind>& kinds,
+                       int M, bool devs, std::vector<std::vector<double>>* row,
+                       double* nashconv) {
+  row->assign(M, {});
+  double conv = 0, total = 0;
+  for (int m = 0; m < M; ++m) {
+    double dev = -INFINITY, best = 0, base = 0;
+    for (const BrKind& k : kinds) {
+      BrResult r;
+      const std::string d = BrDir(run, k, m + 1);
+      if (!fs::exists(d + "/done") || !ReadBestResponse(d + "/train.log", &r))
+        return false;
+      base = r.base;
+      best = std::max(best, r.fraction);
+      if (k.trained) {
+        (*row)[m].push_back(100 * r.fraction);
+      } else {
+        dev = std::max(dev, r.fraction);
+      }
+    }
+    std::vector<double>& g = (*row)[m];
+    if (devs) g.push_back(100 * dev);
+    g.push_back(*std::max_element(g.begin(), g.end()));
+    conv += best * std::abs(base);
+    total += base;
+  }
+  *nashconv = total != 0 ? 100 * conv / std::abs(total) : 0;
+  return true;
+}
+
 // report/exploitability-<scenario>.{md,csv}: per algorithm and agent, the
 // gain G of each kind of response over the run's own policy as a share of
 // the agent's reward under that policy (the trained ones, the best built-in
@@ -530,37 +581,15 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
     std::vector<std::vector<double>> pct(M * cols.size());
     std::vector<double> nashconv;
     for (uint64_t seed : g.seeds) {
-      const std::string run = RunDir(out, scenario, algo, seed);
-      std::vector<std::vector<double>> row(M);
-      double conv = 0, total = 0;
-      bool all = true;
-      for (int m = 0; m < M && all; ++m) {
-        double dev = -INFINITY, best = 0, base = 0;
-        for (const BrKind& k : kinds) {
-          BrResult r;
-          const std::string d = BrDir(run, k, m + 1);
-          all = all && fs::exists(d + "/done") &&
-                ReadBestResponse(d + "/train.log", &r);
-          if (!all) break;
-          base = r.base;
-          best = std::max(best, r.fraction);
-          if (k.trained) {
-            row[m].push_back(100 * r.fraction);
-          } else {
-            dev = std::max(dev, r.fraction);
-          }
-        }
-        if (!all) break;
-        if (devs) row[m].push_back(100 * dev);
-        row[m].push_back(*std::max_element(row[m].begin(), row[m].end()));
-        conv += best * std::abs(base);
-        total += base;
-      }
-      if (!all) continue;
+      std::vector<std::vector<double>> row;
+      double conv = 0;
+      if (!ExploitabilityRow(RunDir(out, scenario, algo, seed), kinds, M, devs,
+                             &row, &conv))
+        continue;
       for (int m = 0; m < M; ++m)
         for (size_t c = 0; c < cols.size(); ++c)
           pct[m * cols.size() + c].push_back(row[m][c]);
-      nashconv.push_back(total != 0 ? 100 * conv / std::abs(total) : 0);
+      nashconv.push_back(conv);
     }
     md << "| " << algo << " | " << nashconv.size() << " |";
     csv << algo << "," << nashconv.size();
