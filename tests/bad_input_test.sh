@@ -126,6 +126,7 @@ bus publish bad text | --text: not a gamatr.msg.TrajectorySegment | gamatr-bus p
 bus domain | domain | gamatr-bus echo pairing --domain 999 --timeout 1
 launch scenario | --scenario: unknown preset 'paper-9x9' | gamatr-launch --scenario paper-9x9
 launch max restarts | --max-restarts: must be a number | gamatr-launch --max-restarts x
+launch healthy after | --healthy-after: must be a whole number of seconds >= 1 | gamatr-launch --healthy-after 0
 launch unknown flag | unknown argument '--colour' | gamatr-launch --colour blue
 launch resume | --resume: | gamatr-launch --resume $W/file
 train unknown flag | not expected: blue --colour | gamatr-train --colour blue

@@ -22,12 +22,16 @@ set -u
 BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-1000}
+# The kills come from outside, seconds apart, at healthy processes: a
+# process that ran this long before its kill is restarted after the
+# launcher's first delay (1 s), not after a crash-loop backoff.
+HEALTHY_AFTER=${HEALTHY_AFTER:-3}
 . "$here/tests/launcher_run.sh"
 launcher_run chaos 20
 SETS=(--set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
 dom=$(( 10 + $$ % 200 ))
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 2 --envs 2 \
-  --iterations "$ITERATIONS" --max-restarts "$KILLS" --domain "$dom" --http-port 0 \
+  --iterations "$ITERATIONS" --max-restarts "$KILLS" --healthy-after "$HEALTHY_AFTER" --domain "$dom" --http-port 0 \
   --run-dir "$run" "${SETS[@]}" > "$work/launch.out" 2>&1 &
 launch_pid=$!
 
@@ -45,7 +49,7 @@ until grep -q '^iter 2/' "$run/logs/learner.log" 2>/dev/null; do
   ((SECONDS < deadline)) && kill -0 "$launch_pid" 2>/dev/null || fail "the run did not start"
   sleep 0.2
 done
-W=2
+W=2 run_ended=0
 kills=0 sim_kills=0 learner_kills=0 monitor_kills=0
 killed_pids=() reform_s=() learner_s=()
 now_s() { date +%s.%N; }
@@ -58,6 +62,8 @@ wait_reformed() {
   local t=$1 old=$2 t0=$3 from=$(($4 + 1)) q="" deadline=$((SECONDS + 60)) f
   until [[ -n $q && $q != "$old" ]]; do
     ((SECONDS < deadline)) || fail "$t was not restarted after its kill"
+    # The run may end while the target waits out its backoff.
+    kill -0 "$launch_pid" 2>/dev/null || { run_ended=1; return 0; }
     sleep 0.05; q=$(current_pid "$t")
   done
   if [[ $t == sim* ]]; then
@@ -102,6 +108,7 @@ while ((kills < KILLS)); do
   # Unless the run is about to end (its last iteration may already be
   # started without the killed sim's group).
   (( $(iteration) < ITERATIONS - 3 )) && wait_reformed "$t" "$p" "$t_kill" "$log_lines"
+  ((run_ended)) && break
 done
 wait "$launch_pid"; code=$?; launch_pid=""
 last=$(tail -n 1 "$work/launch.out")
@@ -170,6 +177,10 @@ summary() {  # summary VALUES...: "n, median X s, max Y s"
   printf '%s\n' "$@" | sort -g | awk 'NF { v[++n] = $1 } END { if (n == 0) { print "none"; exit }
     m = n % 2 ? v[(n + 1) / 2] : (v[n / 2] + v[n / 2 + 1]) / 2; printf "%d, median %.1f s, max %.1f s", n, m, v[n] }'
 }
+# The launcher's restart delays: "1 s x18, 2 s x2".
+delays=$(sed -nE 's/^gamatr-launch: .* died .*; restart [0-9]+ of [0-9]+ in ([0-9]+) s$/\1/p' "$work/launch.out" |
+  sort -n | uniq -c | awk '{ printf "%s%s s x%s", (NR > 1 ? ", " : ""), $2, $1 }')
+((run_ended)) && delays+="; the run ended while the last one killed waited"
 reform="all $W back after each sim kill ($(summary "${reform_s[@]}")) and learner kill ($(summary "${learner_s[@]}"))"
-echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, learner resumes $resumes, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok, workers $reform"
+echo "chaos: kills $kills (sims $sim_kills, learner $learner_kills, monitor $monitor_kills), restarts $restarts, learner resumes $resumes, iterations completed $ITERATIONS, iterations lost $lost, groups discarded $discarded (all after a sim kill), checkpoints loaded $loaded, metric rows $metric_rows (iterations $iter_rows), duplicates $dups, integrity ok, restart delays ${delays:-none}, workers $reform"
 ((lost == 0)) || fail "$lost iterations lost"
