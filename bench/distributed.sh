@@ -29,7 +29,7 @@ case $scenario in paper-2x8) M=2 ;; paper-3x9) M=3 ;; paper-4x16) M=4 ;;
 mkdir -p "$out"
 tmp=$(mktemp -d)
 trap 'pkill -P $$ 2>/dev/null; rm -rf "$tmp"' EXIT
-sets=(--set "T_max=$T")
+sets=(--set "T_max=$T" --set train.rollout_steps=100)  # 100-step windows
 source bench/lib.sh  # median
 declare -A eps_of
 

@@ -46,7 +46,7 @@ running=0
 for algo in "${algos[@]}"; do
   ((report_only)) && break
   "$bin/gamatr-train" --scenario "$scenario" --algo "$algo" --iterations "$iterations" \
-    --seed "$seed" --envs "$envs" "${sets[@]}" --csv "$out/curves/$algo-$tag.csv" \
+    --seed "$seed" --envs "$envs" --set train.rollout_steps=0 "${sets[@]}" --csv "$out/curves/$algo-$tag.csv" \
     > "$out/curves/$algo-$tag.log" 2>&1 &
   running=$((running + 1))
   if ((running >= jobs)); then wait -n; running=$((running - 1)); fi

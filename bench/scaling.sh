@@ -42,7 +42,7 @@ run() {  # run SCENARIO M W REP -> sets eps, lcpu, scpu entries
   t0=$(date +%s.%N)
   for ((i = 0; i < W * M; i++)); do "$bin/gamatr-sim" --envs "$K" > "$tmp/s-$M-$W-$r-$i.log" 2>&1 & sims+=($!); done
   ( "$bin/gamatr-learner" --scenario "$sc" --iterations "$iters" --no-update --min-workers "$W" \
-      --csv "$tmp/l-$M-$W-$r.csv" > "$tmp/l-$M-$W-$r.log" 2>&1; times > "$tmp/times-$M-$W-$r" ) &
+      --set train.rollout_steps=100 --csv "$tmp/l-$M-$W-$r.csv" > "$tmp/l-$M-$W-$r.log" 2>&1; times > "$tmp/times-$M-$W-$r" ) &
   lp=$!
   wait $lp
   t1=$(date +%s.%N)

@@ -37,7 +37,7 @@ measure() {  # measure MODE ROUND
   kill $pp 2>/dev/null; wait $pp 2>/dev/null
   thr[$mode]+="$("$bin/gamatr-bus" throughput --domain $dom --prefix "${pre}t" --count 200 --bytes 1000000 "${s_learner[@]}" | awk '/^MB_per_s:/ { print $2 }') "
   "$bin/gamatr-learner" --scenario paper-2x8 --iterations 4 --no-update --min-workers 1 --domain $dom \
-    --prefix "${pre}l" --csv "$tmp/l-$mode-$r.csv" --set T_max=$T "${s_learner[@]}" > "$tmp/l-$mode-$r.log" 2>&1 &
+    --prefix "${pre}l" --csv "$tmp/l-$mode-$r.csv" --set T_max=$T --set train.rollout_steps=100 "${s_learner[@]}" > "$tmp/l-$mode-$r.log" 2>&1 &
   local lp=$! sims=()
   for i in 0 1; do
     "$bin/gamatr-sim" --envs 1 --domain $dom --prefix "${pre}l" "${s_sim[@]}" > "$tmp/s-$mode-$r-$i.log" 2>&1 &

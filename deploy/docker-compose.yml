@@ -28,7 +28,7 @@ services:
     <<: *gamatr
     command: >
       gamatr-learner --algo ${GAMATR_ALGO:-ga-matr} --scenario ${GAMATR_SCENARIO:-paper-2x8}
-      --iterations ${GAMATR_ITERATIONS:-300} --seed ${GAMATR_SEED:-1}
+      --iterations ${GAMATR_ITERATIONS:-600} --seed ${GAMATR_SEED:-1}
       --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-}
     volumes:
       - gamatr-data:/data
@@ -41,7 +41,7 @@ services:
       - gamatr-data:/data
   sim:
     <<: *gamatr
-    command: gamatr-sim --envs ${GAMATR_ENVS:-4}
+    command: gamatr-sim --envs ${GAMATR_ENVS:-20}
     depends_on: [learner]
 
 volumes:

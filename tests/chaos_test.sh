@@ -28,7 +28,7 @@ KILLS=${KILLS:-20} SEED=${SEED:-1} ITERATIONS=${ITERATIONS:-1000}
 HEALTHY_AFTER=${HEALTHY_AFTER:-3}
 . "$here/tests/launcher_run.sh"
 launcher_run chaos 20
-SETS=(--set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
+SETS=(--set T_max=100 --set train.rollout_steps=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
 dom=$(( 10 + $$ % 200 ))
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers 2 --envs 2 \
   --iterations "$ITERATIONS" --max-restarts "$KILLS" --healthy-after "$HEALTHY_AFTER" --domain "$dom" --http-port 0 \

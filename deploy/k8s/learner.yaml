@@ -32,7 +32,7 @@ spec:
         - name: learner
           image: localhost/gamatr-runtime:latest
           command: [gamatr-learner, --algo, ga-matr, --scenario, paper-2x8,
-                    --iterations, "300", --seed, "1", --min-workers, "2",
+                    --iterations, "600", --seed, "1", --min-workers, "2",
                     --checkpoint, /data/checkpoint.pt, --csv, /data/learner.csv]
           envFrom:
             - configMapRef: {name: gamatr-env}

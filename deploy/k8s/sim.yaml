@@ -18,7 +18,7 @@ spec:
       containers:
         - name: sim
           image: localhost/gamatr-runtime:latest
-          command: [gamatr-sim, --envs, "4"]
+          command: [gamatr-sim, --envs, "20"]
           envFrom:
             - configMapRef: {name: gamatr-env}
           volumeMounts:

@@ -22,6 +22,7 @@ TrainOptions Tiny(const std::string& algo) {
   TrainOptions o;
   o.algo = algo;
   o.envs = 2;
+  o.rollout_steps = 0;  // whole episodes of the tests' short T_max
   o.actor_hidden = 16;
   o.critic_hidden = 16;
   o.embed = 8;

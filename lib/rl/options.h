@@ -39,12 +39,13 @@ std::vector<std::string> AlgoNames();
 
 struct TrainOptions {
   std::string algo = "ga-matr";
-  int envs = 4;  // K environments stepped together
+  int envs = kDefaultEnvs;  // K environments stepped together
   // Steps of every env per iteration, capped at T_max; 0: T_max (one whole
   // episode per env). Must divide T_max. Envs keep their state across
   // iterations, so an episode spans T_max / rollout_steps iterations; the
-  // value is bootstrapped at every cut as at the time limit. 100 and the
-  // KL bound 0.02 (TrustRegionOptions): the sweep in docs/benchmarks.md.
+  // value is bootstrapped at every cut as at the time limit. The default
+  // (rl/rollout.h) and the KL bound 0.02 (TrustRegionOptions): the sweeps
+  // in docs/benchmarks.md.
   int rollout_steps = kDefaultRolloutSteps;
   int threads = 1;         // torch intra-op threads
   int actor_hidden = 128;  // actor MLP [h, h]

@@ -11,9 +11,15 @@
 
 namespace gamatr::rl {
 
-// train.rollout_steps when not set: 100 steps of every env per iteration
-// (the sweep in docs/benchmarks.md). 0 means whole episodes.
-constexpr int kDefaultRolloutSteps = 100;
+// An iteration's rollout when not set: train.envs = 40 envs stepped
+// together, train.rollout_steps = 10 steps of each (0 means whole
+// episodes). The same 400 samples per agent and update as 4 x 100, drawn
+// from 40 episodes at once, with one policy forward for 40 envs: every
+// learner ends higher on paper-2x8 in less process time (docs/benchmarks.md,
+// "The grid's defaults"). The trainer, the learner service and the grid
+// read these.
+constexpr int kDefaultEnvs = 40;
+constexpr int kDefaultRolloutSteps = 10;
 
 // The steps per iteration for episodes of T_max steps: rollout_steps capped
 // at T_max (0: T_max).

@@ -24,6 +24,7 @@ env::EnvParams Env(const std::string& preset, int T, bool random_order) {
 std::unique_ptr<Learner> Actors(const env::EnvParams& p) {
   TrainOptions o;
   o.algo = "hatrpo";
+  o.rollout_steps = 0;  // whole episodes of the tests' short T_max
   o.actor_hidden = 16;
   o.critic_hidden = 16;
   std::unique_ptr<Learner> l;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "env/params.h"
+#include "rl/rollout.h"
 
 namespace gamatr::experiment {
 
@@ -28,20 +29,15 @@ extern const std::vector<std::string> kPolicies;  // the built-in policies
 // cores are not left to one long run at the end. Stable for equal costs.
 std::vector<std::string> CostliestFirst(const std::vector<std::string>& algos);
 
-// `run`'s defaults, from the 2x8 grids in docs/benchmarks.md ("The grid's
-// windows"): 40 envs per iteration in windows of 10 steps learn more per
-// process second than the trainer's 4 x 100. A grid that does not set
-// train.rollout_steps records train.rollout_steps=kGridRolloutSteps in its
-// sets; a grid file without it means the trainer's default, as before.
-constexpr int kGridEnvs = 40;
-constexpr int kGridRolloutSteps = 10;
-
 struct Grid {
   std::vector<std::string> scenarios, algos;
   std::vector<uint64_t> seeds;
   int episodes = 1000;
-  int envs = kGridEnvs;  // envs per iteration, in all
-  int workers = 0;       // 0: in-process trainers; W: W rollout workers each
+  // Envs per iteration, in all; the trainer's default (rl/rollout.h). A
+  // grid that does not set train.rollout_steps records the trainer's
+  // default in its sets, so that its file says the window it ran.
+  int envs = rl::kDefaultEnvs;
+  int workers = 0;  // 0: in-process trainers; W: W rollout workers each
   std::vector<std::string> sets;  // --set flags passed to every run
 
   std::string Text() const;

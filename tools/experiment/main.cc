@@ -656,7 +656,7 @@ std::string SelfDir(const char* argv0) {
 // `run`'s flags.
 struct GridFlags {
   std::string scenarios = "paper-2x8", algos = "all", seeds = "1-5", out;
-  int episodes = 1000, envs = kGridEnvs, workers = 0;
+  int episodes = 1000, envs = gamatr::rl::kDefaultEnvs, workers = 0;
   std::vector<std::string> sets;
 };
 
@@ -694,7 +694,7 @@ Grid GridOf(const GridFlags& f, bool distributed, RunOptions* ro) {
   for (const auto& s : f.sets) Check(gamatr::config::ApplySetFlag(s, &given));
   if (!given.sections["train"].count("rollout_steps")) {
     g.sets.push_back("train.rollout_steps=" +
-                     std::to_string(kGridRolloutSteps));
+                     std::to_string(gamatr::rl::kDefaultRolloutSteps));
   }
   for (const auto& s : g.scenarios) Plan(g, s);  // validates early
   return g;
@@ -724,9 +724,9 @@ void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
   run->add_option("--algos", f->algos, "comma-separated algorithms, or all");
   run->add_option("--seeds", f->seeds, "seeds: 1-5 or 1,3,7");
   run->add_option("--episodes", f->episodes, "episodes of T_max steps per run");
-  run->add_option(
-      "--envs", f->envs,
-      "envs per iteration, in all (default " + std::to_string(kGridEnvs) + ")");
+  run->add_option("--envs", f->envs,
+                  "envs per iteration, in all (default " +
+                      std::to_string(gamatr::rl::kDefaultEnvs) + ")");
   run->add_option("--jobs", ro->jobs, "runs at a time (default 2)");
   run->add_option("--set", f->sets,
                   "KEY=VALUE or train.KEY=VALUE for every run");
