@@ -15,7 +15,7 @@ BUILD_PKGS=(
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
   libsqlite3-dev sqlite3 libxxhash-dev gnuplot-nox chromium libcpp-httplib-dev
   prometheus-cpp-dev libjs-chart.js prometheus curl jq
-  procps iproute2 openssl
+  procps iproute2 nftables openssl
   clang libclang-rt-14-dev
   python3-dev pybind11-dev python3-numpy python3-pytest
 )

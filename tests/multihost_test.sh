@@ -1,18 +1,14 @@
 #!/usr/bin/env bash
-# Several hosts: three network namespaces on a private bridge (a fourth
-# namespace holds the bridge, so the machine's own network is not
-# touched), addresses from the benchmarking range 198.18.0.0/15 that exist
-# only inside them. The learner and the monitor run on host 0, one worker
-# (2 sims, paper-2x8) on each of hosts 1 and 2. Every process uses
-# deploy/cyclonedds-lan.xml with multicast off and the three addresses as
-# unicast peers: discovery and data go over the veth links. The run trains
-# ITERATIONS (3) iterations with both workers, and the monitor records
-# every one.
+# Several hosts: three network namespaces on a private bridge
+# (tests/netns_lib.sh). The learner and the monitor run on host 0, one
+# worker (2 sims, paper-2x8) on each of hosts 1 and 2, over unicast peers
+# only. The run trains ITERATIONS (3) iterations with both workers, and
+# the monitor records every one.
 #
 # Then the same with netem on host 2's link (20 ms delay and 1 % loss each
-# way), where
-# the kernel has netem (sch_netem); where it has not, that half is
-# reported as not run. Prints the lockstep step latency of each run:
+# way), where the kernel has netem (sch_netem); where it has not, that half
+# is reported as not run (tests/netfault_test.sh impairs the link with
+# nftables and tbf instead). Prints the lockstep step latency of each run:
 # collection time per iteration / T_max, median over the iterations.
 # Needs root (ip netns); exits 77 (ctest: skipped) without it.
 set -u
@@ -20,93 +16,24 @@ BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 ITERATIONS=${ITERATIONS:-3}
 T_MAX=100
-if [[ $(id -u) != 0 ]] || ! ip netns add "gmprobe$$" 2>/dev/null; then
-  echo "SKIP: needs root and network namespaces"
-  exit 77
-fi
-ip netns del "gmprobe$$"
-tag="gm$$"
-sw="${tag}sw"
-hosts=("${tag}h0" "${tag}h1" "${tag}h2")
-addr=(198.18.0.1 198.18.0.2 198.18.0.3)
 work=$(mktemp -d /tmp/gamatr-multihost-XXXX)
-cleanup() {
-  for ns in "${hosts[@]}" "$sw"; do
-    for p in $(ip netns pids "$ns" 2>/dev/null); do kill -9 "$p" 2>/dev/null; done
-  done
-  wait 2>/dev/null
-  for ns in "${hosts[@]}" "$sw"; do ip netns del "$ns" 2>/dev/null; done
-  [[ -z ${KEEP:-} ]] && rm -rf "$work"
-}
-trap cleanup EXIT
 fail() {
   echo "FAIL: $*"
   for f in "$work"/*/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 8 "$f"; }; done
   exit 1
 }
-
-# The network: a bridge in $sw, a veth pair per host.
-ip netns add "$sw" || fail "netns $sw"
-ip -n "$sw" link add br0 type bridge || fail "bridge"
-ip -n "$sw" link set br0 up
-for i in 0 1 2; do
-  ns=${hosts[$i]}
-  ip netns add "$ns" || fail "netns $ns"
-  ip link add "${tag}v$i" netns "$ns" type veth peer name "p$i" netns "$sw" || fail "veth $i"
-  ip -n "$ns" link set "${tag}v$i" name eth0
-  ip -n "$ns" addr add "${addr[$i]}/24" dev eth0
-  ip -n "$ns" link set eth0 up
-  ip -n "$ns" link set lo up
-  ip -n "$sw" link set "p$i" master br0
-  ip -n "$sw" link set "p$i" up
-done
-
-export GAMATR_DDS_CONFIG="" CYCLONEDDS_URI="file://$here/deploy/cyclonedds-lan.xml"
-export GAMATR_DDS_MULTICAST=false
-export GAMATR_DDS_PEER0=${addr[0]} GAMATR_DDS_PEER1=${addr[1]} GAMATR_DDS_PEER2=${addr[2]}
-SETS=(--set "T_max=$T_MAX" --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
+. "$here/tests/netns_lib.sh"
+cleanup() { netns_cleanup; [[ -z ${KEEP:-} ]] && rm -rf "$work"; }
+trap cleanup EXIT
+netns_setup "gm$$"
+hosts=("${NS_HOSTS[@]}") addr=("${NS_ADDR[@]}") sw=$NS_SW
+SETS=(--set "T_max=$T_MAX" --set "train.rollout_steps=$T_MAX" --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
 
 # run NAME: one training over the three hosts; prints the median step
 # latency in ms.
 run() {
-  local name=$1 dir="$work/$1"
-  mkdir -p "$dir"
-  export GAMATR_DOMAIN=$(( 30 + ($$ + ${#name}) % 150 )) GAMATR_PREFIX="mh$$_$name"
-  on() { local ns=$1; shift; ip netns exec "$ns" "$@"; }
-  on "${hosts[0]}" "$BIN/gamatr-monitor" record --db "$dir/monitor.db" --http-port 0 \
-    > "$dir/monitor.log" 2>&1 &
-  local monitor=$!
-  on "${hosts[0]}" "$BIN/gamatr-learner" --algo hatrpo --scenario paper-2x8 --seed 1 \
-    --iterations "$ITERATIONS" --min-workers 2 --run "mh_$name" --checkpoint "$dir/ck.pt" \
-    --csv "$dir/learner.csv" --metrics-drain 30 "${SETS[@]}" > "$dir/learner.log" 2>&1 &
-  local learner=$!
-  for h in 1 2; do
-    for a in 0 1; do
-      on "${hosts[$h]}" "$BIN/gamatr-sim" --envs 2 > "$dir/sim-$h-$a.log" 2>&1 &
-    done
-  done
-  local deadline=$((SECONDS + 240))
-  while kill -0 "$learner" 2>/dev/null; do
-    ((SECONDS < deadline)) || fail "$name: the learner did not finish in 240 s"
-    sleep 0.5
-  done
-  wait "$learner" || fail "$name: learner exit $?"
-  kill -TERM "$monitor" 2>/dev/null; wait "$monitor" 2>/dev/null
-  for ns in "${hosts[1]}" "${hosts[2]}"; do
-    for p in $(ip netns pids "$ns"); do kill -TERM "$p" 2>/dev/null; done
-  done
-  wait 2>/dev/null
-  local rows
-  rows=$(tail -n +2 "$dir/learner.csv" | wc -l)
-  ((rows == ITERATIONS)) || fail "$name: $rows of $ITERATIONS iterations"
-  # Both workers took part in every iteration: groups 2, sims 4.
-  tail -n +2 "$dir/learner.csv" | awk -F, '$3 != 2 || $4 != 4 { exit 1 }' ||
-    fail "$name: an iteration ran without both workers: $(cut -d, -f1-4 "$dir/learner.csv" | tr '\n' ' ')"
-  local recorded
-  recorded=$(sqlite3 "$dir/monitor.db" "SELECT COUNT(DISTINCT value) FROM metrics WHERE source = 'learner' AND name = 'iterations'")
-  ((recorded == ITERATIONS)) || fail "$name: the monitor recorded $recorded of $ITERATIONS iterations"
-  tail -n +2 "$dir/learner.csv" | cut -d, -f7 | sort -g |
-    awk -v t="$T_MAX" '{ v[NR] = $1 } END { m = NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "%.3f", 1000 * m / t }'
+  netns_train "$1" "$ITERATIONS" 240 "${SETS[@]}"
+  netns_step_ms "$1" "$T_MAX"
 }
 
 # Discovery is by the peers alone: with each host naming only itself, a
