@@ -77,6 +77,16 @@ add_test(NAME multihost_namespaces
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh)
 set_tests_properties(multihost_namespaces PROPERTIES LABELS "multihost" TIMEOUT 600
                      SKIP_RETURN_CODE 77)
+add_test(NAME disk_full
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/disk_test.sh)
+set_tests_properties(disk_full PROPERTIES LABELS "disk;integration" TIMEOUT 900
+                     SKIP_RETURN_CODE 77)
+add_test(NAME partition_heal
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/partition_test.sh)
+set_tests_properties(partition_heal PROPERTIES LABELS "netfault;multihost" TIMEOUT 900
+                     SKIP_RETURN_CODE 77)
 add_test(NAME netfault_namespaces
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/netfault_test.sh)

@@ -110,6 +110,7 @@ experiment report no grid | not found | gamatr-experiment report $W/nothing
 experiment report binary grid | not a grid file | gamatr-experiment report $W/bingrid
 learner T_max 0 | T_max: must be >= 1 | gamatr-learner --set T_max=0
 learner min workers | min_workers: must be >= 1 | gamatr-learner --min-workers 0
+learner write errors | --write-errors: maybe not in {continue,stop} | gamatr-learner --write-errors maybe
 learner checkpoint unwritable | --checkpoint: | gamatr-learner --checkpoint /proc/1/x.pt --iterations 1
 learner checkpoint truncated | not a readable checkpoint | gamatr-learner --checkpoint $W/truncated-copy.pt --iterations 1 --domain 229
 learner checkpoint other scenario | another scenario | gamatr-learner --algo hatrpo --checkpoint $W/3x9-copy.pt --iterations 1 --domain 229

@@ -28,6 +28,8 @@ std::vector<Definition> MakeDefinitions() {
   std::vector<const char*> uav = kRunLabels;
   uav.push_back(label::kUav);
   const std::vector<const char*> reject = {label::kTopic, label::kReason};
+  std::vector<const char*> file = kRunLabels;
+  file.push_back(label::kFile);
   return {
       // Learner.
       {kRunConfig,
@@ -102,6 +104,13 @@ std::vector<Definition> MakeDefinitions() {
        nullptr,
        {}},
       // Learner and sims.
+      {kWriteFailures,
+       "gamatr_write_failures_total",
+       K::kCounter,
+       "The learner's checkpoint or metrics-journal writes that failed.",
+       file,
+       nullptr,
+       {}},
       {kRejectedMessages,
        "gamatr_rejected_messages_total",
        K::kCounter,

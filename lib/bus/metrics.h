@@ -33,7 +33,11 @@ constexpr const char* kPolicyVersion = "policy_version";
 constexpr const char* kTopic = "topic";
 constexpr const char* kProcess = "process";
 constexpr const char* kReason = "reason";  // bus::RejectReasons() labels
+constexpr const char* kFile = "file";      // kCheckpointFile, kJournalFile
 }  // namespace label
+// Values of label::kFile.
+constexpr const char* kCheckpointFile = "checkpoint";
+constexpr const char* kJournalFile = "journal";
 
 // Learner metrics (labels run, algo, scenario, seed).
 constexpr const char* kRunConfig = "run_config";  // labels: the whole config
@@ -49,6 +53,9 @@ constexpr const char* kTrajectoryLatencySeconds = "trajectory_latency_seconds";
 constexpr const char* kCriticLoss = "critic_loss";
 constexpr const char* kDiscardedGroups = "discarded_groups";
 constexpr const char* kStaleSegments = "stale_segments";
+// Writes of the learner's files that failed (full or read-only disk), label
+// file: the checkpoint (the last good one stays) or the metrics journal.
+constexpr const char* kWriteFailures = "write_failures";
 // Samples dropped on receipt (learner and sims), labels topic and reason.
 constexpr const char* kRejectedMessages = "rejected_messages";
 // Sim metrics (labels run, worker, uav, policy_version; per env: + env).
@@ -83,6 +90,12 @@ const Definition* Find(const std::string& name);
 
 // Families the monitor derives itself (not from the metrics topic).
 constexpr const char* kExposedConnectedSims = "gamatr_connected_sims";
+// Records the monitor received but could not write yet (a full or
+// read-only disk), kept to be written again; and those it dropped.
+constexpr const char* kExposedUnwrittenRecords =
+    "gamatr_monitor_unwritten_records";
+constexpr const char* kExposedDroppedRecords =
+    "gamatr_monitor_dropped_records_total";
 
 // A publisher's histogram of one metric: cumulative since construction.
 // Thread safety: not thread-safe.

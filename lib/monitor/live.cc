@@ -23,6 +23,8 @@ struct LiveState::Exposition {
   std::map<std::string, prometheus::Family<prometheus::Counter>*> counters;
   std::map<std::string, prometheus::Family<prometheus::Histogram>*> histograms;
   prometheus::Gauge* connected_sims = nullptr;
+  prometheus::Gauge* unwritten = nullptr;
+  prometheus::Counter* dropped = nullptr;
 
   Exposition() {
     for (const mt::Definition& d : mt::Definitions()) {
@@ -51,6 +53,20 @@ struct LiveState::Exposition {
                           .Help("Sims alive on the bus.")
                           .Register(registry)
                           .Add({});
+    unwritten = &prometheus::BuildGauge()
+                     .Name(mt::kExposedUnwrittenRecords)
+                     .Help(
+                         "Records received and not yet written to the "
+                         "database (kept to be written again).")
+                     .Register(registry)
+                     .Add({});
+    dropped = &prometheus::BuildCounter()
+                   .Name(mt::kExposedDroppedRecords)
+                   .Help(
+                       "Records the monitor dropped unwritten (its "
+                       "backlog was full); its log names their iterations.")
+                   .Register(registry)
+                   .Add({});
   }
 
   // A published total: counters only go up, so a smaller total (its
@@ -106,6 +122,14 @@ void LiveState::SetRejected(const std::string& topic, const std::string& reason,
       mt::kRejectedMessages,
       {{lb::kProcess, "monitor"}, {lb::kTopic, topic}, {lb::kReason, reason}},
       static_cast<double>(n));
+}
+
+void LiveState::SetRecordBacklog(uint64_t unwritten, uint64_t dropped) {
+  unwritten_ = unwritten;
+  dropped_ = dropped;
+  prom_->unwritten->Set(static_cast<double>(unwritten));
+  prom_->dropped->Increment(static_cast<double>(dropped) -
+                            prom_->dropped->Value());
 }
 
 void LiveState::OnMetric(const msg::Metric& m) {
@@ -186,6 +210,9 @@ std::string LiveState::Text() const {
   for (const auto& [k, n] : rejected_) rej += n;
   std::snprintf(buf, sizeof buf, "%.0f", rej);
   o << "\nrejected messages " << buf << " (all processes)\n";
+  if (unwritten_ > 0 || dropped_ > 0)
+    o << "records not written yet " << unwritten_ << ", dropped " << dropped_
+      << "\n";
   return o.str();
 }
 

@@ -30,6 +30,9 @@ class LiveState {
   void SetRejected(const std::string& topic, const std::string& reason,
                    uint64_t n);
 
+  // Records received and not written yet, and dropped (MonitorFeed).
+  void SetRecordBacklog(uint64_t unwritten, uint64_t dropped);
+
   // Prometheus text format 0.0.4.
   std::string Prometheus() const;
   // One screen of text for `follow`.
@@ -47,6 +50,7 @@ class LiveState {
   // "monitor", "learner" or a sim's source.
   std::map<std::tuple<std::string, std::string, std::string>, double> rejected_;
   std::string run_, algo_, scenario_;
+  uint64_t unwritten_ = 0, dropped_ = 0;
 };
 
 }  // namespace gamatr::monitor

@@ -3,8 +3,11 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <map>
+#include <set>
 #include <utility>
 
+#include "bus/metrics.h"
 #include "bus/topics.h"
 #include "common/clock.h"
 #include "common/instance.h"
@@ -38,8 +41,8 @@ Status MonitorServiceOptions::Validate() const {
   return Status::Ok();
 }
 
-MonitorFeed::MonitorFeed(LiveState* live, Recorder* rec)
-    : live_(live), rec_(rec) {
+MonitorFeed::MonitorFeed(LiveState* live, Recorder* rec, size_t max_backlog)
+    : live_(live), rec_(rec), max_backlog_(max_backlog) {
   dispatch_
       .On<msg::Hello>(bus::kHelloTopic,
                       [this](const std::string& key, msg::Hello* h) {
@@ -50,35 +53,117 @@ MonitorFeed::MonitorFeed(LiveState* live, Recorder* rec)
                        [this](const std::string&, msg::Metric* m) {
                          if (m == nullptr) return Status::Ok();
                          live_->OnMetric(*m);
-                         batch_.push_back(m);
+                         if (rec_ != nullptr) metrics_.push_back(std::move(*m));
                          return Status::Ok();
                        })
       .On<msg::EpisodeTrace>(bus::kTraceTopic,
                              [this](const std::string&, msg::EpisodeTrace* t) {
-                               if (t == nullptr || rec_ == nullptr)
-                                 return Status::Ok();
-                               Status s = rec_->RecordTrace(*t);
-                               if (!s.ok() && record_status_.ok())
-                                 record_status_ = s;
+                               if (t != nullptr && rec_ != nullptr)
+                                 traces_.push_back(std::move(*t));
                                return Status::Ok();
                              });
 }
 
+bool MonitorFeed::WriteBacklog(Status* error) {
+  while (!traces_.empty()) {
+    *error = rec_->RecordTrace(traces_.front());
+    if (!error->ok()) return false;
+    traces_.pop_front();
+  }
+  if (metrics_.empty()) return true;
+  std::vector<const msg::Metric*> batch;
+  batch.reserve(metrics_.size());
+  for (const msg::Metric& m : metrics_) batch.push_back(&m);
+  *error = rec_->RecordMetrics(batch);  // one transaction: all or none
+  if (!error->ok()) return false;
+  metrics_.clear();
+  return true;
+}
+
+namespace {
+
+using RunIterations = std::map<std::string, std::set<int64_t>>;
+
+void Note(const msg::Metric& m, RunIterations* out) {
+  (*out)[bus::metrics::Label(m, bus::metrics::label::kRun)].insert(m.step());
+}
+void Note(const msg::EpisodeTrace& t, RunIterations* out) {
+  (*out)[t.run()].insert(t.iteration());
+}
+
+// "2-40, 45, 50-51".
+std::string Ranges(const std::set<int64_t>& steps) {
+  std::string out;
+  for (auto it = steps.begin(); it != steps.end();) {
+    const int64_t first = *it;
+    int64_t last = first;
+    for (++it; it != steps.end() && *it == last + 1; ++it) last = *it;
+    out += (out.empty() ? "" : ", ") + std::to_string(first);
+    if (last != first) out += "-" + std::to_string(last);
+  }
+  return out;
+}
+
+void Log(const RunIterations& its, const std::string& what) {
+  for (const auto& [run, steps] : its)
+    spdlog::error("monitor: {} of run '{}', iterations {}", what, run,
+                  Ranges(steps));
+}
+
+}  // namespace
+
+void MonitorFeed::DropOldest() {
+  RunIterations lost;
+  while (backlog() > max_backlog_) {
+    ++dropped_;
+    if (!traces_.empty()) {
+      Note(traces_.front(), &lost);
+      traces_.pop_front();
+    } else {
+      Note(metrics_.front(), &lost);
+      metrics_.pop_front();
+    }
+  }
+  Log(lost, "backlog full (" + std::to_string(max_backlog_) +
+                " records): dropped unwritten records");
+}
+
+void MonitorFeed::LogBacklog(const char* what) const {
+  RunIterations its;
+  for (const auto& m : metrics_) Note(m, &its);
+  for (const auto& t : traces_) Note(t, &its);
+  Log(its, what);
+}
+
 Status MonitorFeed::Take(std::vector<bus::Incoming>* in,
                          const bus::Transport& t) {
-  batch_.clear();
-  record_status_ = Status::Ok();
   GAMATR_RETURN_IF_ERROR(dispatch_.Dispatch(in));
+  Status error;
   if (rec_ != nullptr) {
-    Status s = rec_->RecordMetrics(batch_);
-    if (!s.ok() && record_status_.ok()) record_status_ = s;
+    const size_t kept = backlog();
+    if (WriteBacklog(&error)) {
+      if (failing_)
+        spdlog::info(
+            "monitor: the database is written again ({} records "
+            "kept meanwhile)",
+            kept);
+      failing_ = false;
+    } else {
+      DropOldest();
+      if (!failing_)
+        spdlog::error(
+            "monitor: {}; keeping what is not written ({} records) "
+            "to write it again",
+            error.message(), backlog());
+      failing_ = true;
+    }
+    live_->SetRecordBacklog(backlog(), static_cast<uint64_t>(dropped_));
   }
-  batch_.clear();  // the pointers are into `in`
   for (const auto& [topic, rc] : t.Rejected()) {
     for (const bus::RejectReason& r : bus::RejectReasons())
       live_->SetRejected(topic, r.label, rc.of(r.reason));
   }
-  return record_status_;
+  return Status::Ok();
 }
 
 MonitorService::MonitorService(const MonitorServiceOptions& o,
@@ -165,6 +250,13 @@ Status MonitorService::Run(const std::atomic<bool>& stop) {
     Status s = feed_.Take(&in, *t_);
     if (!s.ok()) spdlog::error("monitor: {}", s.message());
   }
+  // The database may have space again by now.
+  for (int tries = 0; feed_.backlog() > 0 && tries < 3; ++tries) {
+    std::vector<bus::Incoming> none;
+    std::lock_guard<std::mutex> lock(mu_);
+    (void)feed_.Take(&none, *t_);
+  }
+  if (feed_.backlog() > 0) feed_.LogBacklog("not recorded (exit)");
   return Status::Ok();
 }
 

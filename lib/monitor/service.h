@@ -16,6 +16,7 @@
 #define GAMATR_MONITOR_SERVICE_H_
 
 #include <atomic>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <string>
@@ -51,19 +52,38 @@ struct MonitorServiceOptions {
 // Thread safety: one thread.
 class MonitorFeed {
  public:
-  MonitorFeed(LiveState* live, Recorder* rec);
+  // Records kept unwritten at most (metrics and traces); beyond it the
+  // oldest are dropped, counted and their iterations logged.
+  static constexpr size_t kMaxBacklog = 200000;
+
+  MonitorFeed(LiveState* live, Recorder* rec, size_t max_backlog = kMaxBacklog);
   Status Subscribe(bus::Transport* t) { return dispatch_.Subscribe(t); }
   // Hellos and metrics to the live state; metrics (one transaction) and
   // traces to the recorder; the transport's rejected counts to the live
-  // state. A recorder error is returned after everything was fed.
+  // state. What the recorder cannot write (a full or read-only disk) is
+  // kept, in order, and written first by a later Take; the start and the
+  // end of a run of failures are logged (an error is returned only by the
+  // dispatch).
   Status Take(std::vector<bus::Incoming>* in, const bus::Transport& t);
+  size_t backlog() const { return metrics_.size() + traces_.size(); }
+  int64_t dropped() const { return dropped_; }
+  // Logs, per run, the iterations of the backlog's records as `what`
+  // (the monitor's exit with records unwritten).
+  void LogBacklog(const char* what) const;
 
  private:
+  // Writes the backlog, oldest first; false while the recorder fails.
+  bool WriteBacklog(Status* error);
+  void DropOldest();
+
   LiveState* live_;
   Recorder* rec_;
   bus::Dispatcher dispatch_;
-  std::vector<const msg::Metric*> batch_;
-  Status record_status_;
+  std::deque<msg::Metric> metrics_;  // received, not yet written
+  std::deque<msg::EpisodeTrace> traces_;
+  size_t max_backlog_;
+  int64_t dropped_ = 0;
+  bool failing_ = false;
 };
 
 class MonitorService {

@@ -1,7 +1,9 @@
 #include "monitor/service.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <csignal>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -117,6 +119,78 @@ TEST(MonitorServiceTest, RecordsServesItsViewsAndReportsWhatItCommitted) {
   ASSERT_TRUE(Recorder::Open(o.db, &rec).ok());
   EXPECT_EQ(rec.Count("metrics"), 7);
   EXPECT_EQ(rec.Count("traces"), 1);
+}
+
+// A metrics sample as the transport delivers it.
+bus::Incoming Delivered(const msg::Metric& m) {
+  bus::Incoming in;
+  in.topic = bus::kMetricsTopic;
+  in.key = m.source() + "/" + m.name();
+  in.msg = std::make_unique<msg::Metric>(m);
+  return in;
+}
+
+// While the database cannot grow (RLIMIT_FSIZE, as a full disk), a batch
+// stays in the feed's backlog and the receipt does not move; once it can,
+// the next Take writes the backlog, in order, once. Past its bound the
+// oldest records are dropped and counted.
+TEST(MonitorServiceTest, AFullDiskKeepsTheRecordsAndWritesThemLater) {
+  const std::string db = TempDb("full");
+  LiveState live;
+  Recorder rec;
+  ASSERT_TRUE(Recorder::Open(db, &rec).ok());
+  bus::LocalHub hub;
+  bus::LocalTransport t(&hub);
+  MonitorFeed feed(&live, &rec, 100000);
+  std::vector<bus::Incoming> in;
+  in.push_back(Delivered(Iterations(1)));
+  ASSERT_TRUE(feed.Take(&in, t).ok());
+  ASSERT_EQ(rec.recorded_iterations().at("r1"), 1);
+  in.clear();
+  for (int64_t i = 2; i <= 3001; ++i) {
+    msg::Metric m = Reward(i);
+    (*m.mutable_labels())["padding"] = std::string(300, 'p');
+    in.push_back(Delivered(m));
+    in.push_back(Delivered(Iterations(i)));
+  }
+  {
+    auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit old{};
+    ::getrlimit(RLIMIT_FSIZE, &old);
+    rlimit full = old;
+    full.rlim_cur = 0;  // no file may grow
+    ::setrlimit(RLIMIT_FSIZE, &full);
+    ASSERT_TRUE(feed.Take(&in, t).ok());
+    std::vector<bus::Incoming> none;
+    ASSERT_TRUE(feed.Take(&none, t).ok());  // still full: kept
+    // A bound of 10: a failing write keeps the newest 10 of 2 x 3000.
+    LiveState small_live;
+    MonitorFeed small(&small_live, &rec, 10);
+    std::vector<bus::Incoming> batch;
+    for (int64_t i = 2; i <= 3001; ++i) {
+      msg::Metric m = Reward(i);
+      (*m.mutable_labels())["padding"] = std::string(300, 'p');
+      batch.push_back(Delivered(m));
+      batch.push_back(Delivered(Iterations(i)));
+    }
+    ASSERT_TRUE(small.Take(&batch, t).ok());
+    EXPECT_EQ(small.backlog(), 10u);
+    EXPECT_EQ(small.dropped(), 5990);
+    ::setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+  }
+  EXPECT_EQ(feed.backlog(), 6000u);
+  EXPECT_EQ(rec.Count("metrics"), 1);
+  EXPECT_EQ(rec.recorded_iterations().at("r1"), 1);
+  EXPECT_NE(live.Prometheus().find("gamatr_monitor_unwritten_records 6000"),
+            std::string::npos);
+  std::vector<bus::Incoming> more;
+  more.push_back(Delivered(Iterations(3002)));
+  ASSERT_TRUE(feed.Take(&more, t).ok());  // space is back
+  EXPECT_EQ(feed.backlog(), 0u);
+  EXPECT_EQ(rec.Count("metrics"), 6002);
+  EXPECT_EQ(rec.recorded_iterations().at("r1"), 3002);
+  EXPECT_EQ(feed.dropped(), 0);
 }
 
 TEST(MonitorServiceTest, NamesTheBadOption) {

@@ -4,10 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <optional>
+#include <sstream>
 
 #include "env/env.h"
 #include "env/rng.h"
@@ -556,6 +559,40 @@ Status Learner::SetActorParameters(
   return Status::Ok();
 }
 
+namespace {
+
+// `data` as the file `path`, flushed to disk; on failure the file is
+// removed and the error names it with errno's text.
+Status WriteFileSynced(const std::string& path, const std::string& data) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0)
+    return Status::IoError(path + ": cannot create: " + std::strerror(errno));
+  size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = n < 0 ? std::strerror(errno) : "no progress";
+      ::close(fd);
+      std::remove(path.c_str());
+      return Status::IoError(path + ": write failed after " +
+                             std::to_string(done) + " of " +
+                             std::to_string(data.size()) + " bytes: " + why);
+    }
+    done += static_cast<size_t>(n);
+  }
+  const bool synced = ::fsync(fd) == 0;
+  const int sync_errno = errno;
+  if (::close(fd) != 0 || !synced) {
+    const int e = synced ? errno : sync_errno;
+    std::remove(path.c_str());
+    return Status::IoError(path + ": fsync failed: " + std::strerror(e));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status Learner::Save(const std::string& path) const {
   try {
     torch::serialize::OutputArchive ar;
@@ -583,16 +620,14 @@ Status Learner::Save(const std::string& path) const {
     std::vector<int64_t> algo(options_.algo.begin(), options_.algo.end());
     ar.write("algo", torch::tensor(algo));
     ar.write("torch_rng", at::detail::getDefaultCPUGenerator().get_state());
+    // Serialised in memory first: LibTorch's file writer aborts the
+    // process when a write fails (a full disk), from its destructor.
+    std::ostringstream bytes;
+    ar.save_to(bytes);
     const std::string tmp = path + ".tmp";
-    ar.save_to(tmp);
-    int fd = ::open(tmp.c_str(), O_RDONLY);
-    if (fd < 0 || ::fsync(fd) != 0) {
-      if (fd >= 0) ::close(fd);
-      return Status::IoError(path +
-                             ": fsync of the temporary checkpoint failed");
-    }
-    ::close(fd);
+    GAMATR_RETURN_IF_ERROR(WriteFileSynced(tmp, bytes.str()));
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+      std::remove(tmp.c_str());
       return Status::IoError(path + ": rename of the checkpoint failed");
     }
     // The rename is durable once the directory entry is on disk.

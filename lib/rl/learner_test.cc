@@ -1,10 +1,14 @@
 #include "rl/learner.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 
 #include "rl/source.h"
 
@@ -340,6 +344,43 @@ TEST(LearnerTest, CriticMinibatchesAreSeededStepsOnParts) {
     }
     EXPECT_NE(sa.critic_loss, sb.critic_loss);
   }
+}
+
+// A checkpoint that cannot be written (a write past RLIMIT_FSIZE fails as
+// on a full disk) leaves the last good one as it was and no temporary
+// file; the next save, with space back, writes the new state.
+TEST(LearnerTest, AFailedSaveKeepsTheLastGoodCheckpoint) {
+  env::EnvParams p = SmallEnv(6);
+  TrainRun r(Tiny("hatrpo"), p, 5);
+  const std::string path = TempPath("full.pt");
+  ASSERT_TRUE(r.learner->Save(path).ok());
+  const auto size = std::filesystem::file_size(path);
+  std::ifstream in(path, std::ios::binary);
+  const std::string good((std::istreambuf_iterator<char>(in)), {});
+  r.Iterate();
+  {
+    auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit old{};
+    ::getrlimit(RLIMIT_FSIZE, &old);
+    rlimit lim = old;
+    lim.rlim_cur = size / 2;
+    ::setrlimit(RLIMIT_FSIZE, &lim);
+    const Status s = r.learner->Save(path);
+    ::setrlimit(RLIMIT_FSIZE, &old);
+    std::signal(SIGXFSZ, old_handler);
+    EXPECT_FALSE(s.ok());
+  }
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  std::ifstream again(path, std::ios::binary);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(again)), {}), good);
+  std::unique_ptr<Learner> other;
+  ASSERT_TRUE(Learner::Create(Tiny("hatrpo"), p, 5, &other).ok());
+  ASSERT_TRUE(other->Load(path).ok());
+  EXPECT_EQ(other->iteration(), 0);
+  ASSERT_TRUE(r.learner->Save(path).ok());
+  ASSERT_TRUE(other->Load(path).ok());
+  EXPECT_EQ(other->iteration(), 1);
+  std::remove(path.c_str());
 }
 
 TEST(LearnerTest, LoadRejectsMismatches) {

@@ -162,6 +162,7 @@ Status LearnerService::Init() {
       rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
     GAMATR_RETURN_IF_ERROR(learner_->Load(opt_.checkpoint));
+    last_checkpoint_ = learner_->iteration();
     spdlog::info("learner: resumed from {} at iteration {}, policy version {}",
                  opt_.checkpoint, learner_->iteration(), learner_->version());
   }
@@ -240,10 +241,12 @@ Status LearnerService::PublishMetric(const std::string& name, double value,
   for (const auto& [k, v] : labels) {
     (*m.mutable_labels())[k] = v;
     if (k == metrics::label::kUav || k == metrics::label::kTopic ||
-        k == metrics::label::kReason)
+        k == metrics::label::kReason || k == metrics::label::kFile)
       key += "/" + v;
   }
-  if (journal_) GAMATR_RETURN_IF_ERROR(journal_->Append(key, m));
+  if (journal_)
+    GAMATR_RETURN_IF_ERROR(
+        OnWrite(metrics::kJournalFile, journal_->Append(key, m)));
   return t_->Publish(bus::kMetricsTopic, key, m, kMetricPublishTimeoutS);
 }
 
@@ -421,7 +424,34 @@ Status LearnerService::MaybeStart() {
 
 Status LearnerService::SaveCheckpoint() {
   if (opt_.checkpoint.empty()) return Status::Ok();
-  return learner_->Save(opt_.checkpoint);
+  Status s = learner_->Save(opt_.checkpoint);
+  if (s.ok()) last_checkpoint_ = learner_->iteration();
+  return OnWrite(metrics::kCheckpointFile, s);
+}
+
+Status LearnerService::OnWrite(const char* file, const Status& s) {
+  int64_t& in_a_row = failing_[file];
+  if (s.ok()) {
+    if (in_a_row > 0)
+      spdlog::info("learner: the {} is written again after {} failed writes",
+                   file, in_a_row);
+    in_a_row = 0;
+    return s;
+  }
+  const bool checkpoint = std::string(file) == metrics::kCheckpointFile;
+  ++(checkpoint ? stats_.checkpoint_write_failures
+                : stats_.journal_write_failures);
+  const std::string last = last_checkpoint_ < 0
+                               ? "no checkpoint written yet"
+                               : "the last good checkpoint is of iteration " +
+                                     std::to_string(last_checkpoint_);
+  if (opt_.stop_on_write_error)
+    return Status::IoError(s.message() + "; " + last +
+                           " (stopping: --write-errors stop)");
+  if (in_a_row++ == 0)
+    spdlog::error("learner: {}; {}; training goes on and tries again",
+                  s.message(), last);
+  return Status::Ok();
 }
 
 void LearnerService::DropSilentGroups() {
@@ -529,6 +559,13 @@ Status LearnerService::PublishReport(const IterationReport& r,
       metrics::kDiscardedGroups, static_cast<double>(stats_.discarded_groups)));
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       metrics::kStaleSegments, static_cast<double>(stats_.stale_segments)));
+  for (const auto& [file, n] :
+       {std::pair{metrics::kCheckpointFile, stats_.checkpoint_write_failures},
+        std::pair{metrics::kJournalFile, stats_.journal_write_failures}}) {
+    GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kWriteFailures,
+                                         static_cast<double>(n),
+                                         {{metrics::label::kFile, file}}));
+  }
   for (const auto& [topic, rc] : t_->Rejected()) {
     for (const bus::RejectReason& r : bus::RejectReasons()) {
       GAMATR_RETURN_IF_ERROR(PublishMetric(
@@ -571,7 +608,15 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
       GAMATR_RETURN_IF_ERROR(MaybeStart());
     metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
   }
-  GAMATR_RETURN_IF_ERROR(SaveCheckpoint());
+  if (!opt_.checkpoint.empty()) {
+    Status s = learner_->Save(opt_.checkpoint);
+    if (!s.ok())
+      return Status::IoError(
+          "the final checkpoint could not be written: " + s.message() +
+          "; the last good checkpoint is " + "of iteration " +
+          std::to_string(last_checkpoint_));
+    GAMATR_RETURN_IF_ERROR(OnWrite(metrics::kCheckpointFile, s));
+  }
   return DrainMetrics();
 }
 

@@ -68,6 +68,14 @@ struct LearnerServiceOptions {
   // restarting) to report in its Hello that it recorded the final
   // iteration; only if a metrics reader was ever matched. 0: exit at once.
   double metrics_drain_s = 0;
+  // A checkpoint or metrics-journal write that fails (a full or read-only
+  // disk). false: logged when the failures start and when they end,
+  // counted (stats, metric write_failures), the last good checkpoint kept
+  // (a write never replaces it with a partial one); training goes on and
+  // the next checkpoint tries again. true: Run stops with the error. Either
+  // way a final checkpoint that cannot be written is an error of Run that
+  // names the last good one.
+  bool stop_on_write_error = false;
   Status Validate() const;
 };
 
@@ -78,6 +86,8 @@ struct LearnerServiceStats {
   int64_t foreign_segments = 0;  // chunks of another start
   int64_t bad_segments = 0;      // chunks that did not fit their group
   int64_t restarts = 0;          // iterations started again (all groups broke)
+  int64_t checkpoint_write_failures = 0;
+  int64_t journal_write_failures = 0;
 };
 
 // One progress report per iteration.
@@ -151,6 +161,10 @@ class LearnerService {
   void OnHello(const std::string& key, const msg::Hello* h);
   void OnSegment(const msg::TrajectorySegment& s);
   Status SaveCheckpoint();
+  // A failed write of `file` (metrics::kCheckpointFile or kJournalFile):
+  // counted and logged, or returned (options.stop_on_write_error). `ok`
+  // reports a write of it that succeeded (the end of a run of failures).
+  Status OnWrite(const char* file, const Status& s);
   // Waits for the metrics readers before exit (options.metrics_drain_s).
   Status DrainMetrics();
 
@@ -188,6 +202,8 @@ class LearnerService {
   std::map<int, std::unique_ptr<GroupAssembly>> active_;  // started groups
   std::set<int> broken_;
   bool dumped_ = false;
+  int64_t last_checkpoint_ = -1;  // iteration of the last good checkpoint
+  std::map<std::string, int64_t> failing_;  // file -> failures in a row
 };
 
 }  // namespace gamatr::runtime

@@ -1,8 +1,11 @@
 #include "runtime/metric_journal.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -64,16 +67,16 @@ Status MetricJournal::Open(const std::string& path, int keep_steps,
                             : (steps.empty() ? 0 : *steps.begin());
   for (auto& r : all)
     if (r.metric.step() >= first) j->records_.push_back(std::move(r));
-  j->f_ = std::fopen(path.c_str(), "ab");
-  if (!j->f_)
-    return Status::IoError("metrics journal " + path + ": cannot open");
+  {
+    std::FILE* f = std::fopen(path.c_str(), "ab");
+    if (!f) return Status::IoError("metrics journal " + path + ": cannot open");
+    std::fclose(f);
+  }
   *out = std::move(j);
   return Status::Ok();
 }
 
-MetricJournal::~MetricJournal() {
-  if (f_) std::fclose(f_);
-}
+MetricJournal::~MetricJournal() = default;
 
 Status MetricJournal::Append(const std::string& key, const msg::Metric& m) {
   std::string rec;
@@ -82,10 +85,33 @@ Status MetricJournal::Append(const std::string& key, const msg::Metric& m) {
   const std::string bytes = m.SerializeAsString();
   PutU32(&rec, static_cast<uint32_t>(bytes.size()));
   rec += bytes;
-  if (std::fwrite(rec.data(), 1, rec.size(), f_) != rec.size() ||
-      std::fflush(f_) != 0) {
-    return Status::IoError("metrics journal " + path_ + ": write failed");
+  // Opened for each record, so that no descriptor stays open on the
+  // checkpoint's file system between writes (it may be remounted
+  // read-only, and back).
+  const int fd = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CREAT, 0644);
+  if (fd < 0)
+    return Status::IoError("metrics journal " + path_ +
+                           ": cannot open: " + std::strerror(errno));
+  const off_t before = ::lseek(fd, 0, SEEK_END);
+  size_t done = 0;
+  int err = 0;
+  while (done < rec.size()) {
+    const ssize_t n = ::write(fd, rec.data() + done, rec.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      err = n < 0 ? errno : ENOSPC;
+      break;
+    }
+    done += static_cast<size_t>(n);
   }
+  // A record written in part is cut off again, so that the journal stays
+  // whole for the next append (a full disk that frees up).
+  const bool cut = err == 0 || (before >= 0 && ::ftruncate(fd, before) == 0);
+  if (::close(fd) != 0 && err == 0) err = errno;
+  if (err != 0)
+    return Status::IoError("metrics journal " + path_ +
+                           ": write failed: " + std::strerror(err) +
+                           (cut ? "" : "; its last record may be cut short"));
   return Status::Ok();
 }
 

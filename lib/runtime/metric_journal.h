@@ -32,6 +32,7 @@ class MetricJournal {
   MetricJournal(const MetricJournal&) = delete;
   MetricJournal& operator=(const MetricJournal&) = delete;
 
+  // A failed append (a full disk) leaves the file as it was before.
   Status Append(const std::string& key, const msg::Metric& m);
   // The records read at Open whose step is > `after`, in journal order.
   std::vector<const Record*> Since(int64_t after) const;
@@ -40,7 +41,6 @@ class MetricJournal {
  private:
   MetricJournal() = default;
   std::string path_;
-  std::FILE* f_ = nullptr;
   std::vector<Record> records_;
 };
 

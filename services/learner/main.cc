@@ -51,6 +51,15 @@ void AddFlags(CLI::App& app, LearnerFlags* f,
   app.add_option("--metrics-drain", opt->metrics_drain_s,
                  "on completion wait up to S s for a monitor to record the "
                  "final iteration (default 30; 0: exit at once)");
+  app.add_option_function<std::string>(
+         "--write-errors",
+         [opt](const std::string& v) {
+           opt->stop_on_write_error = v == "stop";
+         },
+         "a checkpoint or metrics-journal write that fails (full or "
+         "read-only disk): continue (default: log, count, keep the last good "
+         "checkpoint, train on) or stop")
+      ->check(CLI::IsMember({"continue", "stop"}));
   app.add_flag("--no-update", opt->no_update,
                "collect only; the policy stays fixed (benchmarks)");
   app.add_option("--csv", f->csv_path,
