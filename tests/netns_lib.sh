@@ -8,7 +8,8 @@
 # the bridge's port p2.
 #
 #   netns_setup TAG          the namespaces (exits 77 without root)
-#   netns_train NAME ...     one training over the hosts (below)
+#   netns_train NAME ...     one training over the hosts (below);
+#                            netns_start / netns_finish its two halves
 #   netns_cleanup            kills what runs in them and deletes them
 # Needs BIN (the gamatr binaries), here (the repository), work (a
 # directory) and fail (a function that prints and exits 1).
@@ -52,48 +53,77 @@ netns_cleanup() {
   for ns in "${NS_HOSTS[@]}" "$NS_SW"; do ip netns del "$ns" 2>/dev/null; done
 }
 
-# netns_train NAME ITERATIONS TIMEOUT_S SETS...: the learner and the monitor
-# on host 0, one worker (2 sims of 2 envs, paper-2x8) on each of hosts 1 and
-# 2; hatrpo, seed 1. Waits for the learner (fails after TIMEOUT_S), stops
-# the rest, and checks: ITERATIONS rows in the learner's CSV, both workers
-# in every one (groups 2, sims 4), the monitor has every iteration. Leaves
-# in $work/NAME: learner.csv, learner.log, sim-H-A.log, monitor.db, ck.pt.
-netns_train() {
-  local name=$1 iterations=$2 timeout_s=$3 dir="$work/$1" h a p ns
-  shift 3
+# netns_start NAME ITERATIONS SETS...: the learner and the monitor on host
+# 0, one worker (2 sims of 2 envs, paper-2x8) on each of hosts 1 and 2;
+# hatrpo, seed 1, learner flags SETS. Sets NS_LEARNER, NS_MONITOR and
+# NS_SIMS (PIDs; the sims of host h are NS_SIMS[2 (h - 1) + a]). Leaves in
+# $work/NAME: learner.csv, learner.log, sim-H-A.log, monitor.db, ck.pt.
+netns_start() {
+  local name=$1 iterations=$2 dir="$work/$1" h a
+  shift 2
   mkdir -p "$dir"
   export GAMATR_DOMAIN=$(( 30 + ($$ + ${#name}) % 150 )) GAMATR_PREFIX="nf$$_$name"
   ip netns exec "${NS_HOSTS[0]}" "$BIN/gamatr-monitor" record --db "$dir/monitor.db" --http-port 0 \
     > "$dir/monitor.log" 2>&1 &
-  local monitor=$!
+  NS_MONITOR=$!
   ip netns exec "${NS_HOSTS[0]}" "$BIN/gamatr-learner" --algo hatrpo --scenario paper-2x8 --seed 1 \
-    --iterations "$iterations" --min-workers 2 --run "nf_$name" --checkpoint "$dir/ck.pt" \
+    --iterations "$iterations" --run "nf_$name" --checkpoint "$dir/ck.pt" \
     --csv "$dir/learner.csv" --metrics-drain 30 "$@" > "$dir/learner.log" 2>&1 &
-  local learner=$!
+  NS_LEARNER=$!
+  NS_SIMS=()
   for h in 1 2; do
     for a in 0 1; do
       ip netns exec "${NS_HOSTS[$h]}" "$BIN/gamatr-sim" --envs 2 > "$dir/sim-$h-$a.log" 2>&1 &
+      NS_SIMS+=($!)
     done
   done
+}
+
+# netns_finish NAME ITERATIONS TIMEOUT_S: waits for the learner (fails
+# after TIMEOUT_S), stops the rest, and checks ITERATIONS rows in the
+# learner's CSV and every iteration in the monitor's database.
+netns_finish() {
+  local name=$1 iterations=$2 timeout_s=$3 dir="$work/$1" p ns rows recorded
   local deadline=$((SECONDS + timeout_s))
-  while kill -0 "$learner" 2>/dev/null; do
+  while kill -0 "$NS_LEARNER" 2>/dev/null; do
     ((SECONDS < deadline)) || fail "$name: the learner did not finish in $timeout_s s"
     sleep 0.5
   done
-  wait "$learner" || fail "$name: learner exit $?"
-  kill -TERM "$monitor" 2>/dev/null; wait "$monitor" 2>/dev/null
+  wait "$NS_LEARNER" || fail "$name: learner exit $?"
+  kill -TERM "$NS_MONITOR" 2>/dev/null; wait "$NS_MONITOR" 2>/dev/null
   for ns in "${NS_HOSTS[1]}" "${NS_HOSTS[2]}"; do
     for p in $(ip netns pids "$ns"); do kill -TERM "$p" 2>/dev/null; done
   done
   wait 2>/dev/null
-  local rows recorded
   rows=$(tail -n +2 "$dir/learner.csv" | wc -l)
   ((rows == iterations)) || fail "$name: $rows of $iterations iterations"
-  tail -n +2 "$dir/learner.csv" | awk -F, '$3 != 2 || $4 != 4 { exit 1 }' ||
-    fail "$name: an iteration ran without both workers: $(cut -d, -f1-4 "$dir/learner.csv" | tr '\n' ' ')"
   recorded=$(sqlite3 "$dir/monitor.db" "SELECT COUNT(DISTINCT value) FROM metrics WHERE source = 'learner' AND name = 'iterations'")
   ((recorded == iterations)) || fail "$name: the monitor recorded $recorded of $iterations iterations"
 }
+
+# netns_train NAME ITERATIONS TIMEOUT_S SETS...: netns_start with
+# --min-workers 2 and netns_finish, and both workers in every iteration
+# (groups 2, sims 4 in the learner's CSV).
+netns_train() {
+  local name=$1 iterations=$2 timeout_s=$3
+  shift 3
+  netns_start "$name" "$iterations" --min-workers 2 "$@"
+  netns_finish "$name" "$iterations" "$timeout_s"
+  tail -n +2 "$work/$name/learner.csv" | awk -F, '$3 != 2 || $4 != 4 { exit 1 }' ||
+    fail "$name: an iteration ran without both workers: $(cut -d, -f1-4 "$work/$name/learner.csv" | tr '\n' ' ')"
+}
+
+# netns_cut / netns_uncut: host 2 cut off from the others (nftables drops
+# everything on its eth0, both ways) and reconnected.
+netns_cut() {
+  ip netns exec "${NS_HOSTS[2]}" nft -f - <<EOF || fail "nft cut"
+table inet gamatr_cut {
+  chain in { type filter hook input priority -10; iifname "eth0" drop; }
+  chain out { type filter hook output priority -10; oifname "eth0" drop; }
+}
+EOF
+}
+netns_uncut() { ip netns exec "${NS_HOSTS[2]}" nft delete table inet gamatr_cut; }
 
 # netns_step_ms NAME WINDOW: the lockstep step latency of a run, in ms: the
 # median over its iterations of the collection time / WINDOW steps.
