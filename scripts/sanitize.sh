@@ -5,11 +5,13 @@
 #                              (shared with scripts/fuzz.sh: the libraries carry
 #                              libFuzzer coverage too); runs the unit and
 #                              integration tests, all but the labels in
-#                              GAMATR_ASAN_EXCLUDE (default compose|chaos:
-#                              the compose test runs the Release images, and
-#                              the chaos soak's 20 kills repeat the
-#                              single-kill integration tests that do run
-#                              here, for the time of all the rest).
+#                              GAMATR_ASAN_EXCLUDE (default
+#                              compose|chaos|netfault|disk: the compose test
+#                              runs the Release images, the chaos soak's 20
+#                              kills repeat the single-kill integration
+#                              tests that do run here, for the time of all
+#                              the rest, and the network and disk fault
+#                              runs' error paths run here in unit tests).
 #   scripts/sanitize.sh tsan   TSan build in ${GAMATR_TSAN_BUILD_DIR:-build-tsan}
 #                              of the bus and runtime tests; runs them.
 #   scripts/sanitize.sh configure asan|tsan
@@ -51,7 +53,7 @@ case $mode in
     export LSAN_OPTIONS=suppressions=$supp/lsan.supp:print_suppressions=0
     export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp
     ctest --test-dir "$dir" --output-on-failure -j "$jobs" \
-      -LE "${GAMATR_ASAN_EXCLUDE:-compose|chaos}"
+      -LE "${GAMATR_ASAN_EXCLUDE:-compose|chaos|netfault|disk}"
     ;;
   tsan)
     dir=$(configure tsan)
