@@ -14,7 +14,7 @@
      writer's next heartbeat and the reader's NACK delay (100 ms and
      100 ms by default). Heartbeats every 10 ms (1 ms at the earliest) and
      a 1 ms NACK delay keep 5 % loss on a worker's link to about 0.6 x the
-     unimpaired samples/s, against 0.1 x with the defaults
+     unimpaired samples/s, against 0.15 x with the defaults
      (docs/benchmarks.md, "Impaired network"). -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">

@@ -34,7 +34,14 @@ data:
          (default, true, false, spdp) sets AllowMulticast; false leaves
          discovery to the peers alone.
          Fragment and buffer sizes as in the loopback config, for 1 MB samples;
-         MaxMessageSize stays below a common 9000 B jumbo MTU minus headers. -->
+         MaxMessageSize stays below a common 9000 B jumbo MTU minus headers.
+         Retransmission timing for lossy links: a lockstep step waits for
+         every broadcast, and a lost packet is repaired only after the
+         writer's next heartbeat and the reader's NACK delay (100 ms and
+         100 ms by default). Heartbeats every 10 ms (1 ms at the earliest) and
+         a 1 ms NACK delay keep 5 % loss on a worker's link to about 0.6 x the
+         unimpaired samples/s, against 0.15 x with the defaults
+         (docs/benchmarks.md, "Impaired network"). -->
     <CycloneDDS xmlns="https://cdds.io/config">
       <Domain Id="any">
         <General>
@@ -61,6 +68,8 @@ data:
           <Watermarks>
             <WhcHigh>8MB</WhcHigh>
           </Watermarks>
+          <HeartbeatInterval min="1ms" minsched="2ms" max="100ms">10ms</HeartbeatInterval>
+          <NackDelay>1ms</NackDelay>
         </Internal>
       </Domain>
     </CycloneDDS>
