@@ -132,6 +132,8 @@ launch unknown flag | unknown argument '--colour' | gamatr-launch --colour blue
 launch resume | --resume: | gamatr-launch --resume $W/file
 train unknown flag | not expected: blue --colour | gamatr-train --colour blue
 train flag value | Could not convert: --iterations = ten | gamatr-train --iterations ten
+train envs zero | --envs: must be >= 1 | gamatr-train --envs 0
+train checkpoint every | --checkpoint-every: must be >= 1 | gamatr-train --checkpoint-every 0
 env unknown flag | not expected: --colour | gamatr-env rollout --colour
 env flag value | Could not convert: --episodes = x | gamatr-env rollout --episodes x
 experiment no subcommand | A subcommand is required | gamatr-experiment

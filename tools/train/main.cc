@@ -318,7 +318,10 @@ Run ResolveRun(const CLI::App& app, const TrainFlags& f) {
   Check(genv::MakeParams(run.scenario, cfg.sections["env"], &run.params));
   Check(rl::ApplyTrainOverrides(cfg.sections["train"], &run.opts));
   if (!f.algo.empty()) run.opts.algo = f.algo;
-  if (f.envs > 0) run.opts.envs = f.envs;
+  if (app.count("--envs")) {
+    if (f.envs < 1) throw Failure{2, "--envs: must be >= 1"};
+    run.opts.envs = f.envs;
+  }
   Check(run.opts.Validate());
   return run;
 }
@@ -329,6 +332,8 @@ void CheckFlags(const CLI::App& app, const TrainFlags& f, const Run& run) {
   if (f.iterations < 1) throw Failure{2, "--iterations: must be >= 1"};
   if (app.count("--until") && f.until < 1)
     throw Failure{2, "--until: must be >= 1"};
+  if (app.count("--checkpoint-every") && f.ckpt_every < 1)
+    throw Failure{2, "--checkpoint-every: must be >= 1"};
   const bool best_response = app.count("--best-response") > 0;
   const int M = run.params.M;
   if (best_response && (f.br_uav < 1 || f.br_uav > M)) {
