@@ -85,6 +85,7 @@ class Env {
     o.seed = seed;
     o.num_envs = num_envs;
     Raise(genv::BatchEnv::Create(o, &env_));
+    options_ = o;
     K_ = num_envs;
     M_ = o.params.M;
     N_ = o.params.N;
@@ -110,6 +111,21 @@ class Env {
   uint64_t seed() const { return env_->seed(); }
   std::string describe() const { return genv::DescribeParams(env_->params()); }
   const genv::BatchEnv& batch() const { return *env_; }
+
+  // With a seed: the env starts again as if built with that seed (every
+  // env's episode 0; env e's draws from (seed, e, episode, ...)), so the
+  // same seed gives the same episodes bit for bit. Takes no env list: the
+  // seed is the batch's.
+  void Reseed(uint64_t seed) {
+    options_.seed = seed;
+    Raise(genv::BatchEnv::Create(options_, &env_));
+    started_ = false;
+    std::fill(next_episode_.begin(), next_episode_.end(), 0u);
+    std::fill(episodes_.begin(), episodes_.end(), 0);
+    std::fill(steps_.begin(), steps_.end(), 0);
+    std::fill(dones_.get(), dones_.get() + K_, false);
+    Reset({});
+  }
 
   // Starts the next episode (0 for the first call) in the envs `which`
   // (all if empty).
@@ -402,6 +418,7 @@ class Env {
                           ")");
   }
 
+  genv::BatchEnv::Options options_;  // what env_ was built from
   std::unique_ptr<genv::BatchEnv> env_;
   int K_ = 0, M_ = 0, N_ = 0, D_ = 0;
   bool started_ = false;
@@ -492,6 +509,7 @@ PYBIND11_MODULE(_gamatr, m) {
       .def_property_readonly("seed", &Env::seed)
       .def("describe", &Env::describe)
       .def("reset", &Env::Reset, py::arg("envs") = std::vector<int>{})
+      .def("reseed", &Env::Reseed, py::arg("seed"))
       .def("order",
            [](py::object self) { return self.cast<Env&>().Order(self); })
       .def(

@@ -62,8 +62,20 @@ class Env:
             out[k] = v
         return out
 
-    def reset(self, envs=None):
-        """Starts the next episode (0 at the first call) in `envs` (all)."""
+    def reset(self, envs=None, seed=None):
+        """Starts the next episode (0 at the first call) in `envs` (all).
+
+        With `seed`, every env starts again as if the Env were built with
+        that seed: episode 0 in each, env e's draws from (seed, e, episode),
+        so the same seed gives the same episodes bit for bit and another
+        seed other ones. A seed reseeds the whole batch, so it takes no
+        `envs`. Without one, the episodes continue the current stream.
+        """
+        if seed is not None:
+            if envs is not None:
+                raise ValueError("reset: seed reseeds every env; give no envs")
+            self._env.reseed(int(seed))
+            return
         self._env.reset([] if envs is None else [int(e) for e in envs])
 
     def order(self):

@@ -60,9 +60,11 @@ class AECEnv:
         return self._env
 
     def reset(self, seed=None, options=None):
-        """Starts the next episode. `seed` is not a reseed: the env's draws
-        are fixed by the constructor's seed and the episode number."""
-        self._env.reset()
+        """Starts the next episode. With `seed`, the env is reseeded (as
+        Gymnasium and PettingZoo ask): the same seed gives the same episode
+        bit for bit, another seed another one. Without, the next episode of
+        the current seed."""
+        self._env.reset(seed=seed)
         self.agents = list(self.possible_agents)
         self.rewards = {a: 0.0 for a in self.agents}
         self._cumulative_rewards = {a: 0.0 for a in self.agents}

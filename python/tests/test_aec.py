@@ -76,6 +76,25 @@ def test_step_all_equals_the_turns_and_the_batched_env():
         assert done == bool(dones[0]) == (t == T - 1)
 
 
+def test_reset_seed_gives_the_same_episode():
+    def first_steps(env, seed):
+        env.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        obs_seen = []
+        for _ in range(6):
+            agent = env.agent_selection
+            obs, _, _, _, info = env.last()
+            obs_seen.append(obs["observation"].copy())
+            env.step(random_action(rng, obs, info, 8))
+        return np.concatenate(obs_seen)
+
+    env = AECEnv("paper-2x8", seed=1, T_max=10)
+    a = first_steps(env, 1)
+    b = first_steps(env, 2)
+    assert np.array_equal(first_steps(env, 1), a)
+    assert not np.array_equal(a, b)
+
+
 def test_the_example_runs():
     import ast
     import os

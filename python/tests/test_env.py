@@ -203,6 +203,51 @@ def test_reset_numbers_episodes_per_env():
         env.reset([3])
 
 
+def play(env, steps, rng_seed=0):
+    """Observations of `steps` steps in which every agent pairs the first
+    of its allowed GUs it must take (at least one), concatenated."""
+    rng = np.random.default_rng(rng_seed)
+    out = []
+    K, N = env.num_envs, env.num_gus
+    for _ in range(steps):
+        order = env.order()
+        for pos in range(env.num_agents):
+            agents = order[:, pos]
+            out.append(np.array(env.observe(agents)))
+            mask = env.mask(agents)
+            pairing = np.zeros((K, N), dtype=np.uint8)
+            for e in range(K):
+                take = max(1, int(mask["min_count"][e]))
+                pairing[e, np.flatnonzero(mask["allowed"][e])[:take]] = 1
+            env.submit(agents, pairing, rng.uniform(-1, 1, (K, 3)),
+                       np.full(K, 1, dtype=np.int32), np.full(K, 1, dtype=np.int32))
+        env.advance()
+    return np.concatenate([o.ravel() for o in out])
+
+
+def test_reset_with_a_seed_reseeds_every_env():
+    env = gamatr.make("paper-2x8", num_envs=3, seed=1, T_max=5)
+    env.reset(seed=7)
+    a = play(env, 4)
+    assert list(env.episodes()) == [0, 0, 0]
+    env.reset()  # the stream goes on: episode 1, other worlds
+    assert list(env.episodes()) == [1, 1, 1]
+    b = play(env, 4)
+    env.reset(seed=7)  # the same seed: the same episode, bit for bit
+    assert list(env.episodes()) == [0, 0, 0]
+    assert np.array_equal(play(env, 4), a)
+    env.reset(seed=8)
+    assert not np.array_equal(play(env, 4), a)
+    assert not np.array_equal(a, b)
+    # An Env built with seed 7 plays the same episode 0.
+    fresh = gamatr.make("paper-2x8", num_envs=3, seed=7, T_max=5)
+    fresh.reset()
+    assert np.array_equal(play(fresh, 4), a)
+    assert env.seed == 8
+    with pytest.raises(ValueError, match="seed reseeds every env"):
+        env.reset([0], seed=3)
+
+
 def test_envs_in_parallel_threads_step_as_they_do_alone():
     import threading
 
