@@ -16,16 +16,8 @@ BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 ITERATIONS=${ITERATIONS:-3}
 T_MAX=100
-work=$(mktemp -d /tmp/gamatr-multihost-XXXX)
-fail() {
-  echo "FAIL: $*"
-  for f in "$work"/*/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 8 "$f"; }; done
-  exit 1
-}
 . "$here/tests/netns_lib.sh"
-cleanup() { netns_cleanup; [[ -z ${KEEP:-} ]] && rm -rf "$work"; }
-trap cleanup EXIT
-netns_setup "gm$$"
+netns_test_begin multihost "gm$$"
 hosts=("${NS_HOSTS[@]}") addr=("${NS_ADDR[@]}") sw=$NS_SW
 SETS=(--set "T_max=$T_MAX" --set "train.rollout_steps=$T_MAX" --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16)
 

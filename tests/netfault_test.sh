@@ -20,17 +20,8 @@ BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 ITERATIONS=${ITERATIONS:-12}
 R=20 K=2
-work=$(mktemp -d /tmp/gamatr-netfault-XXXX)
-fail() {
-  echo "FAIL: $*"
-  for f in "$work"/*/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 6 "$f"; }; done
-  exit 1
-}
 . "$here/tests/netns_lib.sh"
-cleanup() { netns_cleanup; [[ -z ${KEEP:-} ]] && rm -rf "$work"; }
-trap cleanup EXIT
-command -v nft > /dev/null || fail "nft not found (Debian package nftables)"
-netns_setup "nf$$"
+netns_test_begin netfault "nf$$" nft
 SETS=(--set T_max=100 --set "train.rollout_steps=$R" --set train.actor_hidden=32
       --set train.critic_hidden=32 --set train.embed=16)
 

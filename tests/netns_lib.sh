@@ -11,9 +11,29 @@
 #   netns_train NAME ...     one training over the hosts (below);
 #                            netns_start / netns_finish its two halves
 #   netns_cleanup            kills what runs in them and deletes them
+#   netns_test_begin NAME TAG [nft]  a test's start: $work, fail, the
+#                            cleanup trap, the namespaces (nft: checked)
 # Needs BIN (the gamatr binaries), here (the repository), work (a
 # directory) and fail (a function that prints and exits 1).
 NS_SW="" NS_HOSTS=() NS_ADDR=()
+
+# netns_test_begin NAME TAG [nft]: makes $work (/tmp/gamatr-NAME-XXXX, kept
+# with KEEP=1), defines fail (prints the message and the logs' last lines,
+# exits 1), removes everything at exit, checks that nft exists if asked,
+# and sets up the namespaces.
+netns_test_begin() {
+  work=$(mktemp -d "/tmp/gamatr-$1-XXXX")
+  fail() {
+    echo "FAIL: $*"
+    for f in "$work"/*/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 8 "$f"; }; done
+    exit 1
+  }
+  trap 'netns_cleanup; [[ -z ${KEEP:-} ]] && rm -rf "$work"' EXIT
+  if [[ ${3:-} == nft ]]; then
+    command -v nft > /dev/null || fail "nft not found (Debian package nftables)"
+  fi
+  netns_setup "$2"
+}
 
 netns_setup() {
   local tag=$1 i ns

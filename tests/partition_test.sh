@@ -19,17 +19,8 @@ set -u
 BIN="${GAMATR_BIN:?}"
 here=$(cd "$(dirname "$0")/.." && pwd)
 ITERATIONS=${ITERATIONS:-2000} CUTS=${CUTS:-3} CUT_S=${CUT_S:-10}
-work=$(mktemp -d /tmp/gamatr-partition-XXXX)
-fail() {
-  echo "FAIL: $*"
-  for f in "$work"/*/*.log; do [[ -f $f ]] && { echo "== $f"; tail -n 6 "$f"; }; done
-  exit 1
-}
 . "$here/tests/netns_lib.sh"
-cleanup() { netns_cleanup; [[ -z ${KEEP:-} ]] && rm -rf "$work"; }
-trap cleanup EXIT
-command -v nft > /dev/null || fail "nft not found (Debian package nftables)"
-netns_setup "np$$"
+netns_test_begin partition "np$$" nft
 SETS=(--set T_max=100 --set train.rollout_steps=20 --set train.actor_hidden=32
       --set train.critic_hidden=32 --set train.embed=16)
 name=cuts dir="$work/cuts"
