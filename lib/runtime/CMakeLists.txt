@@ -5,14 +5,14 @@
 add_library(gamatr_runtime_sim weights.cc run_config.cc trajectory.cc inbox.cc
             sim_worker.cc)
 target_link_libraries(gamatr_runtime_sim PUBLIC gamatr_policy gamatr_bus)
-add_library(gamatr_runtime assembly.cc learner_service.cc progress.cc
+add_library(gamatr_runtime assembly.cc learner_service.cc progress.cc epoch_file.cc
             metric_journal.cc)
 target_link_libraries(gamatr_runtime PUBLIC gamatr_runtime_sim gamatr_rl
                       gamatr_bus)
 target_precompile_headers(gamatr_runtime REUSE_FROM gamatr_rl)
 
 gamatr_test(runtime_test SOURCES trajectory_test.cc inbox_test.cc progress_test.cc
-            metric_journal_test.cc
+            metric_journal_test.cc epoch_file_test.cc
             runtime_test.cc run_config_test.cc
             LIBS gamatr_runtime
             LABELS "runtime" PCH_FROM gamatr_rl)

@@ -3,14 +3,17 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
+#include <tuple>
 
 #include "bus/metrics.h"
 #include "common/clock.h"
 #include "common/instance.h"
 #include "env/env.h"
 #include "rl/source.h"
+#include "runtime/epoch_file.h"
 #include "runtime/protocol.h"
 
 namespace gamatr::runtime {
@@ -31,6 +34,13 @@ Status LearnerServiceOptions::Validate() const {
     return Status::InvalidArgument("sim_timeout: must be > 0");
   if (!(metrics_drain_s >= 0) || metrics_drain_s > 86400)
     return Status::InvalidArgument("metrics_drain: must be in [0, 86400] s");
+  if (standby && checkpoint.empty())
+    return Status::InvalidArgument(
+        "standby: needs a checkpoint (the active learner's) to resume from");
+  if (!(probe_s >= 0) || probe_s > 60)
+    return Status::InvalidArgument("probe: must be in [0, 60] s");
+  if (!(learner_timeout_s > 0) || learner_timeout_s > 3600)
+    return Status::InvalidArgument("learner_timeout: must be in (0, 3600] s");
   env::EnvParams p;
   return env::MakeParams(run.scenario, run.env, &p);
 }
@@ -155,9 +165,6 @@ LearnerService::LearnerService(const LearnerServiceOptions& o,
 }
 
 Status LearnerService::Init() {
-  GAMATR_RETURN_IF_ERROR(opt_.Validate());
-  GAMATR_RETURN_IF_ERROR(
-      env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
   GAMATR_RETURN_IF_ERROR(
       rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
@@ -171,7 +178,6 @@ Status LearnerService::Init() {
         opt_.checkpoint + ".metrics", bus::kMetricsKeepLast, &journal_));
   }
   started_ = MonotonicSeconds();
-  GAMATR_RETURN_IF_ERROR(run_dispatch_.Subscribe(t_));
   GAMATR_RETURN_IF_ERROR(PublishWeights());
   // The run's configuration, once, as labels of a "run_config" metric (the
   // monitor's runs table records it).
@@ -194,6 +200,8 @@ Status LearnerService::PublishWeights() {
     GAMATR_RETURN_IF_ERROR(rl::CopyToPolicyNet(learner_->actor(m), &net));
     msg::PolicyWeights w =
         ToWeightsMessage(net, opt_.run.run, learner_->version(), m);
+    w.set_epoch(epoch_);
+    w.set_learner(instance_);
     GAMATR_RETURN_IF_ERROR(t_->Publish(bus::kWeightsTopic,
                                        opt_.run.run + "/" + std::to_string(m),
                                        w, kWeightsPublishTimeoutS));
@@ -206,6 +214,7 @@ Status LearnerService::PublishAssign() {
   c.set_run(opt_.run.run);
   c.set_kind(msg::Control::ASSIGN);
   c.set_learner(instance_);
+  c.set_epoch(epoch_);
   c.set_policy_version(learner_->version());
   c.set_iteration(learner_->iteration());
   *c.mutable_run_config() = FromTrainOptions(opt_.run, opt_.train);
@@ -272,6 +281,10 @@ Status LearnerService::MaybeReplay() {
 }
 
 void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
+  if (learners_.count(key) || (h && h->role() == "learner")) {
+    OnLearnerHello(key, h);
+    return;
+  }
   if (!h) {  // liveliness lost or disposed
     auto it = sims_.find(key);
     if (it == sims_.end()) return;
@@ -299,10 +312,18 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     return;
   }
   if (h->role() != "sim") return;
+  max_epoch_seen_ = std::max<uint64_t>(max_epoch_seen_, h->slot().epoch());
+  // A sim that follows a greater learner no one hears (it died before its
+  // Hello came, or never said one) ignores this one until it claims above.
+  if (role_ == Role::kActive && !learners_.count(h->slot().learner()) &&
+      LearnerAfter(h->slot().epoch(), h->slot().learner(), epoch_, instance_)) {
+    reclaim_ = true;
+  }
   if (auto known = sims_.find(key); known != sims_.end()) {
     // A heartbeat: has the sim taken the slot this learner gave it?
     SimInfo& info = known->second;
     info.last_seen = MonotonicSeconds();
+    info.reported = h->slot();
     info.confirmed = h->slot().learner() == instance_ && info.worker >= 0 &&
                      h->slot().worker() == static_cast<uint32_t>(info.worker) &&
                      h->slot().agent() == static_cast<uint32_t>(info.agent);
@@ -314,39 +335,230 @@ void LearnerService::OnHello(const std::string& key, const msg::Hello* h) {
     spdlog::warn("learner: sim {} announced no env count; ignored", key);
     return;
   }
-  // The vacant place of a group with the same K, else a new group.
+  info.last_seen = MonotonicSeconds();
+  info.reported = h->slot();
+  // A standby only keeps the heartbeats; it places the sims it has when it
+  // becomes active.
+  if (role_ == Role::kActive) Place(key, &info);
+  sims_[key] = info;
+}
+
+void LearnerService::Place(const std::string& key, SimInfo* info) {
   const int M = params_.M;
+  const msg::SimSlot& was = info->reported;
+  if (!was.learner().empty() && was.learner() != instance_ &&
+      was.agent() < static_cast<uint32_t>(M)) {
+    // The slot an earlier learner gave it: the groups stay as they were.
+    const int w = static_cast<int>(was.worker());
+    const int a = static_cast<int>(was.agent());
+    auto it = groups_.find(w);
+    if (it == groups_.end()) {
+      Group g;
+      g.K = info->K;
+      g.slots.assign(M, "");
+      it = groups_.emplace(w, g).first;
+    }
+    if (it->second.K == info->K && it->second.slots[a].empty()) {
+      it->second.slots[a] = key;
+      it->second.synced_through = -1;
+      info->worker = w;
+      info->agent = a;
+    }
+  }
+  // Else the vacant place of a group with the same K, else a new group.
   for (auto& [w, g] : groups_) {
-    if (g.K != info.K) continue;
+    if (info->worker >= 0) break;
+    if (g.K != info->K) continue;
     for (int a = 0; a < M; ++a) {
       if (g.slots[a].empty()) {
         g.slots[a] = key;
         g.synced_through = -1;
-        info.worker = w;
-        info.agent = a;
+        info->worker = w;
+        info->agent = a;
         break;
       }
     }
-    if (info.worker >= 0) break;
   }
-  if (info.worker < 0) {
+  if (info->worker < 0) {
     int w = groups_.empty() ? 0 : groups_.rbegin()->first + 1;
     Group g;
-    g.K = info.K;
+    g.K = info->K;
     g.slots.assign(M, "");
     g.slots[0] = key;
     groups_[w] = g;
-    info.worker = w;
-    info.agent = 0;
+    info->worker = w;
+    info->agent = 0;
   }
-  info.last_seen = MonotonicSeconds();
-  sims_[key] = info;
+  info->confirmed = false;
   assign_dirty_ = true;
-  spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key, info.worker,
-               info.agent, info.K);
+  spdlog::info("learner: sim {} -> worker {} agent {} (K={})", key,
+               info->worker, info->agent, info->K);
+}
+
+void LearnerService::OnLearnerHello(const std::string& key,
+                                    const msg::Hello* h) {
+  if (key == instance_) return;
+  if (!h) {
+    auto it = learners_.find(key);
+    if (it == learners_.end()) return;
+    spdlog::warn("learner: learner {} is gone{}", key,
+                 it->second.active ? " (it was the active one, epoch " +
+                                         std::to_string(it->second.epoch) + ")"
+                                   : "");
+    if (finished_by_ == key) finished_ = true;
+    learners_.erase(it);
+    return;
+  }
+  if (h->learner().run() != opt_.run.run) return;
+  PeerLearner& p = learners_[key];
+  const bool was_active = p.active;
+  p.epoch = h->learner().epoch();
+  p.active = h->learner().active();
+  p.iteration = h->learner().iteration();
+  p.last_seen = MonotonicSeconds();
+  max_epoch_seen_ = std::max(max_epoch_seen_, p.epoch);
+  if (p.active && !was_active) {
+    heard_active_ = true;
+    spdlog::info("learner: learner {} is active (epoch {}, iteration {})", key,
+                 p.epoch, p.iteration);
+  }
+  if (h->learner().finished()) finished_by_ = key;
+}
+
+std::string LearnerService::Superseder() const {
+  for (const auto& [key, p] : learners_)
+    if (p.active && LearnerAfter(p.epoch, key, epoch_, instance_)) return key;
+  return "";
+}
+
+Status LearnerService::PublishHello() {
+  msg::Hello h;
+  h.set_role("learner");
+  h.set_instance(instance_);
+  h.set_pid(::getpid());
+  h.set_host(HostName());
+  h.set_start_time(WallSeconds());
+  h.set_sequence(++hello_seq_);
+  msg::LearnerState* ls = h.mutable_learner();
+  ls->set_run(opt_.run.run);
+  ls->set_epoch(epoch_);
+  // A learner that has completed the run is leaving: no longer active.
+  const bool finished = role_ == Role::kActive && learner_ &&
+                        learner_->iteration() >= opt_.iterations;
+  ls->set_active(role_ == Role::kActive && !finished);
+  ls->set_iteration(learner_ ? learner_->iteration() : 0);
+  ls->set_finished(finished);
+  last_hello_ = MonotonicSeconds();
+  return t_->Publish(bus::kHelloTopic, instance_, h, kHelloPublishTimeoutS);
+}
+
+Status LearnerService::MaybeActivate() {
+  std::string active;
+  for (const auto& [key, p] : learners_)
+    if (p.active) active = key;
+  const double waited = MonotonicSeconds() - started_;
+  if (role_ == Role::kProbing) {
+    if (!active.empty()) {
+      role_ = Role::kStandby;
+      spdlog::info("learner: {} is active (epoch {}); standing by", active,
+                   learners_[active].epoch);
+      return PublishHello();
+    }
+    return waited < opt_.probe_s ? Status::Ok() : Activate();
+  }
+  if (!active.empty()) return Status::Ok();
+  if (!heard_active_ &&
+      MonotonicSeconds() - standby_since_ < opt_.learner_timeout_s)
+    return Status::Ok();
+  if (heard_active_)
+    spdlog::warn("learner: the active learner is gone; taking over");
+  else
+    spdlog::warn("learner: no active learner heard in {:.1f} s; taking over",
+                 opt_.learner_timeout_s);
+  return Activate();
+}
+
+Status LearnerService::Activate() {
+  const double t0 = MonotonicSeconds();
+  GAMATR_RETURN_IF_ERROR(ClaimEpoch());
+  // The sims it has heard, in the order of the slots they report, so each
+  // keeps its place where it can.
+  std::vector<std::pair<std::tuple<int, uint32_t, uint32_t>, std::string>>
+      order;
+  for (const auto& [key, info] : sims_) {
+    const bool has = !info.reported.learner().empty();
+    order.push_back(
+        {{has ? 0 : 1, info.reported.worker(), info.reported.agent()}, key});
+  }
+  std::sort(order.begin(), order.end());
+  role_ = Role::kActive;
+  groups_.clear();
+  for (const auto& [rank, key] : order) Place(key, &sims_[key]);
+  GAMATR_RETURN_IF_ERROR(Init());
+  ++stats_.activations;
+  stats_.epoch = epoch_;
+  stats_.resumed_at = learner_->iteration();
+  spdlog::info(
+      "learner: active with epoch {} at iteration {}, {} sim(s) known "
+      "({:.2f} s to resume)",
+      epoch_, learner_->iteration(), sims_.size(), MonotonicSeconds() - t0);
+  return PublishHello();
+}
+
+Status LearnerService::ClaimEpoch() {
+  if (opt_.checkpoint.empty()) {
+    epoch_ = std::max(epoch_, max_epoch_seen_) + 1;
+    return Status::Ok();
+  }
+  return EpochFile(opt_.checkpoint + ".epoch")
+      .Claim(std::max(epoch_, max_epoch_seen_), instance_, &epoch_);
+}
+
+Status LearnerService::Reclaim() {
+  reclaim_ = false;
+  const uint64_t was = epoch_;
+  GAMATR_RETURN_IF_ERROR(ClaimEpoch());
+  spdlog::warn(
+      "learner: sims follow a learner of a greater epoch that is not heard; "
+      "epoch {} -> {}",
+      was, epoch_);
+  stats_.epoch = epoch_;
+  GAMATR_RETURN_IF_ERROR(PublishWeights());
+  assign_dirty_ = true;
+  return PublishHello();
+}
+
+Status LearnerService::StandDown(const std::string& why, bool heard) {
+  spdlog::warn("learner: {}; standing down at iteration {} (epoch {})", why,
+               learner_ ? learner_->iteration() : 0, epoch_);
+  ++stats_.stand_downs;
+  role_ = Role::kStandby;
+  // Superseded by one it hears: it takes over when that one is gone. Else
+  // it waits for the other's Hello as a standby that has just started.
+  heard_active_ = heard;
+  standby_since_ = MonotonicSeconds();
+  fenced_ = false;
+  reclaim_ = false;
+  running_ = false;
+  active_.clear();
+  broken_.clear();
+  groups_.clear();
+  for (auto& [key, info] : sims_) {
+    info.worker = info.agent = -1;
+    info.confirmed = false;
+  }
+  assign_dirty_ = false;
+  started_once_ = false;
+  learner_.reset();
+  journal_.reset();
+  replayed_ = false;
+  last_checkpoint_ = -1;
+  failing_.clear();
+  return PublishHello();
 }
 
 void LearnerService::OnSegment(const msg::TrajectorySegment& s) {
+  if (role_ != Role::kActive) return;  // the active learner's traffic
   // Transit time of this run's segments (another run's on the same bus
   // is not ours to report).
   if (s.run() == opt_.run.run && s.send_time_ns() > 0) {
@@ -394,6 +606,7 @@ Status LearnerService::MaybeStart() {
   c.set_run(opt_.run.run);
   c.set_kind(msg::Control::START_ITERATION);
   c.set_learner(instance_);
+  c.set_epoch(epoch_);
   c.set_iteration(learner_->iteration());
   c.set_policy_version(learner_->version());
   c.set_start_id(start_id_);
@@ -424,9 +637,22 @@ Status LearnerService::MaybeStart() {
 
 Status LearnerService::SaveCheckpoint() {
   if (opt_.checkpoint.empty()) return Status::Ok();
-  Status s = learner_->Save(opt_.checkpoint);
+  Status s = WriteCheckpoint();
+  if (fenced_) return Status::Ok();
   if (s.ok()) last_checkpoint_ = learner_->iteration();
   return OnWrite(metrics::kCheckpointFile, s);
+}
+
+Status LearnerService::WriteCheckpoint() {
+  bool current = true;
+  Status s =
+      EpochFile(opt_.checkpoint + ".epoch")
+          .IfCurrent(
+              epoch_, instance_,
+              [this] { return learner_->Save(opt_.checkpoint); }, &current);
+  // Another learner has claimed the run: its checkpoint is not replaced.
+  if (s.ok() && !current) fenced_ = true;
+  return s;
 }
 
 Status LearnerService::OnWrite(const char* file, const Status& s) {
@@ -588,35 +814,89 @@ void LearnerService::ExpireSilentSims() {
                  opt_.sim_timeout_s);
     OnHello(key, nullptr);
   }
+  silent.clear();
+  for (const auto& [key, p] : learners_)
+    if (now - p.last_seen > opt_.learner_timeout_s) silent.push_back(key);
+  for (const auto& key : silent) {
+    spdlog::warn("learner: learner {} sent no heartbeat for {} s", key,
+                 opt_.learner_timeout_s);
+    OnLearnerHello(key, nullptr);
+  }
 }
 
 Status LearnerService::Run(const std::atomic<bool>& stop) {
-  GAMATR_RETURN_IF_ERROR(Init());
-  while (!stop && learner_->iteration() < opt_.iterations) {
+  GAMATR_RETURN_IF_ERROR(opt_.Validate());
+  GAMATR_RETURN_IF_ERROR(
+      env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
+  GAMATR_RETURN_IF_ERROR(run_dispatch_.Subscribe(t_));
+  GAMATR_RETURN_IF_ERROR(t_->Advertise(bus::kHelloTopic));
+  role_ = opt_.standby ? Role::kStandby : Role::kProbing;
+  started_ = standby_since_ = MonotonicSeconds();
+  if (opt_.standby)
+    spdlog::info("learner: {} standing by for run {} (checkpoint {})",
+                 instance_, opt_.run.run, opt_.checkpoint);
+  GAMATR_RETURN_IF_ERROR(PublishHello());
+  while (!stop) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
     ExpireSilentSims();
-    GAMATR_RETURN_IF_ERROR(MaybeReplay());
+    if (role_ == Role::kActive) GAMATR_RETURN_IF_ERROR(MaybeReplay());
     GAMATR_RETURN_IF_ERROR(run_dispatch_.Dispatch(&in));
+    if (MonotonicSeconds() - last_hello_ >= bus::kHelloPeriodS)
+      GAMATR_RETURN_IF_ERROR(PublishHello());
+    if (role_ != Role::kActive) {
+      if (finished_) {
+        spdlog::info("learner: {} completed the run; leaving", finished_by_);
+        return Status::Ok();
+      }
+      GAMATR_RETURN_IF_ERROR(MaybeActivate());
+      continue;
+    }
+    if (const std::string by = Superseder(); !by.empty()) {
+      GAMATR_RETURN_IF_ERROR(StandDown("learner " + by +
+                                           " is active with epoch " +
+                                           std::to_string(learners_[by].epoch) +
+                                           " > " + std::to_string(epoch_),
+                                       true));
+      continue;
+    }
+    if (learner_->iteration() >= opt_.iterations) break;
+    if (reclaim_) GAMATR_RETURN_IF_ERROR(Reclaim());
     if (assign_dirty_) {
       ReformGroups();
       GAMATR_RETURN_IF_ERROR(PublishAssign());
     }
     NoteFormedGroups();
     GAMATR_RETURN_IF_ERROR(Finish());
+    if (fenced_) {
+      GAMATR_RETURN_IF_ERROR(
+          StandDown("the epoch file names another learner (checkpoint not "
+                    "written)",
+                    false));
+      continue;
+    }
     if (learner_->iteration() < opt_.iterations)
       GAMATR_RETURN_IF_ERROR(MaybeStart());
     metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
   }
+  if (role_ != Role::kActive) return Status::Ok();  // stopped standing by
   if (!opt_.checkpoint.empty()) {
-    Status s = learner_->Save(opt_.checkpoint);
-    if (!s.ok())
+    Status s = WriteCheckpoint();
+    if (fenced_) {
+      spdlog::warn(
+          "learner: the epoch file names another learner; the final "
+          "checkpoint is its to write");
+    } else if (!s.ok()) {
       return Status::IoError(
           "the final checkpoint could not be written: " + s.message() +
           "; the last good checkpoint is " + "of iteration " +
           std::to_string(last_checkpoint_));
-    GAMATR_RETURN_IF_ERROR(OnWrite(metrics::kCheckpointFile, s));
+    } else {
+      GAMATR_RETURN_IF_ERROR(OnWrite(metrics::kCheckpointFile, s));
+    }
   }
+  // Tells a standby the run is complete (or stopped: then it takes over).
+  GAMATR_RETURN_IF_ERROR(PublishHello());
   return DrainMetrics();
 }
 

@@ -18,6 +18,19 @@
 // records (metrics, then the on_iteration callback) go out before its
 // checkpoint, so a kill never loses a record: a resume redoes at most the
 // iterations after the last checkpoint.
+//
+// Failover: every learner says Hello (msg::LearnerState). A standby
+// (options.standby) follows the run without acting: it keeps the sims'
+// heartbeats and the active learner's, and when the active one is gone
+// (liveliness lost, or silent for learner_timeout_s) it claims the next
+// epoch (runtime/epoch_file.h), resumes from the shared checkpoint and
+// continues with the sims as they are. A learner started without --standby
+// first listens for probe_s: if another is active it stands by instead. An
+// active learner that sees an active one of a greater (epoch, instance)
+// stands down and stands by; so does one whose epoch file names another
+// when it is about to write a checkpoint. Sims take control and weights
+// only from the greatest learner they have seen (sim_worker.h), so at most
+// one learner's weights are applied by any sim at any time.
 // Thread safety: Run is called from one thread; `stop` may be set anywhere.
 #ifndef GAMATR_RUNTIME_LEARNER_SERVICE_H_
 #define GAMATR_RUNTIME_LEARNER_SERVICE_H_
@@ -76,6 +89,16 @@ struct LearnerServiceOptions {
   // way a final checkpoint that cannot be written is an error of Run that
   // names the last good one.
   bool stop_on_write_error = false;
+  // Start as a standby (see the class comment); needs `checkpoint`, the
+  // active learner's.
+  bool standby = false;
+  // A learner started active first listens this long for an active one
+  // (Hellos are latched, so a live one is heard at once on one host).
+  double probe_s = 1.0;
+  // The backstop for a lost liveliness notification: an active learner
+  // whose Hello has not come for this long is taken as gone. A standby that
+  // has heard no active learner for this long since it started takes over.
+  double learner_timeout_s = 6;
   Status Validate() const;
 };
 
@@ -88,6 +111,11 @@ struct LearnerServiceStats {
   int64_t restarts = 0;          // iterations started again (all groups broke)
   int64_t checkpoint_write_failures = 0;
   int64_t journal_write_failures = 0;
+  int64_t activations = 0;  // times it became the active learner
+  int64_t stand_downs = 0;  // times it stood down for a greater learner
+  uint64_t epoch = 0;       // its epoch when last active
+  // The iteration it resumed at when it last became active (-1: never).
+  int64_t resumed_at = -1;
 };
 
 // One progress report per iteration.
@@ -114,15 +142,44 @@ class LearnerService {
     on_iter_ = std::move(f);
   }
   const std::string& instance() const { return instance_; }
+  bool active() const { return role_ == Role::kActive; }
 
  private:
+  enum class Role { kProbing, kStandby, kActive };
+  struct PeerLearner {
+    uint64_t epoch = 0;
+    bool active = false;
+    int64_t iteration = 0;
+    double last_seen = 0;  // MonotonicSeconds
+  };
+  // The standby's and the prober's turn of the loop: becomes active when
+  // no other learner is (see the class comment).
+  Status MaybeActivate();
+  Status Activate();
+  // The next epoch, above every one seen (the epoch file's without a
+  // checkpoint path: the greatest seen + 1).
+  Status ClaimEpoch();
+  // Claims again and republishes weights and slots (reclaim_).
+  Status Reclaim();
+  // An active learner with a greater (epoch, instance), or "".
+  std::string Superseder() const;
+  // Back to standby: the training state goes, the sims' heartbeats stay.
+  // heard: the superseder is a learner it hears.
+  Status StandDown(const std::string& why, bool heard);
+  Status PublishHello();
+  void OnLearnerHello(const std::string& key, const msg::Hello* h);
+
   struct SimInfo {
     int K = 0;
     int worker = -1;
     int agent = -1;
     bool confirmed = false;  // its Hello reports this learner's slot
     double last_seen = 0;    // MonotonicSeconds of its last Hello
+    msg::SimSlot reported;   // the slot its last Hello reported
   };
+  // Places a sim into a group: the slot its Hello reported (of an earlier
+  // learner) if that is free, else a vacancy of its K, else a new group.
+  void Place(const std::string& key, SimInfo* info);
   // Sims silent for options.sim_timeout_s, as if their liveliness was lost.
   void ExpireSilentSims();
   struct Group {
@@ -161,6 +218,9 @@ class LearnerService {
   void OnHello(const std::string& key, const msg::Hello* h);
   void OnSegment(const msg::TrajectorySegment& s);
   Status SaveCheckpoint();
+  // The checkpoint, if the epoch file still names this learner (else sets
+  // fenced_ and writes nothing).
+  Status WriteCheckpoint();
   // A failed write of `file` (metrics::kCheckpointFile or kJournalFile):
   // counted and logged, or returned (options.stop_on_write_error). `ok`
   // reports a write of it that succeeded (the end of a run of failures).
@@ -181,6 +241,19 @@ class LearnerService {
   std::function<Status(const IterationReport&)> on_iter_;
 
   std::map<std::string, SimInfo> sims_;
+  Role role_ = Role::kProbing;
+  uint64_t epoch_ = 0;
+  uint64_t max_epoch_seen_ = 0;  // on learners' and sims' Hellos
+  std::map<std::string, PeerLearner> learners_;  // the others, this run's
+  bool heard_active_ = false;  // an active learner was heard at some point
+  double standby_since_ = 0;   // MonotonicSeconds
+  std::string finished_by_;    // a learner that reported the run complete
+  bool finished_ = false;      // ... and has left since
+  bool fenced_ = false;        // the epoch file names another learner
+  bool reclaim_ = false;       // a sim follows a greater learner no one hears
+  uint64_t hello_seq_ = 0;
+  double last_hello_ = -1e9;
+  bool subscribed_ = false;
   std::map<int, Group> groups_;  // by worker id
   bool assign_dirty_ = true;
 

@@ -32,13 +32,27 @@ ProgressLog::~ProgressLog() {
 }
 
 Status ProgressLog::Record(const IterationReport& r, std::FILE* out) {
-  if (csv_ && first_iteration_ < 0 && !header_pending_) {
+  const bool resumed = r.iteration != last_iteration_ + 1;
+  if (csv_ && resumed) {
     std::fclose(csv_);
     csv_ = nullptr;
-    GAMATR_RETURN_IF_ERROR(TrimCsvRows(path_, r.iteration - 1, nullptr));
+    header_pending_ = !std::filesystem::exists(path_) ||
+                      std::filesystem::file_size(path_) == 0;
+    if (!header_pending_)
+      GAMATR_RETURN_IF_ERROR(TrimCsvRows(path_, r.iteration - 1, nullptr));
     csv_ = std::fopen(path_.c_str(), "a");
     if (!csv_) return Status::IoError(path_ + ": cannot open for writing");
   }
+  if (resumed) {
+    // The ETA counts from here, at the pace so far (if any).
+    if (first_iteration_ >= 0) {
+      t0_ = std::chrono::steady_clock::now() -
+            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                std::chrono::duration<double>(per_iter_));
+    }
+    first_iteration_ = r.iteration - 1;
+  }
+  last_iteration_ = r.iteration;
   if (csv_) {
     if (header_pending_) {
       std::fprintf(csv_,
@@ -61,13 +75,13 @@ Status ProgressLog::Record(const IterationReport& r, std::FILE* out) {
   }
   // The ETA from this process's own pace (a resumed run starts counting
   // at its first iteration).
-  if (first_iteration_ < 0) first_iteration_ = r.iteration - 1;
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_)
           .count();
   const double per_iter =
       elapsed / static_cast<double>(r.iteration - first_iteration_);
   const double eta = per_iter * static_cast<double>(iterations_ - r.iteration);
+  per_iter_ = per_iter;
   std::fprintf(
       out,
       "iter %lld/%d  version %lld  groups %d  sims %d  samples/s %.0f  "

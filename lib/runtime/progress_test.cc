@@ -104,5 +104,46 @@ TEST(ProgressLogTest, AResumeDropsTheRowsItWritesAgain) {
   std::remove(path.c_str());
 }
 
+// A primary and a standby open the same file at the start; the standby
+// writes only after it took over, and the primary again after a later
+// takeover of its own: every iteration once, one header.
+TEST(ProgressLogTest, TwoLearnersTakingTurnsOnOneFileKeepEveryIterationOnce) {
+  const std::string path = testing::TempDir() + "/progress_turns_" +
+                           std::to_string(::getpid()) + ".csv";
+  std::remove(path.c_str());
+  IterationReport r;
+  r.mean_episode_reward = {1.0};
+  std::FILE* sink = std::tmpfile();
+  std::unique_ptr<ProgressLog> primary, standby;
+  ASSERT_TRUE(ProgressLog::Open(path, 20, &primary).ok());
+  ASSERT_TRUE(ProgressLog::Open(path, 20, &standby).ok());
+  auto rows = [&](ProgressLog* log, int from, int to, int groups) {
+    r.groups = groups;
+    for (int i = from; i <= to; ++i) {
+      r.iteration = r.version = i;
+      ASSERT_TRUE(log->Record(r, sink).ok());
+    }
+  };
+  rows(primary.get(), 1, 5, 1);
+  rows(standby.get(), 4, 8, 2);   // resumed at the checkpoint of 3
+  rows(primary.get(), 8, 10, 3);  // back, resumed at 7
+  std::stringstream in(ReadAll(path));
+  std::string line, iterations, groups;
+  int headers = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("iteration,", 0) == 0) {
+      ++headers;
+      continue;
+    }
+    iterations += line.substr(0, line.find(',')) + " ";
+    groups += line.substr(line.find(',', line.find(',') + 1) + 1, 1) + " ";
+  }
+  EXPECT_EQ(headers, 1);
+  EXPECT_EQ(iterations, "1 2 3 4 5 6 7 8 9 10 ");
+  EXPECT_EQ(groups, "1 1 1 2 2 2 2 3 3 3 ");
+  std::fclose(sink);
+  std::remove(path.c_str());
+}
+
 }  // namespace
 }  // namespace gamatr::runtime

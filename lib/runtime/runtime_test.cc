@@ -4,10 +4,13 @@
 // thread on one LocalHub.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <deque>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -17,6 +20,7 @@
 #include "bus/topics.h"
 #include "bus/transport.h"
 #include "env/env.h"
+#include "runtime/epoch_file.h"
 #include "runtime/learner_service.h"
 #include "runtime/sim_worker.h"
 #include "runtime/trajectory.h"
@@ -124,8 +128,12 @@ class Cluster {
     });
     return l;
   }
-  static void Join(LearnerProc* l) {
-    if (l->thread.joinable()) l->thread.join();
+  // Waits for a learner's end; its Hello is then gone, as when its process
+  // exits.
+  void Join(LearnerProc* l) {
+    if (!l->thread.joinable()) return;
+    l->thread.join();
+    hub_.Gone(bus::kHelloTopic, l->service->instance());
   }
 
  private:
@@ -230,7 +238,7 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
                       .ok());
     }
   }
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   const LearnerServiceStats& st = l->service->stats();
   EXPECT_EQ(st.iterations_done, 4);
@@ -260,7 +268,7 @@ TEST(RuntimeTest, ASimBroadcastsOnlyAtPositionsWhereItHasEnvs) {
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);
   auto l = c.StartLearner(SmallRun(2));
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   c.Stop(a, false);
   c.Stop(b, false);
@@ -292,7 +300,7 @@ TEST(RuntimeTest, SimsJoiningMidRunFormASecondGroupOnFreshWorlds) {
   ASSERT_TRUE(WaitFor([&] { return l->reported() >= 1; }));
   SimProc* x = c.AddSim(2);
   SimProc* y = c.AddSim(2);
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   EXPECT_EQ(l->service->stats().iterations_done, 5);
   EXPECT_EQ(l->service->stats().discarded_groups, 0);
@@ -345,7 +353,7 @@ TEST(RuntimeTest, AGroupThatBreaksIsDiscardedWhileTheOthersGoOn) {
   EXPECT_EQ(start.workers_size(), 2);
   // fake-a dies in the middle of the iteration.
   c.hub()->Gone(bus::kHelloTopic, "fake-a");
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   const LearnerServiceStats& st = l->service->stats();
   EXPECT_EQ(st.iterations_done, 2);
@@ -403,7 +411,7 @@ TEST(RuntimeTest, ForeignStaleAndMisshapenSegmentsAreRejectedAndCounted) {
   EncodeSegment(meta, chunk, 4, &s);
   s.mutable_reward()->RemoveLast();
   publish(s);
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   const LearnerServiceStats& st = l->service->stats();
   EXPECT_EQ(st.iterations_done, 1);
@@ -425,7 +433,7 @@ TEST(RuntimeTest, ARestartedLearnerResumesAndTheSimsResync) {
   o.checkpoint = dir + "/learner.pt";
   {
     auto l = c.StartLearner(o);
-    Cluster::Join(l.get());
+    c.Join(l.get());
     ASSERT_TRUE(l->result.ok()) << l->result.message();
     EXPECT_EQ(l->service->stats().iterations_done, 3);
   }
@@ -433,7 +441,7 @@ TEST(RuntimeTest, ARestartedLearnerResumesAndTheSimsResync) {
   // middle of episode 1, on fresh worlds.
   o.iterations = 5;
   auto l = c.StartLearner(o);
-  Cluster::Join(l.get());
+  c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   EXPECT_EQ(l->service->stats().iterations_done, 2);
   ASSERT_EQ(l->reports.size(), 2u);
@@ -537,7 +545,7 @@ void RestartedSimRejoins(bool gone_first) {
     EXPECT_EQ(l->reports[whole + 3].env_steps, 10 * 4);
   }
   l->stop = true;
-  Cluster::Join(l.get());
+  c.Join(l.get());
   EXPECT_TRUE(l->result.ok()) << l->result.message();
   c.Stop(fresh, false);
   EXPECT_GE(fresh->worker->stats().windows, 4);
@@ -552,8 +560,11 @@ TEST(RuntimeTest, ARestartedSimRejoinsWhenItsPredecessorsLossComesLater) {
 }
 
 // Assignments that change a sim's slot while its window runs (as when a
-// restarted learner re-assigns the slots the sims held) abandon the window
-// and are taken once it has unwound; training goes on afterwards.
+// learner of a greater epoch takes the slots the sims held) abandon the
+// window and are taken once it has unwound. Here the other learner is an
+// impostor that is never heard (no Hello): each time the sims follow it
+// the real learner claims an epoch above it and takes them back, and
+// training goes on afterwards.
 TEST(RuntimeTest, ReassignmentsDuringWindowsAreTakenWhenTheWindowUnwinds) {
   Cluster c;
   Probe p(c.hub());
@@ -568,26 +579,33 @@ TEST(RuntimeTest, ReassignmentsDuringWindowsAreTakenWhenTheWindowUnwinds) {
   msg::Control impostor = real;
   impostor.set_learner("impostor-learner");
   const std::string key = real.run() + "/assign";
-  constexpr int kToggles = 12;
+  constexpr int kToggles = 6;
   for (int i = 0; i < kToggles; ++i) {
-    const msg::Control& m = i % 2 == 0 ? impostor : real;
-    ASSERT_TRUE(p.transport()->Publish(bus::kControlTopic, key, m, 1).ok());
-    std::this_thread::sleep_for(std::chrono::milliseconds(40 + 15 * i));
+    // Above anything the real learner can have claimed by now.
+    impostor.set_epoch(1000 * static_cast<uint64_t>(i + 1));
+    ASSERT_TRUE(
+        p.transport()->Publish(bus::kControlTopic, key, impostor, 1).ok());
+    std::this_thread::sleep_for(std::chrono::milliseconds(150 + 50 * i));
   }
-  // The last one published is the real learner's: the run goes on.
+  // The real learner claimed above the last impostor: the run goes on.
   const int before = l->reported();
   EXPECT_TRUE(WaitFor([&] { return l->reported() >= before + 3; }, 30));
   l->stop = true;
-  Cluster::Join(l.get());
+  c.Join(l.get());
   EXPECT_TRUE(l->result.ok()) << l->result.message();
   c.Stop(a, false);
   c.Stop(b, false);
   int64_t aborted = 0;
   for (SimProc* s : {a, b}) {
     ASSERT_TRUE(s->result.ok()) << s->result.message();
-    // Every change of learner was taken, at once or after the window.
+    // Every change of learner was taken, at once or after the window; a
+    // change that a later one superseded before it was taken counts once.
     EXPECT_GE(s->worker->stats().assignments, 3);
-    EXPECT_LE(s->worker->stats().assignments, 1 + kToggles);
+    EXPECT_LE(s->worker->stats().assignments, 1 + 2 * kToggles);
+    // The epochs of the windows it ran never went down.
+    const auto& e = s->worker->stats().applied_epochs;
+    EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
+    EXPECT_GT(e.back(), 1000u * kToggles);
     aborted += s->worker->stats().aborted;
   }
   // How many came mid-window depends on timing (usually 2): recorded, not
@@ -669,7 +687,7 @@ TEST(RuntimeTest, AGroupDroppedForSilenceStartsAgainOnFreshWorlds) {
     EXPECT_EQ(again.fresh_workers(0), 0u);
   }
   l->stop = true;
-  Cluster::Join(l.get());
+  c.Join(l.get());
   EXPECT_TRUE(l->result.ok()) << l->result.message();
   EXPECT_GE(l->service->stats().discarded_groups, 1);
 }
@@ -682,6 +700,7 @@ TEST(RuntimeTest, ASimWithoutHeartbeatsIsTakenAsGone) {
   probe.Hello("ghost", 2);  // never again
   LearnerServiceOptions o = SmallRun(1000);
   o.sim_timeout_s = 1;
+  o.probe_s = 0;  // active at once, before the ghost's heartbeat is stale
   auto l = c.StartLearner(o, 10);
   msg::Control with, without;
   ASSERT_TRUE(probe.Next(
@@ -695,8 +714,173 @@ TEST(RuntimeTest, ASimWithoutHeartbeatsIsTakenAsGone) {
       std::chrono::duration<double>(steady_clock::now() - t0).count();
   EXPECT_GE(waited, 0.5);
   l->stop = true;
-  Cluster::Join(l.get());
+  c.Join(l.get());
   EXPECT_TRUE(l->result.ok()) << l->result.message();
+}
+
+// Failover (learner_service.h): a standby follows the run and takes over
+// when the active learner is gone, from the shared checkpoint, with the
+// sims as they are (same processes, same slots).
+TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
+  const std::string dir =
+      testing::TempDir() + "/runtime_failover_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  auto primary = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return primary->reported() >= 3; }));
+  LearnerServiceOptions so = o;
+  so.standby = true;
+  auto standby = c.StartLearner(so, 60);
+  // The standby stands by while the primary trains.
+  const int before = primary->reported();
+  ASSERT_TRUE(WaitFor([&] { return primary->reported() >= before + 3; }));
+  EXPECT_FALSE(standby->service->active());
+  EXPECT_EQ(standby->reported(), 0);
+  primary->stop = true;
+  c.Join(primary.get());  // its Hello is gone
+  ASSERT_TRUE(primary->result.ok()) << primary->result.message();
+  const int64_t last = primary->service->stats().iterations_done +
+                       primary->service->stats().resumed_at;
+  ASSERT_TRUE(WaitFor([&] { return standby->reported() >= 3; }));
+  standby->stop = true;
+  c.Join(standby.get());
+  ASSERT_TRUE(standby->result.ok()) << standby->result.message();
+  const LearnerServiceStats& ps = primary->service->stats();
+  const LearnerServiceStats& ss = standby->service->stats();
+  EXPECT_EQ(ps.epoch, 1u);
+  EXPECT_EQ(ps.activations, 1);
+  EXPECT_EQ(ps.resumed_at, 0);
+  EXPECT_EQ(ss.activations, 1);
+  EXPECT_EQ(ss.epoch, 2u);
+  // It resumed where the primary's final checkpoint left it, and continued.
+  EXPECT_EQ(ss.resumed_at, last);
+  EXPECT_EQ(standby->reports.front().iteration, last + 1);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  for (SimProc* s : {a, b}) {
+    ASSERT_TRUE(s->result.ok()) << s->result.message();
+    const auto& e = s->worker->stats().applied_epochs;
+    ASSERT_FALSE(e.empty());
+    EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
+    EXPECT_EQ(e.front(), 1u);
+    EXPECT_EQ(e.back(), 2u);
+    // The same sims, each assigned once per learner: the standby kept
+    // the slots they had.
+    EXPECT_EQ(s->worker->stats().assignments, 2);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// Two learners of one run: one started while the other is active stands by;
+// two that become active at once (no probe) end with one, and no sim ever
+// goes back to the older one's weights.
+TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
+  const std::string dir =
+      testing::TempDir() + "/runtime_split_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  {
+    auto first = c.StartLearner(o, 60);
+    ASSERT_TRUE(WaitFor([&] { return first->reported() >= 2; }));
+    auto second = c.StartLearner(o, 60);  // not a standby: it probes
+    const int before = first->reported();
+    ASSERT_TRUE(WaitFor([&] { return first->reported() >= before + 4; }));
+    EXPECT_FALSE(second->service->active());
+    EXPECT_EQ(second->reported(), 0);
+    EXPECT_EQ(second->service->stats().activations, 0);
+    second->stop = true;
+    c.Join(second.get());
+    first->stop = true;
+    c.Join(first.get());
+    ASSERT_TRUE(first->result.ok()) << first->result.message();
+    ASSERT_TRUE(second->result.ok()) << second->result.message();
+  }
+  // Both at once, neither listening first: both claim an epoch, the lower
+  // one hears the greater and stands down.
+  o.probe_s = 0;
+  auto x = c.StartLearner(o, 60);
+  auto y = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return x->reported() + y->reported() >= 6; }));
+  ASSERT_TRUE(
+      WaitFor([&] { return x->service->active() != y->service->active(); }));
+  LearnerProc* winner = x->service->active() ? x.get() : y.get();
+  LearnerProc* loser = winner == x.get() ? y.get() : x.get();
+  const int loser_reports = loser->reported();
+  const int before = winner->reported();
+  ASSERT_TRUE(WaitFor([&] { return winner->reported() >= before + 3; }));
+  EXPECT_EQ(loser->reported(), loser_reports);  // it trains no more
+  x->stop = y->stop = true;
+  c.Join(x.get());
+  c.Join(y.get());
+  EXPECT_GT(winner->service->stats().epoch, loser->service->stats().epoch);
+  EXPECT_EQ(loser->service->stats().stand_downs, 1);
+  EXPECT_EQ(winner->service->stats().stand_downs, 0);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  for (SimProc* s : {a, b}) {
+    const auto& e = s->worker->stats().applied_epochs;
+    EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
+    EXPECT_EQ(e.back(), winner->service->stats().epoch);
+    RecordProperty("fenced_samples",
+                   static_cast<int>(s->worker->stats().fenced));
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A learner whose epoch file another has claimed writes no checkpoint over
+// the other's: it stands down, and with no active learner heard it takes
+// the run again after learner_timeout_s, with a greater epoch.
+TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
+  const std::string dir =
+      testing::TempDir() + "/runtime_fence_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  o.learner_timeout_s = 1;
+  auto l = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
+  uint64_t claimed = 0;
+  std::string bytes;
+  {
+    // Under the epoch file's lock, so no checkpoint write is half done.
+    EpochFile f(o.checkpoint + ".epoch");
+    ASSERT_TRUE(f.Claim(0, "learner-intruder", &claimed).ok());
+    std::ifstream in(o.checkpoint, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  EXPECT_EQ(claimed, 2u);
+  ASSERT_TRUE(
+      WaitFor([&] { return l->service->stats().stand_downs == 1; }, 10));
+  {
+    std::ifstream in(o.checkpoint, std::ios::binary);
+    const std::string now(std::istreambuf_iterator<char>(in), {});
+    EXPECT_TRUE(now == bytes) << "the fenced learner wrote its checkpoint";
+  }
+  // No intruder is heard: it takes the run again.
+  ASSERT_TRUE(WaitFor([&] { return l->service->stats().activations == 2; }));
+  const int before = l->reported();
+  ASSERT_TRUE(WaitFor([&] { return l->reported() >= before + 2; }));
+  l->stop = true;
+  c.Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  EXPECT_EQ(l->service->stats().epoch, 3u);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -78,6 +78,7 @@ Status SimWorker::PublishHello() {
     h.mutable_slot()->set_learner(learner_);
     h.mutable_slot()->set_worker(worker_);
     h.mutable_slot()->set_agent(agent_);
+    h.mutable_slot()->set_epoch(epoch_);
   }
   h.set_sequence(++hello_seq_);
   h.set_start_time(WallSeconds());
@@ -142,7 +143,24 @@ Status SimWorker::TakePendingAssign() {
   return Status::Ok();
 }
 
+bool SimWorker::Admit(uint64_t epoch, const std::string& learner) {
+  if (learner == fence_learner_ && epoch == fence_epoch_) return true;
+  if (!LearnerAfter(epoch, learner, fence_epoch_, fence_learner_)) {
+    ++stats_.fenced;
+    return false;
+  }
+  if (!fence_learner_.empty()) {
+    spdlog::info("sim {}: learner {} (epoch {}) supersedes {} (epoch {})",
+                 opt_.instance, learner, epoch, fence_learner_, fence_epoch_);
+  }
+  fence_epoch_ = epoch;
+  fence_learner_ = learner;
+  weights_.clear();  // an older learner's; its versions are not this one's
+  return true;
+}
+
 Status SimWorker::OnControl(const msg::Control& c) {
+  if (!Admit(c.epoch(), c.learner())) return Status::Ok();
   if (c.kind() == msg::Control::ASSIGN) return Configure(c);
   if (c.kind() == msg::Control::START_ITERATION && assigned_ &&
       c.learner() == learner_ && Names(c, worker_)) {
@@ -165,6 +183,7 @@ Status SimWorker::OnControl(const msg::Control& c) {
 }
 
 Status SimWorker::OnWeights(msg::PolicyWeights* w) {
+  if (!Admit(w->epoch(), w->learner())) return Status::Ok();
   auto& by_version = weights_[w->agent()];
   by_version[w->version()] = std::move(*w);
   while (by_version.size() > 2) by_version.erase(by_version.begin());
@@ -212,6 +231,7 @@ Status SimWorker::Configure(const msg::Control& c) {
       return Status::Ok();
     }
     learner_ = c.learner();
+    epoch_ = c.epoch();
     worker_ = slot.worker();
     agent_ = slot.agent();
     cfg_ = cfg;
@@ -250,7 +270,9 @@ const msg::PolicyWeights* SimWorker::WeightsFor(int64_t version) const {
   auto a = weights_.find(agent_);
   if (a == weights_.end()) return nullptr;
   auto v = a->second.find(version);
-  if (v == a->second.end() || v->second.run() != cfg_.run()) return nullptr;
+  if (v == a->second.end() || v->second.run() != cfg_.run() ||
+      v->second.learner() != learner_)
+    return nullptr;
   return &v->second;
 }
 
@@ -351,6 +373,7 @@ Status SimWorker::ApplyStartWeights(const msg::Control& start) {
       stats_.applied_versions.back() != start.policy_version()) {
     stats_.applied_versions.push_back(start.policy_version());
   }
+  stats_.applied_epochs.push_back(start.epoch());
   return Status::Ok();
 }
 

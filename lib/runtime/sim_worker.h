@@ -63,6 +63,11 @@ struct SimStats {
   int64_t env_steps = 0;
   int64_t last_applied_version = -1;
   std::vector<int64_t> applied_versions;  // in order, one per episode run
+  // The learner epoch of every window run, in order (non-decreasing: a sim
+  // never acts on a learner older than one it has followed).
+  std::vector<uint64_t> applied_epochs;
+  // Control and weights samples of a learner older than the one followed.
+  int64_t fenced = 0;
 };
 
 class SimWorker {
@@ -140,9 +145,18 @@ class SimWorker {
   bus::metrics::Histogram step_seconds_{bus::metrics::kStepSeconds};
   double last_hello_ = 0;
 
+  // The greatest learner (runtime/protocol.h LearnerAfter) seen on control
+  // or weights: the only one whose samples are taken.
+  uint64_t fence_epoch_ = 0;
+  std::string fence_learner_;
+  // False (and counted) for a sample of an older learner; a newer one
+  // moves the fence and drops the weights of the old.
+  bool Admit(uint64_t epoch, const std::string& learner);
+
   // Assignment and run config.
   bool assigned_ = false;
   std::string learner_;
+  uint64_t epoch_ = 0;  // learner_'s epoch
   uint32_t worker_ = 0, agent_ = 0;
   bus::Dispatcher dispatch_;  // control, weights, pairing
   msg::RunConfig cfg_;
@@ -162,7 +176,8 @@ class SimWorker {
   std::vector<double> ep_reward_, ep_rate_, ep_std_, ep_served_;  // per env
   msg::EpisodeTrace trace_;                                       // env 0
 
-  // Latest weights by agent and version (any agent: the slot may change).
+  // Latest weights of the followed learner by agent and version (any
+  // agent: the slot may change).
   std::map<uint32_t, std::map<int64_t, msg::PolicyWeights>> weights_;
   const msg::PolicyWeights* WeightsFor(int64_t version) const;
   bool have_start_ = false;

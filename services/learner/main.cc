@@ -60,6 +60,16 @@ void AddFlags(CLI::App& app, LearnerFlags* f,
          "read-only disk): continue (default: log, count, keep the last good "
          "checkpoint, train on) or stop")
       ->check(CLI::IsMember({"continue", "stop"}));
+  app.add_flag("--standby", opt->standby,
+               "follow the active learner of the run and take over from its "
+               "checkpoint (--checkpoint, shared) when it is gone");
+  app.add_option("--probe", opt->probe_s,
+                 "before becoming active, listen this long for an active "
+                 "learner and stand by if there is one (default 1 s)");
+  app.add_option("--learner-timeout", opt->learner_timeout_s,
+                 "an active learner silent this long is taken as gone "
+                 "(default 6 s; its lost liveliness is noticed within the "
+                 "lease, --lease)");
   app.add_flag("--no-update", opt->no_update,
                "collect only; the policy stays fixed (benchmarks)");
   app.add_option("--csv", f->csv_path,
@@ -123,11 +133,14 @@ int RunLearner(const gamatr::runtime::LearnerServiceOptions& opt,
   const auto& st = service.stats();
   std::printf(
       "learner: %lld iterations, %lld discarded groups, %lld stale segments, "
-      "%lld restarts\n",
+      "%lld restarts, %lld activations (epoch %llu), %lld stand-downs\n",
       static_cast<long long>(st.iterations_done),
       static_cast<long long>(st.discarded_groups),
       static_cast<long long>(st.stale_segments),
-      static_cast<long long>(st.restarts));
+      static_cast<long long>(st.restarts),
+      static_cast<long long>(st.activations),
+      static_cast<unsigned long long>(st.epoch),
+      static_cast<long long>(st.stand_downs));
   if (!opt.checkpoint.empty())
     std::printf("checkpoint: %s\n", opt.checkpoint.c_str());
   return s.ok() ? 0 : Fail(s, InputOr1(s));
