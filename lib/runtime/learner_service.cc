@@ -406,6 +406,7 @@ void LearnerService::OnLearnerHello(const std::string& key,
                                          std::to_string(it->second.epoch) + ")"
                                    : "");
     if (finished_by_ == key) finished_ = true;
+    if (it->second.active) gone_at_ = MonotonicSeconds();
     learners_.erase(it);
     return;
   }
@@ -415,6 +416,7 @@ void LearnerService::OnLearnerHello(const std::string& key,
   p.epoch = h->learner().epoch();
   p.active = h->learner().active();
   p.iteration = h->learner().iteration();
+  p.since = h->start_time();
   p.last_seen = MonotonicSeconds();
   max_epoch_seen_ = std::max(max_epoch_seen_, p.epoch);
   if (p.active && !was_active) {
@@ -437,7 +439,7 @@ Status LearnerService::PublishHello() {
   h.set_instance(instance_);
   h.set_pid(::getpid());
   h.set_host(HostName());
-  h.set_start_time(WallSeconds());
+  h.set_start_time(standby_wall_);  // its seniority among standbys
   h.set_sequence(++hello_seq_);
   msg::LearnerState* ls = h.mutable_learner();
   ls->set_run(opt_.run.run);
@@ -467,6 +469,16 @@ Status LearnerService::MaybeActivate() {
     return waited < opt_.probe_s ? Status::Ok() : Activate();
   }
   if (!active.empty()) return Status::Ok();
+  // Of the standbys left when the active one went, the one standing by the
+  // longest goes first; the others wait for it to become active (or to go)
+  // for up to learner_timeout_s.
+  if (heard_active_ && MonotonicSeconds() - gone_at_ < opt_.learner_timeout_s) {
+    for (const auto& [key, p] : learners_) {
+      if (p.since < standby_wall_ ||
+          (p.since == standby_wall_ && key < instance_))
+        return Status::Ok();
+    }
+  }
   if (!heard_active_ &&
       MonotonicSeconds() - standby_since_ < opt_.learner_timeout_s)
     return Status::Ok();
@@ -537,6 +549,7 @@ Status LearnerService::StandDown(const std::string& why, bool heard) {
   // it waits for the other's Hello as a standby that has just started.
   heard_active_ = heard;
   standby_since_ = MonotonicSeconds();
+  standby_wall_ = WallSeconds();
   fenced_ = false;
   reclaim_ = false;
   running_ = false;
@@ -832,6 +845,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(t_->Advertise(bus::kHelloTopic));
   role_ = opt_.standby ? Role::kStandby : Role::kProbing;
   started_ = standby_since_ = MonotonicSeconds();
+  standby_wall_ = WallSeconds();
   if (opt_.standby)
     spdlog::info("learner: {} standing by for run {} (checkpoint {})",
                  instance_, opt_.run.run, opt_.checkpoint);

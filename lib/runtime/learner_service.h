@@ -24,7 +24,8 @@
 // heartbeats and the active learner's, and when the active one is gone
 // (liveliness lost, or silent for learner_timeout_s) it claims the next
 // epoch (runtime/epoch_file.h), resumes from the shared checkpoint and
-// continues with the sims as they are. A learner started without --standby
+// continues with the sims as they are (of several standbys the one standing
+// by the longest goes first). A learner started without --standby
 // first listens for probe_s: if another is active it stands by instead. An
 // active learner that sees an active one of a greater (epoch, instance)
 // stands down and stands by; so does one whose epoch file names another
@@ -150,6 +151,7 @@ class LearnerService {
     uint64_t epoch = 0;
     bool active = false;
     int64_t iteration = 0;
+    double since = 0;      // when it began standing by (Hello start_time)
     double last_seen = 0;  // MonotonicSeconds
   };
   // The standby's and the prober's turn of the loop: becomes active when
@@ -247,6 +249,8 @@ class LearnerService {
   std::map<std::string, PeerLearner> learners_;  // the others, this run's
   bool heard_active_ = false;  // an active learner was heard at some point
   double standby_since_ = 0;   // MonotonicSeconds
+  double standby_wall_ = 0;    // the same, wall clock (its Hello's start_time)
+  double gone_at_ = -1e9;      // MonotonicSeconds the active one went
   std::string finished_by_;    // a learner that reported the run complete
   bool finished_ = false;      // ... and has left since
   bool fenced_ = false;        // the epoch file names another learner

@@ -883,5 +883,40 @@ TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
   std::filesystem::remove_all(dir);
 }
 
+// Of two standbys the one standing by the longer takes over; the other
+// stays a standby (no second activation, no second resume).
+TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
+  const std::string dir =
+      testing::TempDir() + "/runtime_senior_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  auto primary = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return primary->reported() >= 2; }));
+  LearnerServiceOptions so = o;
+  so.standby = true;
+  auto senior = c.StartLearner(so, 60);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  auto junior = c.StartLearner(so, 60);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  primary->stop = true;
+  c.Join(primary.get());
+  ASSERT_TRUE(WaitFor([&] { return senior->reported() >= 3; }));
+  EXPECT_EQ(junior->service->stats().activations, 0);
+  EXPECT_FALSE(junior->service->active());
+  senior->stop = junior->stop = true;
+  c.Join(senior.get());
+  c.Join(junior.get());
+  EXPECT_EQ(senior->service->stats().activations, 1);
+  EXPECT_EQ(senior->service->stats().epoch, 2u);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace gamatr::runtime
