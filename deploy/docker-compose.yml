@@ -8,6 +8,9 @@
 # environment: GAMATR_ALGO, GAMATR_SCENARIO, GAMATR_ITERATIONS,
 # GAMATR_ENVS, GAMATR_DOMAIN, GAMATR_SEED, GAMATR_HTTP_PORT, GAMATR_SETS
 # (extra learner flags, e.g. "--set T_max=200"), GAMATR_IMAGE, BASE.
+# Failover: `--profile failover` adds learner-standby, a second learner on
+# the same volume that takes over from the checkpoint when the active one
+# dies (gamatr-learner --standby); the one that comes back stands by.
 version: "3.7"
 x-gamatr: &gamatr
   image: ${GAMATR_IMAGE:-gamatr:latest}
@@ -30,6 +33,16 @@ services:
       gamatr-learner --algo ${GAMATR_ALGO:-ga-matr} --scenario ${GAMATR_SCENARIO:-paper-2x8}
       --iterations ${GAMATR_ITERATIONS:-600} --seed ${GAMATR_SEED:-1}
       --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-}
+    volumes:
+      - gamatr-data:/data
+    stop_grace_period: 60s
+  learner-standby:
+    <<: *gamatr
+    profiles: [failover]
+    command: >
+      gamatr-learner --algo ${GAMATR_ALGO:-ga-matr} --scenario ${GAMATR_SCENARIO:-paper-2x8}
+      --iterations ${GAMATR_ITERATIONS:-600} --seed ${GAMATR_SEED:-1}
+      --checkpoint /data/checkpoint.pt --csv /data/learner.csv ${GAMATR_SETS:-} --standby
     volumes:
       - gamatr-data:/data
     stop_grace_period: 60s

@@ -50,8 +50,14 @@ add_test(NAME chaos_soak
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.sh)
 set_tests_properties(chaos_soak PROPERTIES LABELS "chaos" TIMEOUT 400)
+# The same with a standby learner: learner kills are failovers.
+add_test(NAME chaos_failover
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR} STANDBY=1
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/chaos_test.sh)
+set_tests_properties(chaos_failover PROPERTIES LABELS "chaos" TIMEOUT 400)
 add_test(NAME compose_two_workers
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 GAMATR_COMPOSE_FAILOVER=1
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/compose_test.sh)
 set_tests_properties(compose_two_workers PROPERTIES LABELS "compose" TIMEOUT 900 RUN_SERIAL TRUE)
 add_test(NAME compose_bridge

@@ -6,7 +6,10 @@
 # waits for two policy versions, kills the
 # learner's process (SIGKILL from the host): its container restarts, the
 # learner resumes from the checkpoint in the named volume and training goes
-# on with the same sims; then it tears the set down.
+# on with the same sims; then it tears the set down. GAMATR_COMPOSE_FAILOVER=1
+# brings the failover profile up too (learner-standby): after the kill the
+# standby takes over from the checkpoint in the volume (the time from the
+# kill is printed) and the learner's container, restarted, stands by.
 # GAMATR_COMPOSE_IMAGE=name runs an image already built instead (e.g. one
 # from deploy/Dockerfile). See docs/deploy.md. Needs root (installs podman
 # if missing).
@@ -20,6 +23,9 @@ compose="$here/${GAMATR_COMPOSE_FILE:-deploy/docker-compose.yml}"
 # GAMATR_COMPOSE_SECURE=1 adds deploy/docker-compose.secure.yml: DDS
 # Security, each service with its role's credentials (deploy/pki.sh).
 files=(-f "$compose")
+failover=${GAMATR_COMPOSE_FAILOVER:-}
+profile=()
+[[ -n $failover ]] && profile=(--profile failover)
 [[ -n ${GAMATR_COMPOSE_SECURE:-} ]] && files+=(-f "$here/deploy/docker-compose.secure.yml")
 BIN="${GAMATR_BIN:-$here/build/bin}"
 log() { echo "compose_test: $*"; }
@@ -62,7 +68,7 @@ project="gamatr$$"
 
 ctx=$(mktemp -d /tmp/gamatr-compose-ctx-XXXX)
 cleanup() {
-  docker-compose "${files[@]}" -p "$project" down -v -t 20 >/dev/null 2>&1
+  docker-compose "${files[@]}" -p "$project" "${profile[@]}" down -v -t 20 >/dev/null 2>&1
   kill "$svc" 2>/dev/null; wait "$svc" 2>/dev/null
   rm -rf "$ctx" "$sock"
 }
@@ -95,7 +101,7 @@ else
 fi
 
 # 5. Up with four sims: two workers of M = 2.
-docker-compose "${files[@]}" -p "$project" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
+docker-compose "${files[@]}" -p "$project" "${profile[@]}" up -d --scale sim=4 >/dev/null 2>&1 || fail "up"
 deadline=$((SECONDS + 180))
 until docker-compose "${files[@]}" -p "$project" logs learner 2>/dev/null | grep -q 'iter 2/.*version 2  groups 2'; do
   ((SECONDS < deadline)) || fail "no policy version 2 within 180 s"
@@ -104,10 +110,11 @@ done
 logs=$(docker-compose "${files[@]}" -p "$project" logs learner 2>/dev/null)
 echo "$logs" | grep -E 'iter [12]/' | sed 's/^/  /'
 echo "$logs" | grep -q 'worker 1 agent 1' || fail "the four sims did not form two workers"
-dc() { docker-compose "${files[@]}" -p "$project" "$@"; }
+dc() { docker-compose "${files[@]}" -p "$project" "${profile[@]}" "$@"; }
 running=$(dc ps 2>/dev/null | grep -c ' Up')
 log "$running containers up"
-[[ $running -eq 6 ]] || fail "expected 6 containers (learner, monitor, 4 sims), $running up"
+want=6; [[ -n $failover ]] && want=7
+[[ $running -eq $want ]] || fail "expected $want containers (learner${failover:+, learner-standby}, monitor, 4 sims), $running up"
 curl -sf "http://127.0.0.1:$GAMATR_HTTP_PORT/metrics" | grep -q '^gamatr_iterations_total{' \
   || fail "the monitor's /metrics has no gamatr_iterations_total"
 if [[ -n ${GAMATR_COMPOSE_SECURE:-} ]]; then
@@ -124,25 +131,41 @@ cid=$(dc ps -q learner 2>/dev/null | head -n 1)
 lpid=$(podman inspect --format '{{.State.Pid}}' "$cid")
 killed_at=$(dc logs learner 2>/dev/null | grep -E '^.*iter [0-9]+/' | tail -n 1 | sed -E 's/.*iter ([0-9]+)\/.*/\1/')
 log "killing the learner (pid $lpid on the host) after iteration $killed_at"
+t_kill=$(date +%s.%N)
 kill -9 "$lpid"
 deadline=$((SECONDS + 120))
-until dc logs learner 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt'; do
-  ((SECONDS < deadline)) || fail "the learner's container did not come back within 120 s"
-  sleep 1
+# Without a standby the learner's container comes back and resumes; with
+# one the standby resumes and the learner, back, stands by.
+taker=learner; [[ -n $failover ]] && taker=learner-standby
+until dc logs "$taker" 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt'; do
+  ((SECONDS < deadline)) || fail "$taker did not resume within 120 s of the kill"
+  sleep 0.1
 done
 # Progress after the restart: two iterations past the one it resumed at.
-resumed=$(dc logs learner 2>/dev/null | grep -oE 'resumed from /data/checkpoint.pt at iteration [0-9]+' | tail -n 1 | grep -oE '[0-9]+$')
+resumed=$(dc logs "$taker" 2>/dev/null | grep -oE 'resumed from /data/checkpoint.pt at iteration [0-9]+' | tail -n 1 | grep -oE '[0-9]+$')
 target=$((resumed + 2))
-until dc logs learner 2>/dev/null | grep -qE "iter $target/"; do
+until dc logs "$taker" 2>/dev/null | grep -qE "iteration $((resumed)) .* on 2 worker"; do
+  ((SECONDS < deadline)) || fail "no iteration on both workers after the resume"
+  sleep 0.1
+done
+took=$(awk -v a="$(date +%s.%N)" -v b="$t_kill" 'BEGIN { printf "%.1f", a - b }')
+until dc logs "$taker" 2>/dev/null | grep -qE "iter $target/"; do
   ((SECONDS < deadline)) || fail "no iteration $target after the restart"
   sleep 1
 done
+if [[ -n $failover ]]; then
+  until dc logs learner 2>/dev/null | grep -q 'standing by'; do
+    ((SECONDS < deadline)) || fail "the restarted learner did not stand by"
+    sleep 1
+  done
+  log "failover: learner-standby resumed at $resumed and started it on both workers $took s after the kill; the learner's container, back, stands by"
+fi
 restarts=$(podman inspect --format '{{.RestartCount}}' "$cid")
 [[ $restarts -ge 1 ]] || fail "learner container restart count $restarts"
 for s in $(dc ps -q sim 2>/dev/null); do
   [[ $(podman inspect --format '{{.RestartCount}}' "$s") -eq 0 ]] || fail "a sim container restarted"
 done
-dc logs learner 2>/dev/null | grep -E 'resumed from|iter '"$target"'/' | sed 's/^/  /'
+dc logs "$taker" 2>/dev/null | grep -E 'resumed from|iter '"$target"'/' | sed 's/^/  /'
 log "learner killed after iteration >= $killed_at, restarted $restarts time(s), resumed at $resumed; training went on to iteration $target with the same sims"
 
 dc down -t 20 >/dev/null 2>&1 || fail "down"

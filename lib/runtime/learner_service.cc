@@ -469,6 +469,8 @@ Status LearnerService::MaybeActivate() {
     return waited < opt_.probe_s ? Status::Ok() : Activate();
   }
   if (!active.empty()) return Status::Ok();
+  // The run is complete: it leaves when the learner that completed it has.
+  if (!finished_by_.empty()) return Status::Ok();
   // Of the standbys left when the active one went, the one standing by the
   // longest goes first; the others wait for it to become active (or to go)
   // for up to learner_timeout_s.
@@ -493,6 +495,10 @@ Status LearnerService::MaybeActivate() {
 Status LearnerService::Activate() {
   const double t0 = MonotonicSeconds();
   GAMATR_RETURN_IF_ERROR(ClaimEpoch());
+  // Heard at once as active, so a learner probing now stands by rather
+  // than take over too while this one loads the checkpoint.
+  role_ = Role::kActive;
+  GAMATR_RETURN_IF_ERROR(PublishHello());
   // The sims it has heard, in the order of the slots they report, so each
   // keeps its place where it can.
   std::vector<std::pair<std::tuple<int, uint32_t, uint32_t>, std::string>>
@@ -503,7 +509,6 @@ Status LearnerService::Activate() {
         {{has ? 0 : 1, info.reported.worker(), info.reported.agent()}, key});
   }
   std::sort(order.begin(), order.end());
-  role_ = Role::kActive;
   groups_.clear();
   for (const auto& [rank, key] : order) Place(key, &sims_[key]);
   GAMATR_RETURN_IF_ERROR(Init());
