@@ -134,12 +134,18 @@ log "killing the learner (pid $lpid on the host) after iteration $killed_at"
 t_kill=$(date +%s.%N)
 kill -9 "$lpid"
 deadline=$((SECONDS + 120))
-# Without a standby the learner's container comes back and resumes; with
-# one the standby resumes and the learner, back, stands by.
-taker=learner; [[ -n $failover ]] && taker=learner-standby
-until dc logs "$taker" 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt'; do
-  ((SECONDS < deadline)) || fail "$taker did not resume within 120 s of the kill"
-  sleep 0.1
+# Without a standby the learner's container comes back and resumes. With
+# one, a learner resumes: the standby, or the restarted learner if it
+# came back before the dead one's lease ran out (a new reader never hears a
+# dead writer's latched Hello); the other stands by.
+learners=(learner); [[ -n $failover ]] && learners+=(learner-standby)
+taker=""
+until [[ -n $taker ]]; do
+  ((SECONDS < deadline)) || fail "no learner resumed within 120 s of the kill"
+  for l in "${learners[@]}"; do
+    dc logs "$l" 2>/dev/null | grep -q 'resumed from /data/checkpoint.pt' && { taker=$l; break; }
+  done
+  [[ -n $taker ]] || sleep 0.1
 done
 # Progress after the restart: two iterations past the one it resumed at.
 resumed=$(dc logs "$taker" 2>/dev/null | grep -oE 'resumed from /data/checkpoint.pt at iteration [0-9]+' | tail -n 1 | grep -oE '[0-9]+$')
@@ -148,17 +154,20 @@ until dc logs "$taker" 2>/dev/null | grep -qE "iteration $((resumed)) .* on 2 wo
   ((SECONDS < deadline)) || fail "no iteration on both workers after the resume"
   sleep 0.1
 done
-took=$(awk -v a="$(date +%s.%N)" -v b="$t_kill" 'BEGIN { printf "%.1f", a - b }')
+# From the kill to that start, by the start's log time (the containers'
+# clock is the host's, both UTC).
+at=$(dc logs --no-color "$taker" 2>/dev/null | grep -E "iteration $((resumed)) .* on 2 worker" | tail -n 1 |
+     sed -E 's/.*\[([0-9-]+ [0-9:.]+)\].*/\1/')
+took=$(awk -v a="$(TZ=UTC date -d "$at" +%s.%N)" -v b="$t_kill" 'BEGIN { printf "%.2f", a - b }')
 until dc logs "$taker" 2>/dev/null | grep -qE "iter $target/"; do
   ((SECONDS < deadline)) || fail "no iteration $target after the restart"
   sleep 1
 done
 if [[ -n $failover ]]; then
-  until dc logs learner 2>/dev/null | grep -q 'standing by'; do
-    ((SECONDS < deadline)) || fail "the restarted learner did not stand by"
-    sleep 1
-  done
-  log "failover: learner-standby resumed at $resumed and started it on both workers $took s after the kill; the learner's container, back, stands by"
+  other=learner; [[ $taker == learner ]] && other=learner-standby
+  dc logs "$other" 2>/dev/null | grep -q 'standing by' || fail "$other is not standing by"
+  dc logs "$other" 2>/dev/null | grep -q 'resumed from' && fail "both learners resumed"
+  log "failover: $taker resumed at $resumed and started it on both workers $took s after the kill; $other stands by"
 fi
 restarts=$(podman inspect --format '{{.RestartCount}}' "$cid")
 [[ $restarts -ge 1 ]] || fail "learner container restart count $restarts"
