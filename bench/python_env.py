@@ -4,10 +4,14 @@ API (gamatr.make, observe / mask / submit per order position, advance) with
 a numpy random policy (random_actions), beside `gamatr-env bench` (C++, pre-drawn random
 actions) at the same K in the same run, both pinned to one core, alternated,
 median of --reps runs of --seconds each, per wall-clock and per CPU second
-(the second is steadier on a shared machine).
+(the second is steadier on a shared machine). --api parallel measures
+PettingZoo's parallel API instead (gamatr.parallel: ParallelEnv at K = 1,
+BatchParallelEnv above), with a random agent that takes each allowed GU
+with probability 1/2 and leaves the count to the repair.
 
     PYTHONPATH=build/python python3 bench/python_env.py [--scenario paper-4x16]
         [--envs 64,1024] [--reps 3] [--seconds 3] [--cpu N] [--bin build/bin]
+        [--api batched|parallel]
 """
 import argparse
 import os
@@ -65,6 +69,41 @@ def python_rate(scenario, K, seconds, seed=1):
             return n / elapsed, n / (time.process_time() - c0)
 
 
+def parallel_rate(scenario, K, seconds, seed=1):
+    from gamatr.parallel import BatchParallelEnv, ParallelEnv
+    one = K == 1
+    env = (ParallelEnv(scenario, seed=seed) if one else
+           BatchParallelEnv(scenario, num_envs=K, seed=seed))
+    M, N = env.max_num_agents, env.unwrapped_env().num_gus
+    rng = np.random.default_rng(seed)
+    obs, infos = env.reset()
+    steps = 0
+    t0, c0 = time.perf_counter(), time.process_time()
+    while True:
+        acts = {}
+        for a in env.agents:
+            allowed = infos[a]["allowed"].astype(bool)
+            shape = (N,) if one else (K, N)
+            pick = (allowed & (rng.random(shape) < 0.5)).view(np.uint8)
+            if one:
+                acts[a] = {"pairing": pick, "velocity": rng.uniform(-1, 1, 3),
+                           "power_option": int(rng.integers(1, 5)),
+                           "bandwidth_option": int(rng.integers(1, 5))}
+            else:
+                acts[a] = {"pairing": pick,
+                           "velocity": rng.uniform(-1, 1, (K, 3)),
+                           "power_option": rng.integers(1, 5, K),
+                           "bandwidth_option": rng.integers(1, 5, K)}
+        obs, rew, term, trunc, infos = env.step(acts)
+        steps += 1
+        if not env.agents:
+            obs, infos = env.reset()
+        elapsed = time.perf_counter() - t0
+        if elapsed >= seconds:
+            n = steps * K * M
+            return n / elapsed, n / (time.process_time() - c0)
+
+
 def cpp_rate(binary, scenario, K, seconds, cpu):
     out = subprocess.run(
         ["taskset", "-c", str(cpu), binary, "bench", "--scenario", scenario,
@@ -88,7 +127,9 @@ def main():
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--cpu", type=int, default=os.cpu_count() - 1)
     ap.add_argument("--bin", default=os.environ.get("GAMATR_BIN", "build/bin"))
+    ap.add_argument("--api", choices=["batched", "parallel"], default="batched")
     a = ap.parse_args()
+    rate = python_rate if a.api == "batched" else parallel_rate
     binary = os.path.join(a.bin, "gamatr-env")
     if not os.access(binary, os.X_OK):
         sys.exit("python_env.py: --bin: %s is not built" % binary)
@@ -103,7 +144,7 @@ def main():
             order = ["py", "cc"] if r % 2 == 0 else ["cc", "py"]
             for which in order:
                 if which == "py":
-                    py.append(python_rate(a.scenario, K, a.seconds))
+                    py.append(rate(a.scenario, K, a.seconds))
                 else:
                     cc.append(cpp_rate(binary, a.scenario, K, a.seconds, a.cpu))
         wp = statistics.median(x[0] for x in py)

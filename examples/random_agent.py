@@ -1,14 +1,19 @@
 #!/usr/bin/env python3
-"""A numpy random policy playing one episode through the AEC wrapper.
+"""A random agent playing one episode through the AEC wrapper: it samples
+its action space under the observation's action mask, as PettingZoo-based
+code does (space.sample(mask=...) with gymnasium's spaces, gamatr.spaces.
+sample without), and the wrapper repairs a pairing whose count is out of
+bounds (info["repaired"]).
 
     PYTHONPATH=build/python python3 examples/random_agent.py
 """
 import numpy as np
 
+import gamatr
 from gamatr.aec import AECEnv
 
 env = AECEnv("paper-2x8", seed=1, T_max=200)
-env.reset()
+env.reset(seed=1)
 rng = np.random.default_rng(0)
 totals = {agent: 0.0 for agent in env.possible_agents}
 for agent in env.agent_iter():
@@ -17,11 +22,10 @@ for agent in env.agent_iter():
     if termination or truncation:
         env.step(None)
         continue
-    allowed = np.flatnonzero(obs["action_mask"])  # the GUs it may take
-    count = rng.integers(info["min_count"], info["max_count"] + 1)
-    pairing = np.zeros(len(obs["action_mask"]), dtype=np.uint8)
-    pairing[rng.choice(allowed, size=count, replace=False)] = 1
-    env.step({"pairing": pairing, "velocity": rng.uniform(-1, 1, 3),
-              "power_option": int(rng.integers(1, 5)),
-              "bandwidth_option": int(rng.integers(1, 5))})
+    space = env.action_space(agent)
+    if gamatr.spaces.have_gymnasium():
+        action = space.sample(mask=obs["action_mask"])
+    else:
+        action = gamatr.spaces.sample(space, obs["action_mask"], rng)
+    env.step(action)
 print({agent: round(total, 1) for agent, total in totals.items()})

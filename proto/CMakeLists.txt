@@ -4,6 +4,8 @@
 # generates code from these files.
 protobuf_generate_cpp(GAMATR_PROTO_SRCS GAMATR_PROTO_HDRS gamatr.proto)
 add_library(gamatr_proto ${GAMATR_PROTO_SRCS})
+# Position-independent: the Python extension links it (policy files).
+set_target_properties(gamatr_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(gamatr_proto PUBLIC protobuf::libprotobuf)
 target_include_directories(gamatr_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_options(gamatr_proto PRIVATE -Wno-unused-parameter)

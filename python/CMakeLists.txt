@@ -12,12 +12,12 @@ find_package(pybind11 2.10 REQUIRED CONFIG)
 set(GAMATR_PY_DIR ${CMAKE_BINARY_DIR}/python/gamatr)
 # NO_EXTRAS: no LTO (a serial link step) and no strip; symbols hidden below.
 pybind11_add_module(_gamatr NO_EXTRAS gamatr_module.cc)
-target_link_libraries(_gamatr PRIVATE gamatr_env)
+target_link_libraries(_gamatr PRIVATE gamatr_policy)
 set_target_properties(_gamatr PROPERTIES CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY
                       ${GAMATR_PY_DIR})
 
-set(GAMATR_PY_SOURCES __init__.py aec.py policies.py spaces.py)
+set(GAMATR_PY_SOURCES __init__.py aec.py parallel.py policies.py spaces.py)
 foreach(f ${GAMATR_PY_SOURCES})
   configure_file(gamatr/${f} ${GAMATR_PY_DIR}/${f} COPYONLY)
 endforeach()

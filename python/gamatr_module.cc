@@ -20,6 +20,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -32,9 +33,14 @@
 #include "env/pairing.h"
 #include "env/params.h"
 #include "env/policies.h"
+#include "rl/actor_shape.h"
+#include "rl/net_rollout.h"
+#include "rl/policy.h"
+#include "rl/policy_weights.h"
 
 namespace py = pybind11;
 namespace genv = gamatr::env;
+namespace grl = gamatr::rl;
 using gamatr::Status;
 
 namespace {
@@ -241,6 +247,105 @@ class Env {
     }
   }
 
+  // Every agent's observation now, [K, M, D] (a copy): the parallel API's
+  // view at the start of a step.
+  py::array_t<float> ObserveAll() const {
+    CheckStarted();
+    py::array_t<float> out({K_, M_, D_});
+    float* base = out.mutable_data();
+    {
+      py::gil_scoped_release free_gil;
+      for (int e = 0; e < K_; ++e)
+        for (int m = 0; m < M_; ++m)
+          env_->Observe(e, m, base + (static_cast<size_t>(e) * M_ + m) * D_);
+    }
+    return out;
+  }
+
+  // Every agent's pairing mask as if no agent had acted yet in this step
+  // (copies): {"allowed": [K, M, N], "min_count", "max_count": [K, M]}.
+  py::dict MasksAtStart() const {
+    CheckStarted();
+    py::array_t<uint8_t> allowed({K_, M_, N_});
+    py::array_t<int32_t> lo({K_, M_}), hi({K_, M_});
+    auto l = lo.mutable_unchecked<2>();
+    auto h = hi.mutable_unchecked<2>();
+    const std::vector<uint8_t> none(N_, 0);
+    for (int e = 0; e < K_; ++e) {
+      for (int m = 0; m < M_; ++m) {
+        genv::PairingMask mk;
+        mk.allowed = allowed.mutable_data(e, m, 0);
+        Raise(genv::ComputePairingMask(none.data(), N_,
+                                       env_->OrderPosition(e, m), M_, &mk));
+        l(e, m) = mk.min_count;
+        h(e, m) = mk.max_count;
+      }
+    }
+    py::dict d;
+    d["allowed"] = allowed;
+    d["min_count"] = lo;
+    d["max_count"] = hi;
+    return d;
+  }
+
+  // `pairing` repaired against the masks of `agents` at this turn (the
+  // rule of python/gamatr/__init__.py Env.repair): GUs the mask does not
+  // allow are dropped; below min_count the allowed GUs not taken are added,
+  // nearest to the agent's UAV first; above max_count the GUs taken are
+  // dropped, farthest first (distances in the horizontal plane; a tie goes
+  // to the lower GU index). Returns (pairing [K, N] uint8, a new array;
+  // repaired [K] bool: whether env e's pairing changed).
+  py::tuple Repair(const py::object& agents, const py::object& pairing_obj) {
+    const int k = Turn(agents, "repair");
+    auto pairing = Array<uint8_t>(pairing_obj, "pairing", {K_, N_});
+    if (!mask_ready_[k]) FillMasks(k);
+    py::array_t<uint8_t> out({K_, N_});
+    py::array_t<bool> changed(K_);
+    auto w = out.mutable_unchecked<2>();
+    auto c = changed.mutable_unchecked<1>();
+    std::vector<std::pair<double, int>> by_dist(N_);
+    for (int e = 0; e < K_; ++e) {
+      const uint8_t* allowed =
+          &allowed_[(static_cast<size_t>(k) * K_ + e) * N_];
+      const int lo = min_count_[k * K_ + e], hi = max_count_[k * K_ + e];
+      const uint8_t* pick = pairing.data(e, 0);
+      int count = 0;
+      for (int n = 0; n < N_; ++n) {
+        if (pick[n] > 1)
+          throw py::value_error("pairing: entries must be 0 or 1 (env " +
+                                std::to_string(e) + ")");
+        w(e, n) = pick[n] & allowed[n];
+        count += w(e, n);
+      }
+      if (count < lo || count > hi) {
+        const double* uav = env_->UavPos(e, agent_of_[e]);
+        for (int n = 0; n < N_; ++n) {
+          const double dx = env_->GuX(e)[n] - uav[0];
+          const double dy = env_->GuY(e)[n] - uav[1];
+          by_dist[n] = {dx * dx + dy * dy, n};
+        }
+        std::sort(by_dist.begin(), by_dist.end());
+        for (int i = 0; i < N_ && count < lo; ++i) {
+          const int n = by_dist[i].second;
+          if (allowed[n] && !w(e, n)) w(e, n) = 1, ++count;
+        }
+        for (int i = N_ - 1; i >= 0 && count > hi; --i) {
+          // Farthest first; among equals the higher index goes first.
+          const int n = by_dist[i].second;
+          if (w(e, n)) w(e, n) = 0, --count;
+        }
+        if (count < lo) {
+          throw py::value_error("pairing: env " + std::to_string(e) +
+                                " allows fewer GUs than min_count");
+        }
+      }
+      bool diff = false;
+      for (int n = 0; n < N_; ++n) diff |= w(e, n) != pick[n];
+      c(e) = diff;
+    }
+    return py::make_tuple(out, changed);
+  }
+
   py::tuple Advance(const py::object& self) {
     CheckStarted();
     for (int e = 0; e < K_; ++e) {
@@ -296,6 +401,20 @@ class Env {
         w(e, n, 0) = env_->GuX(e)[n];
         w(e, n, 1) = env_->GuY(e)[n];
       }
+    return out;
+  }
+  // [K, N] int32: the UAV (0-based) each GU was paired with at the last
+  // advance, -1 if none (a copy).
+  py::array_t<int32_t> LastPairing() const {
+    py::array_t<int32_t> out({K_, N_});
+    auto w = out.mutable_unchecked<2>();
+    for (int e = 0; e < K_; ++e) {
+      for (int n = 0; n < N_; ++n) {
+        w(e, n) = -1;
+        for (int m = 0; m < M_; ++m)
+          if (env_->LastPairing(e, m)[n]) w(e, n) = m;
+      }
+    }
     return out;
   }
   py::array_t<double> LastRates() const {
@@ -488,6 +607,131 @@ class BuiltinPolicy {
   std::unique_ptr<genv::Policy> policy_;
 };
 
+// A trained policy from a checkpoint's policy file (rl/policy_weights.h):
+// every agent's actor as the sims run it (rl::PolicyNet, no LibTorch).
+class TrainedPolicy {
+ public:
+  explicit TrainedPolicy(const std::string& path) : path_(path) {
+    Raise(grl::ReadPolicyFile(path, &file_));
+  }
+  int num_agents() const { return static_cast<int>(file_.num_agents()); }
+  const std::string& algo() const { return file_.algo(); }
+  int64_t iteration() const { return file_.iteration(); }
+  int64_t version() const { return file_.version(); }
+
+  // The nets for envs of `params` (their shape checked against the file).
+  const std::vector<grl::PolicyNet>& Nets(const genv::EnvParams& params) {
+    if (params.M != num_agents() ||
+        params.N != static_cast<int>(file_.num_gus())) {
+      throw py::value_error(path_ + ": a policy of " +
+                            std::to_string(num_agents()) + " UAVs and " +
+                            std::to_string(file_.num_gus()) +
+                            " GUs; the env has " + std::to_string(params.M) +
+                            " and " + std::to_string(params.N));
+    }
+    const genv::ObsLayout layout = genv::MakeObsLayout(params);
+    if (layout.dim != static_cast<int>(file_.obs_dim())) {
+      throw py::value_error(
+          path_ + ": observations of " + std::to_string(file_.obs_dim()) +
+          " values; the env's have " + std::to_string(layout.dim));
+    }
+    if (nets_.empty()) {
+      grl::PolicyNetOptions no;
+      Raise(grl::ActorNetOptions(file_.actor(), layout, &no));
+      for (int m = 0; m < num_agents(); ++m) {
+        grl::PolicyNet net(no);
+        Status s = grl::ApplyWeights(file_.agents(m), &net);
+        if (!s.ok())
+          Raise(Status::InvalidArgument(path_ + ": agent " + std::to_string(m) +
+                                        ": " + s.message()));
+        nets_.push_back(std::move(net));
+      }
+    }
+    return nets_;
+  }
+
+  // The actions of `agents` at this turn of `env`, as Env.submit takes
+  // them: each drawn as the trainer and the sims draw it (rl::ActInEnvs,
+  // the turn's envs in the same groups), or the modes if deterministic.
+  py::dict Act(Env& env, const py::object& agents, bool deterministic) {
+    env.Turn(agents, "act");
+    const genv::BatchEnv& b = env.batch();
+    const std::vector<grl::PolicyNet>& nets = Nets(b.params());
+    const int K = env.num_envs(), N = env.num_gus(), M = num_agents();
+    py::array_t<uint8_t> pairing({K, N});
+    py::array_t<double> velocity({K, 3});
+    py::array_t<int32_t> power(K), bandwidth(K);
+    auto pw = pairing.mutable_unchecked<2>();
+    auto vw = velocity.mutable_unchecked<2>();
+    auto ww = power.mutable_unchecked<1>();
+    auto bw = bandwidth.mutable_unchecked<1>();
+    std::vector<int> envs, group;
+    grl::EnvActs acts;
+    for (int a = 0; a < M; ++a) {
+      envs.clear();
+      for (int e = 0; e < K; ++e)
+        if (env.agents_due()[e] == a) envs.push_back(e);
+      if (envs.empty()) continue;
+      const int G = grl::TurnGroupCount(static_cast<int>(envs.size()),
+                                        grl::kDefaultTurnGroups,
+                                        grl::kDefaultTurnGroupMin);
+      for (int g = 0; g < G; ++g) {
+        grl::TurnGroup(envs, g, G, &group);
+        Raise(grl::ActInEnvs(nets[a], b, group, a, b.seed(), &acts,
+                             deterministic));
+        const grl::ActResult& r = acts.result;
+        for (size_t i = 0; i < group.size(); ++i) {
+          const int e = group[i];
+          for (int n = 0; n < N; ++n) pw(e, n) = r.pairing[i * N + n];
+          for (int j = 0; j < 3; ++j) vw(e, j) = r.vel[i * 3 + j];
+          ww(e) = r.power[i] + 1;
+          bw(e) = r.bandwidth[i] + 1;
+        }
+      }
+    }
+    py::dict d;
+    d["pairing"] = pairing;
+    d["velocity"] = velocity;
+    d["power_option"] = power;
+    d["bandwidth_option"] = bandwidth;
+    return d;
+  }
+
+  // Mean episode reward per agent over `episodes` whole episodes (env ids
+  // 0 .., one episode each) of `scenario` with `params`, every agent
+  // playing its actor (sampled, or its modes): the rollout of
+  // `gamatr-train --evaluate` (rl::NetRollout), so the same figures.
+  std::vector<double> Evaluate(const std::string& scenario,
+                               const py::dict& params, uint64_t seed,
+                               int episodes, bool deterministic) {
+    if (episodes < 1) throw py::value_error("episodes: must be >= 1");
+    std::map<std::string, std::string> kv;
+    for (const auto& item : params) {
+      const std::string key = py::str(item.first).cast<std::string>();
+      kv[key] = ParamText(key, item.second);
+    }
+    grl::NetRollout::Options o;
+    Raise(genv::MakeParams(scenario, kv, &o.params));
+    o.seed = seed;
+    o.num_envs = episodes;
+    o.deterministic = deterministic;
+    const std::vector<grl::PolicyNet>& nets = Nets(o.params);
+    std::unique_ptr<grl::NetRollout> rollout;
+    Raise(grl::NetRollout::Create(o, &rollout));
+    grl::RolloutBatch batch;
+    {
+      py::gil_scoped_release free_gil;
+      Raise(rollout->Collect(0, file_.version(), nets, &batch));
+    }
+    return batch.MeanEpisodeReward();
+  }
+
+ private:
+  std::string path_;
+  gamatr::msg::PolicyFile file_;
+  std::vector<grl::PolicyNet> nets_;  // built for the first env's layout
+};
+
 std::string EvalJson(const std::string& text) {
   std::string out;
   Raise(genv::EvalCase(text, &out));
@@ -527,17 +771,32 @@ PYBIND11_MODULE(_gamatr, m) {
       .def("submit", &Env::Submit, py::arg("agents"), py::arg("pairing"),
            py::arg("velocity"), py::arg("power_option"),
            py::arg("bandwidth_option"))
+      .def("repair", &Env::Repair, py::arg("agents"), py::arg("pairing"))
+      .def("observe_all", &Env::ObserveAll)
+      .def("masks_at_start", &Env::MasksAtStart)
       .def("advance",
            [](py::object self) { return self.cast<Env&>().Advance(self); })
       .def("episodes", &Env::Episodes)
       .def("steps", &Env::Steps)
       .def("uav_positions", &Env::UavPositions)
       .def("gu_positions", &Env::GuPositions)
+      .def("last_pairing", &Env::LastPairing)
       .def("last_rates", &Env::LastRates);
   py::class_<BuiltinPolicy>(m, "BuiltinPolicy")
       .def(py::init<const std::string&>(), py::arg("name"))
       .def_property_readonly("name", &BuiltinPolicy::name)
       .def("act", &BuiltinPolicy::Act, py::arg("env"), py::arg("agents"));
+  py::class_<TrainedPolicy>(m, "TrainedPolicy")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def_property_readonly("num_agents", &TrainedPolicy::num_agents)
+      .def_property_readonly("algo", &TrainedPolicy::algo)
+      .def_property_readonly("iteration", &TrainedPolicy::iteration)
+      .def_property_readonly("version", &TrainedPolicy::version)
+      .def("act", &TrainedPolicy::Act, py::arg("env"), py::arg("agents"),
+           py::arg("deterministic") = false)
+      .def("evaluate", &TrainedPolicy::Evaluate, py::arg("scenario"),
+           py::arg("params"), py::arg("seed"), py::arg("episodes"),
+           py::arg("deterministic") = false);
   m.def("eval_json", &EvalJson, py::arg("case_json"));
   m.def("preset_names", &genv::PresetNames);
   m.def("param_keys", &genv::ParamKeys);

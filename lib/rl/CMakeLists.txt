@@ -1,8 +1,13 @@
 # Acting without LibTorch: the actor's forward pass in Eigen, the action
 # sampler and log-probability, the rollout batch. A sim links only this.
-add_library(gamatr_policy policy_net.cc actor_shape.cc policy.cc batch.cc)
+add_library(gamatr_policy policy_net.cc actor_shape.cc policy.cc batch.cc
+            net_rollout.cc policy_weights.cc)
 target_link_libraries(gamatr_policy PUBLIC gamatr_env gamatr_common
                       gamatr_proto Eigen3::Eigen)
+# Position-independent: the Python extension (python/) links it, for
+# trained policies (gamatr.load_policy).
+set_target_properties(gamatr_policy PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(gamatr_policy PRIVATE -fno-semantic-interposition)
 
 # The learner core: LibTorch actor and critics, trust-region updates, all six
 # algorithms, checkpoints, rollout sources. torch/torch.h is precompiled once

@@ -16,6 +16,7 @@
 #include "env/rng.h"
 #include "gamatr.pb.h"
 #include "rl/actor_shape.h"
+#include "rl/policy_weights.h"
 
 namespace gamatr::rl {
 
@@ -643,6 +644,34 @@ Status Learner::Save(const std::string& path) const {
     ::close(dfd);
   } catch (const c10::Error& e) {
     return Status::IoError(path + ": " + e.what_without_backtrace());
+  }
+  return SavePolicyFile(PolicyFilePath(path));
+}
+
+Status Learner::SavePolicyFile(const std::string& path) const {
+  msg::PolicyFile f;
+  f.set_format(kPolicyFileFormat);
+  f.set_algo(options_.algo);
+  f.set_iteration(iteration_);
+  f.set_version(version_);
+  f.set_seed(seed_);
+  f.set_num_agents(static_cast<uint32_t>(M_));
+  f.set_num_gus(static_cast<uint32_t>(N_));
+  f.set_obs_dim(static_cast<uint32_t>(D_));
+  *f.mutable_actor() = ActorShapeOf(options_);
+  PolicyNet net;
+  for (int m = 0; m < M_; ++m) {
+    GAMATR_RETURN_IF_ERROR(CopyToPolicyNet(actors_[m], &net));
+    msg::PolicyWeights* w = f.add_agents();
+    w->set_agent(static_cast<uint32_t>(m));
+    w->set_version(version_);
+    TensorsToMessage(net, w);
+  }
+  const std::string tmp = path + ".tmp";
+  GAMATR_RETURN_IF_ERROR(WriteFileSynced(tmp, f.SerializeAsString()));
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return Status::IoError(path + ": rename of the policy file failed");
   }
   return Status::Ok();
 }

@@ -78,7 +78,11 @@ class Learner {
   const TrainOptions& options() const { return options_; }
 
   // Atomic checkpoint (temp file, fsync, rename).
+  // Also writes the policy file PolicyFilePath(path) (rl/policy_weights.h):
+  // the actors without LibTorch, for the Python binding.
   Status Save(const std::string& path) const;
+  // The policy file alone.
+  Status SavePolicyFile(const std::string& path) const;
   // Loads a checkpoint written by Save for the same algo and shape.
   Status Load(const std::string& path);
   // The algorithm a checkpoint was written by.

@@ -11,6 +11,7 @@
 #include "gamatr.pb.h"
 #include "rl/policy.h"
 #include "rl/policy_net.h"
+#include "rl/policy_weights.h"
 
 namespace gamatr::runtime {
 
@@ -20,9 +21,8 @@ msg::PolicyWeights ToWeightsMessage(const rl::PolicyNet& net,
                                     const std::string& run, int64_t version,
                                     int agent);
 
-// Copies the message's tensors into the net: every tensor of the net, once,
-// with its shape; the error names the first that is not.
-Status ApplyWeights(const msg::PolicyWeights& w, rl::PolicyNet* net);
+// The message's tensors into the net (rl/policy_weights.h).
+using rl::ApplyWeights;
 
 }  // namespace gamatr::runtime
 

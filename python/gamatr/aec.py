@@ -1,5 +1,6 @@
-"""A PettingZoo-style AEC wrapper of one env (agents act in turns), following
-PettingZoo's documented AEC API without depending on it:
+"""PettingZoo's AEC API over one env (agents act in turns), without
+depending on PettingZoo (its AECEnv is the base class when pettingzoo is
+importable):
 
     env = gamatr.aec.AECEnv("paper-2x8", seed=1, T_max=200)
     env.reset()
@@ -10,9 +11,14 @@ PettingZoo's documented AEC API without depending on it:
 
 An action is a dict {"pairing": N of 0/1, "velocity": 3 floats,
 "power_option": 1..4, "bandwidth_option": 1..4}. The observation is a dict
-{"observation": float32 [obs_dim], "action_mask": int8 [N]} (the GUs the
-agent may take); the info holds "min_count" and "max_count", the bounds on
-how many it must take. Episodes end by the time limit (T_max), so they end
+{"observation": float32 [obs_dim], "action_mask": the mask the action
+space samples from (gamatr.spaces.action_mask: a dict of one mask per
+subspace)}; the info holds "allowed" (int8 [N], the GUs the agent may take)
+and "min_count" and "max_count", the bounds on how many it must take. A
+pairing outside them is repaired (gamatr.Env.repair: the rule) and the
+agent's next info says "repaired": True; with repair=False it raises
+ValueError instead. So an agent that samples its action space with the
+mask never raises. Episodes end by the time limit (T_max), so they end
 in truncation; each agent then steps once with None and leaves `agents`.
 Rewards are assigned after the last agent of a step acts; last() returns an
 agent's reward accumulated since it last acted.
@@ -21,13 +27,21 @@ agent's reward accumulated since it last acted.
 import numpy as np
 
 from . import Env
+from . import spaces as _spaces
+
+try:  # optional: PettingZoo's base class when it is there
+    from pettingzoo import AECEnv as _Base
+except ImportError:  # pragma: no cover - depends on the machine
+    _Base = object
 
 
-class AECEnv:
+class AECEnv(_Base):
     metadata = {"name": "gamatr_v0", "is_parallelizable": False}
 
-    def __init__(self, scenario="paper-2x8", seed=1, **params):
+    def __init__(self, scenario="paper-2x8", seed=1, repair=True, **params):
         self._env = Env(scenario, num_envs=1, seed=seed, **params)
+        self._repair = bool(repair)
+        self._repaired = {}
         m = self._env.num_agents
         self.possible_agents = ["uav_%d" % i for i in range(m)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
@@ -71,6 +85,7 @@ class AECEnv:
         self.terminations = {a: False for a in self.agents}
         self.truncations = {a: False for a in self.agents}
         self.infos = {a: {} for a in self.agents}
+        self._repaired = {}
         self._obs = {}
         self._pos = 0
         self._select()
@@ -82,10 +97,13 @@ class AECEnv:
         name = self.possible_agents[agent]
         mask = self._env.mask(agent)
         obs = self._env.observe(agent)
+        allowed = mask["allowed"][0].astype(np.int8)
         self._obs[name] = {"observation": np.array(obs[0]),
-                           "action_mask": mask["allowed"][0].astype(np.int8)}
-        self.infos[name] = {"min_count": int(mask["min_count"][0]),
-                            "max_count": int(mask["max_count"][0])}
+                           "action_mask": _spaces.action_mask(allowed)}
+        self.infos[name] = {"allowed": allowed,
+                            "min_count": int(mask["min_count"][0]),
+                            "max_count": int(mask["max_count"][0]),
+                            "repaired": self._repaired.get(name, False)}
         self.agent_selection = name
 
     def observe(self, agent):
@@ -108,14 +126,17 @@ class AECEnv:
             return
         if action is None:
             raise ValueError("step: %s's action is None but it is not done" % a)
-        self._cumulative_rewards[a] = 0.0
         agent = self._index[a]
-        self._env.submit(
+        flags = self._env.submit(
             agent,
             np.asarray(action["pairing"], dtype=np.uint8).reshape(1, -1),
             np.asarray(action["velocity"], dtype=np.float64).reshape(1, 3),
             np.asarray([action["power_option"]], dtype=np.int64),
-            np.asarray([action["bandwidth_option"]], dtype=np.int64))
+            np.asarray([action["bandwidth_option"]], dtype=np.int64),
+            repair=self._repair)
+        self._cumulative_rewards[a] = 0.0
+        self._repaired[a] = bool(flags[0]) if flags is not None else False
+        self.infos[a] = dict(self.infos[a], repaired=self._repaired[a])
         self._pos += 1
         if self._pos < self._env.num_agents:
             self._select()
@@ -137,7 +158,11 @@ class AECEnv:
             self._select()
 
     def _remove(self, a):
+        """A done agent's dead step: it leaves `agents` and every dict."""
         self.agents.remove(a)
+        for d in (self.rewards, self._cumulative_rewards, self.terminations,
+                  self.truncations, self.infos):
+            d.pop(a, None)
         self._dead.remove(a)
         if self._dead:
             self.agent_selection = self._dead[0]

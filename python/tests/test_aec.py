@@ -7,7 +7,7 @@ from gamatr.aec import AECEnv
 
 def random_action(rng, obs, info, num_gus):
     """A uniformly random feasible action from the mask and the counts."""
-    allowed = np.flatnonzero(obs["action_mask"])
+    allowed = np.flatnonzero(info["allowed"])
     count = rng.integers(info["min_count"], info["max_count"] + 1)
     pairing = np.zeros(num_gus, dtype=np.uint8)
     pairing[rng.choice(allowed, size=count, replace=False)] = 1
@@ -30,7 +30,9 @@ def test_a_random_episode_keeps_every_mask():
             dead += 1
             env.step(None)
             continue
-        mask = obs["action_mask"]
+        mask = info["allowed"]
+        assert np.array_equal(obs["action_mask"]["pairing"],
+                              np.where(mask != 0, 2, 0))
         # Earlier agents' GUs of this step are masked out.
         for prev in taken_in_step:
             assert not (mask & prev).any()
@@ -107,3 +109,40 @@ def test_the_example_runs():
     totals = ast.literal_eval(out.stdout.strip())
     assert set(totals) == {"uav_0", "uav_1"}
     assert all(v > 0 for v in totals.values())
+
+
+def test_a_masked_random_sample_never_raises_and_repairs_are_flagged():
+    """A generic agent: sample the action space under the mask, every turn
+    of whole episodes of every scenario; the wrapper repairs the count."""
+    for scenario, M, N in (("paper-2x8", 2, 8), ("paper-3x9", 3, 9),
+                           ("paper-4x16", 4, 16)):
+        env = AECEnv(scenario, seed=3, T_max=30, random_order=True)
+        env.reset(seed=3)
+        rng = np.random.default_rng(1)
+        repaired = turns = 0
+        taken = []
+        for agent in env.agent_iter():
+            obs, _, termination, truncation, info = env.last()
+            if termination or truncation:
+                env.step(None)
+                continue
+            space = env.action_space(agent)
+            action = gamatr.spaces.sample(space, obs["action_mask"], rng)
+            assert (action["pairing"] <= info["allowed"]).all()
+            env.step(action)
+            repaired += env.infos[agent]["repaired"]
+            turns += 1
+            taken.append(env.infos[agent])
+        assert turns == M * 30
+        # Half the GUs at random is often out of the bounds: repairs happen.
+        assert 0 < repaired < turns, (scenario, repaired, turns)
+    with_raise = AECEnv("paper-2x8", seed=3, T_max=5, repair=False)
+    with_raise.reset()
+    obs, _, _, _, info = with_raise.last()
+    bad = {"pairing": np.ones(8, dtype=np.uint8), "velocity": np.zeros(3),
+           "power_option": 1, "bandwidth_option": 1}
+    try:
+        with_raise.step(bad)
+        raise AssertionError("an out-of-bounds pairing did not raise")
+    except ValueError as e:
+        assert "pairing" in str(e)

@@ -18,6 +18,7 @@
 #include "env/params.h"
 #include "env/policies.h"
 #include "rl/learner.h"
+#include "rl/policy_weights.h"
 #include "rl/source.h"
 
 using gamatr::Status;
@@ -229,6 +230,7 @@ struct TrainFlags {
   std::string trace_path, episodes_path;
   int trace_steps = 25;
   bool evaluate = false;
+  bool write_policy = false;
   int bench_update = 0;
   std::string dump_path, dump_dir;
 };
@@ -285,6 +287,10 @@ void AddFlags(CLI::App& app, TrainFlags* f) {
   app.add_flag("--evaluate", f->evaluate,
                "evaluate the --resume checkpoint on --eval-episodes episodes "
                "of --eval-seed, sampled and deterministic, and exit");
+  app.add_flag("--write-policy", f->write_policy,
+               "write the --resume checkpoint's policy file (CKPT.policy: "
+               "its actors without LibTorch, for gamatr.load_policy; every "
+               "checkpoint this build writes has one) and exit");
   app.add_option("--bench-update", f->bench_update,
                  "benchmark: time this many updates on one collected batch "
                  "and exit");
@@ -464,7 +470,7 @@ void EvaluateCheckpoint(const TrainFlags& f, const Run& run,
                  builtin, nullptr, det, &b);
     const char* mode = det ? "deterministic" : "sampled";
     std::printf("eval_%s:", mode);
-    for (double v : r) std::printf(" %.1f", v);
+    for (double v : r) std::printf(" %.10f", v);
     std::printf("\n");
     PrintOptionShares(b, mode);
   }
@@ -651,6 +657,14 @@ void RunTrain(const CLI::App& app, TrainFlags f) {
     Check(rl::InProcessSource::Create(so, learner->actors(), &source));
   }
   if (f.evaluate) return EvaluateCheckpoint(f, run, learner.get(), b.builtin);
+  if (f.write_policy) {
+    if (f.resume_path.empty())
+      throw Failure{2, "--write-policy: needs --resume"};
+    const std::string path = rl::PolicyFilePath(f.resume_path);
+    Check(learner->SavePolicyFile(path), 1);
+    std::printf("policy: %s\n", path.c_str());
+    return;
+  }
   if (app.count("--bench-update")) {
     if (f.bench_update < 1) throw Failure{2, "--bench-update: must be >= 1"};
     return BenchUpdate(learner.get(), source.get(), f.bench_update);
