@@ -105,6 +105,7 @@ class BatchParallelEnv(_Base):
             raise ValueError("step: no action for %s" % ", ".join(missing))
         K = self.num_envs
         order = np.array(self._env.order())
+        stacked = None  # the array actions as [M, K, ...], when first needed
         for k in range(self._env.num_agents):
             agents = order[:, k]
             # The masks at this turn (the GUs taken before it excluded): the
@@ -125,17 +126,20 @@ class BatchParallelEnv(_Base):
                 velocity = np.asarray(act["velocity"], dtype=np.float64)
                 power = np.asarray(act["power_option"], dtype=np.int64)
                 band = np.asarray(act["bandwidth_option"], dtype=np.int64)
+            elif K == 1:  # one env: its agent's action as it is
+                act = actions[self.possible_agents[int(agents[0])]]
+                pairing = np.asarray(act["pairing"], dtype=np.uint8)
+                velocity = np.asarray(act["velocity"], dtype=np.float64)
+                power = np.asarray(act["power_option"], dtype=np.int64)
+                band = np.asarray(act["bandwidth_option"], dtype=np.int64)
             else:
-                pairing = np.empty((K, self._env.num_gus), dtype=np.uint8)
-                velocity = np.empty((K, 3))
-                power = np.empty(K, dtype=np.int64)
-                band = np.empty(K, dtype=np.int64)
-                for e in range(K):
-                    act = actions[self.possible_agents[int(agents[e])]]
-                    pairing[e] = self._row(act["pairing"], e)
-                    velocity[e] = self._row(act["velocity"], e)
-                    power[e] = self._row(act["power_option"], e)
-                    band[e] = self._row(act["bandwidth_option"], e)
+                if stacked is None:
+                    stacked = self._stack(actions)
+                rows = np.arange(K)
+                pairing = stacked["pairing"][agents, rows]
+                velocity = stacked["velocity"][agents, rows]
+                power = stacked["power_option"][agents, rows]
+                band = stacked["bandwidth_option"][agents, rows]
             flags = self._env.submit(agents, pairing, velocity, power, band,
                                      repair=self._repair)
             if flags is not None:
@@ -156,8 +160,28 @@ class BatchParallelEnv(_Base):
         obs, infos = self._observe_all()
         return obs, rew, term, trunc, infos
 
-    def _row(self, value, e):
-        return np.asarray(value)[e]
+    def _stack(self, actions):
+        """Every agent's array actions as [M, K, ...] per field (an agent
+        with a callable action gets zeros: it is never read)."""
+        K, N = self.num_envs, self._env.num_gus
+        fields = {"pairing": ((N,), np.uint8), "velocity": ((3,), np.float64),
+                  "power_option": ((), np.int64),
+                  "bandwidth_option": ((), np.int64)}
+        out = {}
+        for f, (shape, dtype) in fields.items():
+            rows = []
+            for a in self.possible_agents:
+                act = actions.get(a)
+                if act is None or callable(act):
+                    rows.append(np.zeros((K,) + shape, dtype=dtype))
+                    continue
+                v = np.asarray(act[f], dtype=dtype)
+                if v.shape != (K,) + shape:
+                    raise ValueError("step: %s's %s has shape %s, want %s" %
+                                     (a, f, v.shape, (K,) + shape))
+                rows.append(v)
+            out[f] = np.stack(rows)
+        return out
 
     def close(self):
         pass

@@ -5,7 +5,8 @@ agents leaving after truncation and never returning, observations inside
 their space with its dtype, masked random actions accepted, the same space
 object on every call. Over all three presets, in the AEC and the parallel
 API, 10,000 steps of each with a random agent sampling its space under the
-mask."""
+mask (10,000 agent turns in the AEC API, 10,000 calls of step() in the
+parallel one)."""
 import numpy as np
 import pytest
 
@@ -96,7 +97,7 @@ def test_parallel_conventions_over_10000_steps(preset):
                 check_obs(obs[a], env.observation_space(a))
             acts = {a: sample(env, a, obs[a], rng) for a in live}
             obs, rew, term, trunc, infos = env.step(acts)
-            steps += len(live)
+            steps += 1  # one parallel step: every live agent acts
             for d in (rew, term, trunc, infos):
                 assert set(d) == set(live)
             assert all(isinstance(r, float) and np.isfinite(r)
