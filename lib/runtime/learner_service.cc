@@ -855,7 +855,8 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     spdlog::info("learner: {} standing by for run {} (checkpoint {})",
                  instance_, opt_.run.run, opt_.checkpoint);
   GAMATR_RETURN_IF_ERROR(PublishHello());
-  while (!stop) {
+  bool done = false;
+  while (!stop && !done) {
     std::vector<bus::Incoming> in;
     GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.1));
     ExpireSilentSims();
@@ -871,34 +872,41 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
       GAMATR_RETURN_IF_ERROR(MaybeActivate());
       continue;
     }
-    if (const std::string by = Superseder(); !by.empty()) {
-      GAMATR_RETURN_IF_ERROR(StandDown("learner " + by +
-                                           " is active with epoch " +
-                                           std::to_string(learners_[by].epoch) +
-                                           " > " + std::to_string(epoch_),
-                                       true));
-      continue;
-    }
-    if (learner_->iteration() >= opt_.iterations) break;
-    if (reclaim_) GAMATR_RETURN_IF_ERROR(Reclaim());
-    if (assign_dirty_) {
-      ReformGroups();
-      GAMATR_RETURN_IF_ERROR(PublishAssign());
-    }
-    NoteFormedGroups();
-    GAMATR_RETURN_IF_ERROR(Finish());
-    if (fenced_) {
-      GAMATR_RETURN_IF_ERROR(
-          StandDown("the epoch file names another learner (checkpoint not "
-                    "written)",
-                    false));
-      continue;
-    }
-    if (learner_->iteration() < opt_.iterations)
-      GAMATR_RETURN_IF_ERROR(MaybeStart());
-    metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
+    GAMATR_RETURN_IF_ERROR(ActiveTurn(&done));
   }
   if (role_ != Role::kActive) return Status::Ok();  // stopped standing by
+  return EndRun();
+}
+
+Status LearnerService::ActiveTurn(bool* done) {
+  if (const std::string by = Superseder(); !by.empty()) {
+    return StandDown("learner " + by + " is active with epoch " +
+                         std::to_string(learners_[by].epoch) + " > " +
+                         std::to_string(epoch_),
+                     true);
+  }
+  if (learner_->iteration() >= opt_.iterations) {
+    *done = true;
+    return Status::Ok();
+  }
+  if (reclaim_) GAMATR_RETURN_IF_ERROR(Reclaim());
+  if (assign_dirty_) {
+    ReformGroups();
+    GAMATR_RETURN_IF_ERROR(PublishAssign());
+  }
+  NoteFormedGroups();
+  GAMATR_RETURN_IF_ERROR(Finish());
+  if (fenced_) {
+    return StandDown(
+        "the epoch file names another learner (checkpoint not written)", false);
+  }
+  if (learner_->iteration() < opt_.iterations)
+    GAMATR_RETURN_IF_ERROR(MaybeStart());
+  metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
+  return Status::Ok();
+}
+
+Status LearnerService::EndRun() {
   if (!opt_.checkpoint.empty()) {
     Status s = WriteCheckpoint();
     if (fenced_) {

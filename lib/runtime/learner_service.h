@@ -227,6 +227,12 @@ class LearnerService {
   // counted and logged, or returned (options.stop_on_write_error). `ok`
   // reports a write of it that succeeded (the end of a run of failures).
   Status OnWrite(const char* file, const Status& s);
+  // One turn of the loop while active: stand down if superseded, else
+  // slots, the iteration's end and the next start. *done once the run's
+  // iterations are complete.
+  Status ActiveTurn(bool* done);
+  // The final checkpoint, the last Hello and the metrics drain.
+  Status EndRun();
   // Waits for the metrics readers before exit (options.metrics_drain_s).
   Status DrainMetrics();
 
