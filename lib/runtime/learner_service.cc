@@ -498,6 +498,7 @@ Status LearnerService::Activate() {
   // Heard at once as active, so a learner probing now stands by rather
   // than take over too while this one loads the checkpoint.
   role_ = Role::kActive;
+  active_now_ = true;
   GAMATR_RETURN_IF_ERROR(PublishHello());
   // The sims it has heard, in the order of the slots they report, so each
   // keeps its place where it can.
@@ -513,6 +514,7 @@ Status LearnerService::Activate() {
   for (const auto& [rank, key] : order) Place(key, &sims_[key]);
   GAMATR_RETURN_IF_ERROR(Init());
   ++stats_.activations;
+  ++activations_now_;
   stats_.epoch = epoch_;
   stats_.resumed_at = learner_->iteration();
   spdlog::info(
@@ -549,7 +551,9 @@ Status LearnerService::StandDown(const std::string& why, bool heard) {
   spdlog::warn("learner: {}; standing down at iteration {} (epoch {})", why,
                learner_ ? learner_->iteration() : 0, epoch_);
   ++stats_.stand_downs;
+  ++stand_downs_now_;
   role_ = Role::kStandby;
+  active_now_ = false;
   // Superseded by one it hears: it takes over when that one is gone. Else
   // it waits for the other's Hello as a standby that has just started.
   heard_active_ = heard;

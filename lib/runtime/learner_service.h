@@ -32,7 +32,8 @@
 // when it is about to write a checkpoint. Sims take control and weights
 // only from the greatest learner they have seen (sim_worker.h), so at most
 // one learner's weights are applied by any sim at any time.
-// Thread safety: Run is called from one thread; `stop` may be set anywhere.
+// Thread safety: Run is called from one thread; `stop` may be set anywhere;
+// active(), activations() and stand_downs() may be read from any thread.
 #ifndef GAMATR_RUNTIME_LEARNER_SERVICE_H_
 #define GAMATR_RUNTIME_LEARNER_SERVICE_H_
 
@@ -143,7 +144,12 @@ class LearnerService {
     on_iter_ = std::move(f);
   }
   const std::string& instance() const { return instance_; }
-  bool active() const { return role_ == Role::kActive; }
+  // Whether it is the active learner now, and how often it became active
+  // and stood down: readable from any thread while Run runs (stats() only
+  // once Run has returned).
+  bool active() const { return active_now_.load(); }
+  int64_t activations() const { return activations_now_.load(); }
+  int64_t stand_downs() const { return stand_downs_now_.load(); }
 
  private:
   enum class Role { kProbing, kStandby, kActive };
@@ -250,6 +256,8 @@ class LearnerService {
 
   std::map<std::string, SimInfo> sims_;
   Role role_ = Role::kProbing;
+  std::atomic<bool> active_now_{false};  // role_ == kActive, for any thread
+  std::atomic<int64_t> activations_now_{0}, stand_downs_now_{0};
   uint64_t epoch_ = 0;
   uint64_t max_epoch_seen_ = 0;  // on learners' and sims' Hellos
   std::map<std::string, PeerLearner> learners_;  // the others, this run's
@@ -263,7 +271,6 @@ class LearnerService {
   bool reclaim_ = false;       // a sim follows a greater learner no one hears
   uint64_t hello_seq_ = 0;
   double last_hello_ = -1e9;
-  bool subscribed_ = false;
   std::map<int, Group> groups_;  // by worker id
   bool assign_dirty_ = true;
 

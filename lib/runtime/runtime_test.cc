@@ -777,8 +777,9 @@ TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
 }
 
 // Two learners of one run: one started while the other is active stands by;
-// two that become active at once (no probe) end with one, and no sim ever
-// goes back to the older one's weights.
+// two started at once without a probe end with one active (both may claim
+// an epoch, and the lower stands down), and no sim ever goes back to the
+// older one's weights.
 TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
   const std::string dir =
       testing::TempDir() + "/runtime_split_" + std::to_string(::getpid());
@@ -797,7 +798,7 @@ TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
     ASSERT_TRUE(WaitFor([&] { return first->reported() >= before + 4; }));
     EXPECT_FALSE(second->service->active());
     EXPECT_EQ(second->reported(), 0);
-    EXPECT_EQ(second->service->stats().activations, 0);
+    EXPECT_EQ(second->service->activations(), 0);
     second->stop = true;
     c.Join(second.get());
     first->stop = true;
@@ -823,7 +824,13 @@ TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
   c.Join(x.get());
   c.Join(y.get());
   EXPECT_GT(winner->service->stats().epoch, loser->service->stats().epoch);
-  EXPECT_EQ(loser->service->stats().stand_downs, 1);
+  // The loser became active and stood down, or (it heard the winner's Hello
+  // first) stood by without becoming active.
+  const LearnerServiceStats& ls = loser->service->stats();
+  EXPECT_TRUE((ls.activations == 1 && ls.stand_downs == 1) ||
+              (ls.activations == 0 && ls.stand_downs == 0))
+      << ls.activations << " activations, " << ls.stand_downs << " stand-downs";
+  RecordProperty("loser_activated", static_cast<int>(ls.activations));
   EXPECT_EQ(winner->service->stats().stand_downs, 0);
   c.Stop(a, false);
   c.Stop(b, false);
@@ -863,15 +870,14 @@ TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
   EXPECT_EQ(claimed, 2u);
-  ASSERT_TRUE(
-      WaitFor([&] { return l->service->stats().stand_downs == 1; }, 10));
+  ASSERT_TRUE(WaitFor([&] { return l->service->stand_downs() == 1; }, 10));
   {
     std::ifstream in(o.checkpoint, std::ios::binary);
     const std::string now(std::istreambuf_iterator<char>(in), {});
     EXPECT_TRUE(now == bytes) << "the fenced learner wrote its checkpoint";
   }
   // No intruder is heard: it takes the run again.
-  ASSERT_TRUE(WaitFor([&] { return l->service->stats().activations == 2; }));
+  ASSERT_TRUE(WaitFor([&] { return l->service->activations() == 2; }));
   const int before = l->reported();
   ASSERT_TRUE(WaitFor([&] { return l->reported() >= before + 2; }));
   l->stop = true;
@@ -906,7 +912,7 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
   primary->stop = true;
   c.Join(primary.get());
   ASSERT_TRUE(WaitFor([&] { return senior->reported() >= 3; }));
-  EXPECT_EQ(junior->service->stats().activations, 0);
+  EXPECT_EQ(junior->service->activations(), 0);
   EXPECT_FALSE(junior->service->active());
   senior->stop = junior->stop = true;
   c.Join(senior.get());
