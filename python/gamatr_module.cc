@@ -562,6 +562,23 @@ class Env {
 namespace {
 
 // A built-in policy (env/policies.h) acting for the agents due in every env.
+// The actions of K envs as Env.submit takes them (new arrays).
+struct ActionArrays {
+  ActionArrays(int K, int N)
+      : pairing({K, N}), velocity({K, 3}), power(K), bandwidth(K) {}
+  py::dict Dict() const {
+    py::dict d;
+    d["pairing"] = pairing;
+    d["velocity"] = velocity;
+    d["power_option"] = power;
+    d["bandwidth_option"] = bandwidth;
+    return d;
+  }
+  py::array_t<uint8_t> pairing;
+  py::array_t<double> velocity;
+  py::array_t<int32_t> power, bandwidth;
+};
+
 class BuiltinPolicy {
  public:
   explicit BuiltinPolicy(const std::string& name) : name_(name) {
@@ -574,13 +591,11 @@ class BuiltinPolicy {
     env.Turn(agents, "act");
     const genv::BatchEnv& b = env.batch();
     const int K = env.num_envs(), N = env.num_gus();
-    py::array_t<uint8_t> pairing({K, N});
-    py::array_t<double> velocity({K, 3});
-    py::array_t<int32_t> power(K), bandwidth(K);
-    auto pw = pairing.mutable_unchecked<2>();
-    auto vw = velocity.mutable_unchecked<2>();
-    auto ww = power.mutable_unchecked<1>();
-    auto bw = bandwidth.mutable_unchecked<1>();
+    ActionArrays out(K, N);
+    auto pw = out.pairing.mutable_unchecked<2>();
+    auto vw = out.velocity.mutable_unchecked<2>();
+    auto ww = out.power.mutable_unchecked<1>();
+    auto bw = out.bandwidth.mutable_unchecked<1>();
     std::vector<uint8_t> allowed(N), pick(N);
     for (int e = 0; e < K; ++e) {
       const int agent = env.agents_due()[e];
@@ -594,12 +609,7 @@ class BuiltinPolicy {
       ww(e) = a.power_option;
       bw(e) = a.bandwidth_option;
     }
-    py::dict d;
-    d["pairing"] = pairing;
-    d["velocity"] = velocity;
-    d["power_option"] = power;
-    d["bandwidth_option"] = bandwidth;
-    return d;
+    return out.Dict();
   }
 
  private:
@@ -658,13 +668,11 @@ class TrainedPolicy {
     const genv::BatchEnv& b = env.batch();
     const std::vector<grl::PolicyNet>& nets = Nets(b.params());
     const int K = env.num_envs(), N = env.num_gus(), M = num_agents();
-    py::array_t<uint8_t> pairing({K, N});
-    py::array_t<double> velocity({K, 3});
-    py::array_t<int32_t> power(K), bandwidth(K);
-    auto pw = pairing.mutable_unchecked<2>();
-    auto vw = velocity.mutable_unchecked<2>();
-    auto ww = power.mutable_unchecked<1>();
-    auto bw = bandwidth.mutable_unchecked<1>();
+    ActionArrays out(K, N);
+    auto pw = out.pairing.mutable_unchecked<2>();
+    auto vw = out.velocity.mutable_unchecked<2>();
+    auto ww = out.power.mutable_unchecked<1>();
+    auto bw = out.bandwidth.mutable_unchecked<1>();
     std::vector<int> envs, group;
     grl::EnvActs acts;
     for (int a = 0; a < M; ++a) {
@@ -689,12 +697,7 @@ class TrainedPolicy {
         }
       }
     }
-    py::dict d;
-    d["pairing"] = pairing;
-    d["velocity"] = velocity;
-    d["power_option"] = power;
-    d["bandwidth_option"] = bandwidth;
-    return d;
+    return out.Dict();
   }
 
   // Mean episode reward per agent over `episodes` whole episodes (env ids

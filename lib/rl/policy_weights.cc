@@ -1,7 +1,6 @@
 #include "rl/policy_weights.h"
 
-#include <fstream>
-#include <sstream>
+#include "common/paths.h"
 
 namespace gamatr::rl {
 
@@ -50,11 +49,10 @@ Status ApplyWeights(const msg::PolicyWeights& w, PolicyNet* net) {
 }
 
 Status ReadPolicyFile(const std::string& path, msg::PolicyFile* out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::NotFound(path + ": cannot open the policy file");
-  std::stringstream bytes;
-  bytes << in.rdbuf();
-  if (!out->ParseFromString(bytes.str()))
+  std::string bytes;
+  if (!ReadFileToString(path, &bytes).ok())
+    return Status::NotFound(path + ": cannot open the policy file");
+  if (!out->ParseFromString(bytes))
     return Status::InvalidArgument(path + ": not a gamatr policy file");
   if (out->format() != kPolicyFileFormat) {
     return Status::InvalidArgument(

@@ -141,6 +141,15 @@ class Cluster {
   std::vector<std::unique_ptr<SimProc>> sims_;
 };
 
+// An empty directory of this test process (removed first if left over).
+std::string FreshDir(const std::string& name) {
+  const std::string dir =
+      testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 // Waits (sleeping in small steps) until pred() or the timeout.
 template <typename Pred>
 bool WaitFor(Pred pred, double timeout_s = 20) {
@@ -722,10 +731,7 @@ TEST(RuntimeTest, ASimWithoutHeartbeatsIsTakenAsGone) {
 // when the active learner is gone, from the shared checkpoint, with the
 // sims as they are (same processes, same slots).
 TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
-  const std::string dir =
-      testing::TempDir() + "/runtime_failover_" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = FreshDir("runtime_failover");
   Cluster c;
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);
@@ -781,10 +787,7 @@ TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
 // an epoch, and the lower stands down), and no sim ever goes back to the
 // older one's weights.
 TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
-  const std::string dir =
-      testing::TempDir() + "/runtime_split_" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = FreshDir("runtime_split");
   Cluster c;
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);
@@ -848,10 +851,7 @@ TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
 // the other's: it stands down, and with no active learner heard it takes
 // the run again after learner_timeout_s, with a greater epoch.
 TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
-  const std::string dir =
-      testing::TempDir() + "/runtime_fence_" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = FreshDir("runtime_fence");
   Cluster c;
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);
@@ -892,10 +892,7 @@ TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
 // Of two standbys the one standing by the longer takes over; the other
 // stays a standby (no second activation, no second resume).
 TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
-  const std::string dir =
-      testing::TempDir() + "/runtime_senior_" + std::to_string(::getpid());
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+  const std::string dir = FreshDir("runtime_senior");
   Cluster c;
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);

@@ -35,7 +35,7 @@ except ImportError:  # pragma: no cover - depends on the machine
     _Base = object
 
 
-class AECEnv(_Base):
+class AECEnv(_spaces.AgentsAndSpaces, _Base):
     metadata = {"name": "gamatr_v0", "is_parallelizable": False}
 
     def __init__(self, scenario="paper-2x8", seed=1, repair=True, **params):
@@ -54,24 +54,6 @@ class AECEnv(_Base):
         self.agent_selection = None
         self._obs = {}
         self._pos = 0  # order position of agent_selection in this step
-
-    @property
-    def num_agents(self):
-        return len(self.agents)
-
-    @property
-    def max_num_agents(self):
-        return len(self.possible_agents)
-
-    def observation_space(self, agent):
-        return self._env.observation_space
-
-    def action_space(self, agent):
-        return self._env.action_space
-
-    def unwrapped_env(self):
-        """The batched Env (K = 1) underneath."""
-        return self._env
 
     def reset(self, seed=None, options=None):
         """Starts the next episode. With `seed`, the env is reseeded (as

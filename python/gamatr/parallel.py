@@ -37,7 +37,7 @@ except ImportError:  # pragma: no cover - depends on the machine
     _Base = object
 
 
-class BatchParallelEnv(_Base):
+class BatchParallelEnv(_spaces.AgentsAndSpaces, _Base):
     metadata = {"name": "gamatr_parallel_v0"}
 
     def __init__(self, scenario="paper-2x8", num_envs=1, seed=1, repair=True,
@@ -50,24 +50,6 @@ class BatchParallelEnv(_Base):
         self.agents = []
 
     num_envs = property(lambda self: self._env.num_envs)
-
-    @property
-    def num_agents(self):
-        return len(self.agents)
-
-    @property
-    def max_num_agents(self):
-        return len(self.possible_agents)
-
-    def observation_space(self, agent):
-        return self._env.observation_space
-
-    def action_space(self, agent):
-        return self._env.action_space
-
-    def unwrapped_env(self):
-        """The batched Env underneath."""
-        return self._env
 
     def reset(self, seed=None, options=None):
         """Starts the next episode in every env (with `seed`, reseeded as

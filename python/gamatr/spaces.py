@@ -91,3 +91,26 @@ def sample(space, mask, rng):
     return {"pairing": pairing, "velocity": rng.uniform(-1.0, 1.0, 3),
             "power_option": option(mask["power_option"]),
             "bandwidth_option": option(mask["bandwidth_option"])}
+
+
+class AgentsAndSpaces:
+    """What both wrappers (gamatr.aec, gamatr.parallel) answer alike, from
+    their batched Env (self._env) and agent lists."""
+
+    @property
+    def num_agents(self):
+        return len(self.agents)
+
+    @property
+    def max_num_agents(self):
+        return len(self.possible_agents)
+
+    def observation_space(self, agent):
+        return self._env.observation_space
+
+    def action_space(self, agent):
+        return self._env.action_space
+
+    def unwrapped_env(self):
+        """The batched Env underneath."""
+        return self._env
