@@ -63,6 +63,8 @@ train rollout 7 | rollout_steps: must divide T_max (10), got 7 | gamatr-train ${
 train reward | reward: must be paper or system | gamatr-train ${tiny[@]} --set reward=selfish
 train random_order | random_order: | gamatr-train ${tiny[@]} --set random_order=maybe
 train vel_pool | vel_pool: | gamatr-train ${tiny[@]} --set train.vel_pool=maybe
+train gu_set | gu_set: must be in [0, 65536] | gamatr-train ${tiny[@]} --set train.gu_set=-1
+train imitate | imitate: policy: unknown 'oracle' | gamatr-train ${tiny[@]} --set train.imitate=oracle
 train algo | algo: unknown 'mappo' | gamatr-train ${tiny[@]} --algo mappo
 train scenario | paper-9x9 | gamatr-train ${tiny[@]} --scenario paper-9x9
 train --set no = | expected KEY=VALUE | gamatr-train ${tiny[@]} --set T_max

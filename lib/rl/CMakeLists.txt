@@ -13,7 +13,7 @@ target_compile_options(gamatr_policy PRIVATE -fno-semantic-interposition)
 # algorithms, checkpoints, rollout sources. torch/torch.h is precompiled once
 # for this library and reused by everything that links it.
 add_library(gamatr_rl heads.cc actor.cc gat_attention.cc critic.cc trust_region.cc gae.cc
-            options.cc learner.cc source.cc)
+            options.cc learner.cc source.cc imitation.cc)
 target_link_libraries(gamatr_rl PUBLIC gamatr_policy gamatr_env gamatr_common
                       ${TORCH_LIBRARIES})
 target_compile_options(gamatr_rl PUBLIC ${TORCH_CXX_FLAGS})

@@ -43,6 +43,14 @@ ActorImpl::ActorImpl(const ActorOptions& options) : options_(options) {
     InitLinear(vel_pool_score_, gain);
     InitLinear(vel_pool_, gain);
   }
+  if (o.gu_set > 0) {
+    gu_set_ =
+        register_module("gu_set", torch::nn::Linear(o.gu_stride, o.gu_set));
+    gu_set_out_ =
+        register_module("gu_set_out", torch::nn::Linear(o.gu_set, kGuSetOut));
+    InitLinear(gu_set_, std::sqrt(2.0));
+    InitLinear(gu_set_out_, gain);
+  }
   log_std_ = register_parameter("log_std",
                                 torch::full({kVelDim}, options.init_log_std));
 }
@@ -66,7 +74,7 @@ HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   x = body_->forward(x);
   HeadOutputs h;
   torch::Tensor blocks;
-  if (pair_gu_ || vel_pool_) {
+  if (pair_gu_ || vel_pool_ || gu_set_) {
     // obs [..., D] -> GU blocks [..., N, S].
     const int64_t N = options_.net.num_gus, S = options_.net.gu_stride;
     std::vector<int64_t> shape(obs.sizes().begin(), obs.sizes().end() - 1);
@@ -88,6 +96,15 @@ HeadOutputs ActorImpl::forward(const torch::Tensor& obs) {
   }
   h.power_logits = power_(x);
   h.bw_logits = bw_(x);
+  if (gu_set_) {
+    // mean_n ReLU(gu_set(block n)) [..., H] -> 3 + 4 + 4 terms.
+    const torch::Tensor f = torch::relu(gu_set_(blocks)).mean(-2);
+    const std::vector<torch::Tensor> t = gu_set_out_(f).split_with_sizes(
+        {kVelDim, kNumOptions, kNumOptions}, -1);
+    h.vel_mean = h.vel_mean + t[0];
+    h.power_logits = h.power_logits + t[1];
+    h.bw_logits = h.bw_logits + t[2];
+  }
   return h;
 }
 

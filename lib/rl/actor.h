@@ -5,7 +5,9 @@
 // power-option logits (4), bandwidth-option logits (4); with pair_shared the
 // pairing logits gain a term shared over GUs, pair_gu applied to each GU's
 // observation block, and with vel_pool the velocity mean gains a map of an
-// attention-weighted mean of the GU blocks (see PolicyNetOptions). Orthogonal
+// attention-weighted mean of the GU blocks, and with gu_set the velocity
+// and option heads gain a term through a hidden layer shared over the GU
+// blocks, pooled by the mean (see PolicyNetOptions). Orthogonal
 // init (gain sqrt(2) on hidden layers, `output_gain` on the heads), zero
 // biases. Thread safety: a module is not safe for concurrent use; use one per
 // thread.
@@ -42,7 +44,7 @@ class ActorImpl : public torch::nn::Module {
   torch::nn::Sequential body_{nullptr};
   torch::nn::Linear vel_{nullptr}, pair_{nullptr}, power_{nullptr},
       bw_{nullptr}, pair_gu_{nullptr}, vel_pool_score_{nullptr},
-      vel_pool_{nullptr};
+      vel_pool_{nullptr}, gu_set_{nullptr}, gu_set_out_{nullptr};
   torch::Tensor log_std_;
 };
 TORCH_MODULE(Actor);

@@ -15,11 +15,15 @@ Status ActorNetOptions(const msg::ActorShape& shape,
   o.num_gus = layout.N;
   const int64_t h = shape.actor_hidden();
   o.hidden = {h, h};
-  if (shape.pair_shared() || shape.vel_pool()) {
+  if (shape.gu_set() > 65536)
+    return Status::InvalidArgument("actor.gu_set: must be in [0, 65536] (got " +
+                                   std::to_string(shape.gu_set()) + ")");
+  if (shape.pair_shared() || shape.vel_pool() || shape.gu_set() > 0) {
     o.gu_base = layout.gu_base;
     o.gu_stride = layout.gu_stride;
     o.pair_shared = shape.pair_shared();
     o.vel_pool = shape.vel_pool();
+    o.gu_set = static_cast<int>(shape.gu_set());
   }
   GAMATR_RETURN_IF_ERROR(o.Validate());
   *out = o;

@@ -519,6 +519,75 @@ Status Learner::Update(const RolloutBatch& b, UpdateStats* st) {
   return Status::Ok();
 }
 
+Status Learner::Imitate(const RolloutBatch& b, int epochs, double lr,
+                        ImitationStats* st) {
+  if (b.M != M_ || b.N != N_ || b.D != D_) {
+    return Status::InvalidArgument(
+        "batch: shape does not match the learner (M, N, D)");
+  }
+  if (epochs < 1) return Status::InvalidArgument("epochs: must be >= 1");
+  GAMATR_RETURN_IF_ERROR(b.Validate());
+  const Targets t = ComputeTargets(b);
+  const int64_t R = static_cast<int64_t>(b.T) * b.E;
+  const Chunks chunks = RowChunks(R, options_.actor_chunk);
+  if (imitation_opts_.empty()) {
+    for (int m = 0; m < M_; ++m) {
+      imitation_opts_.push_back(std::make_unique<torch::optim::Adam>(
+          actors_[m]->parameters(), torch::optim::AdamOptions(lr).eps(1e-5)));
+    }
+  }
+  st->agents.clear();
+  for (int m = 0; m < M_; ++m) {
+    if (!frozen_.empty() && frozen_[m]) continue;
+    const AgentData d = Slice(b, t.obs, m);
+    Actor& actor = actors_[m];
+    torch::optim::Adam& opt = *imitation_opts_[m];
+    for (auto& g : opt.param_groups())
+      static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    ImitationStats::Agent as;
+    as.agent = m;
+    for (int ep = 0; ep < epochs; ++ep) {
+      opt.zero_grad();
+      double vel = 0, pair = 0, power = 0, bw = 0;
+      for (const auto& [r0, n] : chunks) {
+        const HeadOutputs h = actor->forward(d.obs.narrow(0, r0, n));
+        const ActionBatch a = d.act.Narrow(r0, n);
+        const torch::Tensor vel_err =
+            (h.vel_mean - a.vel.clamp(-1.0, 1.0)).pow(2).sum(1);
+        const torch::Tensor pair_nll = -PairingLogProb(
+            h.pair_logits, a.allowed, a.pairing, a.count_lo, a.count_hi);
+        const torch::Tensor power_nll = torch::nn::functional::cross_entropy(
+            h.power_logits, a.power,
+            torch::nn::functional::CrossEntropyFuncOptions().reduction(
+                torch::kNone));
+        const torch::Tensor bw_nll = torch::nn::functional::cross_entropy(
+            h.bw_logits, a.bandwidth,
+            torch::nn::functional::CrossEntropyFuncOptions().reduction(
+                torch::kNone));
+        const torch::Tensor loss =
+            (vel_err + pair_nll + power_nll + bw_nll).sum() /
+            static_cast<double>(R);
+        loss.backward();
+        vel += vel_err.sum().item<double>();
+        pair += pair_nll.sum().item<double>();
+        power += (h.power_logits.argmax(1) == a.power).sum().item<double>();
+        bw += (h.bw_logits.argmax(1) == a.bandwidth).sum().item<double>();
+      }
+      torch::nn::utils::clip_grad_norm_(actor->parameters(),
+                                        options_.max_grad_norm);
+      opt.step();
+      as.vel_mse = vel / R;
+      as.pairing_nll = pair / R;
+      as.power_match = power / R;
+      as.bandwidth_match = bw / R;
+    }
+    st->agents.push_back(as);
+  }
+  st->critic_loss = UpdateCritic(t);
+  ++version_;
+  return Status::Ok();
+}
+
 Status Learner::SetFrozen(const std::vector<bool>& frozen) {
   if (!frozen.empty() && static_cast<int>(frozen.size()) != M_) {
     return Status::InvalidArgument("frozen: need one flag per agent (" +

@@ -52,6 +52,19 @@ struct UpdateStats {
   double values_s = 0, actors_s = 0, critic_s = 0;
 };
 
+// What one imitation step measured, per agent not frozen (in index
+// order), on its last epoch's forward pass: the velocity mean's squared
+// error, the pairing's negative log-likelihood, and the share of rows whose
+// most likely power and bandwidth options are the imitated ones.
+struct ImitationStats {
+  struct Agent {
+    int agent = 0;
+    double vel_mse = 0, pairing_nll = 0, power_match = 0, bandwidth_match = 0;
+  };
+  std::vector<Agent> agents;
+  double critic_loss = 0;
+};
+
 class Learner {
  public:
   // The run's shape comes from the env parameters (M, N, observation dim).
@@ -60,6 +73,15 @@ class Learner {
                        std::unique_ptr<Learner>* out);
 
   Status Update(const RolloutBatch& batch, UpdateStats* stats);
+  // Imitation (train.imitate, rl/imitation.h): fits the actors not frozen
+  // to the actions of `batch`, another policy's play, and the critic to
+  // its returns. Per agent, `epochs` Adam steps at `lr` on the sum of the
+  // pairing's and the two options' negative log-likelihoods and the
+  // velocity mean's squared error (the learned log-std is left as it is,
+  // so the imitating policy still explores); then the critic's epochs as
+  // in Update. Counts no iteration; the version advances by one.
+  Status Imitate(const RolloutBatch& batch, int epochs, double lr,
+                 ImitationStats* stats);
   // Agents whose actors Update leaves untouched, one flag per agent (empty:
   // none): a best-response run trains one agent against the others' fixed
   // policies. The critic still fits every agent's value.
@@ -116,6 +138,9 @@ class Learner {
   ValueNorm value_norm_{nullptr};
   std::unique_ptr<torch::optim::Adam> critic_opt_;
   std::vector<std::unique_ptr<torch::optim::Adam>> actor_opts_;  // ippo only
+  // Imitation's optimisers (no part of a checkpoint: imitation ends before
+  // the first iteration).
+  std::vector<std::unique_ptr<torch::optim::Adam>> imitation_opts_;
   int64_t iteration_ = 0;
   int64_t version_ = 0;
   std::vector<bool> frozen_;

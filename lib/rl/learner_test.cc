@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "rl/imitation.h"
 #include "rl/source.h"
 
 namespace gamatr::rl {
@@ -246,6 +247,63 @@ TEST(LearnerTest, FrozenAgentsKeepTheirParametersBitForBit) {
   EXPECT_FALSE(l->SetFrozen({true}).ok());
 }
 
+// Imitation fits the free actors to the built-in policy's actions (greedy:
+// even power and bandwidth on every step, the nearest GU for UAV 1), leaves
+// a frozen agent bit-identical, counts no iteration, advances the version
+// once per window, and is the same for the same seed.
+TEST(LearnerTest, ImitationFitsTheBuiltinPolicyAndLeavesFrozenAgents) {
+  TrainOptions o = Tiny("hatrpo");
+  o.imitate = "greedy";
+  o.imitate_iterations = 60;
+  o.imitate_epochs = 4;
+  o.imitate_lr = 3e-3;
+  const env::EnvParams p = SmallEnv();
+  std::vector<std::vector<ImitationStats::Agent>> seen;
+  auto run = [&](const std::vector<bool>& frozen, std::vector<float>* flat) {
+    std::unique_ptr<Learner> l;
+    EXPECT_TRUE(Learner::Create(o, p, 3, &l).ok());
+    EXPECT_TRUE(l->SetFrozen(frozen).ok());
+    const auto before0 = l->ActorParameters(0);
+    seen.clear();
+    const Status s = Imitate(p, 3, l.get(), [&](int, const ImitationStats& st) {
+      seen.push_back(st.agents);
+    });
+    EXPECT_TRUE(s.ok()) << s.ToString();
+    EXPECT_EQ(l->iteration(), 0);
+    EXPECT_EQ(l->version(), o.imitate_iterations);
+    if (!frozen.empty()) {
+      const auto after0 = l->ActorParameters(0);
+      for (size_t i = 0; i < before0.size(); ++i)
+        EXPECT_TRUE(torch::equal(before0[i].second, after0[i].second))
+            << before0[i].first;
+    }
+    if (flat) *flat = Flat(*l);
+  };
+  std::vector<float> a, b;
+  run({}, &a);
+  ASSERT_EQ(seen.size(), 60u);
+  for (int m = 0; m < 2; ++m) {
+    const ImitationStats::Agent& first = seen.front()[m];
+    const ImitationStats::Agent& last = seen.back()[m];
+    EXPECT_EQ(last.agent, m);
+    EXPECT_GT(last.power_match, 0.99) << m;
+    EXPECT_GT(last.bandwidth_match, 0.99) << m;
+    EXPECT_LT(last.vel_mse, 0.8 * first.vel_mse) << m;
+  }
+  // UAV 2, the last mover, takes every GU left: only UAV 1 chooses.
+  EXPECT_LT(seen.back()[0].pairing_nll, 0.5 * seen.front()[0].pairing_nll);
+  run({}, &b);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  run({true, false}, nullptr);
+  ASSERT_EQ(seen.back().size(), 1u);
+  EXPECT_EQ(seen.back()[0].agent, 1);
+  // Imitation needs a policy to imitate.
+  std::unique_ptr<Learner> l;
+  ASSERT_TRUE(Learner::Create(Tiny("ippo"), p, 1, &l).ok());
+  EXPECT_FALSE(Imitate(p, 1, l.get()).ok());
+}
+
 // Chunked passes sum the same gradients as the whole batch at once: the
 // update lands on the same parameters up to float rounding, for PPO, the
 // trust-region step and a recurrent critic (chunked by envs). The chunk
@@ -414,10 +472,10 @@ TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
   EXPECT_EQ(o.Validate().message().rfind("trust_region:", 0), 0u);
   // Values that parse but do not validate: the error starts with the field.
   const std::pair<const char*, const char*> bad[] = {
-      {"critic_chunk", "-1"},
-      {"actor_chunk", "-3"},
-      {"critic_minibatches", "0"},
-      {"ls_kl_rescale", "1"},
+      {"critic_chunk", "-1"},      {"actor_chunk", "-3"},
+      {"critic_minibatches", "0"}, {"ls_kl_rescale", "1"},
+      {"imitate", "oracle"},       {"imitate_iterations", "0"},
+      {"imitate_epochs", "0"},     {"imitate_lr", "0"},
   };
   for (const auto& [key, value] : bad) {
     o = TrainOptions();

@@ -1,9 +1,11 @@
 #include "rl/options.h"
 
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "common/fields.h"
+#include "env/policies.h"
 #include "gamatr.pb.h"
 
 namespace gamatr::rl {
@@ -63,6 +65,9 @@ const std::vector<Field>& Fields() {
       B(vel_pool),       I(turn_groups),
       I(turn_group_min), D(ls_kl_rescale),
       B(step_curvature), I(critic_minibatches),
+      S(imitate),        I(imitate_iterations),
+      I(imitate_epochs), D(imitate_lr),
+      I(gu_set),
   };
 #undef I
 #undef D
@@ -84,6 +89,8 @@ Status TrainOptions::Validate() const {
   if (rollout_steps < 0) return Bad("rollout_steps", "must be >= 0 (0: T_max)");
   if (threads < 1) return Bad("threads", "must be >= 1");
   if (actor_hidden < 1) return Bad("actor_hidden", "must be >= 1");
+  if (gu_set < 0 || gu_set > 65536)
+    return Bad("gu_set", "must be in [0, 65536] (0: none)");
   if (turn_groups < 1 || turn_groups > 65536)
     return Bad("turn_groups", "must be in [1, 65536]");
   if (turn_group_min < 1 || turn_group_min > 65536)
@@ -120,6 +127,14 @@ Status TrainOptions::Validate() const {
   if (ppo_epochs < 1) return Bad("ppo_epochs", "must be >= 1");
   if (!(ppo_clip > 0)) return Bad("ppo_clip", "must be > 0");
   if (!(entropy_coef >= 0)) return Bad("entropy_coef", "must be >= 0");
+  if (!imitate.empty()) {
+    std::unique_ptr<env::Policy> p;
+    const Status s = env::MakeBuiltinPolicy(imitate, &p);
+    if (!s.ok()) return Bad("imitate", s.message());
+  }
+  if (imitate_iterations < 1) return Bad("imitate_iterations", "must be >= 1");
+  if (imitate_epochs < 1) return Bad("imitate_epochs", "must be >= 1");
+  if (!(imitate_lr > 0)) return Bad("imitate_lr", "must be > 0");
   return Status::Ok();
 }
 
@@ -140,6 +155,7 @@ msg::ActorShape ActorShapeOf(const TrainOptions& o) {
   s.set_actor_hidden(static_cast<uint32_t>(o.actor_hidden));
   s.set_pair_shared(o.pair_shared);
   s.set_vel_pool(o.vel_pool);
+  s.set_gu_set(static_cast<uint32_t>(o.gu_set));
   return s;
 }
 

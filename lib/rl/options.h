@@ -61,6 +61,10 @@ struct TrainOptions {
   // attention-weighted mean of the GU observation blocks (rl/actor.h), so
   // flying to the centroid of the GUs a UAV serves is a few weights.
   bool vel_pool = false;
+  // The velocity and option heads gain a term through a hidden layer of
+  // this width shared over the GU blocks, pooled by the mean (rl/actor.h,
+  // PolicyNetOptions::gu_set); 0: none.
+  int gu_set = 0;
   int critic_hidden = 128;
   int embed = 64;           // GAT / attention width
   bool critic_gru = false;  // GRU over node states across steps
@@ -119,6 +123,17 @@ struct TrainOptions {
   int ppo_epochs = 5;
   double ppo_clip = 0.2;
   double entropy_coef = 0.01;
+  // Imitation before the first iteration (rl/imitation.h): with imitate a
+  // built-in policy's name (random, nearest, greedy, greedy-search), the
+  // actors are first fitted to that policy's play on imitate_iterations
+  // windows of the run's shape (envs x rollout_steps, env ids of their own,
+  // so no training world is an imitation world), imitate_epochs Adam steps
+  // at imitate_lr per window, and the critic to its returns. "" (default):
+  // the actors start from their initialisation, as in the paper.
+  std::string imitate;
+  int imitate_iterations = 250;
+  int imitate_epochs = 4;
+  double imitate_lr = 1e-3;
 
   Status Validate() const;
 };

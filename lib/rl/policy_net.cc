@@ -32,8 +32,9 @@ void LayerNorm(const std::vector<float>& w, const std::vector<float>& b,
 }
 
 // y[K x out] = x W^T + b.
+template <typename X>
 void Affine(const std::vector<float>& weight, const std::vector<float>& bias,
-            int in, int out, const MapRow& x, MapRow* y) {
+            int in, int out, const X& x, MapRow* y) {
   MapConstRow w(weight.data(), out, in);
   Eigen::Map<const Eigen::RowVectorXf> bv(bias.data(), out);
   y->noalias() = x * w.transpose();
@@ -42,7 +43,7 @@ void Affine(const std::vector<float>& weight, const std::vector<float>& bias,
 
 // A growable buffer per element type and Tag, per thread: a net's Forward
 // keeps no state, and acting allocates nothing once the buffers have grown.
-enum BufferTag { kActivationA, kActivationB, kPoolScores, kPairingDp };
+enum BufferTag { kActivationA, kActivationB, kPoolScores, kPairingDp, kGuSet };
 template <typename T, BufferTag Tag>
 std::vector<T>& ThreadBuffer(size_t n) {
   thread_local std::vector<T> v;
@@ -79,8 +80,11 @@ Status PolicyNetOptions::Validate() const {
   for (int64_t h : hidden) {
     if (h < 1) return bad("hidden", "every width must be >= 1");
   }
-  if (pair_shared || vel_pool) {
-    const char* term = pair_shared ? "pair_shared" : "vel_pool";
+  if (gu_set < 0) return bad("gu_set", "must be >= 0 (0: none)");
+  if (pair_shared || vel_pool || gu_set > 0) {
+    const char* term = pair_shared ? "pair_shared"
+                       : vel_pool  ? "vel_pool"
+                                   : "gu_set";
     if (gu_stride < 1)
       return bad("gu_stride", std::string("must be >= 1 with ") + term);
     if (gu_base < 0 ||
@@ -95,7 +99,7 @@ bool SameShape(const PolicyNetOptions& a, const PolicyNetOptions& b) {
   return a.obs_dim == b.obs_dim && a.num_gus == b.num_gus &&
          a.hidden == b.hidden && a.gu_base == b.gu_base &&
          a.gu_stride == b.gu_stride && a.pair_shared == b.pair_shared &&
-         a.vel_pool == b.vel_pool;
+         a.vel_pool == b.vel_pool && a.gu_set == b.gu_set;
 }
 
 PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
@@ -125,6 +129,10 @@ PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
   if (o.vel_pool) {
     vel_pool_score_ = linear(o.gu_stride, 1);
     vel_pool_ = linear(o.gu_stride, kVelDim);
+  }
+  if (o.gu_set > 0) {
+    gu_set_ = linear(o.gu_stride, o.gu_set);
+    gu_set_out_ = linear(o.gu_set, kGuSetOut);
   }
   log_std_.assign(kVelDim, 0.f);
 }
@@ -159,6 +167,10 @@ void PolicyNet::ForEachParam(Self& self, F&& f) {
   if (self.options_.vel_pool) {
     add_linear("vel_pool_score", self.vel_pool_score_);
     add_linear("vel_pool", self.vel_pool_);
+  }
+  if (self.options_.gu_set > 0) {
+    add_linear("gu_set", self.gu_set_);
+    add_linear("gu_set_out", self.gu_set_out_);
   }
 }
 
@@ -264,7 +276,41 @@ void PolicyNet::Forward(const float* obs, int K, PolicyHeads* out) const {
   }
   head(power_, &out->power_logits);
   head(bw_, &out->bw_logits);
+  if (options_.gu_set > 0) AddGuSet(obs, K, out);
   out->log_std = log_std_;
+}
+
+void PolicyNet::AddGuSet(const float* obs, int K, PolicyHeads* out) const {
+  const int N = options_.num_gus, S = options_.gu_stride, H = options_.gu_set;
+  std::vector<float>& buf =
+      ThreadBuffer<float, kGuSet>(static_cast<size_t>(N) * H + H);
+  MapRow hidden(buf.data(), N, H);
+  float* pooled = buf.data() + static_cast<size_t>(N) * H;
+  for (int k = 0; k < K; ++k) {
+    const float* g =
+        obs + static_cast<size_t>(k) * options_.obs_dim + options_.gu_base;
+    Affine(gu_set_.weight, gu_set_.bias, S, H, MapConstRow(g, N, S), &hidden);
+    for (int j = 0; j < H; ++j) {
+      float sum = 0;
+      for (int n = 0; n < N; ++n) sum += std::max(hidden(n, j), 0.f);
+      pooled[j] = sum / static_cast<float>(N);
+    }
+    float term[kGuSetOut];
+    for (int o = 0; o < kGuSetOut; ++o) {
+      float v = gu_set_out_.bias[o];
+      for (int j = 0; j < H; ++j)
+        v += gu_set_out_.weight[o * H + j] * pooled[j];
+      term[o] = v;
+    }
+    float* vel = &out->vel_mean[static_cast<size_t>(k) * kVelDim];
+    float* power = &out->power_logits[static_cast<size_t>(k) * kNumOptions];
+    float* bw = &out->bw_logits[static_cast<size_t>(k) * kNumOptions];
+    for (int j = 0; j < kVelDim; ++j) vel[j] += term[j];
+    for (int j = 0; j < kNumOptions; ++j) {
+      power[j] += term[kVelDim + j];
+      bw[j] += term[kVelDim + kNumOptions + j];
+    }
+  }
 }
 
 double PairingLogProbRow(const float* logits, const uint8_t* allowed,

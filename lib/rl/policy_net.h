@@ -9,6 +9,8 @@
 //   pair_gu.{weight,bias}            Linear(gu_stride, 1), with pair_shared
 //   vel_pool_score.{weight,bias}     Linear(gu_stride, 1), with vel_pool
 //   vel_pool.{weight,bias}           Linear(gu_stride, 3), with vel_pool
+//   gu_set.{weight,bias}             Linear(gu_stride, gu_set), with gu_set
+//   gu_set_out.{weight,bias}         Linear(gu_set, 11), with gu_set
 // so a sim process loads the learner's published weights into it, and the
 // in-process rollout copies the learner's actors into it: every rollout
 // path acts through this one implementation. Its outputs agree with the
@@ -33,6 +35,8 @@ namespace gamatr::rl {
 
 constexpr int kVelDim = 3;
 constexpr int kNumOptions = 4;
+// The gu_set term's outputs: velocity, power and bandwidth logits.
+constexpr int kGuSetOut = kVelDim + 2 * kNumOptions;
 // log sqrt(2 pi), of the Gaussian velocity's density (here and rl/heads).
 constexpr double kLogSqrt2Pi = 0.91893853320467274178;
 
@@ -52,6 +56,13 @@ struct PolicyNetOptions {
   // so it can steer to a weighted centroid of GU offsets (of the free GUs,
   // or those the margin favours) with a few weights.
   bool vel_pool = false;
+  // A term over the GUs' blocks through a shared hidden layer of this width
+  // (0: none): f = mean_n ReLU(gu_set(block n)), and gu_set_out(f) adds 3
+  // to the velocity mean, 4 to the power and 4 to the bandwidth logits. A
+  // function of each GU's offset before the mean, so the velocity and the
+  // options can follow sums over the GUs of nonlinear functions of their
+  // offsets (as the gradient of a reward over them is).
+  int gu_set = 0;
 
   // OK if the shapes are positive and, with either GU term, the blocks
   // (gu_stride > 0) lie inside the observation; the error names the field.
@@ -108,12 +119,15 @@ class PolicyNet {
   // is. One template for Parameters() and Set().
   template <typename Self, typename F>
   static void ForEachParam(Self& self, F&& f);
+  // Adds the gu_set term of K observations to `out`'s heads.
+  void AddGuSet(const float* obs, int K, PolicyHeads* out) const;
 
   PolicyNetOptions options_;
   Norm in_norm_;
   std::vector<Linear> body_;
   std::vector<Norm> body_norm_;
-  Linear vel_, pair_, power_, bw_, pair_gu_, vel_pool_score_, vel_pool_;
+  Linear vel_, pair_, power_, bw_, pair_gu_, vel_pool_score_, vel_pool_,
+      gu_set_, gu_set_out_;
   std::vector<float> log_std_;
 };
 

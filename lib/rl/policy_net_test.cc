@@ -9,7 +9,8 @@ namespace gamatr::rl {
 namespace {
 
 Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0,
-                  bool pair_shared = false, bool vel_pool = false) {
+                  bool pair_shared = false, bool vel_pool = false,
+                  int gu_set = 0) {
   torch::manual_seed(11);
   ActorOptions o;
   o.net.obs_dim = D;
@@ -18,6 +19,7 @@ Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0,
   o.net.gu_stride = gu_stride;
   o.net.pair_shared = pair_shared;
   o.net.vel_pool = vel_pool;
+  o.net.gu_set = gu_set;
   o.net.hidden = {32, 16};
   o.output_gain = 1.0;  // logits of order 1, not 0.01
   Actor a(o);
@@ -35,15 +37,18 @@ Actor RandomActor(int D, int N, int gu_base = 0, int gu_stride = 0,
 
 // The Eigen forward pass gives the LibTorch actor's head outputs, with
 // and without the pairing term shared over GUs and the velocity term
-// pooled over them (GU blocks of 3 floats from 2 in a 23-float
-// observation).
+// pooled over them, and the term through a hidden layer over them (GU
+// blocks of 3 floats from 2 in a 23-float observation).
 TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
-  for (int terms = 0; terms < 4; ++terms) {
+  for (int terms = 0; terms < 8; ++terms) {
     const bool pair_shared = terms & 1, vel_pool = terms & 2;
+    const int gu_set = terms & 4 ? 5 : 0;
     SCOPED_TRACE("pair_shared " + std::to_string(pair_shared) + " vel_pool " +
-                 std::to_string(vel_pool));
+                 std::to_string(vel_pool) + " gu_set " +
+                 std::to_string(gu_set));
     const int D = 23, N = 6, K = 9;
-    Actor actor = RandomActor(D, N, 2, terms ? 3 : 0, pair_shared, vel_pool);
+    Actor actor =
+        RandomActor(D, N, 2, terms ? 3 : 0, pair_shared, vel_pool, gu_set);
     PolicyNet net;
     ASSERT_TRUE(CopyToPolicyNet(actor, &net).ok());
     torch::Tensor obs = torch::randn({K, D}) * 2;
@@ -92,7 +97,11 @@ TEST(PolicyNetTest, ForwardMatchesTheTorchActor) {
         }
       }
     }
-    if (vel_pool) {
+    if (gu_set) {
+      EXPECT_EQ(net.Parameters().back().name, "gu_set_out.bias");
+      EXPECT_EQ(net.Parameters().back().shape, (std::vector<int64_t>{11}));
+    }
+    if (vel_pool && !gu_set) {
       // The pooled term, by hand: the velocity mean less that of the same
       // net without it is vel_pool(sum_n w_n block_n), w = softmax of
       // vel_pool_score over the GUs.
@@ -256,6 +265,11 @@ TEST(PolicyNetTest, ValidateNamesTheField) {
   b.gu_base = 2;  // [5, 8) ends past 7
   EXPECT_EQ(message(b),
             "policy net: gu_base: the GU blocks end past obs_dim (7)");
+  b = o;
+  b.gu_set = 4;
+  EXPECT_EQ(message(b), "policy net: gu_stride: must be >= 1 with gu_set");
+  b.gu_set = -1;
+  EXPECT_EQ(message(b), "policy net: gu_set: must be >= 0 (0: none)");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "common/clock.h"
 #include "common/instance.h"
 #include "env/env.h"
+#include "rl/imitation.h"
 #include "rl/source.h"
 #include "runtime/epoch_file.h"
 #include "runtime/protocol.h"
@@ -172,6 +173,14 @@ Status LearnerService::Init() {
     last_checkpoint_ = learner_->iteration();
     spdlog::info("learner: resumed from {} at iteration {}, policy version {}",
                  opt_.checkpoint, learner_->iteration(), learner_->version());
+  } else if (!opt_.train.imitate.empty()) {
+    // A fresh run with train.imitate: the actors start from the built-in
+    // policy (rl/imitation.h), fitted here before any weights go out.
+    const double t0 = MonotonicSeconds();
+    GAMATR_RETURN_IF_ERROR(rl::Imitate(params_, opt_.run.seed, learner_.get()));
+    spdlog::info("learner: imitated {} for {} windows in {:.1f} s",
+                 opt_.train.imitate, opt_.train.imitate_iterations,
+                 MonotonicSeconds() - t0);
   }
   if (!opt_.checkpoint.empty()) {
     GAMATR_RETURN_IF_ERROR(MetricJournal::Open(

@@ -17,6 +17,7 @@
 #include "config/config.h"
 #include "env/params.h"
 #include "env/policies.h"
+#include "rl/imitation.h"
 #include "rl/learner.h"
 #include "rl/policy_weights.h"
 #include "rl/source.h"
@@ -476,6 +477,32 @@ void EvaluateCheckpoint(const TrainFlags& f, const Run& run,
   }
 }
 
+// train.imitate on a fresh run: the actors (those not frozen) fitted to
+// the built-in policy's play before the first iteration, with a progress
+// line every 50 windows and after the last.
+void ImitateBuiltin(const Run& run, rl::Learner* learner) {
+  const rl::TrainOptions& o = run.opts;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto progress = [&](int i, const rl::ImitationStats& st) {
+    if ((i + 1) % 50 != 0 && i + 1 != o.imitate_iterations) return;
+    std::printf("imitate %s %d/%d", o.imitate.c_str(), i + 1,
+                o.imitate_iterations);
+    for (const auto& a : st.agents) {
+      std::printf(
+          " | uav %d vel_mse %.4f pairing_nll %.3f power %.2f bandwidth "
+          "%.2f",
+          a.agent + 1, a.vel_mse, a.pairing_nll, a.power_match,
+          a.bandwidth_match);
+    }
+    std::printf(" | critic_loss %.4f\n", st.critic_loss);
+    std::fflush(stdout);
+  };
+  Check(rl::Imitate(run.params, run.seed, learner, progress), 1);
+  std::printf("imitate: %.1f s\n", std::chrono::duration<double>(
+                                       std::chrono::steady_clock::now() - t0)
+                                       .count());
+}
+
 // The learning curve: one CSV row per iteration. Resuming appends to the
 // run's CSV after dropping rows past the checkpoint (a run killed between
 // its CSV row and its checkpoint), so no iteration is recorded twice.
@@ -644,6 +671,10 @@ void RunTrain(const CLI::App& app, TrainFlags f) {
   BestResponse b;
   if (best_response) SetUpBestResponse(f, run, learner.get(), &b);
   if (b.deviation) return ReportDeviation(b, learner.get(), params.M);
+  const bool trains =
+      !f.evaluate && !f.write_policy && !app.count("--bench-update");
+  if (trains && !run.opts.imitate.empty() && f.resume_path.empty())
+    ImitateBuiltin(run, learner.get());
   std::unique_ptr<rl::InProcessSource> source;
   {
     rl::InProcessSource::Options so;
