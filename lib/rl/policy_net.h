@@ -45,7 +45,7 @@ struct PolicyNetOptions {
   int num_gus = 0;
   std::vector<int64_t> hidden = {128, 128};
   // GU n's observation block is obs[gu_base + n gu_stride, + gu_stride);
-  // the two terms over the blocks need gu_stride > 0.
+  // the terms over the blocks need gu_stride > 0.
   int gu_base = 0;
   int gu_stride = 0;
   // A pairing term shared over GUs: GU n's logit gains pair_gu(block n),
@@ -64,7 +64,7 @@ struct PolicyNetOptions {
   // offsets (as the gradient of a reward over them is).
   int gu_set = 0;
 
-  // OK if the shapes are positive and, with either GU term, the blocks
+  // OK if the shapes are positive and, with any GU term, the blocks
   // (gu_stride > 0) lie inside the observation; the error names the field.
   Status Validate() const;
 };
