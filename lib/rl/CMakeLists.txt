@@ -12,7 +12,7 @@ target_compile_options(gamatr_policy PRIVATE -fno-semantic-interposition)
 # The learner core: LibTorch actor and critics, trust-region updates, all six
 # algorithms, checkpoints, rollout sources. torch/torch.h is precompiled once
 # for this library and reused by everything that links it.
-add_library(gamatr_rl heads.cc actor.cc gat_attention.cc critic.cc trust_region.cc gae.cc
+add_library(gamatr_rl heads.cc actor.cc actor_jacobian.cc gat_attention.cc critic.cc trust_region.cc gae.cc
             options.cc learner.cc source.cc imitation.cc)
 target_link_libraries(gamatr_rl PUBLIC gamatr_policy gamatr_env gamatr_common
                       ${TORCH_LIBRARIES})
@@ -21,7 +21,7 @@ target_precompile_headers(gamatr_rl PUBLIC <torch/torch.h>)
 
 gamatr_test(rl_test
   SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
-          gat_attention_test.cc
+          gat_attention_test.cc actor_jacobian_test.cc
           learner_test.cc batch_test.cc source_test.cc policy_net_test.cc
   LIBS gamatr_rl
   PCH_FROM gamatr_rl)

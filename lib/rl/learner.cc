@@ -15,6 +15,7 @@
 #include "env/env.h"
 #include "env/rng.h"
 #include "gamatr.pb.h"
+#include "rl/actor_jacobian.h"
 #include "rl/actor_shape.h"
 #include "rl/policy_weights.h"
 
@@ -239,11 +240,10 @@ TrustRegionResult TrustRegionUpdate(Actor& actor, const AgentData& d,
   const torch::Tensor fisher_obs =
       every == 1 ? d.obs : d.obs.slice(0, 0, d.obs.size(0), every);
   const OutputFisher fisher(old.h.EveryRow(every), d.act.EveryRow(every));
-  pb.fisher = GaussNewtonProduct(
-      [&] { return actor->forward(fisher_obs).List(); }, pb.params,
-      [&](const std::vector<torch::Tensor>& u) {
-        return fisher.Apply(HeadOutputs::FromList(u)).List();
-      });
+  const ActorJacobian jacobian(actor, fisher_obs);
+  pb.fisher = [&](const torch::Tensor& v) {
+    return jacobian.Transpose(fisher.Apply(jacobian.Apply(v)));
+  };
   // The step size from the whole batch's curvature along the direction
   // (J v chunk by chunk, no backward pass): the KL the line search checks
   // is the whole batch's.
@@ -252,13 +252,8 @@ TrustRegionResult TrustRegionUpdate(Actor& actor, const AgentData& d,
     fisher_all.emplace(old.h, d.act);
     pb.curvature = [&](const torch::Tensor& v) {
       std::vector<HeadOutputs> jv;
-      for (const auto& [r0, n] : chunks) {
-        jv.push_back(HeadOutputs::FromList(GaussNewtonProduct::JacobianVector(
-            [&, r0 = r0, n = n] {
-              return actor->forward(d.obs.narrow(0, r0, n)).List();
-            },
-            pb.params, v)));
-      }
+      for (const auto& [r0, n] : chunks)
+        jv.push_back(ActorJacobian(actor, d.obs.narrow(0, r0, n)).Apply(v));
       return fisher_all->Quadratic(HeadOutputs::Cat(jv));
     };
   }
