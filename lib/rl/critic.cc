@@ -80,9 +80,16 @@ GatLayerImpl::GatLayerImpl(int64_t in, int64_t out) {
 
 torch::Tensor GatLayerImpl::forward(const torch::Tensor& h,
                                     const torch::Tensor& adj, int64_t rows) {
-  const int64_t S = h.size(1);
+  return Attend(w_(h), adj, rows);
+}
+
+torch::Tensor GatLayerImpl::Project(const torch::Tensor& h) { return w_(h); }
+
+torch::Tensor GatLayerImpl::Attend(const torch::Tensor& wh,
+                                   const torch::Tensor& adj, int64_t rows) {
+  const int64_t S = wh.size(1);
   if (rows < 0 || rows > S) rows = S;
-  GatAttentionResult r = GatAttention(w_(h), a_src_, a_dst_, adj, rows);
+  GatAttentionResult r = GatAttention(wh, a_src_, a_dst_, adj, rows);
   alpha_ = r.alpha;  // [B, rows, S]
   return torch::elu(r.out);
 }
@@ -189,27 +196,34 @@ torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
   return adj;
 }
 
-torch::Tensor CriticImpl::HeadViews(const torch::Tensor& obs) const {
-  const int64_t B = obs.size(0), M = options_.num_agents, D = obs.size(2);
+torch::Tensor CriticImpl::FullRows(const torch::Tensor& obs) const {
+  const int64_t M = options_.num_agents;
   const env::ObsLayout l = env::MakeObsLayout(
       static_cast<int>(M), static_cast<int>(options_.num_gus),
       options_.obs_margin);
   // Order positions, exact: the field holds pos / max(1, M - 1).
   torch::Tensor pos = (obs.select(2, l.order) * std::max<int64_t>(1, M - 1))
                           .round()
-                          .to(torch::kLong);  // [B, M]
-  // full[b, v, j]: row j is complete in the view of head v.
-  torch::Tensor full = pos.unsqueeze(1) <= pos.unsqueeze(2);  // [B, M, M]
-  torch::Tensor reduced =
-      torch::where(keep_reduced_, obs, torch::zeros({}, obs.options()));
+                          .to(torch::kLong);    // [B, M]
+  return pos.unsqueeze(1) <= pos.unsqueeze(2);  // [B, M (view), M (row)]
+}
+
+torch::Tensor CriticImpl::Reduced(const torch::Tensor& obs) const {
+  return torch::where(keep_reduced_, obs, torch::zeros({}, obs.options()));
+}
+
+torch::Tensor CriticImpl::HeadViews(const torch::Tensor& obs) const {
+  const int64_t B = obs.size(0), M = options_.num_agents, D = obs.size(2);
+  const torch::Tensor full = FullRows(obs);  // [B, M, M]
   torch::Tensor rows =
       torch::where(full.unsqueeze(3), obs.unsqueeze(1).expand({B, M, M, D}),
-                   reduced.unsqueeze(1).expand({B, M, M, D}));
+                   Reduced(obs).unsqueeze(1).expand({B, M, M, D}));
   return torch::cat({rows, full.to(obs.scalar_type()).unsqueeze(3)}, 3);
 }
 
-torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
-  const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
+torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
+  const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus,
+                V = num_views_;
   switch (options_.kind) {
     case CriticKind::kLocal: {
       std::vector<torch::Tensor> xs;
@@ -220,42 +234,65 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs, int64_t views) {
       return torch::stack(xs, 1);  // [B, M, h]
     }
     case CriticKind::kMlp:
-      return mlp_->forward(obs.reshape({B, -1})).unsqueeze(1);  // [B, 1, h]
+      // [B * V, 1, h]: each view's rows concatenated.
+      return mlp_->forward(HeadViews(obs).reshape({B * V, -1})).unsqueeze(1);
     default:
       break;
   }
-  torch::Tensor ids = agent_ids_.unsqueeze(0).expand({B, M, M});
-  torch::Tensor u = uav_enc_->forward(torch::cat({obs, ids}, 2));  // [B, M, d]
+  // A row of a view is agent j's observation in full or reduced, with its
+  // flag: two inputs per sample and agent, whichever the view. Both are
+  // encoded once and each view picks its rows' (the encoders act row by
+  // row, so this is the encoding of every view's rows).
+  const torch::Tensor full = FullRows(obs).unsqueeze(3);  // [B, V, M, 1]
+  const torch::Tensor variants = torch::stack(
+      {torch::cat({obs, torch::ones({B, M, 1}, obs.options())}, 2),
+       torch::cat({Reduced(obs), torch::zeros({B, M, 1}, obs.options())}, 2)},
+      1);  // [B, 2, M, D + 1]
+  const torch::Tensor ids = agent_ids_.expand({B, 2, M, M});
+  const torch::Tensor u2 =
+      uav_enc_->forward(torch::cat({variants, ids}, 3));  // [B, 2, M, d]
+  auto pick = [&](const torch::Tensor& x2) {  // [B, 2, M, d] -> [B * V, M, d]
+    return torch::where(full, x2.narrow(1, 0, 1), x2.narrow(1, 1, 1))
+        .reshape({B * V, M, x2.size(3)});
+  };
+  const torch::Tensor u = pick(u2);
   if (options_.kind == CriticKind::kAttention) return u;
   // GU node features: absolute position (in units of the half-width) from
   // agent 0's row, and the step fraction. They are start-of-step fields,
   // the same in every view of a sample, so they are encoded once per sample
-  // (the first of its `views` consecutive rows) and shared by its views.
+  // and shared by its views; so is the graph (the last step's pairings are
+  // start-of-step fields too).
   const env::ObsLayout l = env::MakeObsLayout(M, N, options_.obs_margin);
-  const int64_t S = B / views;
-  torch::Tensor o0 =
-      (views == 1 ? obs : obs.slice(0, 0, B, views)).select(1, 0);
-  torch::Tensor rel =
-      o0.narrow(1, l.gu_base, l.gu_stride * N).reshape({S, N, l.gu_stride});
-  torch::Tensor gx =
+  const torch::Tensor o0 = obs.select(1, 0);
+  const torch::Tensor rel =
+      o0.narrow(1, l.gu_base, l.gu_stride * N).reshape({B, N, l.gu_stride});
+  const torch::Tensor gx =
       o0.narrow(1, l.own_pos, 1) + 2 * rel.select(2, env::ObsLayout::kGuRelX);
-  torch::Tensor gy = o0.narrow(1, l.own_pos + 1, 1) +
-                     2 * rel.select(2, env::ObsLayout::kGuRelY);
-  torch::Tensor t = o0.narrow(1, l.time, 1).expand({S, N});
-  torch::Tensor g =
-      gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [S, N, d]
-  if (views > 1) {
-    g = g.unsqueeze(1).expand({S, views, N, g.size(2)}).reshape({B, N, -1});
-  }
-  torch::Tensor h = torch::cat({u, g}, 1);
-  torch::Tensor adj = Adjacency(obs);
+  const torch::Tensor gy = o0.narrow(1, l.own_pos + 1, 1) +
+                           2 * rel.select(2, env::ObsLayout::kGuRelY);
+  const torch::Tensor t = o0.narrow(1, l.time, 1).expand({B, N});
+  const torch::Tensor g =
+      gu_enc_->forward(torch::stack({gx, gy, t}, 2));  // [B, N, d]
+  auto per_view = [&](const torch::Tensor& x) {  // [B, ...] -> [B * V, ...]
+    std::vector<int64_t> shape = x.sizes().vec();
+    shape.insert(shape.begin() + 1, V);
+    std::vector<int64_t> flat = x.sizes().vec();
+    flat[0] = B * V;
+    return x.unsqueeze(1).expand(shape).reshape(flat);
+  };
+  const torch::Tensor h = torch::cat({u, per_view(g)}, 1);  // [B * V, M+N, d]
+  const torch::Tensor adj = per_view(Adjacency(obs));
   // Residual GAT layers: a node keeps its own features beside the
-  // attention-weighted mix of its neighbours'.
-  h = h + gat1_(h, adj);
-  if (gru_) return h + gat2_(h, adj);  // [B, M + N, d]: all carried
+  // attention-weighted mix of its neighbours'. The first layer's
+  // projection is linear and row-wise: taken of the two row inputs and of
+  // the shared GU nodes, then picked and spread like them.
+  const torch::Tensor wh =
+      torch::cat({pick(gat1_->Project(u2)), per_view(gat1_->Project(g))}, 1);
+  const torch::Tensor h1 = h + gat1_->Attend(wh, adj);
+  if (gru_) return h1 + gat2_(h1, adj);  // [B * V, M + N, d]: all carried
   // Without a GRU only the UAV nodes reach the head: the second layer's GU
   // rows are never read, so it computes the UAV rows only.
-  return h.narrow(1, 0, M) + gat2_(h, adj, M);  // [B, M, d]
+  return h1.narrow(1, 0, M) + gat2_(h1, adj, M);  // [B * V, M, d]
 }
 
 torch::Tensor CriticImpl::Head(const torch::Tensor& states, int64_t views) {
@@ -297,11 +334,9 @@ torch::Tensor CriticImpl::forward(const torch::Tensor& obs,
                                   const torch::Tensor& starts) {
   const int64_t T = obs.size(0), E = obs.size(1), M = obs.size(2),
                 D = obs.size(3), V = num_views_;
-  torch::Tensor flat = obs.reshape({T * E, M, D});
-  // Rows [T * E * V]: sample-major, then the view (value head).
-  torch::Tensor input =
-      V == 1 ? flat : HeadViews(flat).reshape({T * E * V, M, D + 1});
-  torch::Tensor states = Encode(input, V);  // [T*E*V, S, d]
+  // Node states [T * E * V, S, d]: sample-major, then the view (value
+  // head).
+  torch::Tensor states = Encode(obs.reshape({T * E, M, D}));
   if (gru_) {
     const int64_t rows = E * V * num_nodes_;
     states = states.reshape({T, rows, state_dim_});

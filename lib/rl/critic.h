@@ -68,6 +68,11 @@ class GatLayerImpl : public torch::nn::Module {
   // neighbours, so rows = r gives the first r rows of the full output.
   torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& adj,
                         int64_t rows = -1);
+  // forward() in two parts: the projection W h (row by row, any leading
+  // dimensions), and the attention on a projected [B, S, out].
+  torch::Tensor Project(const torch::Tensor& h);
+  torch::Tensor Attend(const torch::Tensor& wh, const torch::Tensor& adj,
+                       int64_t rows = -1);
   const torch::Tensor& last_alpha() const { return alpha_; }
 
  private:
@@ -107,11 +112,14 @@ class CriticImpl : public torch::nn::Module {
   GatLayer gat_layer(int i) const { return i == 0 ? gat1_ : gat2_; }
 
  private:
-  // Node states [B, S, d] of one flat batch of joint observations [B, M, D]
-  // (local) or of views [B, M, D + 1] (the other kinds), `views`
-  // consecutive rows per sample. gat / ga without a GRU return the UAV
-  // nodes only (S = M), the rows the head reads.
-  torch::Tensor Encode(const torch::Tensor& obs, int64_t views);
+  // Node states [B * V, S, d] of a batch of joint observations [B, M, D],
+  // view-major within a sample (V = num_views_). gat / ga without a GRU
+  // return the UAV nodes only (S = M), the rows the head reads.
+  torch::Tensor Encode(const torch::Tensor& obs);
+  // The full rows of each head's view: [B, M (head), M (row)] bool.
+  torch::Tensor FullRows(const torch::Tensor& obs) const;
+  // The observations reduced to their start-of-step fields.
+  torch::Tensor Reduced(const torch::Tensor& obs) const;
   // Values [B / views, M] from (possibly recurrent) node states, head m's
   // from view m.
   torch::Tensor Head(const torch::Tensor& states, int64_t views);

@@ -252,6 +252,77 @@ LeakWorld PlayLeakWorld(const env::EnvParams& p, int T, int target_pos,
   return w;
 }
 
+// The centralised critics' values by their definition, view by view: every
+// head's view rows (HeadViews) encoded one by one, the GU nodes and the
+// graph taken from those rows. Encode takes the same values from the two
+// inputs each row can have and the per-sample parts; the values agree.
+torch::Tensor ViewByViewValues(Critic& c, const torch::Tensor& obs) {
+  const int64_t B = obs.size(0), M = obs.size(1);
+  const CriticOptions& o = c->options();
+  auto mods = c->named_children();
+  auto seq = [&](const char* name) {
+    return std::dynamic_pointer_cast<torch::nn::SequentialImpl>(mods[name]);
+  };
+  const torch::Tensor rows = c->HeadViews(obs).reshape({B * M, M, -1});
+  const torch::Tensor ids = torch::eye(M).unsqueeze(0).expand({B * M, M, M});
+  torch::Tensor u = seq("uav_enc")->forward(torch::cat({rows, ids}, 2));
+  if (o.kind != CriticKind::kAttention) {
+    const env::ObsLayout l = env::MakeObsLayout(M, o.num_gus, o.obs_margin);
+    const int64_t N = o.num_gus;
+    torch::Tensor g = torch::empty({B * M, N, o.embed});
+    for (int64_t r = 0; r < B * M; ++r) {
+      const torch::Tensor o0 = rows[r][0];
+      torch::Tensor x = torch::empty({N, 3});
+      for (int64_t n = 0; n < N; ++n) {
+        const int64_t b = l.gu_base + l.gu_stride * n;
+        x[n][0] = o0[l.own_pos] + 2 * o0[b + env::ObsLayout::kGuRelX];
+        x[n][1] = o0[l.own_pos + 1] + 2 * o0[b + env::ObsLayout::kGuRelY];
+        x[n][2] = o0[l.time];
+      }
+      g[r] = seq("gu_enc")->forward(x);
+    }
+    torch::Tensor h = torch::cat({u, g}, 1);
+    const torch::Tensor adj = c->Adjacency(rows);
+    h = h + c->gat_layer(0)(h, adj);
+    u = h.narrow(1, 0, M) + c->gat_layer(1)(h, adj).narrow(1, 0, M);
+  }
+  std::vector<torch::Tensor> parts = {u, ids};
+  if (o.kind != CriticKind::kGat)
+    parts.push_back(
+        std::dynamic_pointer_cast<SelfAttentionImpl>(mods["attn"])->forward(u));
+  const torch::Tensor x = torch::cat(parts, 2).reshape({B, M, M, -1});
+  torch::Tensor v = torch::empty({B, M});
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t m = 0; m < M; ++m)
+      v[b][m] = seq("head")->forward(x[b][m][m]).squeeze();
+  return v;
+}
+
+TEST(CriticTest, ViewsMatchTheirDefinition) {
+  torch::manual_seed(23);
+  for (int M : {2, 3, 4}) {
+    const int N = 2 * M + 1, B = 6;
+    for (CriticKind k :
+         {CriticKind::kAttention, CriticKind::kGat, CriticKind::kGa}) {
+      Critic c(Opts(k, M, N));
+      torch::NoGradGuard ng;
+      torch::Tensor obs = GraphObs(B, M, N);
+      // Orders: agent m at position (m + b) mod M in sample b.
+      const env::ObsLayout l = env::MakeObsLayout(M, N);
+      for (int b = 0; b < B; ++b)
+        for (int m = 0; m < M; ++m)
+          obs[b][m][l.order] = static_cast<float>((m + b) % M) / (M - 1);
+      const torch::Tensor want = ViewByViewValues(c, obs);
+      const torch::Tensor got =
+          c->forward(obs.unsqueeze(0), torch::zeros({1, B}, torch::kBool))[0];
+      EXPECT_LT((got - want).abs().max().item<double>(), 1e-5)
+          << CriticKindName(k) << " M=" << M;
+      // Not trivially: the values vary over samples and heads.
+      ASSERT_GT((want - want.mean()).abs().max().item<double>(), 1e-3);
+    }
+  }
+}
+
 // The critics' value of agent m is a baseline: it may depend on the state
 // in which m acts, including the current-step actions of the agents before
 // m in the step's order, but not on m's own action. Agents after m observe
