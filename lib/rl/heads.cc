@@ -1,5 +1,6 @@
 #include "rl/heads.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -59,10 +60,161 @@ HeadOutputs HeadOutputs::FromList(const std::vector<torch::Tensor>& l) {
   return {l.at(0), l.at(1), l.at(2), l.at(3), l.at(4)};
 }
 
-torch::Tensor PairingLogProb(const torch::Tensor& logits,
-                             const torch::Tensor& allowed,
-                             const torch::Tensor& x, const torch::Tensor& lo,
-                             const torch::Tensor& hi) {
+namespace {
+
+// log sigmoid(l), stable for large |l| (log sigmoid(-l) = this - l).
+inline double LogSigmoid(double l) {
+  return -std::log1p(std::exp(-std::abs(l))) + std::min(l, 0.0);
+}
+
+// One row of the truncated pairing distribution: dp[n * (N + 1) + k] is
+// the probability that k of GUs 0..n-1 are taken (rows 0..N); returns
+// log P(x) and sets *z, the mass of the count window.
+template <typename T>
+double PairingRow(const T* logits, const bool* allowed, const T* x, int64_t N,
+                  int64_t lo, int64_t hi, double* dp, double* z) {
+  double numer = 0;
+  std::fill_n(dp, N + 1, 0.0);
+  dp[0] = 1.0;
+  for (int64_t n = 0; n < N; ++n) {
+    const double* prev = dp + n * (N + 1);
+    double* next = dp + (n + 1) * (N + 1);
+    double p = 0;
+    if (allowed[n]) {
+      const double l = static_cast<double>(logits[n]);
+      const double lp1 = LogSigmoid(l);
+      numer += x[n] > 0.5 ? lp1 : lp1 - l;
+      p = std::exp(lp1);
+    }
+    next[0] = prev[0] * (1 - p);
+    for (int64_t k = 1; k <= N; ++k)
+      next[k] = prev[k] * (1 - p) + prev[k - 1] * p;
+  }
+  const double* last = dp + N * (N + 1);
+  double mass = 0;
+  for (int64_t k = std::max<int64_t>(lo, 0); k <= std::min(hi, N); ++k)
+    mass += last[k];
+  *z = mass;
+  return numer - std::log(mass);
+}
+
+// d log P(x) / d logits of one row, times g: the numerator's x - sigmoid(l)
+// and the window mass's adjoint swept back through the count DP.
+template <typename T>
+void PairingRowGrad(const T* logits, const bool* allowed, const T* x, int64_t N,
+                    int64_t lo, int64_t hi, double g, double* dp, double* adj,
+                    T* grad) {
+  double z = 0;
+  PairingRow(logits, allowed, x, N, lo, hi, dp, &z);
+  // adj[k] = d z / d dp_n[k], from n = N down.
+  for (int64_t k = 0; k <= N + 1; ++k)
+    adj[k] = k >= lo && k <= hi && k <= N ? 1.0 : 0.0;
+  for (int64_t n = N - 1; n >= 0; --n) {
+    if (!allowed[n]) {  // p = 0: the step is the identity
+      grad[n] = T(0);
+      continue;
+    }
+    const double* prev = dp + n * (N + 1);
+    const double l = static_cast<double>(logits[n]);
+    const double p = std::exp(LogSigmoid(l));
+    double dz_dp = adj[0] * -prev[0];
+    for (int64_t k = 1; k <= N; ++k) dz_dp += adj[k] * (prev[k - 1] - prev[k]);
+    for (int64_t k = 0; k <= N; ++k) adj[k] = adj[k] * (1 - p) + adj[k + 1] * p;
+    const double xn = x[n] > 0.5 ? 1.0 : 0.0;
+    grad[n] = static_cast<T>(g * ((xn - p) - dz_dp / z * p * (1 - p)));
+  }
+}
+
+// log P(x) as one autograd node (differentiable in the logits), the same
+// maths as PairingLogProbComposite: at N = 16 the composite is some 300
+// small ops per pass.
+class PairingLogProbFn : public torch::autograd::Function<PairingLogProbFn> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx,
+                               const torch::Tensor& logits_in,
+                               const torch::Tensor& allowed_in,
+                               const torch::Tensor& x_in,
+                               const torch::Tensor& lo_in,
+                               const torch::Tensor& hi_in) {
+    const torch::Tensor logits = logits_in.contiguous();
+    const torch::Tensor allowed = allowed_in.to(torch::kBool).contiguous();
+    const torch::Tensor x = x_in.to(logits.scalar_type()).contiguous();
+    const torch::Tensor lo = lo_in.to(torch::kLong).contiguous();
+    const torch::Tensor hi = hi_in.to(torch::kLong).contiguous();
+    const int64_t B = logits.size(0), N = logits.size(1);
+    torch::Tensor out = torch::empty({B}, logits.options());
+    std::vector<double> dp(static_cast<size_t>((N + 1) * (N + 1)));
+    AT_DISPATCH_FLOATING_TYPES(logits.scalar_type(), "PairingLogProb", [&] {
+      const scalar_t* l = logits.data_ptr<scalar_t>();
+      const scalar_t* xv = x.data_ptr<scalar_t>();
+      const bool* al = allowed.data_ptr<bool>();
+      const int64_t* lop = lo.data_ptr<int64_t>();
+      const int64_t* hip = hi.data_ptr<int64_t>();
+      scalar_t* o = out.data_ptr<scalar_t>();
+      double z = 0;
+      for (int64_t b = 0; b < B; ++b) {
+        o[b] =
+            static_cast<scalar_t>(PairingRow(l + b * N, al + b * N, xv + b * N,
+                                             N, lop[b], hip[b], dp.data(), &z));
+      }
+    });
+    ctx->save_for_backward({logits_in});
+    ctx->saved_data["allowed"] = allowed;
+    ctx->saved_data["x"] = x;
+    ctx->saved_data["lo"] = lo;
+    ctx->saved_data["hi"] = hi;
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(
+      torch::autograd::AutogradContext* ctx,
+      torch::autograd::variable_list grad_out) {
+    const torch::Tensor logits_in = ctx->get_saved_variables()[0];
+    const torch::Tensor allowed = ctx->saved_data["allowed"].toTensor();
+    const torch::Tensor x = ctx->saved_data["x"].toTensor();
+    const torch::Tensor lo = ctx->saved_data["lo"].toTensor();
+    const torch::Tensor hi = ctx->saved_data["hi"].toTensor();
+    const torch::Tensor none;
+    if (torch::GradMode::is_enabled()) {
+      // create_graph: differentiate the composite, whose graph is
+      // differentiable again.
+      const torch::Tensor out =
+          PairingLogProbComposite(logits_in, allowed, x, lo, hi);
+      const auto grads = torch::autograd::grad(
+          {out}, {logits_in}, {grad_out[0]}, /*retain_graph=*/true,
+          /*create_graph=*/true);
+      return {grads[0], none, none, none, none};
+    }
+    const torch::Tensor logits = logits_in.contiguous();
+    const torch::Tensor g = grad_out[0].to(torch::kDouble).contiguous();
+    const int64_t B = logits.size(0), N = logits.size(1);
+    torch::Tensor grad = torch::empty_like(logits);
+    std::vector<double> dp(static_cast<size_t>((N + 1) * (N + 1)));
+    std::vector<double> adj(static_cast<size_t>(N + 2));
+    AT_DISPATCH_FLOATING_TYPES(logits.scalar_type(), "PairingLogProbGrad", [&] {
+      const scalar_t* l = logits.data_ptr<scalar_t>();
+      const scalar_t* xv = x.data_ptr<scalar_t>();
+      const bool* al = allowed.data_ptr<bool>();
+      const int64_t* lop = lo.data_ptr<int64_t>();
+      const int64_t* hip = hi.data_ptr<int64_t>();
+      const double* gp = g.data_ptr<double>();
+      scalar_t* gr = grad.data_ptr<scalar_t>();
+      for (int64_t b = 0; b < B; ++b) {
+        PairingRowGrad(l + b * N, al + b * N, xv + b * N, N, lop[b], hip[b],
+                       gp[b], dp.data(), adj.data(), gr + b * N);
+      }
+    });
+    return {grad, none, none, none, none};
+  }
+};
+
+}  // namespace
+
+torch::Tensor PairingLogProbComposite(const torch::Tensor& logits,
+                                      const torch::Tensor& allowed,
+                                      const torch::Tensor& x,
+                                      const torch::Tensor& lo,
+                                      const torch::Tensor& hi) {
   // Double precision: the count DP multiplies up to N probabilities.
   torch::Tensor l = logits.to(torch::kFloat64);
   torch::Tensor al = allowed.to(torch::kFloat64);
@@ -87,6 +239,15 @@ torch::Tensor PairingLogProb(const torch::Tensor& logits,
   torch::Tensor window = (k >= lo.unsqueeze(1)) & (k <= hi.unsqueeze(1));
   torch::Tensor z = (dp * window.to(torch::kFloat64)).sum(1);
   return (numer - torch::log(z)).to(logits.scalar_type());
+}
+
+torch::Tensor PairingLogProb(const torch::Tensor& logits,
+                             const torch::Tensor& allowed,
+                             const torch::Tensor& x, const torch::Tensor& lo,
+                             const torch::Tensor& hi) {
+  TORCH_CHECK(logits.dim() == 2 && logits.device().is_cpu(),
+              "PairingLogProb: logits must be [B, N] on the CPU");
+  return PairingLogProbFn::apply(logits, allowed, x, lo, hi);
 }
 
 LogProbs ComputeLogProbs(const HeadOutputs& h, const ActionBatch& a) {

@@ -74,6 +74,14 @@ torch::Tensor PairingLogProb(const torch::Tensor& logits,
                              const torch::Tensor& allowed,
                              const torch::Tensor& x, const torch::Tensor& lo,
                              const torch::Tensor& hi);
+// The same as a composite of tensor ops (the count DP one GU at a time):
+// the reference PairingLogProb is tested against, and what its backward
+// differentiates when a graph of the gradient is asked for.
+torch::Tensor PairingLogProbComposite(const torch::Tensor& logits,
+                                      const torch::Tensor& allowed,
+                                      const torch::Tensor& x,
+                                      const torch::Tensor& lo,
+                                      const torch::Tensor& hi);
 
 // Per-sample KL(old || new) of the joint action [B] (see file comment).
 // `old_pair_logp` is log P_old(x) of the batch's pairing, detached.

@@ -66,6 +66,47 @@ TEST(HeadsTest, PairingProbabilitiesSumToOneOverFeasibleSets) {
   }
 }
 
+// The fused log-probability and its gradient equal the composite's, in
+// float and double, with GUs masked out and windows of every width; the
+// gradient of the gradient (create_graph) too.
+TEST(HeadsTest, PairingLogProbMatchesTheComposite) {
+  torch::manual_seed(31);
+  const int64_t B = 64, N = 16;
+  for (auto dtype : {torch::kFloat32, torch::kFloat64}) {
+    const torch::Tensor logits0 = (torch::randn({B, N}) * 3).to(dtype);
+    const torch::Tensor allowed = torch::rand({B, N}) > 0.2;
+    const torch::Tensor x =
+        ((torch::rand({B, N}) > 0.6) & allowed).to(torch::kFloat32);
+    const torch::Tensor taken = x.sum(1).to(torch::kLong);
+    const torch::Tensor lo = (taken - torch::randint(0, 3, {B})).clamp_min(0);
+    const torch::Tensor hi = taken + torch::randint(0, 4, {B});
+    const torch::Tensor w = torch::randn({B}).to(dtype);
+    torch::Tensor a = logits0.clone().requires_grad_(true);
+    torch::Tensor b = logits0.clone().requires_grad_(true);
+    const torch::Tensor fa = PairingLogProb(a, allowed, x, lo, hi);
+    const torch::Tensor fb = PairingLogProbComposite(b, allowed, x, lo, hi);
+    const double tol = dtype == torch::kFloat32 ? 1e-5 : 1e-12;
+    EXPECT_LT((fa - fb).abs().max().item<double>(), tol);
+    // First order: the fused backward (no graph of the gradient).
+    const torch::Tensor g_fused =
+        torch::autograd::grad({(fa * w).sum()}, {a}, {}, true, false)[0];
+    const torch::Tensor g_ref =
+        torch::autograd::grad({(fb * w).sum()}, {b}, {}, true, false)[0];
+    EXPECT_LT((g_fused - g_ref).abs().max().item<double>(), tol);
+    EXPECT_TRUE(torch::all(g_fused.masked_select(allowed.logical_not()) == 0)
+                    .item<bool>());
+    const torch::Tensor ga =
+        torch::autograd::grad({(fa * w).sum()}, {a}, {}, true, true)[0];
+    const torch::Tensor gb =
+        torch::autograd::grad({(fb * w).sum()}, {b}, {}, true, true)[0];
+    // Second order, along a fixed direction.
+    const torch::Tensor v = torch::randn({B, N}).to(dtype);
+    const torch::Tensor ha = torch::autograd::grad({(ga * v).sum()}, {a})[0];
+    const torch::Tensor hb = torch::autograd::grad({(gb * v).sum()}, {b})[0];
+    EXPECT_LT((ha - hb).abs().max().item<double>(), 10 * tol);
+  }
+}
+
 TEST(HeadsTest, SamplerNeverDrawsAnInfeasibleSetAndMatchesProbabilities) {
   std::mt19937_64 rng(2);
   std::uniform_real_distribution<double> U(0.0, 1.0);
