@@ -1,20 +1,29 @@
 #!/usr/bin/env bash
-# The update benchmark: `gamatr-train --bench-update 3` (paper-2x8, 2 agents
-# x 4,000 samples: one batch of 4 whole episodes) for hatrpo and ga-matr,
-# binaries alternated round by round, at 1 and 2 torch threads. Prints each
-# round's median update and phases, then the median of the rounds and the
-# fastest single update (the one least disturbed by a noisy machine).
+# The update benchmark: `gamatr-train --bench-update U` (default 3) on one
+# collected batch, binaries alternated round by round. By default paper-2x8, 2 agents
+# x 4,000 samples (one batch of 4 whole episodes) for hatrpo and ga-matr at
+# 1 and 2 torch threads; --scenario, --algos, --envs and --steps choose
+# another batch (the grid's: --envs 40 --steps 10). Prints each round's
+# median update and phases, then the median of the rounds and the fastest
+# single update (the one least disturbed by a noisy machine).
 #
-#   bench/update.sh [--rounds R] [--threads "1 2"] NAME=BINDIR [NAME=BINDIR...]
+#   bench/update.sh [--rounds R] [--threads "1 2"] [--scenario S]
+#       [--algos "hatrpo ga-matr"] [--envs E --steps T] [--updates U]
+#       NAME=BINDIR [NAME=BINDIR...]
 set -euo pipefail
 source "$(dirname "$0")/lib.sh"
-rounds=3 threads="1 2" builds=()
+rounds=3 threads="1 2" builds=() scenario=paper-2x8 algos="hatrpo ga-matr" envs=4 steps=0 updates=3
 while (($#)); do
   case $1 in
     --rounds) rounds=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
+    --scenario) scenario=$2; shift 2 ;;
+    --algos) algos=$2; shift 2 ;;
+    --envs) envs=$2; shift 2 ;;
+    --steps) steps=$2; shift 2 ;;
+    --updates) updates=$2; shift 2 ;;
     *=*) builds+=("$1"); shift ;;
-    *) echo "update.sh: unknown argument '$1' (NAME=BINDIR, --rounds, --threads)" >&2; exit 2 ;;
+    *) echo "update.sh: unknown argument '$1' (NAME=BINDIR, --rounds, --threads, --scenario, --algos, --envs, --steps, --updates)" >&2; exit 2 ;;
   esac
 done
 ((${#builds[@]})) || { echo "update.sh: name at least one NAME=BINDIR" >&2; exit 2; }
@@ -24,12 +33,13 @@ done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 for ((r = 1; r <= rounds; ++r)); do
-  for algo in hatrpo ga-matr; do
+  for algo in $algos; do
     for t in $threads; do
       for b in "${builds[@]}"; do
         name=${b%%=*} dir=${b#*=}
-        "$dir/gamatr-train" --algo "$algo" --envs 4 --seed 1 --bench-update 3 \
-          --set train.rollout_steps=0 --set train.threads="$t" > "$out/log" 2>&1
+        "$dir/gamatr-train" --scenario "$scenario" --algo "$algo" --envs "$envs" \
+          --seed 1 --bench-update "$updates" --set train.rollout_steps="$steps" \
+          --set train.threads="$t" > "$out/log" 2>&1
         line=$(grep '^median' "$out/log")
         echo "round $r $algo threads=$t $name: $line"
         echo "$line" > "$out/$algo-$t-$name-$r"
@@ -39,9 +49,11 @@ for ((r = 1; r <= rounds; ++r)); do
   done
 done
 echo
+echo "$scenario, $envs envs x ${steps/#0/whole-episode} steps, $rounds rounds of $updates updates"
+echo
 echo "| algo | threads | build | total | values | actors | critic | rounds' totals | fastest update |"
 echo "|---|---|---|---|---|---|---|---|---|"
-for algo in hatrpo ga-matr; do
+for algo in $algos; do
   for t in $threads; do
     for b in "${builds[@]}"; do
       name=${b%%=*}
