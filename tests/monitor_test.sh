@@ -2,8 +2,9 @@
 # Process-level tests of gamatr-monitor: live /metrics, integrity after
 # SIGKILL mid-write and restart without duplicates, the dashboard in
 # headless Chromium (three seeds of N iterations -> N mean points and one
-# CI band; a 100-step trace -> the last 25 steps shown; a synthetic drag
-# zooms the reward chart; screenshot saved).
+# CI band; a 100-step trace -> the last 25 steps shown; the x axis and the
+# smoothing by episodes played; a synthetic drag zooms the reward chart;
+# screenshot saved).
 #   monitor_test.sh sigkill|dashboard
 set -u
 BIN="${GAMATR_BIN:?}"
@@ -56,6 +57,11 @@ dashboard)
     "$BIN/gamatr-bus" publish-metric --source learner --name mean_episode_reward --label uav=1 \
       --label run=mt-s$seed --label algo=ga-matr --label scenario=paper-2x8 --label seed=$seed \
       --count $N --value $((100 * seed)) > "$work/pub.log" 2>&1 || fail "publish"
+    # The episodes each iteration played: 0.4, 1.4, ... (publish-metric adds
+    # the step to the value), 310 by the last.
+    "$BIN/gamatr-bus" publish-metric --source learner --name iteration_episodes \
+      --label run=mt-s$seed --label algo=ga-matr --label scenario=paper-2x8 --label seed=$seed \
+      --count $N --value 0.4 > "$work/pub.log" 2>&1 || fail "publish"
   done
   # A 100-step episode trace of 2 UAVs and 3 GUs, per-step pairing included.
   for agent in 0 1; do
@@ -69,6 +75,7 @@ dashboard)
     "$BIN/gamatr-bus" publish trace --key "trace/$agent" --text "$text" > "$work/pub.log" 2>&1 || fail "publish trace: $(cat "$work/pub.log")"
   done
   for i in $(seq 100); do [[ $(count mean_episode_reward) -ge $((3 * N)) ]] && break; sleep 0.1; done
+  for i in $(seq 100); do [[ $(count iteration_episodes) -ge $((3 * N)) ]] && break; sleep 0.1; done
   for i in $(seq 100); do [[ $(sqlite3 "$work/m.db" 'SELECT COUNT(*) FROM traces') -ge 2 ]] && break; sleep 0.1; done
   [[ $(sqlite3 "$work/m.db" 'SELECT COUNT(*) FROM traces') -eq 2 ]] || fail "traces not recorded"
   curl -sf "http://127.0.0.1:$port/chart.js" | head -c 200 | grep -q 'Chart.js v3' || fail "/chart.js is not Chart.js 3"
@@ -82,6 +89,14 @@ dashboard)
   canvases=$(echo "$dom" | grep -o '<canvas' | wc -l)
   ((canvases >= 2)) || fail "$canvases charts drawn"
   echo "dashboard: $N mean points, 1 CI band, 25 trajectory steps, $canvases charts"
+  [[ "$(echo "$dom" | grep -oE 'data-x="[^"]*"' | head -1)" == 'data-x="it:it:1:24"' ]] ||
+    fail "default axes: $(echo "$dom" | grep -oE 'data-x="[^"]*"' | head -1), expected by iteration to 24"
+  # By episodes played: the x axis ends at the episodes summed (310), the
+  # smoothing window in episodes.
+  dom=$(timeout 60 chromium "${flags[@]}" --dump-dom "http://127.0.0.1:$port/#x=episodes&smooth=episodes:100" 2>>"$work/chrome.log")
+  x=$(echo "$dom" | grep -oE 'data-x="[^"]*"' | head -1)
+  [[ "$x" == 'data-x="ep:ep:100:310"' ]] || fail "by episodes: $x, expected ep:ep:100:310"
+  echo "dashboard: by episodes played, $x"
   # Drag zoom: a drag across the middle half of the iteration axis (0-24)
   # zooms to about 6-18.
   dom=$(timeout 60 chromium "${flags[@]}" --window-size=1400,1200 --dump-dom "http://127.0.0.1:$port/#zoomtest" 2>>"$work/chrome.log")

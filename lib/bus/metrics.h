@@ -43,6 +43,9 @@ constexpr const char* kJournalFile = "journal";
 constexpr const char* kRunConfig = "run_config";  // labels: the whole config
 constexpr const char* kMeanEpisodeReward = "mean_episode_reward";  // + uav
 constexpr const char* kSamplesPerS = "samples_per_s";
+// Episodes' worth of env-steps in the iteration's batch (T x E / T_max):
+// summed over a run's iterations, the episodes it has played.
+constexpr const char* kIterationEpisodes = "iteration_episodes";
 constexpr const char* kPolicyVersion = "policy_version";
 constexpr const char* kIterations = "iterations";
 constexpr const char* kConnectedSims = "connected_sims";

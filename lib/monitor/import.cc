@@ -44,10 +44,11 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
   if (!std::getline(in, line))
     return Status::InvalidArgument(csv.string() + ": empty, no header");
   const std::vector<std::string> header = SplitCsv(line);
-  int it_col = -1;
+  int it_col = -1, episodes_col = -1;
   std::vector<std::pair<int, int>> uav_cols;  // (column, uav)
   for (size_t c = 0; c < header.size(); ++c) {
     if (header[c] == "iteration") it_col = static_cast<int>(c);
+    if (header[c] == mt::kIterationEpisodes) episodes_col = static_cast<int>(c);
     if (header[c].rfind("reward_uav", 0) == 0) {
       const int uav = std::atoi(header[c].c_str() + 10);
       if (uav < 1)
@@ -81,6 +82,29 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
                                      "' is not a whole number >= 0");
     }
     *last_iteration = static_cast<int64_t>(it);
+    auto metric = [&](const char* name, double value) {
+      msg::Metric m;
+      m.set_source(mt::kLearner);
+      m.set_name(name);
+      m.set_step(static_cast<int64_t>(it));
+      m.set_value(value);
+      auto& l = *m.mutable_labels();
+      l[lb::kRun] = run;
+      l[lb::kAlgo] = algo;
+      l[lb::kScenario] = scenario;
+      l[lb::kSeed] = seed;
+      return m;
+    };
+    if (episodes_col >= 0) {
+      double e = 0;
+      if (!ParseDouble(cells[episodes_col], &e) || !(e >= 0)) {
+        return Status::InvalidArgument(csv.string() + ":" + std::to_string(n) +
+                                       ": " + mt::kIterationEpisodes + " '" +
+                                       cells[episodes_col] +
+                                       "' is not a number >= 0");
+      }
+      rows.push_back(metric(mt::kIterationEpisodes, e));
+    }
     for (const auto& [c, uav] : uav_cols) {
       double v = 0;
       if (!ParseDouble(cells[c], &v)) {
@@ -88,17 +112,8 @@ Status ImportRun(const fs::path& csv, const std::string& scenario,
                                        ": " + header[c] + " '" + cells[c] +
                                        "' is not a number");
       }
-      msg::Metric m;
-      m.set_source(mt::kLearner);
-      m.set_name(mt::kMeanEpisodeReward);
-      m.set_step(static_cast<int64_t>(it));
-      m.set_value(v);
-      auto& l = *m.mutable_labels();
-      l[lb::kRun] = run;
-      l[lb::kAlgo] = algo;
-      l[lb::kScenario] = scenario;
-      l[lb::kSeed] = seed;
-      l[lb::kUav] = std::to_string(uav);
+      msg::Metric m = metric(mt::kMeanEpisodeReward, v);
+      (*m.mutable_labels())[lb::kUav] = std::to_string(uav);
       rows.push_back(std::move(m));
     }
   }

@@ -466,6 +466,52 @@ TEST(MonitorTest, ImportReadsAGridsTrainCsvsAndNamesBadCells) {
   fs::remove_all(grid);
 }
 
+// A train.csv with iteration_episodes: each point carries the episodes its
+// run had played by then (the column summed), the mean over the group's
+// runs; a CSV without the column (an older grid) gives null; a bad cell
+// is named.
+TEST(MonitorTest, ImportedCurvesCarryTheEpisodesPlayed) {
+  namespace fs = std::filesystem;
+  const fs::path grid =
+      "/tmp/gamatr_mon_" + std::to_string(::getpid()) + "_episodes";
+  fs::remove_all(grid);
+  auto write = [&](const std::string& rel, const std::string& text) {
+    fs::create_directories((grid / rel).parent_path());
+    std::ofstream(grid / rel) << text;
+  };
+  const std::string header =
+      "iteration,env_steps,reward_uav1,iteration_episodes\n";
+  write("runs/paper-2x8/hatrpo/s1/train.csv",
+        header + "1,400,10,0.4\n2,800,11,0.4\n3,1200,12,0.4\n");
+  write("runs/paper-2x8/hatrpo/s2/train.csv",
+        header + "1,400,20,0.4\n2,800,21,0.4\n");
+  write("runs/paper-2x8/ippo/s1/train.csv",
+        "iteration,env_steps,reward_uav1\n1,400,5\n");
+  Recorder r;
+  ASSERT_TRUE(Recorder::Open(TempDb("episodes"), &r).ok());
+  ImportStats st;
+  ASSERT_TRUE(ImportGrid(grid.string(), &r, &st).ok());
+  EXPECT_EQ(st.metrics, 11);  // 6 rewards, 5 iteration_episodes
+  const auto j = nlohmann::json::parse(GroupsJson(r));
+  ASSERT_EQ(j.size(), 2u);
+  ASSERT_EQ(j[0]["algo"], "hatrpo");
+  const auto& pts = j[0]["points"];
+  ASSERT_EQ(pts.size(), 3u);
+  EXPECT_NEAR(pts[0][5].get<double>(), 0.4, 1e-12);
+  EXPECT_NEAR(pts[1][5].get<double>(), 0.8, 1e-12);
+  EXPECT_NEAR(pts[2][5].get<double>(), 1.2, 1e-12);  // s1 alone
+  EXPECT_NEAR(j[0]["curves"][1][1][2].get<double>(), 0.8, 1e-12);
+  ASSERT_EQ(j[1]["algo"], "ippo");
+  EXPECT_TRUE(j[1]["points"][0][5].is_null());
+  EXPECT_TRUE(j[1]["curves"][0][0][2].is_null());
+  write("runs/paper-2x8/hatrpo/s2/train.csv", header + "1,400,20,-1\n");
+  const Status bad = ImportGrid(grid.string(), &r, &st);
+  EXPECT_NE(bad.message().find("s2/train.csv:2: iteration_episodes '-1'"),
+            std::string::npos)
+      << bad.message();
+  fs::remove_all(grid);
+}
+
 TEST(MonitorTest, FollowTextShowsUnseenValuesAsDashes) {
   LiveState s;
   s.OnMetric(Learner(3, 1, 1234.5));

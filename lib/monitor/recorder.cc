@@ -356,6 +356,26 @@ Status Recorder::RecordTrace(const msg::EpisodeTrace& t) {
 }
 
 Status Recorder::Curves(std::vector<CurvePoint>* out) const {
+  // run -> step -> episodes played by the end of that step.
+  std::map<std::string, std::map<int64_t, double>> played;
+  {
+    Stmt ep;
+    GAMATR_RETURN_IF_ERROR(
+        Prepare("SELECT run, step, value FROM metrics WHERE source = ? AND "
+                "name = ? ORDER BY run, step",
+                &ep));
+    sqlite3_bind_text(ep.s, 1, mt::kLearner, -1, SQLITE_STATIC);
+    sqlite3_bind_text(ep.s, 2, mt::kIterationEpisodes, -1, SQLITE_STATIC);
+    std::string last_run;
+    double sum = 0;
+    while (sqlite3_step(ep.s) == SQLITE_ROW) {
+      const std::string run =
+          reinterpret_cast<const char*>(sqlite3_column_text(ep.s, 0));
+      if (run != last_run) sum = 0, last_run = run;
+      sum += sqlite3_column_double(ep.s, 2);
+      played[run][sqlite3_column_int64(ep.s, 1)] = sum;
+    }
+  }
   Stmt st;
   GAMATR_RETURN_IF_ERROR(
       Prepare("SELECT m.run, IFNULL(r.algo, ''), IFNULL(m.uav, 0), m.step, "
@@ -373,6 +393,11 @@ Status Recorder::Curves(std::vector<CurvePoint>* out) const {
     p.step = sqlite3_column_int64(st.s, 3);
     p.value = sqlite3_column_double(st.s, 4);
     p.scenario = reinterpret_cast<const char*>(sqlite3_column_text(st.s, 5));
+    const auto run = played.find(p.run);
+    if (run != played.end()) {
+      const auto at = run->second.find(p.step);
+      if (at != run->second.end()) p.episodes = at->second;
+    }
     out->push_back(p);
   }
   return Status::Ok();

@@ -71,6 +71,9 @@ class Recorder {
     int uav = 0;
     int64_t step = 0;
     double value = 0;
+    // The episodes the run had played by the end of the iteration (its
+    // iteration_episodes summed up to it), or -1 if it recorded none.
+    double episodes = -1;
   };
   // Learner mean episode reward per UAV and iteration, all runs.
   Status Curves(std::vector<CurvePoint>* out) const;

@@ -39,22 +39,34 @@ std::string GroupsJson(const Recorder& r) {
     std::vector<std::string> runs;
     std::map<std::string, json> curves;                   // run -> points
     std::map<int64_t, std::vector<double>> by_iteration;  // over runs
+    std::map<int64_t, std::vector<double>> episodes;      // over runs
   };
   // (scenario, algo, uav) -> group
   std::map<std::tuple<std::string, std::string, int>, Group> groups;
   for (const auto& p : pts) {
     Group& g = groups[{p.scenario, p.algo, p.uav}];
     if (!g.curves.count(p.run)) g.runs.push_back(p.run);
-    g.curves[p.run].push_back({p.step, p.value});
+    const json played = p.episodes >= 0 ? json(p.episodes) : json(nullptr);
+    g.curves[p.run].push_back({p.step, p.value, played});
     g.by_iteration[p.step].push_back(p.value);
+    if (p.episodes >= 0) g.episodes[p.step].push_back(p.episodes);
   }
   json out = json::array();
   for (auto& [k, g] : groups) {
     json points = json::array(), curves = json::array();
     for (const auto& [it, values] : g.by_iteration) {
       const MeanCi ci = MeanWithCi95(values);
+      // The episodes played by then, the mean over the runs that recorded
+      // them (a grid's runs agree).
+      json played = nullptr;
+      const auto e = g.episodes.find(it);
+      if (e != g.episodes.end()) {
+        double sum = 0;
+        for (double x : e->second) sum += x;
+        played = sum / static_cast<double>(e->second.size());
+      }
       points.push_back({it, ci.mean, ci.mean - ci.half_width,
-                        ci.mean + ci.half_width, ci.n});
+                        ci.mean + ci.half_width, ci.n, played});
     }
     for (const std::string& run : g.runs) curves.push_back(g.curves[run]);
     out.push_back({{"scenario", std::get<0>(k)},

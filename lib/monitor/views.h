@@ -16,8 +16,10 @@ std::string CurvesJson(const Recorder& r);
 // per UAV and iteration the mean over the runs that reached it and its
 // 95 % confidence interval (common/stats.h; lo = hi = mean for one run):
 // [{scenario, algo, uav, runs: [run, ...],
-//   points: [[iteration, mean, lo, hi, n], ...],
-//   curves: [[[iteration, reward], ...] per run]}]
+//   points: [[iteration, mean, lo, hi, n, episodes], ...],
+//   curves: [[[iteration, reward, episodes], ...] per run]}]
+// episodes: played by the end of the iteration (the runs' mean in points),
+// null where a run recorded no iteration_episodes.
 std::string GroupsJson(const Recorder& r);
 // /api/box: [{run, algo, uav, scenario, rewards: [...]}]
 std::string BoxJson(const Recorder& r);

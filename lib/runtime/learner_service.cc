@@ -803,6 +803,9 @@ Status LearnerService::PublishReport(const IterationReport& r,
                       {{metrics::label::kUav, std::to_string(m + 1)}}));
   }
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kSamplesPerS, r.samples_per_s));
+  GAMATR_RETURN_IF_ERROR(PublishMetric(
+      metrics::kIterationEpisodes,
+      static_cast<double>(r.env_steps) / static_cast<double>(params_.T_max)));
   GAMATR_RETURN_IF_ERROR(
       PublishMetric(metrics::kPolicyVersion, static_cast<double>(r.version)));
   GAMATR_RETURN_IF_ERROR(PublishMetric(metrics::kConnectedSims, r.sims));

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bus/metrics.h"
 #include "common/cli.h"
 #include "common/csv_rows.h"
 #include "common/paths.h"
@@ -506,12 +507,24 @@ void ImitateBuiltin(const Run& run, rl::Learner* learner) {
 // The learning curve: one CSV row per iteration. Resuming appends to the
 // run's CSV after dropping rows past the checkpoint (a run killed between
 // its CSV row and its checkpoint), so no iteration is recorded twice.
+// The last column, iteration_episodes, is the batch's episodes' worth of
+// env-steps (T x envs / T_max); a CSV written before it had the column is
+// continued without it.
 class CurveCsv {
  public:
   CurveCsv(const std::string& path, bool resume, int64_t iteration, int M)
       : path_(path) {
     const bool append = resume && std::filesystem::exists(path);
-    if (append) env_steps_ = TrimCsv(path, iteration);
+    if (append) {
+      env_steps_ = TrimCsv(path, iteration);
+      std::ifstream in(path);
+      std::string header;
+      std::getline(in, header);
+      episodes_column_ =
+          header.size() >= kEpisodesColumn.size() &&
+          header.compare(header.size() - kEpisodesColumn.size(),
+                         kEpisodesColumn.size(), kEpisodesColumn) == 0;
+    }
     out_.open(path, append ? std::ios::app : std::ios::trunc);
     if (!out_) throw Failure{1, path + ": cannot open for writing"};
     if (append) return;
@@ -519,17 +532,19 @@ class CurveCsv {
             "critic_loss";
     for (const char* col : {"reward_uav", "rate_mbps_uav", "kl_uav", "gus_uav"})
       for (int m = 0; m < M; ++m) out_ << "," << col << m + 1;
-    out_ << "\n";
+    out_ << kEpisodesColumn << "\n";
   }
   // env_steps so far, the rows before this run's included.
   int64_t Add(int64_t env_steps) { return env_steps_ += env_steps; }
   void Row(int64_t iteration, int M, double sps, double collect_s,
            double update_s, double critic_loss,
-           const std::vector<std::vector<double>>& per_agent) {
+           const std::vector<std::vector<double>>& per_agent,
+           double iteration_episodes) {
     out_ << iteration << "," << env_steps_ << "," << env_steps_ * M << ","
          << sps << "," << collect_s << "," << update_s << "," << critic_loss;
     for (const auto& col : per_agent)
       for (double v : col) out_ << "," << v;
+    if (episodes_column_) out_ << "," << iteration_episodes;
     out_ << "\n";
     out_.flush();
   }
@@ -537,8 +552,11 @@ class CurveCsv {
 
  private:
   std::string path_;
+  inline static const std::string kEpisodesColumn =
+      std::string(",") + gamatr::bus::metrics::kIterationEpisodes;
   std::ofstream out_;
   int64_t env_steps_ = 0;
+  bool episodes_column_ = true;
 };
 
 // Every training episode's reward per UAV: the envs' rewards summed over
@@ -645,8 +663,10 @@ std::vector<double> Train(const TrainFlags& f, const Run& run,
     for (const auto& a : st.agents) kl[a.agent] = a.kl;
     const std::vector<double> gus = batch.MeanPairedGus();
     PrintIteration(it + 1, sps, last_reward, st.critic_loss, kl, gus);
-    csv->Row(it + 1, M, sps, collect_s, update_s, st.critic_loss,
-             {last_reward, rate, kl, gus});
+    csv->Row(
+        it + 1, M, sps, collect_s, update_s, st.critic_loss,
+        {last_reward, rate, kl, gus},
+        static_cast<double>(env_steps) / static_cast<double>(run.params.T_max));
     if (!f.ckpt_path.empty() && f.ckpt_every > 0 &&
         (it + 1) % f.ckpt_every == 0) {
       Check(learner->Save(f.ckpt_path), 1);
