@@ -11,12 +11,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <thread>
 #include <vector>
 
+#include "bus/metrics.h"
 #include "bus/topics.h"
 #include "bus/transport.h"
 #include "env/env.h"
@@ -264,6 +266,38 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
     EXPECT_EQ(s->worker->stats().episodes, 2);  // 4 windows of half episodes
     EXPECT_EQ(s->worker->stats().aborted, 0);
     EXPECT_EQ(s->worker->stats().applied_versions, Versions(0, 4));
+  }
+}
+
+// Each iteration's iteration_episodes metric is its batch's episodes'
+// worth of env-steps: 10-step windows of 2 envs in 20-step episodes, 1.0.
+TEST(RuntimeTest, EachIterationPublishesTheEpisodesItsBatchPlayed) {
+  Cluster c;
+  bus::LocalTransport watch(c.hub());
+  ASSERT_TRUE(watch.Subscribe(bus::kMetricsTopic).ok());
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(4));
+  c.Join(l.get());
+  ASSERT_TRUE(l->result.ok()) << l->result.message();
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::vector<bus::Incoming> in;
+  ASSERT_TRUE(watch.Receive(&in, 0.1).ok());
+  std::map<int64_t, double> episodes;  // iteration -> value
+  for (const bus::Incoming& m : in) {
+    const auto* metric = dynamic_cast<const msg::Metric*>(m.msg.get());
+    if (!m.valid || metric == nullptr ||
+        metric->name() != bus::metrics::kIterationEpisodes)
+      continue;
+    EXPECT_EQ(metric->source(), bus::metrics::kLearner);
+    episodes[metric->step()] = metric->value();
+  }
+  ASSERT_EQ(episodes.size(), 4u);
+  int64_t it = 1;
+  for (const auto& [step, value] : episodes) {
+    EXPECT_EQ(step, it++);
+    EXPECT_DOUBLE_EQ(value, 1.0);
   }
 }
 
