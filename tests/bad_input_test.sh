@@ -35,6 +35,8 @@ touch "$W/file"
 mkdir -p "$W/dir.csv"
 mkdir -p "$W/badgrid/runs/paper-2x8/matr/s1"
 printf 'iteration,reward_uav1\n1,oops\n' > "$W/badgrid/runs/paper-2x8/matr/s1/train.csv"
+mkdir -p "$W/badepisodes/runs/paper-2x8/matr/s1"
+printf 'iteration,reward_uav1,iteration_episodes\n1,5,nan\n' > "$W/badepisodes/runs/paper-2x8/matr/s1/train.csv"
 
 # name | expected text | tool and arguments ($W, $BIN and ${tiny[@]} expand).
 cases=$(cat <<'CASES'
@@ -124,6 +126,7 @@ monitor db under a file | cannot open database | gamatr-monitor record --db $W/f
 monitor report empty db | no learner curves | gamatr-monitor report --db $W/empty.db --out $W/r
 monitor import no grid | --grid: | gamatr-monitor import --grid $W/nothing --db $W/i.db
 monitor import bad cell | train.csv:2: reward_uav1 'oops' is not a number | gamatr-monitor import --grid $W/badgrid --db $W/i.db
+monitor import bad episodes | train.csv:2: iteration_episodes 'nan' is not a number >= 0 | gamatr-monitor import --grid $W/badepisodes --db $W/e.db
 bus unknown topic | topic: unknown 'nosuchtopic' | gamatr-bus echo nosuchtopic
 bus publish bad text | --text: not a gamatr.msg.TrajectorySegment | gamatr-bus publish trajectory --text 'no such field: 1'
 bus domain | domain | gamatr-bus echo pairing --domain 999 --timeout 1
