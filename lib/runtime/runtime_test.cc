@@ -269,23 +269,35 @@ TEST(RuntimeTest, TwoSimsFormAGroupAndTakeWeightsOnlyAtIterationStarts) {
   }
 }
 
+// Runs SmallRun(iterations) with two sims of 2 envs, listening on `topic`:
+// every message published there.
+std::vector<bus::Incoming> ListenToASmallRun(int iterations,
+                                             const char* topic) {
+  Cluster c;
+  bus::LocalTransport listener(c.hub());
+  EXPECT_TRUE(listener.Subscribe(topic).ok());
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  auto l = c.StartLearner(SmallRun(iterations));
+  c.Join(l.get());
+  EXPECT_TRUE(l->result.ok()) << l->result.message();
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::vector<bus::Incoming> all, in;
+  for (;;) {
+    in.clear();
+    EXPECT_TRUE(listener.Receive(&in, 0.01).ok());
+    if (in.empty()) break;
+    for (auto& m : in) all.push_back(std::move(m));
+  }
+  return all;
+}
+
 // Each iteration's iteration_episodes metric is its batch's episodes'
 // worth of env-steps: 10-step windows of 2 envs in 20-step episodes, 1.0.
 TEST(RuntimeTest, EachIterationPublishesTheEpisodesItsBatchPlayed) {
-  Cluster c;
-  bus::LocalTransport watch(c.hub());
-  ASSERT_TRUE(watch.Subscribe(bus::kMetricsTopic).ok());
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  auto l = c.StartLearner(SmallRun(4));
-  c.Join(l.get());
-  ASSERT_TRUE(l->result.ok()) << l->result.message();
-  c.Stop(a, false);
-  c.Stop(b, false);
-  std::vector<bus::Incoming> in;
-  ASSERT_TRUE(watch.Receive(&in, 0.1).ok());
   std::map<int64_t, double> episodes;  // iteration -> value
-  for (const bus::Incoming& m : in) {
+  for (const bus::Incoming& m : ListenToASmallRun(4, bus::kMetricsTopic)) {
     const auto* metric = dynamic_cast<const msg::Metric*>(m.msg.get());
     if (!m.valid || metric == nullptr ||
         metric->name() != bus::metrics::kIterationEpisodes)
@@ -305,30 +317,14 @@ TEST(RuntimeTest, EachIterationPublishesTheEpisodesItsBatchPlayed) {
 // it publishes one broadcast per step, each naming every env, and none at
 // the position where it has no env.
 TEST(RuntimeTest, ASimBroadcastsOnlyAtPositionsWhereItHasEnvs) {
-  Cluster c;
-  bus::LocalTransport listener(c.hub());
-  ASSERT_TRUE(listener.Subscribe(bus::kPairingTopic).ok());
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  auto l = c.StartLearner(SmallRun(2));
-  c.Join(l.get());
-  ASSERT_TRUE(l->result.ok()) << l->result.message();
-  c.Stop(a, false);
-  c.Stop(b, false);
   int count[2] = {0, 0};
-  std::vector<bus::Incoming> in;
-  for (;;) {
-    in.clear();
-    ASSERT_TRUE(listener.Receive(&in, 0.01).ok());
-    if (in.empty()) break;
-    for (const auto& m : in) {
-      ASSERT_TRUE(m.valid);
-      const auto& pb = static_cast<const msg::PairingBroadcast&>(*m.msg);
-      ASSERT_LT(pb.agent(), 2u);
-      EXPECT_EQ(pb.round(), pb.agent());  // position k = agent k
-      EXPECT_EQ(pb.envs_size(), 2);
-      ++count[pb.agent()];
-    }
+  for (const bus::Incoming& m : ListenToASmallRun(2, bus::kPairingTopic)) {
+    ASSERT_TRUE(m.valid);
+    const auto& pb = static_cast<const msg::PairingBroadcast&>(*m.msg);
+    ASSERT_LT(pb.agent(), 2u);
+    EXPECT_EQ(pb.round(), pb.agent());  // position k = agent k
+    EXPECT_EQ(pb.envs_size(), 2);
+    ++count[pb.agent()];
   }
   // 2 iterations of 10 steps.
   EXPECT_EQ(count[0], 20);
