@@ -40,9 +40,15 @@ wait_for 120 "$log" "^iter 2/$ITER" || fail "no iteration 2"
 sims_before=$(grep '^sim' "$work/run/pids" | sort)
 learner_pid=$(grep '^learner ' "$work/run/pids" | tail -n 1 | cut -d' ' -f2)
 kill -9 "$learner_pid"
-# Killed after "iter 2": the checkpoint of 1 or 2, or of 3 when the kill fell
-# between iteration 3's checkpoint and its log line.
-wait_for 60 "$log" 'resumed from .* at iteration [123],' || fail "learner did not resume from its checkpoint"
+# The last iteration it logged (read before the restart, 1 s later, logs
+# again): it resumes from that one's checkpoint or the one before, or from
+# the next when the kill fell between that checkpoint and its log line.
+last=$(grep -oE "^iter [0-9]+/$ITER" "$log" | tail -n 1 | cut -d' ' -f2 | cut -d/ -f1)
+wait_for 60 "$log" 'resumed from .* at iteration [0-9]+,' || fail "learner did not resume from its checkpoint"
+at=$(grep -oE 'resumed from .* at iteration [0-9]+,' "$log" | tail -n 1 | grep -oE 'iteration [0-9]+' | cut -d' ' -f2)
+((at >= 1 && at >= last - 1 && at <= last + 1)) ||
+  fail "learner resumed at iteration $at; it had logged iteration $last"
+echo "learner killed after iteration $last, resumed at $at"
 from=$(grep -n 'resumed from' "$log" | tail -n 1 | cut -d: -f1)
 for ((i = 0; i < 600; i++)); do
   tail -n +"$from" "$log" | grep -qE 'learner: iteration [0-9]+ .* on 2 worker\(s\)' && break
