@@ -13,7 +13,7 @@ BUILD_PKGS=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev
   nlohmann-json3-dev libyaml-cpp-dev libcli11-dev
-  libsqlite3-dev sqlite3 libxxhash-dev gnuplot-nox chromium libcpp-httplib-dev
+  libsqlite3-dev sqlite3 libzstd-dev libxxhash-dev gnuplot-nox chromium libcpp-httplib-dev
   prometheus-cpp-dev libjs-chart.js prometheus curl jq
   procps iproute2 nftables openssl
   clang libclang-rt-14-dev
@@ -21,7 +21,7 @@ BUILD_PKGS=(
 )
 RUNTIME_PKGS=(
   libtorch1.13 libopenblas0-serial libddsc0debian libprotobuf32 libspdlog1.10 libfmt9
-  libyaml-cpp0.7 libsqlite3-0 libxxhash0 libcpp-httplib0.11 libprometheus-cpp-core1.0 gnuplot-nox cyclonedds-tools procps
+  libyaml-cpp0.7 libsqlite3-0 libzstd1 libxxhash0 libcpp-httplib0.11 libprometheus-cpp-core1.0 gnuplot-nox cyclonedds-tools procps
 )
 
 pkgs=("${BUILD_PKGS[@]}")

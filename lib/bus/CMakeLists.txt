@@ -31,8 +31,16 @@ target_include_directories(gamatr_bus PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(gamatr_bus PUBLIC gamatr_common gamatr_proto
                       CycloneDDS::ddsc spdlog::spdlog PRIVATE gamatr_topics xxhash)
 
+# Bags (bag.h): recordings of the bus in SQLite files, and their recorder
+# and player (bag_io.h).
+add_library(gamatr_bag bag.cc bag_io.cc)
+target_link_libraries(gamatr_bag PUBLIC gamatr_bus PRIVATE SQLite::SQLite3
+                      PkgConfig::ZSTD)
+
 gamatr_test(decode_test SOURCES decode_test.cc dispatch_test.cc metrics_test.cc
             security_test.cc LIBS gamatr_bus)
+gamatr_test(bag_test SOURCES bag_test.cc LIBS gamatr_bag SQLite::SQLite3)
+gamatr_test(bag_io_test SOURCES bag_io_test.cc LIBS gamatr_bag LABELS "bus")
 gamatr_test(bus_test SOURCES bus_test.cc LIBS gamatr_bus LABELS "bus"
             DEFINES GAMATR_BIN_DIR="${GAMATR_BIN_DIR}")
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
