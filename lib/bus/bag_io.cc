@@ -179,7 +179,8 @@ double Percentile(std::vector<double> v, double q) {
 }  // namespace
 
 Status PlayBag(Participant& p, BagReader& bag, const PlayOptions& options,
-               const std::atomic<bool>* stop, PlayStats* stats) {
+               const std::function<bool()>& stopped, PlayStats* stats) {
+  auto stop_now = [&] { return stopped && stopped(); };
   GAMATR_RETURN_IF_ERROR(options.Validate());
   std::set<std::string> play;
   for (const auto& t : bag.topics()) {
@@ -224,7 +225,7 @@ Status PlayBag(Participant& p, BagReader& bag, const PlayOptions& options,
     GAMATR_RETURN_IF_ERROR(bag.ForEach(
         only,
         [&](const BagMessage& m) {
-          if (stop && stop->load()) return false;
+          if (stop_now()) return false;
           if (!play.count(m.topic)) {
             ++stats->not_replayed;
             return true;
@@ -267,7 +268,7 @@ Status PlayBag(Participant& p, BagReader& bag, const PlayOptions& options,
     stats->read.bad_rows += rs.bad_rows;
     stats->read.missing += rs.missing;
     for (auto& pr : rs.problems) stats->read.problems.push_back(pr);
-    if (stop && stop->load()) break;
+    if (stop_now()) break;
   }
   GAMATR_RETURN_IF_ERROR(failed);
   stats->timing_error_median_ns = Percentile(errors, 0.5);

@@ -18,7 +18,7 @@
 #ifndef GAMATR_BUS_BAG_IO_H_
 #define GAMATR_BUS_BAG_IO_H_
 
-#include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -99,9 +99,10 @@ struct PlayStats {
   double timing_error_p99_ns = 0;
 };
 
-// Plays `bag` onto `p`. Stops between rows when *stop becomes true.
+// Plays `bag` onto `p`. Stops between rows once `stopped` (if set) returns
+// true.
 Status PlayBag(Participant& p, BagReader& bag, const PlayOptions& options,
-               const std::atomic<bool>* stop, PlayStats* stats);
+               const std::function<bool()>& stopped, PlayStats* stats);
 
 }  // namespace gamatr::bus
 

@@ -5,6 +5,7 @@
 //                       reader process (the reader is started by the writer)
 //   hello               publish heartbeats until killed (liveliness tests)
 //   garble              garbled samples into the topics a run receives
+//   record / info / play  bags: record topics, describe a bag, play it back
 #include <google/protobuf/text_format.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -22,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "bag_cmd.h"
 #include "bus/bus.h"
 #include "bus/transport.h"
 #include "common/cli.h"
@@ -668,6 +670,58 @@ Command AddPublishMetric(CLI::App& app, CommonFlags& common) {
           }};
 }
 
+Command AddRecord(CLI::App& app, CommonFlags& common) {
+  auto f = std::make_shared<gamatr::tool::RecordFlags>();
+  CLI::App* c = app.add_subcommand(
+      "record", "record topics into a bag (SQLite) until Ctrl-C");
+  c->add_option("--out", f->out, "the bag to create (must not exist)")
+      ->required();
+  c->add_option("--topics", f->topics, "topics to record")->delimiter(',');
+  c->add_flag("--all", f->all, "record every topic of the table");
+  c->add_flag("--split", f->split,
+              "the bag is a directory of parts of at most --max-size MB");
+  c->add_option("--max-size", f->max_size_mb,
+                "MB per part with --split (default 1024)");
+  c->add_option("--compress", f->compress, "payloads: none or zstd");
+  c->add_option("--zstd-level", f->zstd_level, "zstd level 1..19 (3)");
+  c->add_option("--duration", f->duration_s, "stop after S seconds");
+  c->add_flag("--quiet", f->quiet, "no start line");
+  common.Add(c);
+  return {c, [f, &common] {
+            return gamatr::tool::RunRecord(common.Options(), *f, &g_stop);
+          }};
+}
+
+Command AddInfo(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  CLI::App* c = app.add_subcommand("info", "what a bag holds");
+  c->add_option("bag", *path, "a bag file or directory")->required();
+  return {c, [path] { return gamatr::tool::RunInfo(*path); }};
+}
+
+Command AddPlay(CLI::App& app, CommonFlags& common) {
+  auto f = std::make_shared<gamatr::tool::PlayFlags>();
+  CLI::App* c = app.add_subcommand(
+      "play", "republish a bag at its recorded timing (or --rate)");
+  c->add_option("bag", f->bag, "a bag file or directory")->required();
+  c->add_option("--rate", f->rate,
+                "speed: recorded gaps / R; 0 as fast as possible (1)");
+  c->add_option("--topics", f->topics, "topics to play (default: all)")
+      ->delimiter(',');
+  c->add_flag("--loop", f->loop, "play again and again until Ctrl-C");
+  c->add_option("--loops", f->loops, "play N times (1)");
+  c->add_flag("--start-paused", f->start_paused,
+              "wait for Enter on stdin before the first message");
+  c->add_option("--wait-readers", f->wait_readers,
+                "first wait (up to 10 s) for N readers of each topic");
+  c->add_option("--linger", f->linger_s,
+                "stay S seconds after the last message (late joiners)");
+  common.Add(c);
+  return {c, [f, &common] {
+            return gamatr::tool::RunPlay(common.Options(), *f, &g_stop);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -685,7 +739,10 @@ int main(int argc, char** argv) {
                                          AddPing(app, common),
                                          AddThroughput(app, common),
                                          AddHello(app, common),
-                                         AddPublishMetric(app, common)};
+                                         AddPublishMetric(app, common),
+                                         AddRecord(app, common),
+                                         AddInfo(app),
+                                         AddPlay(app, common)};
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
