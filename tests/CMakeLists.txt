@@ -23,6 +23,10 @@ add_test(NAME gamatr_bus_cli
          COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/bus_cli_test.sh)
 set_tests_properties(gamatr_bus_cli PROPERTIES LABELS "cli;bus" TIMEOUT 180)
+add_test(NAME bag_record_play
+         COMMAND ${CMAKE_COMMAND} -E env GAMATR_BIN=${GAMATR_BIN_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/bag_test.sh)
+set_tests_properties(bag_record_play PROPERTIES LABELS "integration;bus" TIMEOUT 300)
 foreach(t one_worker join kill_sim kill_learner bit_exact bit_exact_windows
           bit_exact_groups bit_exact_pipelined kill_sim_windows)
   add_test(NAME runtime_${t}
