@@ -8,6 +8,9 @@
 #   - `info` prints the same counts, the run's scenario, algorithm and seed;
 #   - `play --rate 0` into a fresh monitor on another domain gives the live
 #     monitor's database row for row (runs: all but the receive time);
+#   - `gamatr-learner --replay` retrains from the bag without sims: its
+#     weights equal the live learner's at every iteration; --algo ippo
+#     re-learns from the same data;
 #   - a recorder killed with SIGKILL leaves a bag that opens;
 #   - garbled rows are counted by info and play, which go on; a file that
 #     is not a bag exits 2 naming it.
@@ -90,6 +93,20 @@ a=$(sqlite3 "$work/run/monitor.db" "select run, algo, scenario, seed, config fro
 b=$(sqlite3 "$work/played.db" "select run, algo, scenario, seed, config from runs order by 1" | md5sum)
 [[ $a == "$b" ]] || fail "monitor from the bag: table runs differs from the live one"
 
+# Replay: a fresh learner on the recorded windows makes the live weights,
+# bit for bit, at every iteration; another algorithm re-learns unchecked.
+"$BIN/gamatr-learner" --replay "$work/run.bag" > "$work/replay.out" 2>&1 ||
+  fail "replay exited $?: $(tail -n 3 "$work/replay.out")"
+grep -q "replay: hatrpo on paper-2x8, seed 1: $iters iterations, $iters checked, $iters identical" \
+  "$work/replay.out" || fail "replay: $(tail -n 3 "$work/replay.out")"
+ratio=$(sed -nE 's/.*live run [0-9.]+ s \(([0-9.]+) x\)/\1/p' "$work/replay.out")
+"$BIN/gamatr-learner" --replay "$work/run.bag" --algo ippo --iterations 5 > "$work/replay2.out" 2>&1 ||
+  fail "replay --algo ippo exited $?: $(tail -n 3 "$work/replay2.out")"
+grep -q "replay: ippo on paper-2x8, seed 1: 5 iterations, 0 checked" "$work/replay2.out" ||
+  fail "replay --algo ippo: $(tail -n 3 "$work/replay2.out")"
+out=$("$BIN/gamatr-learner" --replay "$work/killed.bag" 2>&1); code=$?
+((code == 2)) && [[ $out == *"no ASSIGN control"* ]] || fail "replay of a bag without control: exit $code: $out"
+
 kinfo=$("$B" info "$work/killed.bag") || fail "info of the killed recorder's bag: $kinfo"
 echo "$kinfo" | grep -q "not closed" || fail "killed bag: $kinfo"
 kt=$(echo "$kinfo" | awk '$1 == "trajectory" { print $4 }')
@@ -119,4 +136,5 @@ out=$("$B" record --domain "$dom" --topics nosuch --out "$work/x.bag" 2>&1); cod
 size=$(stat -c %s "$work/run.bag")
 echo "bag: $(count trajectory) trajectories, $(count pairing) pairing, $(count weights) weights," \
   "$(count metrics) metrics recorded = the writers'; $size B for $iters iterations;" \
-  "monitor from the bag = live; killed bag opens ($kt trajectories); $bad garbled rows counted"
+  "monitor from the bag = live; replay $iters/$iters iterations bit-identical in $ratio x the live time;" \
+  "killed bag opens ($kt trajectories); $bad garbled rows counted"

@@ -6,9 +6,9 @@ add_library(gamatr_runtime_sim weights.cc run_config.cc trajectory.cc inbox.cc
             sim_worker.cc)
 target_link_libraries(gamatr_runtime_sim PUBLIC gamatr_policy gamatr_bus)
 add_library(gamatr_runtime assembly.cc learner_service.cc progress.cc epoch_file.cc
-            metric_journal.cc)
+            metric_journal.cc replay.cc)
 target_link_libraries(gamatr_runtime PUBLIC gamatr_runtime_sim gamatr_rl
-                      gamatr_bus)
+                      gamatr_bus PRIVATE gamatr_bag)
 target_precompile_headers(gamatr_runtime REUSE_FROM gamatr_rl)
 
 gamatr_test(runtime_test SOURCES trajectory_test.cc inbox_test.cc progress_test.cc

@@ -11,13 +11,14 @@
 #include "config/config.h"
 #include "runtime/learner_service.h"
 #include "runtime/progress.h"
+#include "runtime/replay.h"
 #include "services/common_flags.h"
 
 namespace {
 
 // The flags beyond the service's own options.
 struct LearnerFlags {
-  std::string scenario, algo, config_path, run = "gamatr", csv_path;
+  std::string scenario, algo, config_path, run = "gamatr", csv_path, replay;
   std::vector<std::string> sets;
   uint64_t seed = 1;
 };
@@ -74,6 +75,12 @@ void AddFlags(CLI::App& app, LearnerFlags* f,
                "collect only; the policy stays fixed (benchmarks)");
   app.add_option("--csv", f->csv_path,
                  "append one row per iteration to this CSV");
+  app.add_option("--replay", f->replay,
+                 "retrain from a bag (gamatr-bus record) without sims or "
+                 "bus: the recorded run's config and seed, its windows in "
+                 "order; each iteration's weights checked against the "
+                 "recorded ones (--algo: another algorithm on the same "
+                 "data, not checked; --iterations: stop after N)");
 }
 
 // The service's options from the config file and flags, checked (the
@@ -146,6 +153,58 @@ int RunLearner(const gamatr::runtime::LearnerServiceOptions& opt,
   return s.ok() ? 0 : Fail(s, InputOr1(s));
 }
 
+// --replay: the bag's run retrained here; exits 1 if a checked iteration's
+// weights differ from the recorded ones.
+int RunReplay(const std::string& bag, const std::string& algo,
+              int64_t iterations) {
+  gamatr::runtime::ReplayOptions ro;
+  ro.bag = bag;
+  ro.algo = algo;
+  ro.iterations = iterations;
+  gamatr::runtime::ReplayResult r;
+  int64_t first_diff = -1;
+  const gamatr::Status s = gamatr::runtime::Replay(
+      ro,
+      [&](const gamatr::runtime::ReplayIteration& it) {
+        if (it.verified && !it.identical && first_diff < 0)
+          first_diff = it.iteration;
+        std::printf(
+            "replay: iter %lld version %lld groups %d update %.3f s "
+            "weights %s\n",
+            static_cast<long long>(it.iteration),
+            static_cast<long long>(it.version), it.groups, it.update_seconds,
+            !it.verified   ? "not checked"
+            : it.identical ? "identical"
+                           : "DIFFER");
+      },
+      &r);
+  if (!s.ok()) return Fail(s, InputOr1(s));
+  std::printf(
+      "replay: %s on %s, seed %llu: %lld iterations, %lld checked, %lld "
+      "identical to the recorded weights; %lld starts without a complete "
+      "group, %lld late, %lld stale, %lld bad segments, %lld bad rows\n",
+      r.algo.c_str(), r.scenario.c_str(),
+      static_cast<unsigned long long>(r.seed),
+      static_cast<long long>(r.iterations), static_cast<long long>(r.verified),
+      static_cast<long long>(r.identical),
+      static_cast<long long>(r.skipped_starts),
+      static_cast<long long>(r.late_segments),
+      static_cast<long long>(r.stale_segments),
+      static_cast<long long>(r.bad_segments),
+      static_cast<long long>(r.bad_rows));
+  std::printf("replay: %.2f s for what took the live run %.2f s (%.2f x)\n",
+              r.replay_seconds, r.live_seconds,
+              r.live_seconds > 0 ? r.replay_seconds / r.live_seconds : 0.0);
+  if (first_diff >= 0) {
+    std::fprintf(stderr,
+                 "gamatr-learner: error: replayed weights differ from the "
+                 "recorded ones from iteration %lld on\n",
+                 static_cast<long long>(first_diff));
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -160,6 +219,9 @@ int main(int argc, char** argv) {
     return rc;
   const std::atomic<bool>& stop = gamatr::services::InstallStopSignals();
   try {
+    if (!flags.replay.empty())
+      return RunReplay(flags.replay, flags.algo,
+                       app.count("--iterations") ? opt.iterations : 0);
     const gamatr::Status s = ResolveOptions(app, flags, &opt);
     if (!s.ok()) return Fail(s, 2);
     return RunLearner(opt, bus_flags, flags.csv_path, stop);
