@@ -17,11 +17,11 @@
 // With the recorded algorithm the checksums are equal at every iteration
 // (the update is deterministic for a seed and the same batches). With
 // another algorithm (ReplayOptions::algo) the recorded windows were drawn
-// by the recorded policies, not the replaying learner's: the log-probs in
-// the segments are the behaviour policy's, so the trust-region and PPO
-// ratios start from the recorded policy rather than from the learner's own
-// (an off-policy update without correction). That serves debugging and
-// comparison on the same data; checksums are then not compared.
+// by the recorded policies, not the replaying learner's; the learner takes
+// its old log-probabilities from its own actors (not the segments'), so
+// its ratios start at 1 as if the data were its own: an off-policy update
+// without importance correction. That serves debugging and comparison on
+// the same data; checksums are then not compared.
 // Thread safety: Replay is a function; call it from one thread.
 #ifndef GAMATR_RUNTIME_REPLAY_H_
 #define GAMATR_RUNTIME_REPLAY_H_
