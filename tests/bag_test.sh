@@ -66,7 +66,7 @@ done
 
 info=$("$B" info "$work/run.bag") || fail "info: $info"
 echo "$info" | grep -q "closed cleanly" || fail "info: not clean: $info"
-echo "$info" | grep -q "compression zstd-3" || fail "info: compression: $info"
+echo "$info" | grep -q "compression zstd-1" || fail "info: compression: $info"
 echo "$info" | grep -qE "run: run, scenario paper-2x8, algorithm hatrpo, seed 1" ||
   fail "info: run line: $info"
 for t in pairing trajectory weights metrics; do

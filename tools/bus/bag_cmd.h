@@ -19,7 +19,7 @@ struct RecordFlags {
   double max_size_mb = 0;  // with split: the size of a part
   bool split = false;
   std::string compress = "none";  // none | zstd
-  int zstd_level = 3;
+  int zstd_level = 1;
   double duration_s = 0;  // 0: until SIGINT / SIGTERM
   bool quiet = false;
 };

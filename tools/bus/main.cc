@@ -683,7 +683,7 @@ Command AddRecord(CLI::App& app, CommonFlags& common) {
   c->add_option("--max-size", f->max_size_mb,
                 "MB per part with --split (default 1024)");
   c->add_option("--compress", f->compress, "payloads: none or zstd");
-  c->add_option("--zstd-level", f->zstd_level, "zstd level 1..19 (3)");
+  c->add_option("--zstd-level", f->zstd_level, "zstd level 1..19 (1)");
   c->add_option("--duration", f->duration_s, "stop after S seconds");
   c->add_flag("--quiet", f->quiet, "no start line");
   common.Add(c);
