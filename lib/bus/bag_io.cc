@@ -67,15 +67,21 @@ BagRecorder::~BagRecorder() {
   if (!closed_ && bag_) Close();
 }
 
+// Takes what every reader holds, then writes it ordered by the writers'
+// source times (stable: a writer's samples keep their order), so that the
+// rows of one take follow the order in which they were sent, across topics
+// (on one host the processes share a clock), rather than the order of the
+// readers. All rows of a take get its receive time.
 Status BagRecorder::TakeAll() {
-  Status failed = Status::Ok();
+  take_.clear();
+  const int64_t now = WallNanos();
   for (size_t i = 0; i < readers_.size(); ++i) {
     const std::string& name = names_[i];
     TopicCounts& c = counts_[name];
-    const int64_t now = WallNanos();
     GAMATR_RETURN_IF_ERROR(readers_[i]->TakeEach(
         [&](const RawView& v) {
-          BagMessage m;
+          take_.emplace_back();
+          BagMessage& m = take_.back();
           m.topic = name;
           m.recv_ns = now;
           m.source_ns = v.source_time_ns;
@@ -93,12 +99,15 @@ Status BagRecorder::TakeAll() {
           } else {
             ++c.notifications;
           }
-          Status s = bag_->Write(m);
-          if (!s.ok() && failed.ok()) failed = s;
         },
         0));
-    GAMATR_RETURN_IF_ERROR(failed);
   }
+  std::stable_sort(take_.begin(), take_.end(),
+                   [](const BagMessage& a, const BagMessage& b) {
+                     return a.source_ns < b.source_ns;
+                   });
+  for (const BagMessage& m : take_) GAMATR_RETURN_IF_ERROR(bag_->Write(m));
+  take_.clear();
   return Status::Ok();
 }
 

@@ -69,6 +69,7 @@ class BagRecorder {
   Entity waitset_;
   std::unique_ptr<BagWriter> bag_;
   std::map<std::string, TopicCounts> counts_;
+  std::vector<BagMessage> take_;  // one take's rows, reused
   bool closed_ = false;
 };
 
