@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # gamatr-bus record | info | play on a whole launcher run (hatrpo, paper-2x8,
-# 2 workers x 2 sims, 20 iterations of 10 steps, small nets):
+# 2 workers x 2 sims, 30 iterations of 10 steps, episodes of 50 steps,
+# small nets):
 #   - `record --all --compress zstd` holds every sample the protocol says
 #     the writers wrote: pairing W x M x steps, trajectory W x M x
 #     iterations, weights M x (iterations + 1), metrics as many as the live
@@ -29,7 +30,7 @@ trap cleanup EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 dom=$(( 20 + ($$ + 31) % 180 ))
 pre="g$dom"
-iters=20 W=2 M=2 steps=10
+iters=30 W=2 M=2 steps=10
 
 "$B" record --domain "$dom" --prefix "$pre" --all --compress zstd \
   --out "$work/run.bag" > "$work/record.out" 2>&1 &
@@ -41,7 +42,7 @@ killed=$!; pids+=("$killed")
 sleep 1
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers $W --envs 2 \
   --iterations $iters --max-restarts 0 --domain "$dom" --http-port 0 --run-dir "$work/run" \
-  --set T_max=100 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
+  --set T_max=50 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
   > "$work/launch.out" 2>&1 &
 launch=$!; pids+=("$launch")
 deadline=$((SECONDS + 240))
@@ -84,6 +85,10 @@ sleep 2
 sleep 1
 kill -INT "$mon"; wait "$mon"
 grep -q "played: metrics samples=$(count metrics) " "$work/play.out" || fail "play: $(cat "$work/play.out")"
+for t in episodes traces; do
+  n=$(sqlite3 "$work/run/monitor.db" "select count(*) from $t")
+  ((n > 0)) || fail "the live monitor recorded no $t: nothing to compare"
+done
 for t in metrics episodes traces; do
   a=$(sqlite3 "$work/run/monitor.db" "select * from $t order by 1, 2, 3, 4, 5" | md5sum)
   b=$(sqlite3 "$work/played.db" "select * from $t order by 1, 2, 3, 4, 5" | md5sum)
