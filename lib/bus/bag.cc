@@ -571,8 +571,8 @@ Status BagReader::ForEach(const std::vector<std::string>& only,
           ok = n == static_cast<size_t>(size);
           if (ok && n) m.payload.assign(static_cast<const char*>(blob), n);
         } else {
-          const unsigned long long want = ZSTD_getFrameContentSize(blob, n);
-          ok = blob && want == static_cast<unsigned long long>(size);
+          ok = blob != nullptr && ZSTD_getFrameContentSize(blob, n) ==
+                                      static_cast<unsigned long long>(size);
           if (ok) {
             m.payload.resize(static_cast<size_t>(size));
             const size_t got =

@@ -92,8 +92,9 @@ Status BagRecorder::TakeAll() {
             m.schema = v.schema;
             m.version = v.version;
             m.hash = v.hash;
-            m.payload.assign(reinterpret_cast<const char*>(v.payload),
-                             v.payload_size);
+            if (v.payload_size)
+              m.payload.assign(reinterpret_cast<const char*>(v.payload),
+                               v.payload_size);
             ++c.samples;
             c.bytes += static_cast<int64_t>(v.payload_size);
           } else {

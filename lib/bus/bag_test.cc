@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -82,19 +83,33 @@ std::vector<BagMessage> ReadAll(const std::string& path, BagReadStats* st,
 
 // Writes `want` into a new bag at `path`.
 void WriteBag(const std::string& path, const BagOptions& o,
-              const std::vector<BagMessage>& want, bool close = true) {
+              const std::vector<BagMessage>& want) {
   std::unique_ptr<BagWriter> w;
   ASSERT_TRUE(BagWriter::Create(path, o, Topics({"metrics", "trajectory"}),
                                 {{"scenario", "paper-2x8"}}, &w)
                   .ok());
   for (const auto& m : want) ASSERT_TRUE(w->Write(m).ok());
-  if (close) {
-    ASSERT_TRUE(w->Close().ok());
-  } else {
-    ASSERT_TRUE(w->Flush().ok());
-    // Leave the file as a killed recorder would: committed, never closed.
-    w.release();  // NOLINT: the handle is leaked on purpose
+  ASSERT_TRUE(w->Close().ok());
+}
+
+// Writes `want` in a child process that then dies as a killed recorder
+// would: committed, never closed.
+void WriteBagAndDie(const std::string& path,
+                    const std::vector<BagMessage>& want) {
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::unique_ptr<BagWriter> w;
+    bool ok = BagWriter::Create(path, BagOptions{},
+                                Topics({"metrics", "trajectory"}), {}, &w)
+                  .ok();
+    for (const auto& m : want) ok = ok && w->Write(m).ok();
+    ok = ok && w->Flush().ok();
+    ::_exit(ok ? 0 : 1);  // no destructor, no close
   }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
 }
 
 TEST(BagTest, RoundTripsEveryFieldWithAndWithoutZstd) {
@@ -176,7 +191,7 @@ TEST(BagTest, AnUnclosedBagOpensWithItsCommittedRows) {
   const std::string path = TempPath("killed.bag");
   std::vector<BagMessage> want;
   for (int i = 0; i < 50; ++i) want.push_back(Message("metrics", i, 80, false));
-  WriteBag(path, BagOptions{}, want, /*close=*/false);
+  WriteBagAndDie(path, want);
   BagReadStats st;
   const auto got = ReadAll(path, &st);
   EXPECT_EQ(got.size(), want.size());
