@@ -154,12 +154,34 @@ monitor http port range | --http-port: Value 70000 not in range 0 to 65535 | gam
 sim domain env | --domain: Value abc not in range 0 to 230 | GAMATR_DOMAIN=abc gamatr-sim --envs 2
 bus domain env | --domain: Value 400 not in range 0 to 230 | GAMATR_DOMAIN=400 gamatr-bus echo pairing --timeout 1
 experiment grid file integer | grid.txt: episodes: expected an integer, got '12x' | gamatr-experiment report $W/intgrid
+bag info text file | binary.yaml: not a bag (not an SQLite file) | gamatr-bus info $W/binary.yaml
+bag info other database | other.db: not a bag (no metadata table | gamatr-bus info $W/other.db
+bag info missing | nothing.bag: no such bag | gamatr-bus info $W/nothing.bag
+bag info empty dir | not a bag (a directory with no .db3 part files) | gamatr-bus info $W/dir.csv
+bag play text file | not a bag (not an SQLite file) | gamatr-bus play $W/binary.yaml --rate 0
+bag play rate | --rate / --loops / --wait-readers: rate: must be >= 0 | gamatr-bus play $W/empty.bag --rate -1
+bag play topic not recorded | topics: 'trace' is not in the bag | gamatr-bus play $W/empty.bag --topics trace --rate 0
+bag record no topics | --topics / --all: give exactly one | gamatr-bus record --out $W/r.bag
+bag record unknown topic | --topics: unknown topic 'nosuch' | gamatr-bus record --out $W/r.bag --topics nosuch
+bag record exists | bag: $W/file exists already | gamatr-bus record --out $W/file --all --duration 1
+bag record compress | --compress: 'lz4' (zstd or none) | gamatr-bus record --out $W/r.bag --all --compress lz4
+bag record level | zstd_level: must be in 0..19 (got 42) | gamatr-bus record --out $W/r.bag --all --compress zstd --zstd-level 42
+bag record max size | --max-size: needs --split | gamatr-bus record --out $W/r.bag --all --max-size 10
+bag record small part | max_bytes: must be 0 (one file) or >= 1 MiB | gamatr-bus record --out $W/r.bag --all --split --max-size 0.5
+learner replay missing | nothing.bag: no such bag | gamatr-learner --replay $W/nothing.bag
+learner replay not a bag | not a bag (not an SQLite file) | gamatr-learner --replay $W/binary.yaml
+learner replay no control | replay: the bag has no ASSIGN control | gamatr-learner --replay $W/empty.bag
+learner replay algo | algo: | gamatr-learner --replay $W/empty.bag --algo nosuch
 CASES
 )
 mkdir -p "$W/intgrid"; printf 'scenarios=paper-2x8\nalgos=hatrpo\nseeds=1\nepisodes=12x\n' > "$W/intgrid/grid.txt"
 head -c 3000 /dev/urandom > "$W/bingrid.txt"; mkdir -p "$W/bingrid"; cp "$W/bingrid.txt" "$W/bingrid/grid.txt"
 cp "$W/truncated.pt" "$W/truncated-copy.pt"; cp "$W/3x9.pt" "$W/3x9-copy.pt"
 : > "$W/empty.db"
+sqlite3 "$W/other.db" "create table t(x)"
+# A bag with metrics only, no rows (a recorder that saw nothing).
+GAMATR_BIN=$BIN "$BIN/gamatr-bus" record --out "$W/empty.bag" --topics metrics --duration 0.2 \
+  --domain 229 --prefix badinput$$ --quiet > /dev/null 2>&1 || echo "fixture: empty bag failed"
 
 pass=0 fails=0 n=0
 while IFS= read -r line; do

@@ -178,7 +178,9 @@ int RunReplay(const std::string& bag, const std::string& algo,
                            : "DIFFER");
       },
       &r);
-  if (!s.ok()) return Fail(s, InputOr1(s));
+  if (!s.ok())
+    return Fail(s,
+                s.code() == gamatr::Status::Code::kNotFound ? 2 : InputOr1(s));
   std::printf(
       "replay: %s on %s, seed %llu: %lld iterations, %lld checked, %lld "
       "identical to the recorded weights; %lld starts without a complete "

@@ -244,9 +244,10 @@ int RunPlay(const bus::BusOptions& bus_options, const PlayFlags& f,
     std::getline(std::cin, line);
   }
   bus::PlayStats ps;
-  Check(bus::PlayBag(
-            p, *r, po, [stop] { return *stop != 0; }, &ps),
-        1);
+  const Status played = bus::PlayBag(
+      p, *r, po, [stop] { return *stop != 0; }, &ps);
+  // Topics the bag lacks are the caller's input; a bus failure is not.
+  Check(played, played.code() == Status::Code::kInvalidArgument ? 2 : 1);
   for (const auto& [topic, c] : ps.published)
     std::printf("played: %s samples=%" PRId64 " notifications=%" PRId64
                 " bytes=%" PRId64 "\n",
