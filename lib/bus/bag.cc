@@ -155,6 +155,7 @@ struct BagWriter::Db {
   Statement insert, set_meta;
   std::string file;
   int64_t stored = 0;  // bytes of payload and row overhead in this part
+  int64_t rows = 0;    // rows written to this part
   ~Db() {
     sqlite3_finalize(insert.s);
     insert.s = nullptr;
@@ -284,14 +285,11 @@ Status BagWriter::SetMetadata(const std::string& key,
 // Commits the rows written since the last commit together with the
 // part's row count, and opens the next transaction.
 Status BagWriter::Commit() {
-  Statement count;
-  GAMATR_RETURN_IF_ERROR(
-      Prepare(db_->db,
-              "INSERT OR REPLACE INTO metadata(key, value) "
-              "VALUES('messages', (SELECT count(*) FROM messages))",
-              &count, "bag: count"));
-  if (sqlite3_step(count.s) != SQLITE_DONE)
-    return SqlError(db_->db, "bag: count");
+  sqlite3_reset(db_->set_meta.s);
+  BindText(db_->set_meta.s, 1, "messages");
+  BindText(db_->set_meta.s, 2, std::to_string(db_->rows));
+  if (sqlite3_step(db_->set_meta.s) != SQLITE_DONE)
+    return SqlError(db_->db, "bag: metadata messages");
   GAMATR_RETURN_IF_ERROR(Exec(db_->db, "COMMIT; BEGIN", "bag: commit"));
   part_rows_ = 0;
   last_commit_ns_ = MonotonicNanos();
@@ -351,6 +349,7 @@ Status BagWriter::Write(const BagMessage& m) {
   sqlite3_clear_bindings(s);
   ++messages_;
   ++part_rows_;
+  ++db_->rows;
   payload_bytes_ += static_cast<int64_t>(m.payload.size());
   stored_bytes_ += static_cast<int64_t>(stored);
   db_->stored += static_cast<int64_t>(stored + m.key.size() + 64);
