@@ -123,6 +123,10 @@ Status BagOptions::Validate() const {
                                    std::to_string(zstd_level) + ")");
   if (compress_min_bytes < 0)
     return Status::InvalidArgument("compress_min_bytes: must be >= 0");
+  if (compress_probe < 1)
+    return Status::InvalidArgument("compress_probe: must be >= 1");
+  if (!(compress_max_ratio > 0 && compress_max_ratio <= 1))
+    return Status::InvalidArgument("compress_max_ratio: must be in (0, 1]");
   if (max_bytes != 0 && max_bytes < (int64_t{1} << 20))
     return Status::InvalidArgument(
         "max_bytes: must be 0 (one file) or >= 1 MiB (got " +
@@ -201,6 +205,7 @@ Status BagWriter::Create(const std::string& path, const BagOptions& options,
 
 BagWriter::~BagWriter() {
   if (!closed_ && db_) ClosePart(false);
+  ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(cctx_));
 }
 
 Status BagWriter::OpenPart() {
@@ -315,17 +320,26 @@ Status BagWriter::Write(const BagMessage& m) {
   const char* bytes = m.payload.data();
   size_t stored = m.payload.size();
   int codec = 0;
-  if (data && options_.zstd_level > 0 &&
+  CompressionTally& tally = tallies_[it->second];
+  if (data && options_.zstd_level > 0 && !tally.off &&
       m.payload.size() >= static_cast<size_t>(options_.compress_min_bytes)) {
+    if (!cctx_) cctx_ = ZSTD_createCCtx();
     scratch_.resize(ZSTD_compressBound(m.payload.size()));
-    const size_t n =
-        ZSTD_compress(scratch_.data(), scratch_.size(), m.payload.data(),
-                      m.payload.size(), options_.zstd_level);
+    const size_t n = ZSTD_compressCCtx(
+        static_cast<ZSTD_CCtx*>(cctx_), scratch_.data(), scratch_.size(),
+        m.payload.data(), m.payload.size(), options_.zstd_level);
     if (!ZSTD_isError(n) && n < m.payload.size()) {
       bytes = scratch_.data();
       stored = n;
       codec = 1;
     }
+    // A topic whose payloads hardly shrink is stored as it is from now on.
+    tally.in += static_cast<int64_t>(m.payload.size());
+    tally.out += static_cast<int64_t>(stored);
+    if (++tally.tried >= options_.compress_probe &&
+        static_cast<double>(tally.out) >
+            options_.compress_max_ratio * static_cast<double>(tally.in))
+      tally.off = true;
   }
   sqlite3_stmt* s = db_->insert.s;
   sqlite3_reset(s);
@@ -513,6 +527,8 @@ Status BagReader::ForEach(const std::vector<std::string>& only,
                           const std::function<bool(const BagMessage&)>& visit,
                           BagReadStats* stats) {
   const std::set<std::string> wanted(only.begin(), only.end());
+  std::unique_ptr<ZSTD_DCtx, size_t (*)(ZSTD_DCtx*)> dctx(ZSTD_createDCtx(),
+                                                          ZSTD_freeDCtx);
   std::string buffer;
   for (const std::string& file : files_) {
     ReadDb d;
@@ -574,8 +590,8 @@ Status BagReader::ForEach(const std::vector<std::string>& only,
                                       static_cast<unsigned long long>(size);
           if (ok) {
             m.payload.resize(static_cast<size_t>(size));
-            const size_t got =
-                ZSTD_decompress(m.payload.data(), m.payload.size(), blob, n);
+            const size_t got = ZSTD_decompressDCtx(dctx.get(), m.payload.data(),
+                                                   m.payload.size(), blob, n);
             ok = !ZSTD_isError(got) && got == static_cast<size_t>(size);
           }
         }

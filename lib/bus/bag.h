@@ -75,6 +75,12 @@ struct BagOptions {
   int zstd_level = 0;
   // Payloads shorter than this are stored as they are (default 64 B).
   int compress_min_bytes = 64;
+  // A topic whose first compress_probe compressed payloads (default 16)
+  // keep more than compress_max_ratio of their bytes (default 0.9) is
+  // stored as it is from then on: float32 policy weights shrink to about
+  // 0.93 for most of the compression time.
+  int compress_probe = 16;
+  double compress_max_ratio = 0.9;
   // Start a new part file when the current one reaches this size; 0 (the
   // default) for a single file. At least 1 MiB when set.
   int64_t max_bytes = 0;
@@ -132,6 +138,13 @@ class BagWriter {
   int64_t messages_ = 0, payload_bytes_ = 0, stored_bytes_ = 0;
   int64_t part_rows_ = 0;  // rows since the last commit
   int64_t last_commit_ns_ = 0;
+  // Compression so far per topic id (options_.compress_max_ratio).
+  struct CompressionTally {
+    int64_t tried = 0, in = 0, out = 0;
+    bool off = false;
+  };
+  std::map<int, CompressionTally> tallies_;
+  void* cctx_ = nullptr;  // ZSTD_CCtx, reused
   std::string scratch_;
   bool closed_ = false;
 };

@@ -157,6 +157,43 @@ TEST(BagTest, RoundTripsEveryFieldWithAndWithoutZstd) {
   }
 }
 
+TEST(BagTest, ATopicThatHardlyCompressesIsStoredAsItIs) {
+  const std::string path = TempPath("ratio.bag");
+  BagOptions o;
+  o.zstd_level = 1;
+  std::vector<BagMessage> want;
+  for (int i = 0; i < 60; ++i) {
+    // trajectory: compressible; metrics: 95 % random bytes (about 0.95).
+    BagMessage m = Message(i % 2 ? "metrics" : "trajectory", i, 4000, i % 2);
+    if (i % 2) std::fill(m.payload.begin(), m.payload.begin() + 200, '\0');
+    want.push_back(m);
+  }
+  WriteBag(path, o, want);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  auto count = [&](const char* sql) {
+    sqlite3_stmt* st = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &st, nullptr), SQLITE_OK);
+    EXPECT_EQ(sqlite3_step(st), SQLITE_ROW);
+    const int n = sqlite3_column_int(st, 0);
+    sqlite3_finalize(st);
+    return n;
+  };
+  // The first 16 metrics payloads were compressed (to about 0.95), the
+  // rest stored as they are; every trajectory payload is compressed.
+  EXPECT_EQ(count("SELECT sum(codec) FROM messages m JOIN topics t ON "
+                  "t.id = m.topic_id WHERE t.name = 'metrics'"),
+            16);
+  EXPECT_EQ(count("SELECT sum(codec) FROM messages m JOIN topics t ON "
+                  "t.id = m.topic_id WHERE t.name = 'trajectory'"),
+            30);
+  sqlite3_close(db);
+  BagReadStats st;
+  const auto got = ReadAll(path, &st);
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < got.size(); ++i) ExpectSame(got[i], want[i]);
+}
+
 TEST(BagTest, ReadsOnlyTheTopicsAsked) {
   const std::string path = TempPath("only.bag");
   std::vector<BagMessage> want;
