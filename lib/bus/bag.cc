@@ -125,6 +125,8 @@ Status BagOptions::Validate() const {
     return Status::InvalidArgument("compress_min_bytes: must be >= 0");
   if (compress_probe < 1)
     return Status::InvalidArgument("compress_probe: must be >= 1");
+  if (compress_retry < 1)
+    return Status::InvalidArgument("compress_retry: must be >= 1");
   if (!(compress_max_ratio > 0 && compress_max_ratio <= 1))
     return Status::InvalidArgument("compress_max_ratio: must be in (0, 1]");
   if (max_bytes != 0 && max_bytes < (int64_t{1} << 20))
@@ -321,8 +323,14 @@ Status BagWriter::Write(const BagMessage& m) {
   size_t stored = m.payload.size();
   int codec = 0;
   CompressionTally& tally = tallies_[it->second];
-  if (data && options_.zstd_level > 0 && !tally.off &&
-      m.payload.size() >= static_cast<size_t>(options_.compress_min_bytes)) {
+  const bool eligible =
+      data && options_.zstd_level > 0 &&
+      m.payload.size() >= static_cast<size_t>(options_.compress_min_bytes);
+  // A topic off compression is tried again after compress_retry payloads.
+  if (eligible && tally.off && ++tally.skipped >= options_.compress_retry) {
+    tally = CompressionTally{};
+  }
+  if (eligible && !tally.off) {
     if (!cctx_) cctx_ = ZSTD_createCCtx();
     scratch_.resize(ZSTD_compressBound(m.payload.size()));
     const size_t n = ZSTD_compressCCtx(
@@ -333,13 +341,17 @@ Status BagWriter::Write(const BagMessage& m) {
       stored = n;
       codec = 1;
     }
-    // A topic whose payloads hardly shrink is stored as it is from now on.
+    // Every compress_probe payloads: a topic whose payloads hardly shrank
+    // is stored as it is for the next compress_retry ones.
     tally.in += static_cast<int64_t>(m.payload.size());
     tally.out += static_cast<int64_t>(stored);
-    if (++tally.tried >= options_.compress_probe &&
-        static_cast<double>(tally.out) >
-            options_.compress_max_ratio * static_cast<double>(tally.in))
-      tally.off = true;
+    if (++tally.tried >= options_.compress_probe) {
+      const bool off =
+          static_cast<double>(tally.out) >
+          options_.compress_max_ratio * static_cast<double>(tally.in);
+      tally = CompressionTally{};
+      tally.off = off;
+    }
   }
   sqlite3_stmt* s = db_->insert.s;
   sqlite3_reset(s);

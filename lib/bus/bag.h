@@ -75,12 +75,15 @@ struct BagOptions {
   int zstd_level = 0;
   // Payloads shorter than this are stored as they are (default 64 B).
   int compress_min_bytes = 64;
-  // A topic whose first compress_probe compressed payloads (default 16)
-  // keep more than compress_max_ratio of their bytes (default 0.9) is
-  // stored as it is from then on: float32 policy weights shrink to about
-  // 0.93 for most of the compression time.
+  // Compression is judged per topic over windows of compress_probe
+  // payloads (default 16): a window that kept more than compress_max_ratio
+  // of its bytes (default 0.9) turns the topic's compression off for the
+  // next compress_retry payloads (default 256), then it is tried again.
+  // float32 policy weights shrink to about 0.93 for most of the
+  // compression time; pairing broadcasts and trajectories to 0.56-0.67.
   int compress_probe = 16;
   double compress_max_ratio = 0.9;
+  int compress_retry = 256;
   // Start a new part file when the current one reaches this size; 0 (the
   // default) for a single file. At least 1 MiB when set.
   int64_t max_bytes = 0;
@@ -140,7 +143,8 @@ class BagWriter {
   int64_t last_commit_ns_ = 0;
   // Compression so far per topic id (options_.compress_max_ratio).
   struct CompressionTally {
-    int64_t tried = 0, in = 0, out = 0;
+    int64_t tried = 0, in = 0, out = 0;  // the current window
+    int64_t skipped = 0;                 // payloads stored while off
     bool off = false;
   };
   std::map<int, CompressionTally> tallies_;

@@ -162,6 +162,7 @@ TEST(BagTest, ATopicThatHardlyCompressesIsStoredAsItIs) {
   BagOptions o;
   o.zstd_level = 1;
   std::vector<BagMessage> want;
+  o.compress_retry = 10;
   for (int i = 0; i < 60; ++i) {
     // trajectory: compressible; metrics: 95 % random bytes (about 0.95).
     BagMessage m = Message(i % 2 ? "metrics" : "trajectory", i, 4000, i % 2);
@@ -179,11 +180,13 @@ TEST(BagTest, ATopicThatHardlyCompressesIsStoredAsItIs) {
     sqlite3_finalize(st);
     return n;
   };
-  // The first 16 metrics payloads were compressed (to about 0.95), the
-  // rest stored as they are; every trajectory payload is compressed.
+  // Of the 30 metrics payloads (about 0.95 each), the first 16 were
+  // compressed, the next 9 stored as they are, and from the 10th payload
+  // off compression on (the 26th) compressed again; every trajectory
+  // payload is compressed.
   EXPECT_EQ(count("SELECT sum(codec) FROM messages m JOIN topics t ON "
                   "t.id = m.topic_id WHERE t.name = 'metrics'"),
-            16);
+            21);
   EXPECT_EQ(count("SELECT sum(codec) FROM messages m JOIN topics t ON "
                   "t.id = m.topic_id WHERE t.name = 'trajectory'"),
             30);
