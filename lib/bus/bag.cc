@@ -593,6 +593,7 @@ Status BagReader::ForEach(const std::vector<std::string>& only,
         m.hash = static_cast<uint64_t>(sqlite3_column_int64(st.s, 9));
         const void* blob = sqlite3_column_blob(st.s, 12);
         const size_t n = static_cast<size_t>(sqlite3_column_bytes(st.s, 12));
+        m.stored_bytes = static_cast<int64_t>(n);
         bool ok = true;
         if (codec == 0) {
           ok = n == static_cast<size_t>(size);

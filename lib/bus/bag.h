@@ -61,6 +61,9 @@ struct BagMessage {
   uint32_t version = 0;
   uint64_t hash = 0;
   std::string payload;
+  // Read from a bag: the bytes the row stores for the payload (compressed
+  // or not). Ignored by BagWriter::Write.
+  int64_t stored_bytes = 0;
 };
 
 // A topic as recorded.

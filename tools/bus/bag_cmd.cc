@@ -124,7 +124,7 @@ int RunInfo(const std::string& path) {
     return it == meta.end() ? std::string("?") : it->second;
   };
   struct PerTopic {
-    int64_t samples = 0, notifications = 0, bytes = 0;
+    int64_t samples = 0, notifications = 0, bytes = 0, stored = 0;
     std::set<uint64_t> writers;
     std::set<std::string> schemas;
   };
@@ -148,6 +148,7 @@ int RunInfo(const std::string& path) {
         }
         ++t.samples;
         t.bytes += static_cast<int64_t>(m.payload.size());
+        t.stored += m.stored_bytes;
         t.schemas.insert(m.schema);
         if (m.topic == bus::kControlTopic &&
             m.schema == msg::Control::descriptor()->full_name()) {
@@ -197,16 +198,19 @@ int RunInfo(const std::string& path) {
   } else {
     std::printf("duration: 0 s (no messages)\n");
   }
-  std::printf("messages: %" PRId64 ", payload %s\n", rows,
-              Mb(static_cast<double>(bytes)).c_str());
-  std::printf("%-12s %-10s %-28s %10s %8s %12s %7s\n", "topic", "qos", "schema",
-              "samples", "notices", "bytes", "writers");
+  int64_t stored = 0;
+  for (const auto& [n, t] : per) stored += t.stored;
+  std::printf("messages: %" PRId64 ", payload %s, stored %s\n", rows,
+              Mb(static_cast<double>(bytes)).c_str(),
+              Mb(static_cast<double>(stored)).c_str());
+  std::printf("%-12s %-10s %-28s %10s %8s %12s %12s %7s\n", "topic", "qos",
+              "schema", "samples", "notices", "bytes", "stored", "writers");
   for (const auto& t : r->topics()) {
     const PerTopic& c = per[t.name];
     std::printf("%-12s %-10s %-28s %10" PRId64 " %8" PRId64 " %12" PRId64
-                " %7zu\n",
+                " %12" PRId64 " %7zu\n",
                 t.name.c_str(), t.qos.c_str(), t.schema.c_str(), c.samples,
-                c.notifications, c.bytes, c.writers.size());
+                c.notifications, c.bytes, c.stored, c.writers.size());
     for (const auto& s : c.schemas)
       if (s != t.schema)
         std::printf("  (also samples of schema '%s': rejected on receipt)\n",
