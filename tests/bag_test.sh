@@ -7,8 +7,9 @@
 #     iterations, weights M x (iterations + 1), metrics as many as the live
 #     monitor recorded;
 #   - `info` prints the same counts, the run's scenario, algorithm and seed;
-#   - `play --rate 0` into a fresh monitor on another domain gives the live
-#     monitor's database row for row (runs: all but the receive time);
+#   - `play --rate 0` of the topics the monitor reads, into a fresh monitor
+#     on another domain, gives the live monitor's database row for row
+#     (runs: all but the receive time);
 #   - `gamatr-learner --replay` retrains from the bag without sims: its
 #     weights equal the live learner's at every iteration; --algo ippo
 #     re-learns from the same data;
@@ -37,9 +38,17 @@ iters=30 W=2 M=2 steps=10
 rec=$!; pids+=("$rec")
 # A second recorder, killed mid-run.
 "$B" record --domain "$dom" --prefix "$pre" --topics metrics,trajectory \
-  --out "$work/killed.bag" > /dev/null 2>&1 &
+  --out "$work/killed.bag" > "$work/killed.out" 2>&1 &
 killed=$!; pids+=("$killed")
-sleep 1
+# The latched control topic keeps the last START_ITERATION only: both
+# recorders' readers must exist before the learner starts (on a loaded
+# machine a recorder takes more than a second to get there).
+deadline=$((SECONDS + 60))
+until grep -q "Ctrl-C stops" "$work/record.out" && grep -q "Ctrl-C stops" "$work/killed.out"; do
+  ((SECONDS < deadline)) || fail "the recorders did not start: $(cat "$work/record.out" "$work/killed.out")"
+  kill -0 "$rec" && kill -0 "$killed" || fail "a recorder exited: $(cat "$work/record.out" "$work/killed.out")"
+  sleep 0.1
+done
 GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers $W --envs 2 \
   --iterations $iters --max-restarts 0 --domain "$dom" --http-port 0 --run-dir "$work/run" \
   --set T_max=50 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
@@ -79,9 +88,14 @@ pdom=$(( dom + 1 > 200 ? 20 : dom + 1 ))
 "$BIN/gamatr-monitor" record --domain "$pdom" --prefix "p$pdom" --db "$work/played.db" \
   --http-port 0 > "$work/monitor.out" 2>&1 &
 mon=$!; pids+=("$mon")
-sleep 2
-"$B" play "$work/run.bag" --domain "$pdom" --prefix "p$pdom" --rate 0 > "$work/play.out" 2>&1 ||
-  fail "play: $(cat "$work/play.out")"
+deadline=$((SECONDS + 60))
+until grep -q "recording into" "$work/monitor.out"; do
+  ((SECONDS < deadline)) && kill -0 "$mon" || fail "the monitor did not start: $(cat "$work/monitor.out")"
+  sleep 0.1
+done
+# The topics the monitor reads, each played once its reader is matched.
+"$B" play "$work/run.bag" --domain "$pdom" --prefix "p$pdom" --rate 0 --topics metrics,trace,hello \
+  --wait-readers 1 > "$work/play.out" 2>&1 || fail "play: $(cat "$work/play.out")"
 sleep 1
 kill -INT "$mon"; wait "$mon"
 grep -q "played: metrics samples=$(count metrics) " "$work/play.out" || fail "play: $(cat "$work/play.out")"

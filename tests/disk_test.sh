@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # A full or read-only disk: the learner's checkpoint directory (checkpoint
 # and metrics journal) and the monitor's database directory are each a
-# small tmpfs. A run of one learner (--write-errors continue), a monitor
-# and one worker of 2 sims (loopback DDS) takes FILLS (10) episodes of
-# disk trouble, paced by its iterations: both file systems filled to the
-# last byte (dd), or, every fifth time, the checkpoint's remounted
-# read-only (the monitor's database stays open for writing, which a
-# read-only remount refuses, so it is filled); then freed again. Checks:
+# small tmpfs (64 MB: the run's database, up to 11 MB and a 5 MB WAL at
+# 1500 iterations, and its checkpoint files fit with room, so only the
+# test's fills make them full). A run of one learner (--write-errors
+# continue), a monitor and one worker of 2 sims (loopback DDS) takes FILLS
+# (10) episodes of disk trouble, paced by its iterations: both file
+# systems filled to the last byte (dd), or, every fifth time, the
+# checkpoint's remounted read-only (the monitor's database stays open for
+# writing, which a read-only remount refuses, so it is filled); then freed
+# again. Checks:
 #   - each episode makes the learner's checkpoint or journal writes fail
 #     and the monitor's database writes fail (their logs), and both say
 #     when their writes succeed again; the learner trains on meanwhile;
@@ -37,11 +40,11 @@ fail() {
   exit 1
 }
 mkdir -p "$ck" "$db"
-if [[ $(id -u) != 0 ]] || ! mount -t tmpfs -o size=16m gamatr-ck "$ck" 2>/dev/null; then
+if [[ $(id -u) != 0 ]] || ! mount -t tmpfs -o size=64m gamatr-ck "$ck" 2>/dev/null; then
   echo "SKIP: needs root (mount -t tmpfs)"
   exit 77
 fi
-mount -t tmpfs -o size=16m gamatr-db "$db" || fail "mount the database tmpfs"
+mount -t tmpfs -o size=64m gamatr-db "$db" || fail "mount the database tmpfs"
 
 export GAMATR_DOMAIN=$(( 40 + $$ % 150 )) GAMATR_PREFIX="disk$$" GAMATR_DDS_CONFIG=loopback
 SETS=(--set T_max=100 --set train.rollout_steps=20 --set train.actor_hidden=32
