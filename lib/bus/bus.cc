@@ -59,6 +59,9 @@ Status BusOptions::Validate() const {
   }
   if (!(qos.liveliness_lease_s > 0))
     return Status::InvalidArgument("liveliness_lease_s: must be > 0");
+  if (endpoint_name.size() > 256)
+    return Status::InvalidArgument("endpoint_name: at most 256 bytes (got " +
+                                   std::to_string(endpoint_name.size()) + ")");
   if (!security_dir.empty())
     GAMATR_RETURN_IF_ERROR(CheckSecurityDir(security_dir));
   return Status::Ok();
@@ -227,6 +230,35 @@ int RawWriter::Matched() const {
   return static_cast<int>(st.current_count);
 }
 
+std::vector<std::string> RawWriter::MatchedNames() const {
+  std::vector<std::string> names;
+  std::vector<dds_instance_handle_t> handles(64);
+  dds_return_t n;
+  for (;;) {
+    n = dds_get_matched_subscriptions(writer_.get(), handles.data(),
+                                      handles.size());
+    if (n < 0) return names;
+    if (static_cast<size_t>(n) <= handles.size()) break;
+    handles.resize(static_cast<size_t>(n));  // more matched than room: again
+  }
+  for (dds_return_t i = 0; i < n; ++i) {
+    dds_builtintopic_endpoint_t* ep =
+        dds_get_matched_subscription_data(writer_.get(), handles[i]);
+    if (ep == nullptr) continue;  // unmatched meanwhile
+    void* data = nullptr;
+    size_t size = 0;
+    std::string name;
+    if (ep->qos != nullptr && dds_qget_userdata(ep->qos, &data, &size) &&
+        data != nullptr) {
+      name.assign(static_cast<const char*>(data), size);
+    }
+    dds_free(data);
+    dds_builtintopic_free_endpoint(ep);
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
 bool RawWriter::WaitMatched(int n, double timeout_s) const {
   const double deadline = MonotonicSeconds() + timeout_s;
   for (;;) {
@@ -252,6 +284,8 @@ Status RawReader::Open(Participant& p, const std::string& base) {
   GAMATR_RETURN_IF_ERROR(p.GetTopic(base, &topic));
   const TopicInfo* info = FindTopic(base);
   dds_qos_t* q = MakeQos(info->qos, p.options().qos);
+  const std::string& name = p.options().endpoint_name;
+  if (!name.empty()) dds_qset_userdata(q, name.data(), name.size());
   dds_entity_t r = dds_create_reader(p.handle(), topic, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) return Status::Unavailable("reader " + base + ": " + DdsError(r));

@@ -46,6 +46,12 @@ struct BusOptions {
   // none. A secured participant talks only to participants whose identity
   // the same CA signed, within what its permissions allow.
   std::string security_dir;
+  // A name every reader of this participant carries in its user data (at
+  // most 256 bytes), so that a writer can tell which process's readers it
+  // has matched (RawWriter::MatchedNames); empty for none. A sim sets its
+  // instance id: its group waits for its members' pairing readers, not for
+  // any reader (a recorder, another worker's sims).
+  std::string endpoint_name;
   QosOptions qos;
   Status Validate() const;
 };
@@ -151,6 +157,9 @@ class RawWriter {
   Status Dispose(const std::string& key);
   // Matched readers now.
   int Matched() const;
+  // The endpoint names (BusOptions::endpoint_name) of the readers matched
+  // now, one per reader; "" for a reader without one.
+  std::vector<std::string> MatchedNames() const;
   // Waits until at least n readers match or the timeout passes.
   bool WaitMatched(int n, double timeout_s) const;
   // Waits until every matched reliable reader has acknowledged every sample

@@ -208,6 +208,41 @@ TEST(BusTest, LateJoinerGetsLatestWeightsAndControl) {
   EXPECT_EQ(c[0].msg.iteration(), 3);
 }
 
+// A writer tells its matched readers apart by their participants' endpoint
+// names; a reader without one counts as "" (and not for any name).
+TEST(BusTest, MatchedReadersByEndpointName) {
+  BusOptions o = TestOptions("names");
+  std::unique_ptr<DdsTransport> pub, a, b, anon;
+  ASSERT_TRUE(DdsTransport::Open(o, &pub).ok());
+  ASSERT_TRUE(pub->Advertise(kPairingTopic).ok());
+  BusOptions oa = o, ob = o;
+  oa.endpoint_name = "sim-a";
+  ob.endpoint_name = "sim-b";
+  ASSERT_TRUE(DdsTransport::Open(oa, &a).ok());
+  ASSERT_TRUE(DdsTransport::Open(ob, &b).ok());
+  ASSERT_TRUE(DdsTransport::Open(o, &anon).ok());
+  ASSERT_TRUE(anon->Subscribe(kPairingTopic).ok());
+  ASSERT_TRUE(a->Subscribe(kPairingTopic).ok());
+  ASSERT_TRUE(pub->WaitMatched(kPairingTopic, 2, 10));
+  const std::vector<std::string> group = {"sim-a", "sim-b"};
+  // Two readers matched, but only one of the group's.
+  EXPECT_EQ(pub->Matched(kPairingTopic), 2);
+  EXPECT_EQ(pub->MatchedOf(kPairingTopic, group), 1);
+  EXPECT_EQ(pub->MatchedOf(kPairingTopic, {"sim-b"}), 0);
+  ASSERT_TRUE(b->Subscribe(kPairingTopic).ok());
+  ASSERT_TRUE(pub->WaitMatched(kPairingTopic, 3, 10));
+  EXPECT_EQ(pub->MatchedOf(kPairingTopic, group), 2);
+  EXPECT_EQ(pub->MatchedOf(kPairingTopic, {}), 0);
+  EXPECT_EQ(pub->MatchedOf(kMetricsTopic, group), 0);  // not advertised
+  a.reset();  // its reader goes with it (in one process: at once)
+  EXPECT_EQ(pub->MatchedOf(kPairingTopic, group), 1);
+  BusOptions bad = o;
+  bad.endpoint_name.assign(257, 'x');
+  Status s = bad.Validate();
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("endpoint_name"), std::string::npos);
+}
+
 // Drain: it names a topic not advertised, times out with no reader, and
 // returns once a matched reader has acknowledged what was published.
 TEST(BusTest, DrainWaitsForTheMatchedReadersToAcknowledge) {

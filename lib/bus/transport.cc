@@ -121,6 +121,18 @@ int DdsTransport::Matched(const std::string& topic) const {
   return it == writers_.end() ? 0 : it->second->Matched();
 }
 
+int DdsTransport::MatchedOf(const std::string& topic,
+                            const std::vector<std::string>& names) const {
+  auto it = writers_.find(topic);
+  if (it == writers_.end()) return 0;
+  const std::vector<std::string> matched = it->second->MatchedNames();
+  int n = 0;
+  for (const auto& name : names) {
+    if (std::find(matched.begin(), matched.end(), name) != matched.end()) ++n;
+  }
+  return n;
+}
+
 Status DdsTransport::Drain(const std::string& topic, double timeout_s) {
   auto it = writers_.find(topic);
   if (it == writers_.end())

@@ -47,6 +47,10 @@ class Transport {
   virtual std::map<std::string, RejectCounts> Rejected() const = 0;
   // Readers matched on a published topic (0 if unknown).
   virtual int Matched(const std::string& topic) const = 0;
+  // How many of `names` have a reader matched on the advertised `topic`
+  // (BusOptions::endpoint_name; a reader without one is not counted).
+  virtual int MatchedOf(const std::string& topic,
+                        const std::vector<std::string>& names) const = 0;
   // Waits until at least one reader of the advertised `topic` has matched
   // and every matched reader has acknowledged all samples published so far;
   // Timeout status after timeout_s. Called before exiting so that nothing
@@ -74,6 +78,8 @@ class DdsTransport : public Transport {
     return rejected_;
   }
   int Matched(const std::string& topic) const override;
+  int MatchedOf(const std::string& topic,
+                const std::vector<std::string>& names) const override;
   Status Drain(const std::string& topic, double timeout_s) override;
   // Waits (on the writer's WaitSet) until `n` readers of an advertised
   // topic match; false on timeout or if the topic is not advertised.
@@ -127,6 +133,11 @@ class LocalTransport : public Transport {
     return rejected_;
   }
   int Matched(const std::string&) const override { return 1 << 20; }
+  // The hub delivers to every subscriber as it publishes: all match.
+  int MatchedOf(const std::string&,
+                const std::vector<std::string>& names) const override {
+    return static_cast<int>(names.size());
+  }
   // Delivery into the hub's queues is synchronous: nothing to wait for.
   Status Drain(const std::string&, double) override { return Status::Ok(); }
 

@@ -32,6 +32,15 @@ int64_t WorkerOf(const msg::Control& assign, const std::string& instance) {
   return -1;
 }
 
+// The instances `assign` places in worker group `worker`.
+std::vector<std::string> MembersOf(const msg::Control& assign,
+                                   uint32_t worker) {
+  std::vector<std::string> members;
+  for (const auto& slot : assign.slots())
+    if (slot.worker() == worker) members.push_back(slot.instance());
+  return members;
+}
+
 }  // namespace
 
 Status SimOptions::Validate() const {
@@ -41,6 +50,9 @@ Status SimOptions::Validate() const {
     return Status::InvalidArgument("peer_timeout: must be > 0");
   if (chunk_steps < 1)
     return Status::InvalidArgument("chunk_steps: must be >= 1");
+  if (instance.size() > 256)
+    return Status::InvalidArgument("instance: at most 256 bytes (got " +
+                                   std::to_string(instance.size()) + ")");
   if (!(metrics_drain_s >= 0) || metrics_drain_s > 3600)
     return Status::InvalidArgument("metrics_drain: must be in [0, 3600] s");
   return Status::Ok();
@@ -221,7 +233,10 @@ Status SimWorker::Configure(const msg::Control& c) {
     if (!assign_pending_ || pending_assign_.learner() != c.learner())
       start_pending_ = false;
     assign_pending_ = false;
-    if (same) return Status::Ok();
+    if (same) {
+      members_ = MembersOf(c, worker_);  // a partner may have been replaced
+      return Status::Ok();
+    }
     if (cur_start_ != 0) {
       // The window in progress holds references into env_ and net_:
       // abandon it (Pump sees the pending assignment) and take the slot
@@ -234,6 +249,7 @@ Status SimWorker::Configure(const msg::Control& c) {
     epoch_ = c.epoch();
     worker_ = slot.worker();
     agent_ = slot.agent();
+    members_ = MembersOf(c, worker_);
     cfg_ = cfg;
     params_ = setup.params;
     env::BatchEnv::Options eo;
@@ -394,12 +410,19 @@ Status SimWorker::Pump(double timeout) {
 
 Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
   // Pairing broadcasts are volatile: every sim of the group (this one's own
-  // reader included) must have matched before the first is sent.
+  // reader included) must have matched before the first is sent. Readers
+  // are told apart by their endpoint names (the sims' instance ids): a
+  // recorder's reader or another worker's sims do not stand in for a
+  // member of this group.
   const double deadline = MonotonicSeconds() + opt_.peer_timeout_s;
-  while (t_->Matched(bus::kPairingTopic) < params_.M) {
+  const int want = static_cast<int>(members_.size());
+  while (t_->MatchedOf(bus::kPairingTopic, members_) < want) {
     if (stop) return Status::Unavailable("stopping");
     if (MonotonicSeconds() > deadline)
-      return Status::Timeout("the group's pairing readers did not match");
+      return Status::Timeout(
+          "the group's pairing readers did not match: " +
+          std::to_string(t_->MatchedOf(bus::kPairingTopic, members_)) + " of " +
+          std::to_string(want) + " members' readers");
     GAMATR_RETURN_IF_ERROR(Pump(0.05));
   }
   return Status::Ok();

@@ -44,8 +44,11 @@
 namespace gamatr::runtime {
 
 struct SimOptions {
-  int num_envs = 16;           // K
-  std::string instance;        // unique id; generated if empty
+  int num_envs = 16;  // K
+  // Unique id; generated if empty. Over DDS the transport's readers carry
+  // it as their endpoint name (bus::BusOptions::endpoint_name): the group
+  // waits for its members' pairing readers by it.
+  std::string instance;
   double peer_timeout_s = 15;  // a step waits this long for the group
   double hello_every_s = bus::kHelloPeriodS;  // heartbeat period
   int chunk_steps = 100;                      // trajectory chunk length
@@ -158,7 +161,8 @@ class SimWorker {
   std::string learner_;
   uint64_t epoch_ = 0;  // learner_'s epoch
   uint32_t worker_ = 0, agent_ = 0;
-  bus::Dispatcher dispatch_;  // control, weights, pairing
+  std::vector<std::string> members_;  // the group's instances (its ASSIGN)
+  bus::Dispatcher dispatch_;          // control, weights, pairing
   msg::RunConfig cfg_;
   env::EnvParams params_;
   std::unique_ptr<env::BatchEnv> env_;

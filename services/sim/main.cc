@@ -6,6 +6,7 @@
 #include <atomic>
 
 #include "common/cli.h"
+#include "common/instance.h"
 #include "common/process.h"
 #include "runtime/sim_worker.h"
 #include "services/common_flags.h"
@@ -34,8 +35,13 @@ int main(int argc, char** argv) {
       spdlog::error("gamatr-sim: {}", s.message());
       return 2;
     }
+    // The readers carry the instance id: the group's members tell each
+    // other's pairing readers from anyone else's (SimWorker::WaitForGroup).
+    if (opt.instance.empty()) opt.instance = gamatr::MakeInstanceId("sim");
+    gamatr::bus::BusOptions bus_options = bus_flags.Options();
+    bus_options.endpoint_name = opt.instance;
     std::unique_ptr<gamatr::bus::DdsTransport> transport;
-    s = gamatr::bus::DdsTransport::Open(bus_flags.Options(), &transport);
+    s = gamatr::bus::DdsTransport::Open(bus_options, &transport);
     if (!s.ok()) {
       spdlog::error("gamatr-sim: {}", s.message());
       return s.code() == gamatr::Status::Code::kInvalidArgument ? 2 : 1;
