@@ -1,15 +1,19 @@
 #!/usr/bin/env bash
 # Bus round trip beside its peer: `gamatr-bus ping` / `pong` against
-# `ddsperf ping` / `pong` (waitset mode), the same Cyclone config for both
-# (deploy/cyclonedds-loopback.xml unless --config), one pair of processes
-# on localhost at a time, alternated (odd repetitions ddsperf first),
-# REPS repetitions (default 5), payloads of 64 B, 64 KB and 1 MB.
+# `ddsperf ping` / `pong`, each in both receive modes: waitset (a thread
+# waits on the reader's WaitSet and wakes per sample) and listener (the
+# reply is made in the data-available callback on Cyclone's receive
+# thread: ddsperf's default mode, gamatr-bus --listener). The same Cyclone
+# config for all (deploy/cyclonedds-loopback.xml unless --config), one pair
+# of processes on localhost at a time; the four arms' order rotates with
+# the repetition; REPS repetitions (default 5), payloads of 64 B, 64 KB and
+# 1 MB.
 #   - gamatr-bus: the median of --count round trips after --warmup;
 #   - ddsperf: it prints, once a second, percentiles of half the round trip
 #     ((now - sent) / 2 in its pong handler): the round trip is twice the
 #     median of its per-second 50 % values (the first second dropped).
 # Prints each repetition, then a table of the medians over the repetitions
-# and their ratio.
+# and the ratio of gamatr-bus to ddsperf in each mode.
 #   bench/bus.sh [--reps 5] [--seconds 4] [--count 2000] [--config FILE]
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -34,44 +38,52 @@ sizes=(64 65536 1048576)
 declare -A ours peer
 dom=$((100 + $$ % 50))
 
-run_ddsperf() {  # run_ddsperf SIZE -> round trip median, us
-  local size=$1 d=$((dom++))
-  CYCLONEDDS_URI=file://$config ddsperf -i $d -D $((seconds + 3)) pong waitset > "$tmp/pong.txt" 2>&1 &
+run_ddsperf() {  # run_ddsperf SIZE MODE -> round trip median, us
+  local size=$1 mode=$2 d=$((dom++)) arg=""
+  [[ $mode == waitset ]] && arg=waitset
+  CYCLONEDDS_URI=file://$config ddsperf -i $d -D $((seconds + 3)) pong $arg > "$tmp/pong.txt" 2>&1 &
   local pp=$!
   sleep 0.5
-  CYCLONEDDS_URI=file://$config ddsperf -i $d -D "$seconds" ping size "$size" waitset > "$tmp/ping.txt" 2>&1
+  CYCLONEDDS_URI=file://$config ddsperf -i $d -D "$seconds" ping size "$size" $arg > "$tmp/ping.txt" 2>&1
   kill $pp 2>/dev/null; wait $pp 2>/dev/null
   grep -E " size $size mean " "$tmp/ping.txt" | tail -n +2 |
     sed -E 's/.* 50% ([0-9.]+)us.*/\1/' | median | awk '{ if ($1 != "") printf "%.1f", 2 * $1 }'
 }
 
-run_ours() {  # run_ours SIZE -> round trip median, us
-  local size=$1 d=$((dom++))
-  "$bin/gamatr-bus" pong --domain $d --dds-config "file://$config" --timeout 120 > /dev/null 2>&1 &
+run_ours() {  # run_ours SIZE MODE -> round trip median, us
+  local size=$1 mode=$2 d=$((dom++)) arg=""
+  [[ $mode == listener ]] && arg=--listener
+  "$bin/gamatr-bus" pong --domain $d --dds-config "file://$config" --timeout 120 $arg > /dev/null 2>&1 &
   local pp=$!
   sleep 0.5
   "$bin/gamatr-bus" ping --domain $d --dds-config "file://$config" --sizes "$size" \
-    --count "$count" --warmup 200 | awk '/^rtt_median_us:/ { print $2 }'
+    --count "$count" --warmup 200 $arg | awk '/^rtt_median_us:/ { print $2 }'
   kill $pp 2>/dev/null; wait $pp 2>/dev/null
 }
 
+arms=(ours:waitset peer:waitset ours:listener peer:listener)
+declare -A res
 for ((r = 1; r <= reps; r++)); do
   for s in "${sizes[@]}"; do
-    if ((r % 2)); then
-      p=$(run_ddsperf "$s"); o=$(run_ours "$s")
-    else
-      o=$(run_ours "$s"); p=$(run_ddsperf "$s")
-    fi
-    [[ -n $o && -n $p ]] || { echo "bus.sh: repetition $r size $s: no result (gamatr '$o', ddsperf '$p')" >&2; exit 1; }
-    ours[$s]+="$o " peer[$s]+="$p "
-    echo "rep $r size $s: gamatr-bus $o us, ddsperf $p us" >&2
+    line="rep $r size $s:"
+    for ((i = 0; i < ${#arms[@]}; i++)); do
+      arm=${arms[$(( (i + r) % ${#arms[@]} ))]}
+      who=${arm%%:*} mode=${arm#*:}
+      if [[ $who == ours ]]; then v=$(run_ours "$s" "$mode"); else v=$(run_ddsperf "$s" "$mode"); fi
+      [[ -n $v ]] || { echo "bus.sh: repetition $r size $s $arm: no result" >&2; exit 1; }
+      res[$arm:$s]+="$v "
+      line+=" $arm $v us,"
+    done
+    echo "${line%,}" >&2
   done
 done
-echo "| payload | gamatr-bus round trip, median (us) | ddsperf round trip, median (us) | ratio | gamatr-bus reps | ddsperf reps |"
-echo "|---|---|---|---|---|---|"
+med() { tr ' ' '\n' <<< "$1" | grep . | median; }
+echo "| payload | mode | gamatr-bus round trip, median (us) | ddsperf round trip, median (us) | ratio | gamatr-bus reps | ddsperf reps |"
+echo "|---|---|---|---|---|---|---|"
 for s in "${sizes[@]}"; do
-  mo=$(tr ' ' '\n' <<< "${ours[$s]}" | grep . | median)
-  mp=$(tr ' ' '\n' <<< "${peer[$s]}" | grep . | median)
-  ratio=$(awk -v a="$mo" -v b="$mp" 'BEGIN { printf "%.2f", a / b }')
-  echo "| $s B | $mo | $mp | $ratio | ${ours[$s]}| ${peer[$s]}|"
+  for mode in waitset listener; do
+    mo=$(med "${res[ours:$mode:$s]}") mp=$(med "${res[peer:$mode:$s]}")
+    ratio=$(awk -v a="$mo" -v b="$mp" 'BEGIN { printf "%.2f", a / b }')
+    echo "| $s B | $mode | $mo | $mp | $ratio | ${res[ours:$mode:$s]}| ${res[peer:$mode:$s]}|"
+  done
 done

@@ -56,6 +56,18 @@ wait $pp
 [ "$(echo "$out" | grep -c '^rtt_p99_us: [0-9.]*$')" = 2 ] && ok || bad "ping p99 lines: $out"
 echo "$out" | grep -q '^payload_bytes: 64$' && ok || bad "ping 64 B payload: $out"
 echo "$out" | grep -q '^payload_bytes: 65536$' && ok || bad "ping 64 KB payload: $out"
+# Listener mode on both sides, and each side's mode against the other's.
+for modes in "--listener --listener" "--listener -" "- --listener"; do
+  read -r pm gm <<< "$modes"
+  [[ $pm == - ]] && pm=""
+  [[ $gm == - ]] && gm=""
+  "$B" pong --domain $dom --prefix $pre --timeout 60 $pm > /dev/null 2>&1 &
+  pp=$!
+  out=$("$B" ping --domain $dom --prefix $pre --count 200 --warmup 20 $gm); code=$?
+  wait $pp; pcode=$?
+  [ $code -eq 0 ] && [ $pcode -eq 0 ] && [ "$(echo "$out" | grep -c '^samples: 200$')" = 2 ] &&
+    ok || bad "ping ($gm) / pong ($pm): exit $code / $pcode: $out"
+done
 
 out=$("$B" throughput --domain $dom --prefix $pre --count 50)
 code=$?

@@ -366,6 +366,28 @@ Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
   }
 }
 
+namespace {
+void OnDataAvailable(dds_entity_t, void* arg) {
+  (*static_cast<std::function<void()>*>(arg))();
+}
+}  // namespace
+
+Status RawReader::SetOnData(std::function<void()> on_data) {
+  if (!reader_) return Status::FailedPrecondition("reader: not open");
+  if (on_data_)
+    return Status::FailedPrecondition(topic_ + ": listener already set");
+  on_data_ = std::make_unique<std::function<void()>>(std::move(on_data));
+  dds_listener_t* l = dds_create_listener(on_data_.get());
+  dds_lset_data_available(l, OnDataAvailable);
+  const dds_return_t rc = dds_set_listener(reader_.get(), l);
+  dds_delete_listener(l);
+  if (rc != DDS_RETCODE_OK)
+    return Status::Unavailable(topic_ + ": set listener: " + DdsError(rc));
+  // Samples that came before the listener raise no event: take them now.
+  (*on_data_)();
+  return Status::Ok();
+}
+
 Status RawReader::Take(std::vector<RawSample>* out, double timeout_s) {
   return TakeEach(
       [&](const RawView& v) {

@@ -220,8 +220,16 @@ class RawReader {
   const std::string& topic() const { return topic_; }
   // The read condition (any sample state), to attach to other WaitSets.
   dds_entity_t condition() const { return cond_.get(); }
+  // Listener mode: from now on `on_data` runs on Cyclone's receive thread
+  // each time samples arrive (data available), and takes them itself
+  // (TakeEach with timeout 0); the reader must then be used from `on_data`
+  // only. It saves the wake-up of a thread waiting on a WaitSet where the
+  // reply can be made in the callback (bench/bus.sh: ping / pong
+  // --listener); work that cannot run on the receive thread gains nothing.
+  Status SetOnData(std::function<void()> on_data);
 
  private:
+  std::unique_ptr<std::function<void()>> on_data_;  // outlives reader_
   Entity reader_;
   Entity waitset_;
   Entity cond_;
@@ -318,6 +326,10 @@ class Reader {
         timeout_s);
   }
   const RejectCounts& rejected() const { return rejected_; }
+  // Listener mode (RawReader::SetOnData): `on_data` calls Take(out, 0).
+  Status SetOnData(std::function<void()> on_data) {
+    return raw_.SetOnData(std::move(on_data));
+  }
   int Matched() const { return raw_.Matched(); }
   LivelinessInfo Liveliness() const { return raw_.Liveliness(); }
   bool WaitAlive(uint32_t alive, double timeout_s) const {

@@ -6,7 +6,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include "bus/transport.h"
@@ -206,6 +209,51 @@ TEST(BusTest, LateJoinerGetsLatestWeightsAndControl) {
   for (auto& s : w) EXPECT_EQ(s.msg.version(), 3);  // only the latest per agent
   ASSERT_EQ(c.size(), 1u);
   EXPECT_EQ(c[0].msg.iteration(), 3);
+}
+
+// Listener mode: the callback takes every sample, those written before the
+// listener was set included; a second listener is refused.
+TEST(BusTest, ListenerModeTakesEverySample) {
+  // The callback's state outlives the reader (declared first).
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<int64_t> steps;
+  std::vector<Sample<msg::Metric>> got;
+  Participant p;
+  ASSERT_TRUE(Participant::Open(TestOptions("listener"), &p).ok());
+  Writer<msg::Metric> w;
+  Reader<msg::Metric> r;
+  ASSERT_TRUE(w.Open(p, kMetricsTopic).ok());
+  ASSERT_TRUE(r.Open(p, kMetricsTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 10));
+  auto metric = [](int i) {
+    msg::Metric m;
+    m.set_source("test");
+    m.set_name("m");
+    m.set_step(i);
+    return m;
+  };
+  ASSERT_TRUE(w.Publish("k0", metric(0)).ok());  // before the listener
+  ASSERT_TRUE(r.SetOnData([&] {
+                 got.clear();
+                 ASSERT_TRUE(r.Take(&got, 0).ok());
+                 std::lock_guard<std::mutex> lock(mu);
+                 for (auto& s : got)
+                   if (s.valid) steps.push_back(s.msg.step());
+                 cv.notify_all();
+               }).ok());
+  for (int i = 1; i < 50; ++i)
+    ASSERT_TRUE(w.Publish("k" + std::to_string(i), metric(i)).ok());
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(10),
+                            [&] { return steps.size() >= 50; }));
+  }
+  std::sort(steps.begin(), steps.end());
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(steps[i], i);
+  Status again = r.SetOnData([] {});
+  EXPECT_FALSE(again.ok());
+  EXPECT_NE(again.message().find("listener already set"), std::string::npos);
 }
 
 // A writer tells its matched readers apart by their participants' endpoint

@@ -1,6 +1,7 @@
 // gamatr-bus: the message bus from the command line.
 //   echo TOPIC          print live samples of a gamatr topic as text
 //   ping / pong         round-trip latency of 64 B and 64 KB payloads
+//                       (--listener: answered in Cyclone's callbacks)
 //   throughput          1 MB policy-weight messages, one writer and one
 //                       reader process (the reader is started by the writer)
 //   hello               publish heartbeats until killed (liveliness tests)
@@ -12,13 +13,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -193,7 +197,53 @@ int RunPublish(const CommonFlags& f, const std::string& topic,
 
 // ---- ping / pong ------------------------------------------------------------
 
-int RunPong(const CommonFlags& f, double timeout) {
+// Listener mode (--listener) of ping and pong: each probe is answered, and
+// each reply followed by the next probe, inside the reader's data-available
+// callback on Cyclone's receive thread, as ddsperf does by default; the
+// main thread only waits for the end. Without it, a thread waits on the
+// reader's WaitSet and wakes for each sample.
+struct ListenerWait {
+  std::mutex mu;
+  std::condition_variable cv;
+  bool done = false;
+  std::string error;
+  void Finish(std::string why = {}) {
+    std::lock_guard<std::mutex> lock(mu);
+    done = true;
+    if (error.empty()) error = std::move(why);
+    cv.notify_all();
+  }
+  // Until Finish, a signal, or `deadline_ns` (< 0: none); true if finished.
+  bool Wait(int64_t deadline_ns) {
+    std::unique_lock<std::mutex> lock(mu);
+    while (!done && !g_stop &&
+           (deadline_ns < 0 || gamatr::MonotonicNanos() < deadline_ns))
+      cv.wait_for(lock, std::chrono::milliseconds(100));
+    return done;
+  }
+};
+
+int RunPongListener(bus::Reader<msg::Probe>& in, bus::Writer<msg::Probe>& out,
+                    int64_t deadline) {
+  ListenerWait wait;
+  std::vector<bus::Sample<msg::Probe>> got;
+  Check(in.SetOnData([&] {
+    got.clear();
+    Status s = in.Take(&got, 0);
+    for (auto& x : got) {
+      if (!s.ok()) break;
+      if (!x.valid) continue;
+      if (x.msg.sequence() == UINT64_MAX) return wait.Finish();
+      s = out.Publish("pong", x.msg);
+    }
+    if (!s.ok()) wait.Finish(s.message());
+  }));
+  wait.Wait(deadline);
+  if (!wait.error.empty()) throw Failure{1, "pong: " + wait.error};
+  return 0;
+}
+
+int RunPong(const CommonFlags& f, double timeout, bool listener) {
   bus::Participant p = f.Open();
   bus::Reader<msg::Probe> in;
   bus::Writer<msg::Probe> out;
@@ -202,6 +252,7 @@ int RunPong(const CommonFlags& f, double timeout) {
   const int64_t deadline = timeout > 0 ? gamatr::MonotonicNanos() +
                                              static_cast<int64_t>(timeout * 1e9)
                                        : -1;
+  if (listener) return RunPongListener(in, out, deadline);
   std::vector<bus::Sample<msg::Probe>> got;
   while (!g_stop && (deadline < 0 || gamatr::MonotonicNanos() < deadline)) {
     got.clear();
@@ -221,8 +272,87 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(i, v.size() - 1)];
 }
 
+// Ping in listener mode: the reply's callback records the round trip and
+// sends the next probe. Thread safety: Run is called from one thread; the
+// callback runs on Cyclone's receive thread; mu_ guards the round's state.
+class ListenerPinger {
+ public:
+  ListenerPinger(bus::Reader<msg::Probe>* in, bus::Writer<msg::Probe>* out)
+      : in_(in), out_(out) {}
+  Status Start() {
+    return in_->SetOnData([this] { OnReply(); });
+  }
+  // warmup + count round trips of `probe` (its sequence numbers go on from
+  // *seq); the round trips after the warm-up, in us.
+  std::vector<double> Run(msg::Probe* probe, uint64_t* seq, int count,
+                          int warmup) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      probe_ = probe;
+      seq_ = seq;
+      total_ = warmup + count;
+      warmup_ = warmup;
+      sent_ = 0;
+      rtts_.clear();
+      {
+        std::lock_guard<std::mutex> w(wait_.mu);
+        wait_.done = false;
+      }
+      Status s = SendLocked();  // the callback sends the rest
+      if (!s.ok()) throw Failure{1, "ping: " + s.message()};
+    }
+    // A round trip that does not come back in 5 s ends the run.
+    int last = -1;
+    while (!wait_.Wait(gamatr::MonotonicNanos() + 5'000'000'000LL)) {
+      if (g_stop) break;
+      std::lock_guard<std::mutex> lock(mu_);
+      if (sent_ == last) throw Failure{2, "ping: no reply within 5 s"};
+      last = sent_;
+    }
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!wait_.error.empty()) throw Failure{1, "ping: " + wait_.error};
+    total_ = 0;  // late callbacks send nothing
+    return rtts_;
+  }
+
+ private:
+  Status SendLocked() {
+    probe_->set_sequence(++*seq_);
+    t0_ = gamatr::MonotonicNanos();
+    probe_->set_send_time_ns(t0_);
+    ++sent_;
+    return out_->Publish("ping", *probe_);
+  }
+  void OnReply() {
+    std::lock_guard<std::mutex> lock(mu_);
+    got_.clear();
+    Status s = in_->Take(&got_, 0);
+    if (total_ == 0 || seq_ == nullptr) return;
+    bool back = false;
+    for (auto& x : got_) back |= x.valid && x.msg.sequence() == *seq_;
+    if (s.ok() && back) {
+      const int64_t now = gamatr::MonotonicNanos();
+      if (sent_ > warmup_) rtts_.push_back((now - t0_) / 1e3);
+      if (sent_ >= total_ || g_stop) return wait_.Finish();
+      s = SendLocked();
+    }
+    if (!s.ok()) wait_.Finish(s.message());
+  }
+
+  bus::Reader<msg::Probe>* in_;
+  bus::Writer<msg::Probe>* out_;
+  std::mutex mu_;
+  msg::Probe* probe_ = nullptr;
+  uint64_t* seq_ = nullptr;
+  int total_ = 0, warmup_ = 0, sent_ = 0;
+  int64_t t0_ = 0;
+  std::vector<double> rtts_;
+  std::vector<bus::Sample<msg::Probe>> got_;
+  ListenerWait wait_;
+};
+
 int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
-            int warmup) {
+            int warmup, bool listener) {
   bus::Participant p = f.Open();
   bus::Writer<msg::Probe> out;
   bus::Reader<msg::Probe> in;
@@ -237,6 +367,11 @@ int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
     if (out.Matched() < 1 || in.Matched() < 1)
       throw Failure{2, "ping: no pong process found on this domain/prefix"};
   }
+  std::unique_ptr<ListenerPinger> pinger;
+  if (listener) {
+    pinger = std::make_unique<ListenerPinger>(&in, &out);
+    Check(pinger->Start());
+  }
   uint64_t seq = 0;
   for (int size : sizes) {
     msg::Probe probe;
@@ -248,7 +383,8 @@ int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
       if (static_cast<int>(probe.ByteSizeLong()) <= size) break;
     }
     std::vector<double> rtts;
-    for (int i = 0; i < warmup + count && !g_stop; ++i) {
+    if (pinger) rtts = pinger->Run(&probe, &seq, count, warmup);
+    for (int i = 0; !listener && i < warmup + count && !g_stop; ++i) {
       probe.set_sequence(++seq);
       int64_t t0 = gamatr::MonotonicNanos();
       probe.set_send_time_ns(t0);
@@ -588,16 +724,23 @@ Command AddPublish(CLI::App& app, CommonFlags& common) {
 
 Command AddPong(CLI::App& app, CommonFlags& common) {
   auto timeout = std::make_shared<double>(0);
+  auto listener = std::make_shared<bool>(false);
   CLI::App* c = app.add_subcommand("pong", "echo ping probes back");
   c->add_option("--timeout", *timeout, "exit after S seconds");
+  c->add_flag("--listener", *listener,
+              "answer in the reader's data-available callback (Cyclone's "
+              "receive thread) instead of a thread waiting on a WaitSet");
   common.Add(c);
-  return {c, [timeout, &common] { return RunPong(common, *timeout); }};
+  return {c, [timeout, listener, &common] {
+            return RunPong(common, *timeout, *listener);
+          }};
 }
 
 Command AddPing(CLI::App& app, CommonFlags& common) {
   struct Flags {
     std::vector<int> sizes = {64, 65536};
     int count = 2000, warmup = 100;
+    bool listener = false;
   };
   auto f = std::make_shared<Flags>();
   CLI::App* c =
@@ -605,9 +748,12 @@ Command AddPing(CLI::App& app, CommonFlags& common) {
   c->add_option("--sizes", f->sizes, "payload sizes in bytes");
   c->add_option("--count", f->count, "round trips per size");
   c->add_option("--warmup", f->warmup, "round trips discarded first");
+  c->add_flag("--listener", f->listener,
+              "send each probe from the reply's data-available callback "
+              "(Cyclone's receive thread), as ddsperf's default mode");
   common.Add(c);
   return {c, [f, &common] {
-            return RunPing(common, f->sizes, f->count, f->warmup);
+            return RunPing(common, f->sizes, f->count, f->warmup, f->listener);
           }};
 }
 
