@@ -279,13 +279,15 @@ Status RawWriter::WaitForAcks(double timeout_s) const {
   return Status::Ok();
 }
 
-Status RawReader::Open(Participant& p, const std::string& base) {
+Status RawReader::Open(Participant& p, const std::string& base,
+                       const ReaderOptions& options) {
   dds_entity_t topic;
   GAMATR_RETURN_IF_ERROR(p.GetTopic(base, &topic));
   const TopicInfo* info = FindTopic(base);
   dds_qos_t* q = MakeQos(info->qos, p.options().qos);
   const std::string& name = p.options().endpoint_name;
   if (!name.empty()) dds_qset_userdata(q, name.data(), name.size());
+  if (options.ignore_own) dds_qset_ignorelocal(q, DDS_IGNORELOCAL_PARTICIPANT);
   dds_entity_t r = dds_create_reader(p.handle(), topic, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) return Status::Unavailable("reader " + base + ": " + DdsError(r));

@@ -204,9 +204,16 @@ struct RawView {
   uint64_t publication = 0;
 };
 
+struct ReaderOptions {
+  // Do not match this participant's own writers of the topic (DDS
+  // ignore-local): its own samples are not delivered back to it.
+  bool ignore_own = false;
+};
+
 class RawReader {
  public:
-  Status Open(Participant& p, const std::string& topic);
+  Status Open(Participant& p, const std::string& topic,
+              const ReaderOptions& options = {});
   // Waits up to timeout_s for data, then calls `visit` for everything
   // available, in place (no copy of the payload).
   Status TakeEach(const std::function<void(const RawView&)>& visit,

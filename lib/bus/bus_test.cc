@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "bus/transport.h"
+#include "common/clock.h"
 #include "gamatr.pb.h"
 
 extern char** environ;
@@ -254,6 +255,64 @@ TEST(BusTest, ListenerModeTakesEverySample) {
   Status again = r.SetOnData([] {});
   EXPECT_FALSE(again.ok());
   EXPECT_NE(again.message().find("listener already set"), std::string::npos);
+}
+
+// IgnoreOwn: a transport's own samples do not come back to it (its reader
+// does not even match its writer); everyone else's do, and another reader
+// gets its samples. After Subscribe it is refused.
+TEST(BusTest, IgnoreOwnSkipsTheTransportsOwnSamples) {
+  BusOptions o = TestOptions("ignoreown");
+  auto check = [](Transport* me, Transport* other, bool dds) {
+    ASSERT_TRUE(me->IgnoreOwn(kPairingTopic).ok());
+    ASSERT_TRUE(me->Subscribe(kPairingTopic).ok());
+    ASSERT_TRUE(other->Subscribe(kPairingTopic).ok());
+    ASSERT_TRUE(me->Advertise(kPairingTopic).ok());
+    ASSERT_TRUE(other->Advertise(kPairingTopic).ok());
+    if (dds) {
+      auto* d = static_cast<DdsTransport*>(me);
+      ASSERT_TRUE(d->WaitMatched(kPairingTopic, 1, 10));
+      EXPECT_EQ(d->Matched(kPairingTopic), 1);  // the other's reader only
+    }
+    msg::PairingBroadcast mine, theirs;
+    mine.set_run("r");
+    mine.set_agent(0);
+    theirs.set_run("r");
+    theirs.set_agent(1);
+    ASSERT_TRUE(me->Publish(kPairingTopic, "r/0/0", mine, 5).ok());
+    ASSERT_TRUE(other->Publish(kPairingTopic, "r/0/1", theirs, 5).ok());
+    auto agents = [](Transport* t, size_t n) {
+      std::vector<uint32_t> got;
+      const double deadline = MonotonicSeconds() + 10;
+      while (got.size() < n && MonotonicSeconds() < deadline) {
+        std::vector<Incoming> in;
+        EXPECT_TRUE(t->Receive(&in, 0.2).ok());
+        for (auto& x : in)
+          if (x.valid && x.topic == kPairingTopic)
+            got.push_back(
+                static_cast<msg::PairingBroadcast*>(x.msg.get())->agent());
+      }
+      // Anything more would be a sample that should not have come.
+      std::vector<Incoming> more;
+      EXPECT_TRUE(t->Receive(&more, 0.3).ok());
+      for (auto& x : more)
+        if (x.valid && x.topic == kPairingTopic)
+          got.push_back(
+              static_cast<msg::PairingBroadcast*>(x.msg.get())->agent());
+      std::sort(got.begin(), got.end());
+      return got;
+    };
+    EXPECT_EQ(agents(me, 1), std::vector<uint32_t>({1}));
+    EXPECT_EQ(agents(other, 2), std::vector<uint32_t>({0, 1}));
+    Status late = other->IgnoreOwn(kPairingTopic);
+    EXPECT_EQ(late.code(), Status::Code::kFailedPrecondition);
+  };
+  std::unique_ptr<DdsTransport> a, b;
+  ASSERT_TRUE(DdsTransport::Open(o, &a).ok());
+  ASSERT_TRUE(DdsTransport::Open(o, &b).ok());
+  check(a.get(), b.get(), true);
+  LocalHub hub;
+  LocalTransport la(&hub), lb(&hub);
+  check(&la, &lb, false);
 }
 
 // A writer tells its matched readers apart by their participants' endpoint

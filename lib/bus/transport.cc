@@ -45,10 +45,20 @@ Status DdsTransport::Open(const BusOptions& o,
   return Status::Ok();
 }
 
+Status DdsTransport::IgnoreOwn(const std::string& topic) {
+  if (readers_.count(topic))
+    return Status::FailedPrecondition("ignore own: '" + topic +
+                                      "' is subscribed already");
+  ignore_own_.insert(topic);
+  return Status::Ok();
+}
+
 Status DdsTransport::Subscribe(const std::string& topic) {
   if (readers_.count(topic)) return Status::Ok();
   auto r = std::make_unique<RawReader>();
-  GAMATR_RETURN_IF_ERROR(r->Open(participant_, topic));
+  ReaderOptions ro;
+  ro.ignore_own = ignore_own_.count(topic) > 0;
+  GAMATR_RETURN_IF_ERROR(r->Open(participant_, topic, ro));
   dds_return_t rc = dds_waitset_attach(waitset_.get(), r->condition(), 0);
   if (rc != DDS_RETCODE_OK)
     return Status::Internal("transport: attach: " + DdsError(rc));
@@ -176,6 +186,8 @@ void LocalHub::Publish(const Item& item) {
   std::lock_guard<std::mutex> lock(mu_);
   if (Latched(item.topic)) latched_[item.topic][item.key] = item.bytes;
   for (size_t i = 0; i < subs_.size(); ++i) {
+    if (item.from == static_cast<int>(i) && ignore_own_[i].count(item.topic))
+      continue;
     for (const auto& t : subs_[i]) {
       if (t == item.topic) queues_[i].push_back(item);
     }
@@ -183,10 +195,16 @@ void LocalHub::Publish(const Item& item) {
   cv_.notify_all();
 }
 
+void LocalHub::IgnoreOwn(int id, const std::string& topic) {
+  std::lock_guard<std::mutex> lock(mu_);
+  ignore_own_[id].insert(topic);
+}
+
 int LocalHub::Attach() {
   std::lock_guard<std::mutex> lock(mu_);
   queues_.emplace_back();
   subs_.emplace_back();
+  ignore_own_.emplace_back();
   return static_cast<int>(queues_.size()) - 1;
 }
 
@@ -228,7 +246,18 @@ Status LocalTransport::Subscribe(const std::string& topic) {
   if (!FindTopic(topic))
     return Status::InvalidArgument("topic: unknown '" + topic + "'");
   hub_->Subscribe(id_, topic);
+  subscribed_.insert(topic);
   rejected_[topic];
+  return Status::Ok();
+}
+
+Status LocalTransport::IgnoreOwn(const std::string& topic) {
+  if (!FindTopic(topic))
+    return Status::InvalidArgument("topic: unknown '" + topic + "'");
+  if (subscribed_.count(topic))
+    return Status::FailedPrecondition("ignore own: '" + topic +
+                                      "' is subscribed already");
+  hub_->IgnoreOwn(id_, topic);
   return Status::Ok();
 }
 
@@ -236,7 +265,7 @@ Status LocalTransport::Publish(const std::string& topic, const std::string& key,
                                const google::protobuf::Message& m, double) {
   if (!FindTopic(topic))
     return Status::InvalidArgument("topic: unknown '" + topic + "'");
-  hub_->Publish({topic, key, m.SerializeAsString(), true});
+  hub_->Publish({topic, key, m.SerializeAsString(), true, id_});
   return Status::Ok();
 }
 

@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,11 @@ class Transport {
  public:
   virtual ~Transport() = default;
   virtual Status Subscribe(const std::string& topic) = 0;
+  // From its Subscribe on, `topic`'s samples that this transport publishes
+  // itself are not delivered back to it (over DDS: its reader ignores the
+  // participant's own writers, so they do not match). Call before
+  // Subscribe; FailedPrecondition after.
+  virtual Status IgnoreOwn(const std::string& topic) = 0;
   // Creates the writer of a topic now, so readers match before the first
   // publish (samples of volatile topics reach only matched readers).
   virtual Status Advertise(const std::string& topic) = 0;
@@ -70,6 +76,7 @@ class DdsTransport : public Transport {
   static Status Open(const BusOptions& options,
                      std::unique_ptr<DdsTransport>* out);
   Status Subscribe(const std::string& topic) override;
+  Status IgnoreOwn(const std::string& topic) override;
   Status Advertise(const std::string& topic) override;
   Status Publish(const std::string& topic, const std::string& key,
                  const google::protobuf::Message& m, double timeout_s) override;
@@ -92,6 +99,7 @@ class DdsTransport : public Transport {
   std::map<std::string, std::unique_ptr<RawWriter>> writers_;
   std::map<std::string, std::unique_ptr<RawReader>> readers_;
   std::map<std::string, RejectCounts> rejected_;
+  std::set<std::string> ignore_own_;
   std::string buffer_;
 };
 
@@ -103,11 +111,14 @@ class LocalHub {
   struct Item {
     std::string topic, key, bytes;
     bool valid = true;
+    int from = -1;  // the publisher's subscriber id, if it has one
   };
   void Publish(const Item& item);
   // Registers a subscriber queue; returns its id.
   int Attach();
   void Subscribe(int id, const std::string& topic);
+  // Items `id` itself publishes on `topic` skip its queue.
+  void IgnoreOwn(int id, const std::string& topic);
   // Blocks until the queue of `id` is non-empty or the timeout passes.
   std::vector<Item> Drain(int id, double timeout_s);
   // Delivers an instance-gone notification for `key` on `topic`.
@@ -118,6 +129,7 @@ class LocalHub {
   std::condition_variable cv_;
   std::vector<std::deque<Item>> queues_;
   std::vector<std::vector<std::string>> subs_;
+  std::vector<std::set<std::string>> ignore_own_;
   std::map<std::string, std::map<std::string, std::string>> latched_;
 };
 
@@ -125,6 +137,7 @@ class LocalTransport : public Transport {
  public:
   explicit LocalTransport(LocalHub* hub) : hub_(hub), id_(hub->Attach()) {}
   Status Subscribe(const std::string& topic) override;
+  Status IgnoreOwn(const std::string& topic) override;
   Status Advertise(const std::string&) override { return Status::Ok(); }
   Status Publish(const std::string& topic, const std::string& key,
                  const google::protobuf::Message& m, double timeout_s) override;
@@ -145,6 +158,7 @@ class LocalTransport : public Transport {
   LocalHub* hub_;
   int id_;
   std::map<std::string, RejectCounts> rejected_;
+  std::set<std::string> subscribed_;
 };
 
 }  // namespace gamatr::bus

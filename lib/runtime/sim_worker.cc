@@ -100,6 +100,9 @@ Status SimWorker::PublishHello() {
 
 Status SimWorker::Run(const std::atomic<bool>& stop) {
   GAMATR_RETURN_IF_ERROR(opt_.Validate());
+  // A sim applies its own turns itself (ApplyDue skips them): its own
+  // broadcasts need not come back to it.
+  GAMATR_RETURN_IF_ERROR(t_->IgnoreOwn(bus::kPairingTopic));
   GAMATR_RETURN_IF_ERROR(dispatch_.Subscribe(t_));
   for (const char* topic :
        {bus::kPairingTopic, bus::kTrajectoryTopic, bus::kMetricsTopic}) {
@@ -409,19 +412,22 @@ Status SimWorker::Pump(double timeout) {
 }
 
 Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
-  // Pairing broadcasts are volatile: every sim of the group (this one's own
-  // reader included) must have matched before the first is sent. Readers
-  // are told apart by their endpoint names (the sims' instance ids): a
-  // recorder's reader or another worker's sims do not stand in for a
-  // member of this group.
+  // Pairing broadcasts are volatile: every other sim of the group must have
+  // matched before the first is sent (this one's own reader ignores its
+  // writer). Readers are told apart by their endpoint names (the sims'
+  // instance ids): a recorder's reader or another worker's sims do not
+  // stand in for a member of this group.
   const double deadline = MonotonicSeconds() + opt_.peer_timeout_s;
-  const int want = static_cast<int>(members_.size());
-  while (t_->MatchedOf(bus::kPairingTopic, members_) < want) {
+  std::vector<std::string> others;
+  for (const auto& m : members_)
+    if (m != opt_.instance) others.push_back(m);
+  const int want = static_cast<int>(others.size());
+  while (t_->MatchedOf(bus::kPairingTopic, others) < want) {
     if (stop) return Status::Unavailable("stopping");
     if (MonotonicSeconds() > deadline)
       return Status::Timeout(
           "the group's pairing readers did not match: " +
-          std::to_string(t_->MatchedOf(bus::kPairingTopic, members_)) + " of " +
+          std::to_string(t_->MatchedOf(bus::kPairingTopic, others)) + " of " +
           std::to_string(want) + " members' readers");
     GAMATR_RETURN_IF_ERROR(Pump(0.05));
   }
