@@ -8,7 +8,8 @@
 # in-process first), REPS repetitions (default 3), medians. A lockstep step
 # of a group's K envs takes W K / (env-steps/s). Then the ratios:
 #   - the DDS overhead of one step at K = 1, W = 1 (distributed step minus
-#     in-process step) against M x 1.5 x ddsperf's one-way latency;
+#     in-process step) against M x 1.5 x ddsperf's one-way latency, in both
+#     of ddsperf's modes (waitset, and its default, listener);
 #   - distributed / in-process throughput at K = 64, W = 1 (target >= 0.8).
 #   bench/distributed.sh [--scenario paper-2x8] [--steps 200] [--reps 3] [--out bench/results]
 set -uo pipefail
@@ -78,20 +79,28 @@ for K in 1 16 64; do
   done
 done
 
-# ddsperf ping (it prints half the round trip: double it).
+# ddsperf ping in both its modes (it prints half the round trip: double
+# it): waitset, and the default listener mode (replies in the callback).
 export CYCLONEDDS_URI="file://$PWD/deploy/cyclonedds-loopback.xml"
-ddsperf -i 222 -D 12 pong waitset > "$tmp/pong.txt" 2>&1 &
-sleep 1
-ddsperf -i 222 -D 8 ping size 64 waitset > "$tmp/ping.txt" 2>&1
-wait
-half=$(grep -oE '50% [0-9.]+us' "$tmp/ping.txt" | tail -3 | awk '{ gsub("us", "", $2); s += $2; n++ } END { printf "%.1f", s / n }')
-rtt=$(awk -v h="$half" 'BEGIN { printf "%.1f", 2 * h }')
+declare -A half rtt
+for mode in waitset listener; do
+  arg=""; [[ $mode == waitset ]] && arg=waitset
+  ddsperf -i 222 -D 12 pong $arg > "$tmp/pong.txt" 2>&1 &
+  sleep 1
+  ddsperf -i 222 -D 8 ping size 64 $arg > "$tmp/ping.txt" 2>&1
+  wait
+  half[$mode]=$(grep -oE '50% [0-9.]+us' "$tmp/ping.txt" | tail -3 | awk '{ gsub("us", "", $2); s += $2; n++ } END { printf "%.1f", s / n }')
+  rtt[$mode]=$(awk -v h="${half[$mode]}" 'BEGIN { printf "%.1f", 2 * h }')
+done
 
 step1_d=$(awk -v e="${med[d1,1]}" 'BEGIN { printf "%.4f", 1000 / e }')
 step1_i=$(awk -v e="${med[in,1]}" 'BEGIN { printf "%.4f", 1000 / e }')
 overhead_ms=$(awk -v a="$step1_d" -v b="$step1_i" 'BEGIN { printf "%.3f", a - b }')
-bound_ms=$(awk -v M="$M" -v h="$half" 'BEGIN { printf "%.3f", M * 1.5 * h / 1000 }')
-over_ratio=$(awk -v a="$overhead_ms" -v b="$bound_ms" 'BEGIN { printf "%.2f", a / b }')
+declare -A bound_ms over_ratio
+for mode in waitset listener; do
+  bound_ms[$mode]=$(awk -v M="$M" -v h="${half[$mode]}" 'BEGIN { printf "%.3f", M * 1.5 * h / 1000 }')
+  over_ratio[$mode]=$(awk -v a="$overhead_ms" -v b="${bound_ms[$mode]}" 'BEGIN { printf "%.2f", a / b }')
+done
 k64_ratio=$(awk -v a="${med[d1,64]}" -v b="${med[in,64]}" 'BEGIN { printf "%.2f", a / b }')
 {
   echo "Rollout throughput, $scenario, T_max=$T, fixed policy (no learning), $(nproc) cores, $(date -u +%F),"
@@ -102,9 +111,9 @@ k64_ratio=$(awk -v a="${med[d1,64]}" -v b="${med[in,64]}" 'BEGIN { printf "%.2f"
   echo "|---|---|---|---|---|---|---|"
   printf '%s\n' "${rows[@]}"
   echo
-  echo "ddsperf ping 64 B (same loopback config): median round trip ${rtt} us (printed half, the one-way latency: ${half} us)."
+  echo "ddsperf ping 64 B (same loopback config): median round trip ${rtt[waitset]} us in waitset mode, ${rtt[listener]} us in its default (listener) mode (it prints half: one-way ${half[waitset]} and ${half[listener]} us)."
   echo
-  echo "- DDS overhead of one step, K = 1, W = 1: ${step1_d} - ${step1_i} = ${overhead_ms} ms, against M x 1.5 x one-way = ${bound_ms} ms: ratio ${over_ratio} (target <= 1)."
+  echo "- DDS overhead of one step, K = 1, W = 1: ${step1_d} - ${step1_i} = ${overhead_ms} ms, against M x 1.5 x one-way = ${bound_ms[waitset]} ms (waitset) / ${bound_ms[listener]} ms (listener): ratio ${over_ratio[waitset]} / ${over_ratio[listener]} (target <= 1 against the listener mode)."
   echo "- Throughput at K = 64, W = 1: distributed / in-process = ${k64_ratio} (target >= 0.8)."
 } > "$out/distributed-$scenario.md"
 cat "$out/distributed-$scenario.md"
