@@ -627,21 +627,22 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
     if (br.enabled) ExploitabilityTable(g, out, scenario, plan.params.M, br);
     Check(PlotCurves(g, out, scenario, plan), 1);
     Check(PlotBoxes(g, out, scenario, plan), 1);
+    std::vector<std::string> files = {
+        "table-" + scenario + ".md", "table-" + scenario + ".csv",
+        "curves-" + scenario + ".png", "box-" + scenario + ".png"};
+    if (br.enabled) files.push_back("exploitability-" + scenario + ".md");
     Check(RobustReport(g, out, scenario, plan.params.M,
-                       last_arg > 0 ? last_arg : DefaultLast(plan)),
+                       last_arg > 0 ? last_arg : DefaultLast(plan), &files),
           1);
-    std::string traj;
     for (const auto& algo : g.algos) {
       bool drawn = false;
       Check(PlotTrajectory(g, out, scenario, algo, &drawn), 1);
-      if (drawn) traj += ", trajectory-" + scenario + "-" + algo + ".png";
+      if (drawn)
+        files.push_back("trajectory-" + scenario + "-" + algo + ".png");
     }
-    std::printf(
-        "report: %s/report/: table-%s.md, table-%s.csv, curves-%s.png, "
-        "box-%s.png, robust-%s.md, improvement-%s.md, profile-%s.png%s\n\n",
-        out.c_str(), scenario.c_str(), scenario.c_str(), scenario.c_str(),
-        scenario.c_str(), scenario.c_str(), scenario.c_str(), scenario.c_str(),
-        traj.c_str());
+    std::string list;
+    for (const auto& f : files) list += (list.empty() ? "" : ", ") + f;
+    std::printf("report: %s/report/: %s\n\n", out.c_str(), list.c_str());
   }
   return 0;
 }

@@ -125,7 +125,8 @@ void ImprovementTable(const std::string& out, const std::string& scenario,
 }  // namespace
 
 Status RobustReport(const Grid& g, const std::string& out,
-                    const std::string& scenario, int M, int last) {
+                    const std::string& scenario, int M, int last,
+                    std::vector<std::string>* written) {
   const std::vector<Final> ref = FinalsOf(g, out, scenario, kReference, M, 0);
   if (ref.empty()) {
     std::printf("report: %s: no %s rollout, no normalised scores\n",
@@ -157,6 +158,7 @@ Status RobustReport(const Grid& g, const std::string& out,
     all.push_back(std::move(n));
   }
   ScoreTable(out, scenario, M, all);
+  written->push_back("robust-" + scenario + ".md");
   const Normalised* x = nullptr;
   for (const Normalised& n : all) {
     if (n.method == "ga-matr" && n.runs > 0) x = &n;
@@ -164,7 +166,10 @@ Status RobustReport(const Grid& g, const std::string& out,
   for (const Normalised& n : all) {
     if (!x && n.runs > 0 && n.method == g.algos.front()) x = &n;
   }
-  if (x) ImprovementTable(out, scenario, M, *x, all);
+  if (x) {
+    ImprovementTable(out, scenario, M, *x, all);
+    written->push_back("improvement-" + scenario + ".md");
+  }
   // The performance profile over tau in [0, 1.5].
   std::vector<double> tau;
   for (int i = 0; i <= 150; ++i) tau.push_back(i / 100.0);
@@ -175,7 +180,9 @@ Status RobustReport(const Grid& g, const std::string& out,
     names.push_back(n.method);
     share.push_back(ScoreDistribution(n.uav, tau));
   }
-  return PlotProfile(out, scenario, names, tau, share);
+  GAMATR_RETURN_IF_ERROR(PlotProfile(out, scenario, names, tau, share));
+  written->push_back("profile-" + scenario + ".png");
+  return Status::Ok();
 }
 
 }  // namespace gamatr::experiment

@@ -15,6 +15,7 @@
 #define GAMATR_TOOLS_EXPERIMENT_ROBUST_H_
 
 #include <string>
+#include <vector>
 
 #include "common/status.h"
 #include "grid.h"
@@ -22,8 +23,11 @@
 namespace gamatr::experiment {
 
 // `last`: iterations averaged per learner run (as the reward table).
+// *written: the names of the files it wrote under out/report/ (none
+// without a greedy-search rollout to normalise by).
 Status RobustReport(const Grid& g, const std::string& out,
-                    const std::string& scenario, int M, int last);
+                    const std::string& scenario, int M, int last,
+                    std::vector<std::string>* written);
 
 }  // namespace gamatr::experiment
 
