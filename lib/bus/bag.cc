@@ -12,6 +12,7 @@
 #include <set>
 
 #include "common/clock.h"
+#include "common/sqlite_stmt.h"
 
 namespace gamatr::bus {
 namespace fs = std::filesystem;
@@ -39,13 +40,7 @@ const std::set<std::string>& ReservedKeys() {
   return k;
 }
 
-struct Statement {
-  sqlite3_stmt* s = nullptr;
-  Statement() = default;
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-  ~Statement() { sqlite3_finalize(s); }
-};
+using Statement = SqliteStmt;
 
 Status SqlError(sqlite3* db, const std::string& what) {
   return Status::IoError(what + ": " + (db ? sqlite3_errmsg(db) : "no db"));

@@ -27,19 +27,14 @@
 #include <string>
 #include <vector>
 
+#include "common/sqlite_stmt.h"
 #include "common/status.h"
 #include "gamatr.pb.h"
 
 namespace gamatr::monitor {
 
 // A prepared statement, finalised on destruction.
-struct Stmt {
-  sqlite3_stmt* s = nullptr;
-  Stmt() = default;
-  Stmt(const Stmt&) = delete;
-  Stmt& operator=(const Stmt&) = delete;
-  ~Stmt() { sqlite3_finalize(s); }
-};
+using Stmt = SqliteStmt;
 
 class Recorder {
  public:
