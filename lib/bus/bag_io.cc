@@ -11,6 +11,9 @@ namespace gamatr::bus {
 
 namespace {
 
+// Samples per instance a recorder's reader keeps until it takes them.
+constexpr int kRecorderDepth = 256;
+
 dds_duration_t Duration(double s) {
   return s <= 0 ? 0 : static_cast<dds_duration_t>(s * 1e9);
 }
@@ -40,7 +43,12 @@ Status BagRecorder::Start(Participant& p, const std::string& path,
   r->waitset_ = Entity(ws);
   for (const std::string& n : names) {
     auto reader = std::make_unique<RawReader>();
-    GAMATR_RETURN_IF_ERROR(reader->Open(p, n));
+    // The keep-last classes (weights and control keep 1 per key) would
+    // overwrite a sample the recorder has not taken yet when it falls
+    // behind (a commit, a loaded machine): keep 256 per key.
+    ReaderOptions ro;
+    ro.min_depth = kRecorderDepth;
+    GAMATR_RETURN_IF_ERROR(reader->Open(p, n, ro));
     const dds_return_t rc =
         dds_waitset_attach(r->waitset_.get(), reader->condition(), 0);
     if (rc != DDS_RETCODE_OK)

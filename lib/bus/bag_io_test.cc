@@ -52,6 +52,40 @@ std::vector<RawSample> TakeRaw(RawReader& r, size_t want, double timeout_s) {
   return got;
 }
 
+// A recorder that falls behind still records every sample of a keep-last
+// topic: 100 control samples of one key (the class keeps 1 per key) are
+// written before the recorder takes any.
+TEST(BagIoTest, ARecorderThatFallsBehindKeepsEveryLatchedSample) {
+  const BusOptions o = TestOptions("behind", 3);
+  Participant rp;
+  ASSERT_TRUE(Participant::Open(o, &rp).ok());
+  const std::string path = TempPath("behind.bag");
+  RecordOptions ro;
+  ro.topics = {kControlTopic};
+  std::unique_ptr<BagRecorder> rec;
+  ASSERT_TRUE(BagRecorder::Start(rp, path, ro, &rec).ok());
+  Participant wp;
+  ASSERT_TRUE(Participant::Open(o, &wp).ok());
+  Writer<msg::Control> w;
+  ASSERT_TRUE(w.Open(wp, kControlTopic).ok());
+  ASSERT_TRUE(w.WaitMatched(1, 10));
+  constexpr int kSamples = 100;
+  for (int i = 0; i < kSamples; ++i) {
+    msg::Control c;
+    c.set_kind(msg::Control::START_ITERATION);
+    c.set_iteration(i);
+    ASSERT_TRUE(w.Publish("run/start", c).ok());
+  }
+  ASSERT_TRUE(w.raw().WaitForAcks(10).ok());  // all in the recorder's cache
+  const auto until =
+      std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (rec->counts().at(kControlTopic).samples < kSamples &&
+         std::chrono::steady_clock::now() < until)
+    ASSERT_TRUE(rec->Poll(0.2).ok());
+  ASSERT_TRUE(rec->Close().ok());
+  EXPECT_EQ(rec->counts().at(kControlTopic).samples, kSamples);
+}
+
 TEST(BagIoTest, RecordsEverySampleOfEveryWriterAndPlaysThemBack) {
   const BusOptions o = TestOptions("rec", 1);
   Participant rp;

@@ -288,6 +288,13 @@ Status RawReader::Open(Participant& p, const std::string& base,
   const std::string& name = p.options().endpoint_name;
   if (!name.empty()) dds_qset_userdata(q, name.data(), name.size());
   if (options.ignore_own) dds_qset_ignorelocal(q, DDS_IGNORELOCAL_PARTICIPANT);
+  dds_history_kind_t kind;
+  int32_t depth = 0;
+  if (options.min_depth > 0 && dds_qget_history(q, &kind, &depth) &&
+      kind == DDS_HISTORY_KEEP_LAST && depth < options.min_depth) {
+    // History is not a requested/offered policy: a deeper reader matches.
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, options.min_depth);
+  }
   dds_entity_t r = dds_create_reader(p.handle(), topic, q, nullptr);
   dds_delete_qos(q);
   if (r < 0) return Status::Unavailable("reader " + base + ": " + DdsError(r));

@@ -208,6 +208,11 @@ struct ReaderOptions {
   // Do not match this participant's own writers of the topic (DDS
   // ignore-local): its own samples are not delivered back to it.
   bool ignore_own = false;
+  // Keep at least this many samples per instance in the reader's cache
+  // (a keep-last class's depth is raised to it; keep-all stays keep-all),
+  // so that a reader that takes late still gets every sample of a
+  // keep-last topic; 0: the class's depth. A recorder sets it.
+  int min_depth = 0;
 };
 
 class RawReader {
