@@ -114,6 +114,8 @@ experiment report no grid | not found | gamatr-experiment report $W/nothing
 experiment report binary grid | not a grid file | gamatr-experiment report $W/bingrid
 learner T_max 0 | T_max: must be >= 1 | gamatr-learner --set T_max=0
 learner min workers | min_workers: must be >= 1 | gamatr-learner --min-workers 0
+learner recorders | recorders: must be in [0, 64] | gamatr-learner --recorders 65
+learner recorder wait | recorder_wait: must be in (0, 3600] s | gamatr-learner --recorders 1 --recorder-wait 0
 learner write errors | --write-errors: maybe not in {continue,stop} | gamatr-learner --write-errors maybe
 learner checkpoint unwritable | --checkpoint: | gamatr-learner --checkpoint /proc/1/x.pt --iterations 1
 learner checkpoint truncated | not a readable checkpoint | gamatr-learner --checkpoint $W/truncated-copy.pt --iterations 1 --domain 229

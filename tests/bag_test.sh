@@ -14,6 +14,7 @@
 #     weights equal the live learner's at every iteration; --algo ippo
 #     re-learns from the same data;
 #   - a recorder killed with SIGKILL leaves a bag that opens;
+#   - a learner waiting for a recorder that never comes exits 1 naming it;
 #   - garbled rows are counted by info and play, which go on; a file that
 #     is not a bag exits 2 naming it.
 set -u
@@ -40,16 +41,18 @@ rec=$!; pids+=("$rec")
 "$B" record --domain "$dom" --prefix "$pre" --topics metrics,trajectory \
   --out "$work/killed.bag" > "$work/killed.out" 2>&1 &
 killed=$!; pids+=("$killed")
-# The latched control topic keeps the last START_ITERATION only: both
-# recorders' readers must exist before the learner starts (on a loaded
-# machine a recorder takes more than a second to get there).
+# Both recorders' readers exist before the launch (on a loaded machine a
+# recorder takes more than a second to get there), and the run waits until
+# the full recorder has matched each of its topics (--recorders 1): the
+# latched weights and control keep only their last sample per key for a
+# late match, the volatile pairing nothing.
 deadline=$((SECONDS + 60))
 until grep -q "Ctrl-C stops" "$work/record.out" && grep -q "Ctrl-C stops" "$work/killed.out"; do
   ((SECONDS < deadline)) || fail "the recorders did not start: $(cat "$work/record.out" "$work/killed.out")"
   kill -0 "$rec" && kill -0 "$killed" || fail "a recorder exited: $(cat "$work/record.out" "$work/killed.out")"
   sleep 0.1
 done
-GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers $W --envs 2 \
+GAMATR_BIN=$BIN "$here/deploy/gamatr-launch" --algo hatrpo --workers $W --envs 2 --recorders 1 \
   --iterations $iters --max-restarts 0 --domain "$dom" --http-port 0 --run-dir "$work/run" \
   --set T_max=50 --set train.actor_hidden=32 --set train.critic_hidden=32 --set train.embed=16 \
   > "$work/launch.out" 2>&1 &
@@ -65,6 +68,13 @@ grep -q "completed: $iters of $iters iterations" "$work/launch.out" ||
   fail "run: $(tail -n 3 "$work/launch.out")"
 kill -INT "$rec"
 wait "$rec" || fail "record exited $?: $(cat "$work/record.out")"
+
+# A run that waits for a recorder that never comes fails, naming it.
+odom=$(( dom + 2 > 200 ? 21 : dom + 2 ))
+out=$("$BIN/gamatr-learner" --domain "$odom" --prefix "o$odom" --recorders 1 --recorder-wait 1 \
+  --iterations 1 2>&1); code=$?
+((code == 1)) && [[ $out == *"recorders: weights: 0 of 1 'recorder/' readers matched in 1 s (recorder_wait)"* ]] ||
+  fail "a learner without its recorder: exit $code: $out"
 
 count() { sed -nE "s/^recorded: $1 samples=([0-9]+).*/\1/p" "$work/record.out"; }
 live_metrics=$(sqlite3 "$work/run/monitor.db" "select count(*) from metrics")

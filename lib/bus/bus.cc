@@ -260,9 +260,29 @@ std::vector<std::string> RawWriter::MatchedNames() const {
 }
 
 bool RawWriter::WaitMatched(int n, double timeout_s) const {
+  return WaitUntil([&] { return Matched() >= n; }, timeout_s);
+}
+
+bool RawWriter::WaitMatchedNamed(const std::string& name_prefix, int n,
+                                 double timeout_s) const {
+  return WaitUntil(
+      [&] {
+        // Reading the matched status first resets the WaitSet's trigger; a
+        // reader that matches after the names were read sets it again.
+        if (Matched() < n) return false;
+        int k = 0;
+        for (const auto& name : MatchedNames())
+          k += name.compare(0, name_prefix.size(), name_prefix) == 0;
+        return k >= n;
+      },
+      timeout_s);
+}
+
+bool RawWriter::WaitUntil(const std::function<bool()>& done,
+                          double timeout_s) const {
   const double deadline = MonotonicSeconds() + timeout_s;
   for (;;) {
-    if (Matched() >= n) return true;
+    if (done()) return true;
     double left = deadline - MonotonicSeconds();
     if (left <= 0) return false;
     if (dds_waitset_wait(waitset_.get(), nullptr, 0, ToDuration(left)) < 0)

@@ -162,12 +162,19 @@ class RawWriter {
   std::vector<std::string> MatchedNames() const;
   // Waits until at least n readers match or the timeout passes.
   bool WaitMatched(int n, double timeout_s) const;
+  // Waits until at least n readers whose endpoint name begins with
+  // `name_prefix` match or the timeout passes.
+  bool WaitMatchedNamed(const std::string& name_prefix, int n,
+                        double timeout_s) const;
   // Waits until every matched reliable reader has acknowledged every sample
   // written so far; Timeout status if that does not happen in timeout_s.
   Status WaitForAcks(double timeout_s) const;
   const std::string& topic() const { return topic_; }
 
  private:
+  // Waits on the writer's matched status until `done` holds; false on
+  // timeout or a deleted writer.
+  bool WaitUntil(const std::function<bool()>& done, double timeout_s) const;
   Entity writer_;
   Entity waitset_;
   std::string topic_;

@@ -350,6 +350,52 @@ TEST(BusTest, MatchedReadersByEndpointName) {
   EXPECT_NE(s.message().find("endpoint_name"), std::string::npos);
 }
 
+// WaitForReaders counts only readers whose endpoint name has the prefix,
+// waits for one that comes later, and says how many it had on a timeout.
+TEST(BusTest, WaitForReadersCountsTheNamedOnesOnly) {
+  BusOptions o = TestOptions("recorders");
+  std::unique_ptr<DdsTransport> pub, anon, sim;
+  ASSERT_TRUE(DdsTransport::Open(o, &pub).ok());
+  ASSERT_TRUE(DdsTransport::Open(o, &anon).ok());
+  BusOptions os = o;
+  os.endpoint_name = "sim-a";
+  ASSERT_TRUE(DdsTransport::Open(os, &sim).ok());
+  ASSERT_TRUE(anon->Subscribe(kControlTopic).ok());
+  ASSERT_TRUE(sim->Subscribe(kControlTopic).ok());
+  ASSERT_TRUE(pub->Advertise(kControlTopic).ok());
+  ASSERT_TRUE(pub->WaitMatched(kControlTopic, 2, 10));
+  double t0 = Now();
+  Status s =
+      pub->WaitForReaders(kControlTopic, kRecorderEndpointPrefix, 1, 0.3);
+  EXPECT_EQ(s.code(), Status::Code::kTimeout);
+  EXPECT_GE(Now() - t0, 0.25);
+  EXPECT_EQ(s.message(), "control: 0 of 1 'recorder/' readers matched");
+  // A recorder that comes while the writer waits (the topic not advertised
+  // before: WaitForReaders creates its writer).
+  std::unique_ptr<DdsTransport> rec;
+  std::thread later([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    BusOptions orec = o;
+    orec.endpoint_name = std::string(kRecorderEndpointPrefix) + "1";
+    ASSERT_TRUE(DdsTransport::Open(orec, &rec).ok());
+    ASSERT_TRUE(rec->Subscribe(kWeightsTopic).ok());
+  });
+  t0 = Now();
+  s = pub->WaitForReaders(kWeightsTopic, kRecorderEndpointPrefix, 1, 10);
+  const double waited = Now() - t0;
+  later.join();
+  EXPECT_TRUE(s.ok()) << s.message();
+  EXPECT_GE(waited, 0.15);
+  EXPECT_EQ(pub->Matched(kWeightsTopic), 1);
+  s = pub->WaitForReaders(kWeightsTopic, kRecorderEndpointPrefix, 2, 0.1);
+  EXPECT_EQ(s.message(), "weights: 1 of 2 'recorder/' readers matched");
+  // In one process every subscriber is matched.
+  LocalHub hub;
+  LocalTransport local(&hub);
+  EXPECT_TRUE(
+      local.WaitForReaders(kWeightsTopic, kRecorderEndpointPrefix, 3, 0).ok());
+}
+
 // Drain: it names a topic not advertised, times out with no reader, and
 // returns once a matched reader has acknowledged what was published.
 TEST(BusTest, DrainWaitsForTheMatchedReadersToAcknowledge) {

@@ -65,6 +65,13 @@ constexpr const char* kTraceTopic = "trace";
 constexpr const char* kPingTopic = "ping";
 constexpr const char* kPongTopic = "pong";
 constexpr const char* kBulkTopic = "bulk";
+// The endpoint names (BusOptions::endpoint_name) of a recorder's readers
+// (gamatr-bus record) begin with this. A run started with recorders to
+// wait for (msg::RunConfig.recorders) holds each process's first
+// publication on a topic until that many recorder readers have matched it:
+// the latched topics serve a late match only their last sample per key,
+// and the volatile ones nothing sent before the match.
+constexpr const char* kRecorderEndpointPrefix = "recorder/";
 
 }  // namespace gamatr::bus
 

@@ -165,6 +165,20 @@ Status DdsTransport::Drain(const std::string& topic, double timeout_s) {
   }
 }
 
+Status DdsTransport::WaitForReaders(const std::string& topic,
+                                    const std::string& name_prefix, int n,
+                                    double timeout_s) {
+  GAMATR_RETURN_IF_ERROR(Advertise(topic));
+  const RawWriter& w = *writers_.at(topic);
+  if (w.WaitMatchedNamed(name_prefix, n, timeout_s)) return Status::Ok();
+  int k = 0;
+  for (const auto& name : w.MatchedNames())
+    k += name.compare(0, name_prefix.size(), name_prefix) == 0;
+  return Status::Timeout(topic + ": " + std::to_string(k) + " of " +
+                         std::to_string(n) + " '" + name_prefix +
+                         "' readers matched");
+}
+
 bool DdsTransport::WaitMatched(const std::string& topic, int n,
                                double timeout_s) const {
   auto it = writers_.find(topic);

@@ -65,6 +65,14 @@ class Transport {
   // from the match on): the latched history a late joiner is served needs
   // an end-to-end receipt (the monitor's Hello, for metrics).
   virtual Status Drain(const std::string& topic, double timeout_s) = 0;
+  // Advertises `topic` and waits up to timeout_s until at least `n` readers
+  // whose endpoint name begins with `name_prefix` have matched its writer
+  // (bus::kRecorderEndpointPrefix: recorders); Timeout status, with the
+  // count reached ("weights: 0 of 1 'recorder/' readers matched"), if they
+  // do not.
+  virtual Status WaitForReaders(const std::string& topic,
+                                const std::string& name_prefix, int n,
+                                double timeout_s) = 0;
 };
 
 // A new, empty message of the schema carried on `topic` (nullptr if none).
@@ -88,6 +96,9 @@ class DdsTransport : public Transport {
   int MatchedOf(const std::string& topic,
                 const std::vector<std::string>& names) const override;
   Status Drain(const std::string& topic, double timeout_s) override;
+  Status WaitForReaders(const std::string& topic,
+                        const std::string& name_prefix, int n,
+                        double timeout_s) override;
   // Waits (on the writer's WaitSet) until `n` readers of an advertised
   // topic match; false on timeout or if the topic is not advertised.
   bool WaitMatched(const std::string& topic, int n, double timeout_s) const;
@@ -153,6 +164,11 @@ class LocalTransport : public Transport {
   }
   // Delivery into the hub's queues is synchronous: nothing to wait for.
   Status Drain(const std::string&, double) override { return Status::Ok(); }
+  // Every subscriber of the hub is matched from its Subscribe on.
+  Status WaitForReaders(const std::string&, const std::string&, int,
+                        double) override {
+    return Status::Ok();
+  }
 
  private:
   LocalHub* hub_;

@@ -42,6 +42,11 @@ Status LearnerServiceOptions::Validate() const {
     return Status::InvalidArgument("probe: must be in [0, 60] s");
   if (!(learner_timeout_s > 0) || learner_timeout_s > 3600)
     return Status::InvalidArgument("learner_timeout: must be in (0, 3600] s");
+  if (run.recorders < 0 || run.recorders > kMaxRecorders)
+    return Status::InvalidArgument("recorders: must be in [0, " +
+                                   std::to_string(kMaxRecorders) + "]");
+  if (!(recorder_wait_s > 0) || recorder_wait_s > 3600)
+    return Status::InvalidArgument("recorder_wait: must be in (0, 3600] s");
   env::EnvParams p;
   return env::MakeParams(run.scenario, run.env, &p);
 }
@@ -137,6 +142,7 @@ msg::RunConfig FromTrainOptions(const RunSpec& run,
   *c.mutable_actor() = rl::ActorShapeOf(train);
   c.set_turn_groups(static_cast<uint32_t>(train.turn_groups));
   c.set_turn_group_min(static_cast<uint32_t>(train.turn_group_min));
+  c.set_recorders(static_cast<uint32_t>(run.recorders));
   return c;
 }
 
@@ -201,6 +207,26 @@ Status LearnerService::Init() {
   GAMATR_RETURN_IF_ERROR(PublishMetric(
       metrics::kRunConfig, static_cast<double>(learner_->iteration()), cfg));
   return PublishAssign();
+}
+
+Status LearnerService::WaitForRecorders() {
+  if (opt_.run.recorders == 0) return Status::Ok();
+  const double t0 = MonotonicSeconds();
+  for (const char* topic :
+       {bus::kWeightsTopic, bus::kControlTopic, bus::kMetricsTopic}) {
+    const double left = opt_.recorder_wait_s - (MonotonicSeconds() - t0);
+    const Status s =
+        t_->WaitForReaders(topic, bus::kRecorderEndpointPrefix,
+                           opt_.run.recorders, std::max(0.0, left));
+    if (s.code() == Status::Code::kTimeout)
+      return Status::Timeout("recorders: " + s.message() + " in " +
+                             fmt::format("{:g}", opt_.recorder_wait_s) +
+                             " s (recorder_wait)");
+    GAMATR_RETURN_IF_ERROR(s.WithContext("recorders"));
+  }
+  spdlog::info("learner: {} recorder(s) matched in {:.2f} s",
+               opt_.run.recorders, MonotonicSeconds() - t0);
+  return Status::Ok();
 }
 
 Status LearnerService::PublishWeights() {
@@ -864,6 +890,9 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
       env::MakeParams(opt_.run.scenario, opt_.run.env, &params_));
   GAMATR_RETURN_IF_ERROR(run_dispatch_.Subscribe(t_));
   GAMATR_RETURN_IF_ERROR(t_->Advertise(bus::kHelloTopic));
+  // Before anything is published: no sim is known yet, so none can be
+  // taken as silent meanwhile (the Hellos wait in the reader).
+  GAMATR_RETURN_IF_ERROR(WaitForRecorders());
   role_ = opt_.standby ? Role::kStandby : Role::kProbing;
   started_ = standby_since_ = MonotonicSeconds();
   standby_wall_ = WallSeconds();

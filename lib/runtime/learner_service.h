@@ -101,6 +101,11 @@ struct LearnerServiceOptions {
   // whose Hello has not come for this long is taken as gone. A standby that
   // has heard no active learner for this long since it started takes over.
   double learner_timeout_s = 6;
+  // With run.recorders > 0: how long the learner waits when Run begins,
+  // before it publishes anything, for that many recorder readers to match
+  // each of its weights, control and metrics topics; a Timeout error of Run
+  // ("recorders: ...") after it.
+  double recorder_wait_s = 60;
   Status Validate() const;
 };
 
@@ -211,6 +216,9 @@ class LearnerService {
   void NoteFormedGroups();
 
   Status Init();
+  // Waits, when Run begins, for opt_.run.recorders recorder readers on
+  // the weights, control and metrics topics.
+  Status WaitForRecorders();
   Status PublishAssign();
   Status PublishWeights();
   // hist: attach its counts (and its window mean as the value).

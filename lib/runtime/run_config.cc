@@ -22,6 +22,10 @@ Status ReadRunConfig(const msg::RunConfig& c, RunSetup* out) {
     return Status::InvalidArgument("run_config.run: must not be empty");
   GAMATR_RETURN_IF_ERROR(CheckCount("turn_groups", c.turn_groups()));
   GAMATR_RETURN_IF_ERROR(CheckCount("turn_group_min", c.turn_group_min()));
+  if (c.recorders() > kMaxRecorders)
+    return Status::InvalidArgument("run_config.recorders: must be in [0, " +
+                                   std::to_string(kMaxRecorders) + "] (got " +
+                                   std::to_string(c.recorders()) + ")");
   if (!c.has_actor())
     return Status::InvalidArgument("run_config.actor: missing");
   RunSetup s;

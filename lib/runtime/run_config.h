@@ -23,7 +23,11 @@ struct RunSpec {
   std::string scenario = "paper-2x8";
   std::map<std::string, std::string> env;  // env overrides (env/params.h)
   uint64_t seed = 1;
+  // Recorders to wait for before the first publications (msg::RunConfig
+  // recorders), at most kMaxRecorders.
+  int recorders = 0;
 };
+constexpr int kMaxRecorders = 64;
 
 // A checked run config and what a sim builds from it.
 struct RunSetup {
@@ -34,7 +38,7 @@ struct RunSetup {
 
 // Checks every field of `c`; the error names it ("run_config.turn_groups:
 // must be in [1, 65536]", "run_config.env: T_max: ...",
-// "run_config: actor.actor_hidden: ...").
+// "run_config: actor.actor_hidden: ...", "run_config.recorders: ...").
 Status ReadRunConfig(const msg::RunConfig& c, RunSetup* out);
 
 }  // namespace gamatr::runtime

@@ -93,8 +93,11 @@ TEST(RunConfigTest, CarriesTheRunsIdentityAndTurnGroups) {
   rl::TrainOptions o;
   o.turn_groups = 3;
   o.turn_group_min = 5;
+  RunSpec spec = Spec();
+  spec.recorders = 2;
   RunSetup setup;
-  ASSERT_TRUE(ReadRunConfig(FromTrainOptions(Spec(), o), &setup).ok());
+  ASSERT_TRUE(ReadRunConfig(FromTrainOptions(spec, o), &setup).ok());
+  EXPECT_EQ(setup.config.recorders(), 2u);
   EXPECT_EQ(setup.config.run(), "rc");
   EXPECT_EQ(setup.config.seed(), 9u);
   EXPECT_EQ(setup.config.turn_groups(), 3u);
@@ -116,6 +119,8 @@ TEST(RunConfigTest, NamesTheBadField) {
        [](msg::RunConfig* c) { c->set_turn_groups(0); }},
       {"run_config.turn_group_min",
        [](msg::RunConfig* c) { c->set_turn_group_min(70000); }},
+      {"run_config.recorders: must be in [0, 64] (got 65)",
+       [](msg::RunConfig* c) { c->set_recorders(65); }},
       {"run_config.actor", [](msg::RunConfig* c) { c->clear_actor(); }},
       {"actor.actor_hidden",
        [](msg::RunConfig* c) { c->mutable_actor()->set_actor_hidden(0); }},

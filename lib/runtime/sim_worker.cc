@@ -431,6 +431,24 @@ Status SimWorker::WaitForGroup(const std::atomic<bool>& stop) {
           std::to_string(want) + " members' readers");
     GAMATR_RETURN_IF_ERROR(Pump(0.05));
   }
+  if (cfg_.recorders() == 0 || recorders_run_ == cfg_.run())
+    return Status::Ok();
+  const int n = static_cast<int>(cfg_.recorders());
+  for (const char* topic : {bus::kPairingTopic, bus::kTrajectoryTopic,
+                            bus::kMetricsTopic, bus::kTraceTopic}) {
+    for (;;) {
+      const Status s =
+          t_->WaitForReaders(topic, bus::kRecorderEndpointPrefix, n, 0.05);
+      if (s.ok()) break;
+      if (s.code() != Status::Code::kTimeout) return s;
+      if (stop) return Status::Unavailable("stopping");
+      if (MonotonicSeconds() > deadline)
+        return Status::Timeout("recorders: " + s.message() + " in " +
+                               fmt::format("{:g}", opt_.peer_timeout_s) + " s");
+      GAMATR_RETURN_IF_ERROR(Pump(0.05));
+    }
+  }
+  recorders_run_ = cfg_.run();
   return Status::Ok();
 }
 

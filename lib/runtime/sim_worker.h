@@ -92,6 +92,9 @@ class SimWorker {
   // per step this agent's turns and the advance, in chunks.
   Status RunWindow(const msg::Control& start, const std::atomic<bool>& stop);
   Status ApplyStartWeights(const msg::Control& start);
+  // The other members' pairing readers and, before the sim's first window
+  // of a run with recorders (msg::RunConfig.recorders), that many recorder
+  // readers on each topic it publishes; Pumps while it waits.
   Status WaitForGroup(const std::atomic<bool>& stop);
   // Receives and handles for up to `timeout` s; an error if the window in
   // progress was superseded.
@@ -144,6 +147,7 @@ class SimWorker {
   SimStats stats_;
   uint64_t hello_seq_ = 0;
   bool metrics_reader_seen_ = false;
+  std::string recorders_run_;  // the run whose recorders have matched
   std::map<std::string, uint64_t> rejected_sent_;  // "topic/reason" -> n
   bus::metrics::Histogram step_seconds_{bus::metrics::kStepSeconds};
   double last_hello_ = 0;

@@ -71,6 +71,15 @@ void AddFlags(CLI::App& app, LearnerFlags* f,
                  "an active learner silent this long is taken as gone "
                  "(default 6 s; its lost liveliness is noticed within the "
                  "lease, --lease)");
+  app.add_option("--recorders", opt->run.recorders,
+                 "recorders (gamatr-bus record) the run waits for: the "
+                 "learner and every sim hold their first publication on each "
+                 "topic until this many recorders' readers have matched it, "
+                 "so a recorder started before the run misses nothing "
+                 "(default 0)");
+  app.add_option("--recorder-wait", opt->recorder_wait_s,
+                 "seconds the learner waits for them before it fails "
+                 "(default 60)");
   app.add_flag("--no-update", opt->no_update,
                "collect only; the policy stays fixed (benchmarks)");
   app.add_option("--csv", f->csv_path,

@@ -15,6 +15,7 @@
 #include "bus/bag_io.h"
 #include "bus/metrics.h"
 #include "common/clock.h"
+#include "common/instance.h"
 #include "common/process.h"
 #include "gamatr.pb.h"
 
@@ -87,8 +88,13 @@ int RunRecord(const bus::BusOptions& bus_options, const RecordFlags& f,
         (f.max_size_mb > 0 ? f.max_size_mb : 1024.0) * 1e6);
   }
   Check(ro.bag.Validate().WithContext("--max-size / --zstd-level"));
+  // Its readers carry a recorder's endpoint name: a run started with
+  // recorders to wait for (gamatr-learner --recorders) waits for them.
+  bus::BusOptions named = bus_options;
+  named.endpoint_name =
+      std::string(bus::kRecorderEndpointPrefix) + MakeInstanceId("record");
   bus::Participant p;
-  Check(bus::Participant::Open(bus_options, &p));
+  Check(bus::Participant::Open(named, &p));
   std::unique_ptr<bus::BagRecorder> rec;
   Check(bus::BagRecorder::Start(p, f.out, ro, &rec));
   if (!f.quiet)
