@@ -38,10 +38,11 @@ for ((r = 1; r <= reps; ++r)); do
       "$bin/gamatr-bus" record --domain $dom --prefix "g$dom" --all --compress $comp \
         --out "$d.bag" --quiet > "$d.record" 2>&1 &
       rec=$!
-      sleep 1
     fi
+    # The recorder arms' runs wait for it (--recorders 1) before their first
+    # publications.
     GAMATR_BIN=$bin deploy/gamatr-launch --iterations "$iters" --http-port 0 --domain $dom \
-      --run-dir "$d" > "$d.launch" 2>&1 ||
+      --run-dir "$d" --recorders $([[ -n $rec ]] && echo 1 || echo 0) > "$d.launch" 2>&1 ||
       { echo "bag.sh: the launcher run $arm $r failed: $(tail -n 1 "$d.launch")" >&2; exit 1; }
     rate[$arm]+="$(awk -F, -v m=$M 'NR > 1 { n += $8 * m; s += $6 } END { printf "%.0f", n / s }' "$d/learner.csv") "
     if [[ -n $rec ]]; then
