@@ -10,6 +10,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <memory>
@@ -949,6 +950,161 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
   c.Stop(a, false);
   c.Stop(b, false);
   std::filesystem::remove_all(dir);
+}
+
+// The in-process transport with recorders that are absent until Open():
+// WaitForReaders times out as DDS would, with the count reached, and
+// records the topics it was asked about.
+class RecorderGate : public bus::Transport {
+ public:
+  explicit RecorderGate(bus::LocalHub* hub) : t_(hub) {}
+  void Open() { open_ = true; }
+  std::set<std::string> waited() {
+    std::lock_guard<std::mutex> l(mu_);
+    return waited_;
+  }
+  Status Subscribe(const std::string& topic) override {
+    return t_.Subscribe(topic);
+  }
+  Status IgnoreOwn(const std::string& topic) override {
+    return t_.IgnoreOwn(topic);
+  }
+  Status Advertise(const std::string& topic) override {
+    return t_.Advertise(topic);
+  }
+  Status Publish(const std::string& topic, const std::string& key,
+                 const google::protobuf::Message& m,
+                 double timeout_s) override {
+    return t_.Publish(topic, key, m, timeout_s);
+  }
+  Status Receive(std::vector<bus::Incoming>* out, double timeout_s) override {
+    return t_.Receive(out, timeout_s);
+  }
+  std::map<std::string, bus::RejectCounts> Rejected() const override {
+    return t_.Rejected();
+  }
+  int Matched(const std::string& topic) const override {
+    return t_.Matched(topic);
+  }
+  int MatchedOf(const std::string& topic,
+                const std::vector<std::string>& names) const override {
+    return t_.MatchedOf(topic, names);
+  }
+  Status Drain(const std::string& topic, double timeout_s) override {
+    return t_.Drain(topic, timeout_s);
+  }
+  Status WaitForReaders(const std::string& topic, const std::string& prefix,
+                        int n, double timeout_s) override {
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      waited_.insert(topic);
+    }
+    const auto end =
+        steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (!open_ && steady_clock::now() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (open_) return Status::Ok();
+    return Status::Timeout(topic + ": 0 of " + std::to_string(n) + " '" +
+                           prefix + "' readers matched");
+  }
+
+ private:
+  bus::LocalTransport t_;
+  std::atomic<bool> open_{false};
+  std::mutex mu_;
+  std::set<std::string> waited_;
+};
+
+// With run.recorders, nothing but Hellos goes out before the recorders
+// have matched: the learner waits on its topics before it publishes, each
+// sim on its own before its first window. A recorder that never comes
+// fails the learner, naming the topic and the option.
+TEST(RuntimeTest, ARunWithRecordersPublishesNothingBeforeTheyMatch) {
+  bus::LocalHub hub;
+  bus::LocalTransport listener(&hub);
+  for (const char* t : {bus::kWeightsTopic, bus::kControlTopic,
+                        bus::kPairingTopic, bus::kTrajectoryTopic})
+    ASSERT_TRUE(listener.Subscribe(t).ok());
+  LearnerServiceOptions o = SmallRun(2);
+  o.run.recorders = 1;
+  o.recorder_wait_s = 20;
+  RecorderGate lt(&hub);
+  LearnerService learner(o, &lt);
+  std::atomic<bool> stop{false};
+  Status learner_result;
+  std::thread lthread([&] { learner_result = learner.Run(stop); });
+  SimOptions so;
+  so.num_envs = 2;
+  so.peer_timeout_s = 20;
+  so.hello_every_s = 0.5;
+  std::vector<std::unique_ptr<RecorderGate>> st;
+  std::vector<std::unique_ptr<SimWorker>> sims;
+  std::vector<std::thread> sthreads;
+  std::vector<Status> sim_results(2);
+  for (int i = 0; i < 2; ++i) {
+    st.push_back(std::make_unique<RecorderGate>(&hub));
+    sims.push_back(std::make_unique<SimWorker>(so, st.back().get()));
+  }
+  for (int i = 0; i < 2; ++i)
+    sthreads.emplace_back([&, i] { sim_results[i] = sims[i]->Run(stop); });
+  // Stops and joins every thread, also when an assertion returns early.
+  struct Joiner {
+    std::function<void()> f;
+    ~Joiner() { f(); }
+  } joiner{[&] {
+    stop = true;
+    lt.Open();
+    for (auto& t : st) t->Open();
+    if (lthread.joinable()) lthread.join();
+    for (auto& t : sthreads)
+      if (t.joinable()) t.join();
+  }};
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::vector<bus::Incoming> in;
+  ASSERT_TRUE(listener.Receive(&in, 0.01).ok());
+  EXPECT_TRUE(in.empty()) << in.size() << " messages, the first on "
+                          << in.front().topic;
+  EXPECT_EQ(lt.waited(), std::set<std::string>{bus::kWeightsTopic});
+  lt.Open();
+  // The learner's ASSIGN reaches the sims, which now wait in their turn.
+  for (auto& t : st)
+    ASSERT_TRUE(
+        WaitFor([&] { return t->waited().count(bus::kPairingTopic) > 0; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  int sent = 0;
+  for (;;) {
+    in.clear();
+    ASSERT_TRUE(listener.Receive(&in, 0.01).ok());
+    if (in.empty()) break;
+    for (const auto& m : in)
+      sent += m.topic == bus::kPairingTopic || m.topic == bus::kTrajectoryTopic;
+  }
+  EXPECT_EQ(sent, 0);
+  for (auto& t : st) t->Open();
+  lthread.join();
+  ASSERT_TRUE(learner_result.ok()) << learner_result.message();
+  EXPECT_EQ(learner.stats().iterations_done, 2);
+  stop = true;
+  for (auto& t : sthreads) t.join();
+  for (const Status& r : sim_results) EXPECT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(lt.waited(),
+            (std::set<std::string>{bus::kWeightsTopic, bus::kControlTopic,
+                                   bus::kMetricsTopic}));
+  for (auto& t : st)
+    EXPECT_EQ(t->waited(),
+              (std::set<std::string>{bus::kPairingTopic, bus::kTrajectoryTopic,
+                                     bus::kMetricsTopic, bus::kTraceTopic}));
+
+  // No recorder at all: the learner gives up after recorder_wait.
+  o.recorder_wait_s = 0.3;
+  RecorderGate lonely(&hub);
+  LearnerService alone(o, &lonely);
+  std::atomic<bool> never{false};
+  const Status s = alone.Run(never);
+  EXPECT_EQ(s.code(), Status::Code::kTimeout);
+  EXPECT_EQ(s.message(),
+            "recorders: weights: 0 of 1 'recorder/' readers matched in 0.3 s "
+            "(recorder_wait)");
 }
 
 }  // namespace
