@@ -272,6 +272,11 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(i, v.size() - 1)];
 }
 
+// A probe without its reply is sent again after kResendNs; the run ends
+// after kNoReplyNs without one.
+constexpr int64_t kResendNs = 500'000'000;
+constexpr int64_t kNoReplyNs = 5'000'000'000;
+
 // Ping in listener mode: the reply's callback records the round trip and
 // sends the next probe. Thread safety: Run is called from one thread; the
 // callback runs on Cyclone's receive thread; mu_ guards the round's state.
@@ -301,13 +306,24 @@ class ListenerPinger {
       Status s = SendLocked();  // the callback sends the rest
       if (!s.ok()) throw Failure{1, "ping: " + s.message()};
     }
-    // A round trip that does not come back in 5 s ends the run.
+    // A probe without a reply for 0.5 s is sent again (the pong's reader
+    // may not have matched this writer yet when it went out: a volatile
+    // sample is then lost); none for 5 s ends the run.
     int last = -1;
-    while (!wait_.Wait(gamatr::MonotonicNanos() + 5'000'000'000LL)) {
+    int64_t progress_ns = gamatr::MonotonicNanos();
+    while (!wait_.Wait(gamatr::MonotonicNanos() + kResendNs)) {
       if (g_stop) break;
       std::lock_guard<std::mutex> lock(mu_);
-      if (sent_ == last) throw Failure{2, "ping: no reply within 5 s"};
-      last = sent_;
+      const int64_t now = gamatr::MonotonicNanos();
+      if (sent_ != last) {
+        last = sent_;
+        progress_ns = now;
+        continue;
+      }
+      if (now - progress_ns > kNoReplyNs)
+        throw Failure{2, "ping: no reply within 5 s"};
+      Status s = ResendLocked();
+      if (!s.ok()) throw Failure{1, "ping: " + s.message()};
     }
     std::lock_guard<std::mutex> lock(mu_);
     if (!wait_.error.empty()) throw Failure{1, "ping: " + wait_.error};
@@ -318,9 +334,13 @@ class ListenerPinger {
  private:
   Status SendLocked() {
     probe_->set_sequence(++*seq_);
+    ++sent_;
+    return ResendLocked();
+  }
+  // The probe in flight (again), its round trip timed from now.
+  Status ResendLocked() {
     t0_ = gamatr::MonotonicNanos();
     probe_->set_send_time_ns(t0_);
-    ++sent_;
     return out_->Publish("ping", *probe_);
   }
   void OnReply() {
@@ -389,11 +409,22 @@ int RunPing(const CommonFlags& f, const std::vector<int>& sizes, int count,
       int64_t t0 = gamatr::MonotonicNanos();
       probe.set_send_time_ns(t0);
       Check(out.Publish("ping", probe));
+      // Sent again after 0.5 s without its reply (as in listener mode);
+      // none for 5 s ends the run.
       bool back = false;
+      const int64_t first = t0;
       while (!back) {
+        const int64_t left = t0 + kResendNs - gamatr::MonotonicNanos();
+        if (left <= 0) {
+          t0 = gamatr::MonotonicNanos();
+          if (t0 - first > kNoReplyNs)
+            throw Failure{2, "ping: no reply within 5 s"};
+          probe.set_send_time_ns(t0);
+          Check(out.Publish("ping", probe));
+          continue;
+        }
         std::vector<bus::Sample<msg::Probe>> got;
-        Check(in.Take(&got, 5.0));
-        if (got.empty()) throw Failure{2, "ping: no reply within 5 s"};
+        Check(in.Take(&got, left / 1e9));
         for (auto& s : got) back |= s.valid && s.msg.sequence() == seq;
       }
       if (i >= warmup) rtts.push_back((gamatr::MonotonicNanos() - t0) / 1e3);
