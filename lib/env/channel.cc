@@ -217,17 +217,44 @@ inline bool UsesDraws(AllocOption o) {
 // Every value is the same expression in the same order as there (the sums
 // run over i upwards), so the bits equal AllocateShares' (env_test's
 // digests).
-GAMATR_ENV_CLONES void UavRateParts(const EnvParams& p, const ChannelConsts& k,
-                                    const double* uav, const double* gu_xy,
-                                    int s, AllocOption power,
-                                    AllocOption bandwidth, const double* u_p,
-                                    const double* u_b, double* work,
-                                    double* b_hz, double* arg) {
+GAMATR_ENV_CLONES void UavShareParts(const EnvParams& p, const double* uav,
+                                     const double* gu_xy, int s,
+                                     AllocOption power, AllocOption bandwidth,
+                                     const double* u_p, const double* u_b,
+                                     double* d2, double* sp, double* sb) {
   if (s <= 0) return;
-  double* d2 = work;
-  double* sp = work + s;
-  double* sb = work + 2 * s;  // the distance weights until the shares
   const double ux = uav[0], uy = uav[1], dz = uav[2];
+  if (s == 1) {
+    // One GU (every UAV but the last in the paper's scenarios): the same
+    // expressions without the loops.
+    const double dx = ux - gu_xy[0], dy = uy - gu_xy[1];
+    const double v = dx * dx + dy * dy + dz * dz;
+    const double d = v < 1e-4 ? 1e-4 : v;
+    d2[0] = d;
+    double w = 0;
+    if (UsesDistance(power) || UsesDistance(bandwidth)) {
+      w = p.alpha == 2.0 ? 1.0 / d : std::pow(d, -0.5 * p.alpha);
+    }
+    const double sum_w = 0.0 + w;
+    auto share = [&](AllocOption o, const double* u) {
+      switch (o) {
+        case AllocOption::kRandom:
+          return u[0] / (0.0 + u[0]);
+        case AllocOption::kEven:
+          return 1.0 / 1;
+        case AllocOption::kDistance:
+          return w / sum_w;
+        case AllocOption::kMixed:
+          return p.c1 * (w / sum_w) + p.c2 * (u[0] / (0.0 + u[0]));
+      }
+      return 0.0;
+    };
+    sp[0] = share(power, u_p);
+    sb[0] = share(bandwidth, u_b);
+    Minimum(1, p.p_min_frac, sp);
+    Minimum(1, p.b_min_Hz / p.B_total_Hz, sb);
+    return;
+  }
   for (int i = 0; i < s; ++i) {
     const double dx = ux - gu_xy[2 * i];
     const double dy = uy - gu_xy[2 * i + 1];
@@ -235,6 +262,7 @@ GAMATR_ENV_CLONES void UavRateParts(const EnvParams& p, const ChannelConsts& k,
     d2[i] = v < 1e-4 ? 1e-4 : v;
   }
   double sum_w = 0, sum_up = 0, sum_ub = 0;
+  // sb holds the distance weights until the bandwidth shares replace them.
   if (UsesDistance(power) || UsesDistance(bandwidth)) {
     // d^-alpha = (d^2)^(-alpha/2); alpha = 2 is the default fast path.
     if (p.alpha == 2.0) {
@@ -254,19 +282,35 @@ GAMATR_ENV_CLONES void UavRateParts(const EnvParams& p, const ChannelConsts& k,
   OptionShares(bandwidth, s, sb, u_b, sum_w, sum_ub, p.c1, p.c2, sb);
   Minimum(s, p.p_min_frac, sp);
   Minimum(s, p.b_min_Hz / p.B_total_Hz, sb);
-  const double p_w = k.p_total_w;
-  for (int i = 0; i < s; ++i) {
-    // FastRateBps's terms, in its order.
-    const double pw = sp[i] * p_w, b = sb[i] * p.B_total_Hz;
-    if (b <= 0 || pw <= 0) {
-      b_hz[i] = 0.0;
-      arg[i] = 1.0;
-      continue;
-    }
-    const double prx = pw * k.gain_d2 / d2[i];
-    b_hz[i] = b;
-    arg[i] = 1.0 + prx / (k.n0 * b);
+}
+
+GAMATR_ENV_CLONES void RateArgs(const EnvParams& p, const ChannelConsts& k,
+                                int n, const double* d2, const double* sp,
+                                const double* sb, double* b_hz, double* arg) {
+  const double p_w = k.p_total_w, gain_d2 = k.gain_d2, n0 = k.n0;
+  const double b_total = p.B_total_Hz;
+  for (int i = 0; i < n; ++i) {
+    // FastRateBps's terms, in its order, without a branch (so the loop is
+    // widened): a GU without power or bandwidth gets b 0 and log2 argument 1.
+    const double pw = sp[i] * p_w, b = sb[i] * b_total;
+    const bool off = b <= 0 || pw <= 0;
+    const double prx = pw * gain_d2 / d2[i];
+    const double a = 1.0 + prx / (n0 * b);
+    b_hz[i] = off ? 0.0 : b;
+    arg[i] = off ? 1.0 : a;
   }
+}
+
+void UavRateParts(const EnvParams& p, const ChannelConsts& k, const double* uav,
+                  const double* gu_xy, int s, AllocOption power,
+                  AllocOption bandwidth, const double* u_p, const double* u_b,
+                  double* work, double* b_hz, double* arg) {
+  if (s <= 0) return;
+  double* d2 = work;
+  double* sp = work + s;
+  double* sb = work + 2 * s;
+  UavShareParts(p, uav, gu_xy, s, power, bandwidth, u_p, u_b, d2, sp, sb);
+  RateArgs(p, k, s, d2, sp, sb, b_hz, arg);
 }
 
 UavRatesResult FinishRates(const EnvParams& p, int s, const double* b_hz,

@@ -83,6 +83,18 @@ void UavRateParts(const EnvParams& p, const ChannelConsts& k, const double* uav,
                   const double* gu_xy, int s, AllocOption power,
                   AllocOption bandwidth, const double* u_p, const double* u_b,
                   double* work, double* b_hz, double* arg);
+// UavRateParts in two steps, so the second can run over the GUs of several
+// UAVs at once: UavShareParts writes each GU's squared distance d2[i] and
+// its power and bandwidth shares sp[i], sb[i]; RateArgs turns n GUs' d2,
+// sp, sb into b_hz and arg as UavRateParts does. UavRateParts is the two
+// one after the other, with d2, sp, sb in `work`.
+void UavShareParts(const EnvParams& p, const double* uav, const double* gu_xy,
+                   int s, AllocOption power, AllocOption bandwidth,
+                   const double* u_p, const double* u_b, double* d2, double* sp,
+                   double* sb);
+void RateArgs(const EnvParams& p, const ChannelConsts& k, int n,
+              const double* d2, const double* sp, const double* sb,
+              double* b_hz, double* arg);
 UavRatesResult FinishRates(const EnvParams& p, int s, const double* b_hz,
                            const double* log2_arg, double* rates_mbps);
 

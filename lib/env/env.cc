@@ -581,17 +581,20 @@ GAMATR_ENV_CLONES Status BatchEnv::Advance(int e, const AgentAction* actions,
       ub[k] = share_b_[n];
     }
   }
-  // The rates' parts, UAV by UAV, then one log2 over all of them.
+  // The shares UAV by UAV, then the rates' log2 arguments and their log2
+  // over all UAVs' GUs at once.
   off = 0;
+  double *d2 = work_.data(), *sp = d2 + N, *sb = sp + N;
   for (int i = 0; i < count; ++i) {
     const AgentAction& act = actions[i];
     const int cnt = paired_[i];
-    UavRateParts(p_, consts_, &s.uav_pos[3 * act.agent], &gu_xy_[2 * off], cnt,
-                 static_cast<AllocOption>(act.power_option),
-                 static_cast<AllocOption>(act.bandwidth_option), &u_p_[off],
-                 &u_b_[off], work_.data(), &b_hz_[off], &log2_arg_[off]);
+    UavShareParts(p_, &s.uav_pos[3 * act.agent], &gu_xy_[2 * off], cnt,
+                  static_cast<AllocOption>(act.power_option),
+                  static_cast<AllocOption>(act.bandwidth_option), &u_p_[off],
+                  &u_b_[off], d2 + off, sp + off, sb + off);
     off += cnt;
   }
+  RateArgs(p_, consts_, off, d2, sp, sb, b_hz_.data(), log2_arg_.data());
   Log2Doubles(log2_arg_.data(), off);
   off = 0;
   for (int i = 0; i < count; ++i) {

@@ -92,6 +92,17 @@ inline Uniform2 Uniforms(uint64_t seed, const Counter& c) {
 void Uniforms4OverEntities(uint64_t seed, Counter c, int count, double* a,
                            double* b, double* d, double* e);
 
+// The code paths of Uniforms4OverEntities, which computes the same bits on
+// each: AVX-512F (blocks of 16 entities), AVX2 (blocks of 8), portable C++.
+// Uniforms4OverEntities takes the best one the CPU has, chosen once; the
+// vector paths exist in x86-64 builds without sanitizers (env/simd.h).
+enum class Uniforms4Path { kPortable, kAvx2, kAvx512 };
+bool Uniforms4PathAvailable(Uniforms4Path path);
+Uniforms4Path Uniforms4BestPath();
+void Uniforms4OverEntitiesOn(Uniforms4Path path, uint64_t seed, Counter c,
+                             int count, double* a, double* b, double* d,
+                             double* e);
+
 // A sequential stream of draws for one (seed, env, episode, step, purpose),
 // for callers that need many draws for one purpose (e.g. a random
 // permutation). It walks the block field, then the entity field: 2^25 draws

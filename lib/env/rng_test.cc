@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <set>
+#include <vector>
 
 namespace gamatr::env {
 namespace {
@@ -47,6 +48,41 @@ TEST(RngTest, MatchesPhiloxKnownAnswer) {
   EXPECT_EQ(w[1], 0xe169c58du);
   EXPECT_EQ(w[2], 0xbc57ac4cu);
   EXPECT_EQ(w[3], 0x9b00dbd8u);
+}
+
+TEST(RngTest, Uniforms4OverEntitiesAreThePhiloxWordsOfEachEntity) {
+  // Every count around the blocks of 16, every entity against one scalar
+  // Philox call: word k of entity i, as (w + 1/2) / 2^32.
+  // On each code path this CPU has, and through the chosen one.
+  const Counter c{7, 11, 13, 0, Purpose::kGuStep, 3};
+  int paths = 0;
+  for (int path = -1; path <= 2; ++path) {
+    const auto p = static_cast<Uniforms4Path>(path < 0 ? 0 : path);
+    if (!Uniforms4PathAvailable(p)) continue;
+    ++paths;
+    for (int count : {1, 2, 7, 8, 9, 15, 16, 17, 31, 32, 33, 40}) {
+      std::vector<double> a(count), b(count), d(count), e(count);
+      if (path < 0) {
+        Uniforms4OverEntities(0x123456789abcdefULL, c, count, a.data(),
+                              b.data(), d.data(), e.data());
+      } else {
+        Uniforms4OverEntitiesOn(p, 0x123456789abcdefULL, c, count, a.data(),
+                                b.data(), d.data(), e.data());
+      }
+      for (int i = 0; i < count; ++i) {
+        Counter ci = c;
+        ci.entity = static_cast<uint32_t>(i);
+        const auto w = Philox4x32(0x123456789abcdefULL, ci);
+        const double* got[4] = {a.data(), b.data(), d.data(), e.data()};
+        for (int k = 0; k < 4; ++k) {
+          const double want = (w[k] + 0.5) * (1.0 / 4294967296.0);
+          ASSERT_EQ(got[k][i], want) << "path " << path << " count " << count
+                                     << " entity " << i << " word " << k;
+        }
+      }
+    }
+  }
+  EXPECT_GE(paths, 2);  // the chosen one and the portable one at least
 }
 
 TEST(RngTest, UniformsAreInOpenIntervalWithMeanOneHalf) {

@@ -21,6 +21,9 @@
     !defined(GAMATR_NO_CLONES)
 #define GAMATR_ENV_CLONES \
   __attribute__((target_clones("avx512f", "avx2", "default")))
+// Set where GAMATR_ENV_CLONES clones: code with explicit AVX2 / AVX-512
+// paths (env/rng.cc) builds them only then.
+#define GAMATR_ENV_HAVE_CLONES 1
 #else
 #define GAMATR_ENV_CLONES
 #endif
