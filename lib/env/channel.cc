@@ -316,6 +316,12 @@ void UavRateParts(const EnvParams& p, const ChannelConsts& k, const double* uav,
 UavRatesResult FinishRates(const EnvParams& p, int s, const double* b_hz,
                            const double* log2_arg, double* rates_mbps) {
   for (int i = 0; i < s; ++i) rates_mbps[i] = 1e-6 * (b_hz[i] * log2_arg[i]);
+  if (s == 1) {
+    // ComputeMeanStd of one finite value r: mean (0 + r) / 1 = r and std
+    // sqrt((r - r)^2 / 1) = 0, so the reward is r - lambda * 0 = r.
+    const double r = rates_mbps[0];
+    return {r - p.lambda * 0.0, r, 0.0};
+  }
   MeanStd ms = ComputeMeanStd(rates_mbps, s);
   return {ms.mean - p.lambda * ms.std, ms.mean, ms.std};
 }
