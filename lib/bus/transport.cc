@@ -21,8 +21,11 @@ namespace {
 std::unique_ptr<google::protobuf::Message> ParseChecked(
     const std::string& topic, const std::string& full_topic,
     const std::string& schema, uint32_t version, uint64_t hash,
-    const void* data, size_t size, RejectCounts* rc) {
-  std::unique_ptr<google::protobuf::Message> m = NewMessageFor(topic);
+    const void* data, size_t size, RejectCounts* rc,
+    std::unique_ptr<google::protobuf::Message> reuse = nullptr) {
+  // A reused message is cleared by the parse, which keeps its storage.
+  std::unique_ptr<google::protobuf::Message> m =
+      reuse ? std::move(reuse) : NewMessageFor(topic);
   std::string why;
   const Reject r =
       DecodePayload(schema, version, hash, data, size, m.get(), &why);
@@ -96,6 +99,7 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
       const std::string& topic = entry.first;
       RawReader* reader = entry.second.get();
       RejectCounts& rc = rejected_[topic];
+      auto& spare = spare_[topic];
       const std::string& full = reader->topic();
       GAMATR_RETURN_IF_ERROR(reader->TakeEach(
           [&](const RawView& v) {
@@ -105,8 +109,14 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
             in.valid = v.valid;
             in.state = v.state;
             if (v.valid) {
+              std::unique_ptr<google::protobuf::Message> reuse;
+              if (!spare.empty()) {
+                reuse = std::move(spare.back());
+                spare.pop_back();
+              }
               in.msg = ParseChecked(topic, full, v.schema, v.version, v.hash,
-                                    v.payload, v.payload_size, &rc);
+                                    v.payload, v.payload_size, &rc,
+                                    std::move(reuse));
               if (!in.msg) return;
             }
             out->push_back(std::move(in));
@@ -124,6 +134,16 @@ Status DdsTransport::Receive(std::vector<Incoming>* out, double timeout_s) {
   dds_return_t w = dds_waitset_wait(waitset_.get(), nullptr, 0, d);
   if (w < 0) return Status::Unavailable("transport: wait: " + DdsError(w));
   return take_all();
+}
+
+void DdsTransport::Recycle(std::vector<Incoming>* in) {
+  for (Incoming& i : *in) {
+    if (!i.msg) continue;
+    auto it = spare_.find(i.topic);
+    if (it == spare_.end() || it->second.size() >= kSparePerTopic) continue;
+    it->second.push_back(std::move(i.msg));
+  }
+  in->clear();
 }
 
 int DdsTransport::Matched(const std::string& topic) const {

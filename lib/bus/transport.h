@@ -73,6 +73,11 @@ class Transport {
   virtual Status WaitForReaders(const std::string& topic,
                                 const std::string& name_prefix, int n,
                                 double timeout_s) = 0;
+  // Hands back received messages once their handlers are done with them,
+  // and clears `in`: a transport may parse later samples of the same topic
+  // into them, reusing their storage (a message a handler moved from or
+  // swapped with is as good). Optional: the default only clears.
+  virtual void Recycle(std::vector<Incoming>* in) { in->clear(); }
 };
 
 // A new, empty message of the schema carried on `topic` (nullptr if none).
@@ -89,6 +94,8 @@ class DdsTransport : public Transport {
   Status Publish(const std::string& topic, const std::string& key,
                  const google::protobuf::Message& m, double timeout_s) override;
   Status Receive(std::vector<Incoming>* out, double timeout_s) override;
+  // Keeps up to kSparePerTopic messages per topic; Receive parses into them.
+  void Recycle(std::vector<Incoming>* in) override;
   std::map<std::string, RejectCounts> Rejected() const override {
     return rejected_;
   }
@@ -110,6 +117,10 @@ class DdsTransport : public Transport {
   std::map<std::string, std::unique_ptr<RawWriter>> writers_;
   std::map<std::string, std::unique_ptr<RawReader>> readers_;
   std::map<std::string, RejectCounts> rejected_;
+  // Messages handed back by Recycle, per topic, for Receive to parse into.
+  static constexpr size_t kSparePerTopic = 8;
+  std::map<std::string, std::vector<std::unique_ptr<google::protobuf::Message>>>
+      spare_;
   std::set<std::string> ignore_own_;
   std::string buffer_;
 };

@@ -75,7 +75,7 @@ SimWorker::SimWorker(const SimOptions& o, bus::Transport* t) : opt_(o), t_(t) {
       .On<msg::PairingBroadcast>(
           bus::kPairingTopic,
           [this](const std::string&, msg::PairingBroadcast* b) {
-            return b ? OnPairing(*b) : Status::Ok();
+            return b ? OnPairing(b) : Status::Ok();
           });
 }
 
@@ -112,9 +112,7 @@ Status SimWorker::Run(const std::atomic<bool>& stop) {
   spdlog::info("sim {}: waiting for a slot (K={})", opt_.instance,
                opt_.num_envs);
   while (!stop) {
-    std::vector<bus::Incoming> in;
-    GAMATR_RETURN_IF_ERROR(t_->Receive(&in, 0.25));
-    GAMATR_RETURN_IF_ERROR(dispatch_.Dispatch(&in));
+    GAMATR_RETURN_IF_ERROR(ReceiveAndDispatch(0.25));
     GAMATR_RETURN_IF_ERROR(TakePendingAssign());
     metrics_reader_seen_ |= t_->Matched(bus::kMetricsTopic) > 0;
     if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
@@ -205,12 +203,12 @@ Status SimWorker::OnWeights(msg::PolicyWeights* w) {
   return Status::Ok();
 }
 
-Status SimWorker::OnPairing(const msg::PairingBroadcast& b) {
-  if (!assigned_ || b.worker() != worker_ || b.run() != cfg_.run() ||
-      b.start_id() == 0) {
+Status SimWorker::OnPairing(msg::PairingBroadcast* b) {
+  if (!assigned_ || b->worker() != worker_ || b->run() != cfg_.run() ||
+      b->start_id() == 0) {
     return Status::Ok();
   }
-  inbox_.Add(b);
+  inbox_.Add(b);  // swaps b's contents in
   return Status::Ok();
 }
 
@@ -396,12 +394,17 @@ Status SimWorker::ApplyStartWeights(const msg::Control& start) {
   return Status::Ok();
 }
 
+Status SimWorker::ReceiveAndDispatch(double timeout) {
+  Status s = t_->Receive(&in_, timeout);
+  if (s.ok()) s = dispatch_.Dispatch(&in_);
+  t_->Recycle(&in_);  // the messages' storage for the next samples
+  return s;
+}
+
 Status SimWorker::Pump(double timeout) {
   if (MonotonicSeconds() - last_hello_ > opt_.hello_every_s)
     GAMATR_RETURN_IF_ERROR(PublishHello());  // the heartbeat, mid-window too
-  std::vector<bus::Incoming> in;
-  GAMATR_RETURN_IF_ERROR(t_->Receive(&in, timeout));
-  GAMATR_RETURN_IF_ERROR(dispatch_.Dispatch(&in));
+  GAMATR_RETURN_IF_ERROR(ReceiveAndDispatch(timeout));
   if (!assigned_ || assign_pending_ || cur_start_ != win_.start.start_id()) {
     return Status::Unavailable("reassigned during the window");
   }

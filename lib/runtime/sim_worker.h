@@ -84,7 +84,7 @@ class SimWorker {
   // The handlers of the subscribed topics (dispatch_).
   Status OnControl(const msg::Control& c);
   Status OnWeights(msg::PolicyWeights* w);
-  Status OnPairing(const msg::PairingBroadcast& b);
+  Status OnPairing(msg::PairingBroadcast* b);
   Status Configure(const msg::Control& assign);
   // Takes a deferred assignment once no window is in progress.
   Status TakePendingAssign();
@@ -99,6 +99,8 @@ class SimWorker {
   // Receives and handles for up to `timeout` s; an error if the window in
   // progress was superseded.
   Status Pump(double timeout);
+  // One Receive, its samples dispatched, their messages recycled.
+  Status ReceiveAndDispatch(double timeout);
   // Waits until ready() holds, applying step t's broadcasts as they come.
   Status WaitUntil(int t, const std::function<bool()>& ready,
                    const std::atomic<bool>& stop);
@@ -194,6 +196,8 @@ class SimWorker {
 
   uint64_t cur_start_ = 0;  // start id of the window in progress
   BroadcastInbox inbox_;
+  // Received samples, reused from one receive to the next (Recycle).
+  std::vector<bus::Incoming> in_;
 
   // The window in progress and its buffers.
   struct Window {
