@@ -342,12 +342,28 @@ Status RawReader::Open(Participant& p, const std::string& base,
   return Status::Ok();
 }
 
+struct RawReader::Samples {
+  static constexpr int kMax = 64;
+  gamatr_bus_Envelope env[kMax];
+  Samples() { std::memset(env, 0, sizeof env); }
+  ~Samples() {
+    for (auto& e : env)
+      dds_sample_free(&e, &gamatr_bus_Envelope_desc, DDS_FREE_CONTENTS);
+  }
+};
+
+RawReader::RawReader() : samples_(std::make_unique<Samples>()) {}
+RawReader::~RawReader() = default;
+
 Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
                            double timeout_s) {
-  constexpr int kMax = 64;
+  constexpr int kMax = Samples::kMax;
   bool waited = false, any = false;
   for (;;) {
-    void* samples[kMax] = {nullptr};
+    // Into the reader's own samples (no loan to return): Cyclone reuses
+    // their members' memory.
+    void* samples[kMax];
+    for (int i = 0; i < kMax; ++i) samples[i] = &samples_->env[i];
     dds_sample_info_t infos[kMax];
     dds_return_t n = dds_take(reader_.get(), samples, infos, kMax, kMax);
     if (n < 0)
@@ -379,12 +395,7 @@ Status RawReader::TakeEach(const std::function<void(const RawView&)>& visit,
       }
       visit(v);
     }
-    if (n > 0) {
-      const dds_return_t rc = dds_return_loan(reader_.get(), samples, n);
-      if (rc != DDS_RETCODE_OK)
-        return Status::Internal(topic_ + ": return loan: " + DdsError(rc));
-      any = true;
-    }
+    if (n > 0) any = true;
     if (n == kMax) continue;  // more may be waiting
     if (any || waited || timeout_s == 0) return Status::Ok();
     dds_return_t w =

@@ -224,6 +224,10 @@ struct ReaderOptions {
 
 class RawReader {
  public:
+  RawReader();
+  ~RawReader();
+  RawReader(const RawReader&) = delete;
+  RawReader& operator=(const RawReader&) = delete;
   Status Open(Participant& p, const std::string& topic,
               const ReaderOptions& options = {});
   // Waits up to timeout_s for data, then calls `visit` for everything
@@ -248,6 +252,12 @@ class RawReader {
   Status SetOnData(std::function<void()> on_data);
 
  private:
+  // The samples TakeEach has Cyclone deserialise into, kept from one take
+  // to the next: their key, schema and payload buffers are reallocated only
+  // when a sample needs more room, so a steady stream takes without
+  // allocating.
+  struct Samples;
+  std::unique_ptr<Samples> samples_;
   std::unique_ptr<std::function<void()>> on_data_;  // outlives reader_
   Entity reader_;
   Entity waitset_;

@@ -315,6 +315,60 @@ TEST(BusTest, IgnoreOwnSkipsTheTransportsOwnSamples) {
   check(&la, &lb, false);
 }
 
+// Recycled messages are parsed into again: the same object comes back
+// with the next sample of its topic, holding that sample only (no field of
+// the earlier one left over).
+TEST(BusTest, RecycledMessagesAreParsedIntoAgain) {
+  BusOptions o = TestOptions("recycle");
+  std::unique_ptr<DdsTransport> pub, sub;
+  ASSERT_TRUE(DdsTransport::Open(o, &pub).ok());
+  ASSERT_TRUE(DdsTransport::Open(o, &sub).ok());
+  ASSERT_TRUE(sub->Subscribe(kPairingTopic).ok());
+  ASSERT_TRUE(pub->Advertise(kPairingTopic).ok());
+  ASSERT_TRUE(pub->WaitMatched(kPairingTopic, 1, 10));
+  auto receive_one = [&](Incoming* out) {
+    std::vector<Incoming> in;
+    const double deadline = MonotonicSeconds() + 10;
+    while (in.empty() && MonotonicSeconds() < deadline)
+      ASSERT_TRUE(sub->Receive(&in, 0.2).ok());
+    ASSERT_EQ(in.size(), 1u);
+    *out = std::move(in[0]);
+  };
+  msg::PairingBroadcast first;
+  first.set_run("r");
+  first.set_step(3);
+  auto* e = first.add_envs();
+  e->set_env_id(9);
+  e->add_gus(1);
+  e->add_gus(2);
+  ASSERT_TRUE(pub->Publish(kPairingTopic, "r/0/0", first, 5).ok());
+  Incoming got;
+  receive_one(&got);
+  const google::protobuf::Message* object = got.msg.get();
+  std::vector<Incoming> back;
+  back.push_back(std::move(got));
+  sub->Recycle(&back);
+  EXPECT_TRUE(back.empty());
+
+  msg::PairingBroadcast second;
+  second.set_run("r");
+  second.set_agent(1);  // no step, no envs
+  ASSERT_TRUE(pub->Publish(kPairingTopic, "r/0/1", second, 5).ok());
+  receive_one(&got);
+  EXPECT_EQ(got.msg.get(), object);
+  const auto* b = static_cast<const msg::PairingBroadcast*>(got.msg.get());
+  EXPECT_EQ(b->agent(), 1u);
+  EXPECT_EQ(b->step(), 0u);
+  EXPECT_EQ(b->envs_size(), 0);
+
+  // The in-process transport's Recycle only clears.
+  LocalHub hub;
+  LocalTransport local(&hub);
+  back.push_back(std::move(got));
+  local.Recycle(&back);
+  EXPECT_TRUE(back.empty());
+}
+
 // A writer tells its matched readers apart by their participants' endpoint
 // names; a reader without one counts as "" (and not for any name).
 TEST(BusTest, MatchedReadersByEndpointName) {

@@ -907,6 +907,7 @@ Status LearnerService::Run(const std::atomic<bool>& stop) {
     ExpireSilentSims();
     if (role_ == Role::kActive) GAMATR_RETURN_IF_ERROR(MaybeReplay());
     GAMATR_RETURN_IF_ERROR(run_dispatch_.Dispatch(&in));
+    t_->Recycle(&in);  // the messages' storage for the next samples
     if (MonotonicSeconds() - last_hello_ >= bus::kHelloPeriodS)
       GAMATR_RETURN_IF_ERROR(PublishHello());
     if (role_ != Role::kActive) {
