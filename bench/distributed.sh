@@ -11,7 +11,11 @@
 #     in-process step) against M x 1.5 x ddsperf's one-way latency, in both
 #     of ddsperf's modes (waitset, and its default, listener);
 #   - distributed / in-process throughput at K = 64, W = 1 (target >= 0.8).
-#   bench/distributed.sh [--scenario paper-2x8] [--steps 200] [--reps 3] [--out bench/results]
+# --iterations N: the distributed runs' iterations (default 4; the first
+# is not counted), the in-process ones N - 1: at K = 64 an iteration of
+# 100-step windows takes about 40 ms, so the default measures 0.1 s.
+#   bench/distributed.sh [--scenario paper-2x8] [--steps 200] [--reps 3]
+#                        [--iterations 4] [--out bench/results]
 set -uo pipefail
 cd "$(dirname "$0")/.."
 bin=${GAMATR_BIN:-build/bin}
@@ -21,6 +25,7 @@ while (($#)); do
     --scenario) scenario=$2; shift 2 ;;
     --steps) T=$2; shift 2 ;;
     --reps) reps=$2; shift 2 ;;
+    --iterations) iters=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     *) echo "distributed.sh: unknown argument $1" >&2; exit 2 ;;
   esac
@@ -48,7 +53,7 @@ distributed() {  # distributed W K REP -> env-steps/s over iterations 2..
 
 inprocess() {  # inprocess K REP -> env-steps/s over iterations 2..
   local K=$1 r=$2
-  "$bin/gamatr-train" --scenario "$scenario" --envs "$K" --iterations 3 "${sets[@]}" \
+  "$bin/gamatr-train" --scenario "$scenario" --envs "$K" --iterations $((iters - 1)) "${sets[@]}" \
     --csv "$tmp/t-$K-$r.csv" > "$tmp/t-$K-$r.log" 2>&1
   awk -F, 'NR > 2 { s += $2 - p; t += $5 } { p = $2 } END { if (t > 0) printf "%.0f", s / t }' "$tmp/t-$K-$r.csv"
 }
@@ -104,7 +109,7 @@ done
 k64_ratio=$(awk -v a="${med[d1,64]}" -v b="${med[in,64]}" 'BEGIN { printf "%.2f", a / b }')
 {
   echo "Rollout throughput, $scenario, T_max=$T, fixed policy (no learning), $(nproc) cores, $(date -u +%F),"
-  echo "\`bench/distributed.sh --scenario $scenario --steps $T --reps $reps\`: in-process and distributed alternated, medians of $reps."
+  echo "\`bench/distributed.sh --scenario $scenario --steps $T --reps $reps --iterations $iters\`: in-process and distributed alternated, medians of $reps."
   echo "W = workers (groups of $M sims), K = envs per sim. Lockstep step time = W K / env-steps/s."
   echo
   echo "| mode | W | K | env-steps/s | UAV-steps/s | step time (ms) | env-steps/s of the repetitions |"
