@@ -99,6 +99,7 @@ void Uniforms4OverEntities(uint64_t seed, Counter c, int count, double* a,
 enum class Uniforms4Path { kPortable, kAvx2, kAvx512 };
 bool Uniforms4PathAvailable(Uniforms4Path path);
 Uniforms4Path Uniforms4BestPath();
+// Uniforms4OverEntities on one path, which must be available (tests).
 void Uniforms4OverEntitiesOn(Uniforms4Path path, uint64_t seed, Counter c,
                              int count, double* a, double* b, double* d,
                              double* e);

@@ -57,6 +57,7 @@ void BroadcastInbox::Add(msg::PairingBroadcast* b) {
       --others;
     }
     s = FindStart(id);
+    if (!s) return;  // keep_starts 0: an unknown start is not kept
   }
   const int step = static_cast<int>(b->step());
   const int agent = static_cast<int>(b->agent());

@@ -61,6 +61,15 @@ TEST(BroadcastInboxTest, FindsDropsAndForgetsPastSteps) {
   EXPECT_NE(in.Find(0, 0, 100), nullptr);
 }
 
+TEST(BroadcastInboxTest, KeepingNoUnknownStartsKeepsTheCurrentOneOnly) {
+  BroadcastInbox in(0);
+  in.SetCurrent(2);
+  Add(&in, Broadcast(5, 0, 1, {0}));  // unknown: not kept
+  Add(&in, Broadcast(2, 0, 1, {0}));
+  EXPECT_EQ(in.Starts(), (std::vector<uint64_t>{2}));
+  EXPECT_NE(in.Find(0, 1, 0), nullptr);
+}
+
 TEST(BroadcastInboxTest, ALaterCopyOfAnEnvReplacesTheEarlierOne) {
   BroadcastInbox in;
   in.SetCurrent(1);
