@@ -9,7 +9,7 @@
 #
 #   bench/update.sh [--rounds R] [--threads "1 2"] [--scenario S]
 #       [--algos "hatrpo ga-matr"] [--envs E --steps T] [--updates U]
-#       NAME=BINDIR [NAME=BINDIR...]
+#       NAME=BINDIR[@CORETYPE] [NAME=BINDIR[@CORETYPE]...]
 set -euo pipefail
 source "$(dirname "$0")/lib.sh"
 rounds=3 threads="1 2" builds=() scenario=paper-2x8 algos="hatrpo ga-matr" envs=4 steps=0 updates=3
@@ -27,8 +27,10 @@ while (($#)); do
   esac
 done
 ((${#builds[@]})) || { echo "update.sh: name at least one NAME=BINDIR" >&2; exit 2; }
+dir_of() { local d=${1#*=}; echo "${d%%@*}"; }
+core_of() { local d=${1#*=}; [[ $d == *@* ]] && echo "${d#*@}"; return 0; }
 for b in "${builds[@]}"; do
-  [[ -x ${b#*=}/gamatr-train ]] || { echo "update.sh: ${b#*=}/gamatr-train not executable" >&2; exit 2; }
+  [[ -x $(dir_of "$b")/gamatr-train ]] || { echo "update.sh: $(dir_of "$b")/gamatr-train not executable" >&2; exit 2; }
 done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
@@ -36,13 +38,14 @@ for ((r = 1; r <= rounds; ++r)); do
   for algo in $algos; do
     for t in $threads; do
       for b in "${builds[@]}"; do
-        name=${b%%=*} dir=${b#*=}
-        "$dir/gamatr-train" --scenario "$scenario" --algo "$algo" --envs "$envs" \
+        name=${b%%=*} dir=$(dir_of "$b") core=$(core_of "$b")
+        env ${core:+OPENBLAS_CORETYPE=$core} "$dir/gamatr-train" --scenario "$scenario" --algo "$algo" --envs "$envs" \
           --seed 1 --bench-update "$updates" --set train.rollout_steps="$steps" \
           --set train.threads="$t" > "$out/log" 2>&1
         line=$(grep '^median' "$out/log")
         echo "round $r $algo threads=$t $name: $line"
         echo "$line" > "$out/$algo-$t-$name-$r"
+        grep -o 'blas=[^ ]*' "$out/log" | head -n 1 | cut -d= -f2 > "$out/blas-$name"
         grep '^update ' "$out/log" | awk '{ print $4 }' >> "$out/all-$algo-$t-$name"
       done
     done
@@ -51,8 +54,8 @@ done
 echo
 echo "$scenario, $envs envs x ${steps/#0/whole-episode} steps, $rounds rounds of $updates updates"
 echo
-echo "| algo | threads | build | total | values | actors | critic | rounds' totals | fastest update |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| algo | threads | build | BLAS kernels | total | values | actors | critic | rounds' totals | fastest update |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 for algo in $algos; do
   for t in $threads; do
     for b in "${builds[@]}"; do
@@ -61,7 +64,8 @@ for algo in $algos; do
       col() { cat "${files[@]}" | awk -v k="$1" '{ for (i = 1; i < NF; ++i) if ($i == k) print $(i + 1) }' | median; }
       totals=$(cat "${files[@]}" | awk '{ for (i = 1; i < NF; ++i) if ($i == "total") printf "%s ", $(i + 1) }')
       fastest=$(sort -n "$out/all-$algo-$t-$name" | head -n 1)
-      echo "| $algo | $t | $name | $(col total) | $(col values) | $(col actors) | $(col critic) | ${totals% } | $fastest |"
+      blas=$(cat "$out/blas-$name" 2> /dev/null)
+      echo "| $algo | $t | $name | ${blas:--} | $(col total) | $(col values) | $(col actors) | $(col critic) | ${totals% } | $fastest |"
     done
   done
 done

@@ -176,5 +176,13 @@ bad "br-init value" "--br-init: must be own or fresh (got 'new')" --best-respons
 bad "br-init without br" "--br-init: needs --best-response" --br-init fresh
 bad "br-init fresh with resume" "--br-init: fresh starts a new actor and critic; --resume has no use" --best-response 1 --against greedy --br-init fresh --resume "$work/ck.pt"
 
+# --bench-update names the BLAS kernels it ran on (common/blas.h): those
+# OPENBLAS_CORETYPE asks for (Prescott: SSE3, which every x86-64 CPU runs).
+if [[ $(uname -m) == x86_64 ]]; then
+  out=$(OPENBLAS_CORETYPE=Prescott "$B" "${tiny[@]}" --algo ippo --bench-update 1 2>&1)
+  check "bench-update exit" test $? -eq 0
+  check "bench-update names the kernels" has "$out" 'threads=[0-9]+ blas=Prescott$'
+fi
+
 echo "$pass passed, $fails failed"
 ((fails == 0))

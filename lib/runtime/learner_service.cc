@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "bus/metrics.h"
+#include "common/blas.h"
 #include "common/clock.h"
 #include "common/instance.h"
 #include "env/env.h"
@@ -174,6 +175,9 @@ LearnerService::LearnerService(const LearnerServiceOptions& o,
 Status LearnerService::Init() {
   GAMATR_RETURN_IF_ERROR(
       rl::Learner::Create(opt_.train, params_, opt_.run.seed, &learner_));
+  const std::string blas = LoadedBlasCore();
+  if (!blas.empty())
+    spdlog::info("learner: OpenBLAS runs its {} kernels", blas);
   if (!opt_.checkpoint.empty() && std::filesystem::exists(opt_.checkpoint)) {
     GAMATR_RETURN_IF_ERROR(learner_->Load(opt_.checkpoint));
     last_checkpoint_ = learner_->iteration();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "bus/metrics.h"
+#include "common/blas.h"
 #include "common/cli.h"
 #include "common/csv_rows.h"
 #include "common/paths.h"
@@ -174,9 +175,9 @@ void BenchUpdate(rl::Learner* learner, rl::InProcessSource* source,
   Check(source->Collect(learner->iteration(), learner->version(), &batch), 1);
   std::printf(
       "bench-update: algo=%s samples/agent=%d (T=%d x E=%d) "
-      "threads=%d\n",
+      "threads=%d blas=%s\n",
       learner->options().algo.c_str(), batch.T * batch.E, batch.T, batch.E,
-      torch::get_num_threads());
+      torch::get_num_threads(), gamatr::LoadedBlasCore().c_str());
   std::vector<double> total, values, actors, critic;
   const int64_t before = gamatr::PeakResidentBytes();
   const bool reset = gamatr::ResetPeakResident();
