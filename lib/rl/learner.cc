@@ -286,6 +286,7 @@ Status Learner::Create(const TrainOptions& o, const env::EnvParams& p,
   AlgoSpec spec;
   GAMATR_RETURN_IF_ERROR(LookupAlgo(o.algo, &spec));
   ActorOptions actor;
+  actor.init_log_std = std::log(o.init_vel_std);
   GAMATR_RETURN_IF_ERROR(
       ActorNetOptions(ActorShapeOf(o), env::MakeObsLayout(p), &actor.net));
   out->reset(new Learner(o, spec, p, seed, actor));

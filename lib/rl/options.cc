@@ -67,7 +67,7 @@ const std::vector<Field>& Fields() {
       B(step_curvature), I(critic_minibatches),
       S(imitate),        I(imitate_iterations),
       I(imitate_epochs), D(imitate_lr),
-      I(gu_set),
+      I(gu_set),         D(init_vel_std),
   };
 #undef I
 #undef D
@@ -95,6 +95,8 @@ Status TrainOptions::Validate() const {
     return Bad("turn_groups", "must be in [1, 65536]");
   if (turn_group_min < 1 || turn_group_min > 65536)
     return Bad("turn_group_min", "must be in [1, 65536]");
+  if (!(init_vel_std > 0 && init_vel_std <= 10))
+    return Bad("init_vel_std", "must be in (0, 10]");
   if (critic_hidden < 1) return Bad("critic_hidden", "must be >= 1");
   if (embed < 1) return Bad("embed", "must be >= 1");
   if (!(gamma >= 0 && gamma < 1)) return Bad("gamma", "must be in [0, 1)");

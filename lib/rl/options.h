@@ -65,6 +65,11 @@ struct TrainOptions {
   // this width shared over the GU blocks, pooled by the mean (rl/actor.h,
   // PolicyNetOptions::gu_set); 0: none.
   int gu_set = 0;
+  // The velocity's initial standard deviation, in action units (the actor's
+  // learned log-std starts at its log): HARL's 0.5 by default. With
+  // imitate, the imitating actor acts at this std, as the log-std is not
+  // fitted.
+  double init_vel_std = 0.5;
   int critic_hidden = 128;
   int embed = 64;           // GAT / attention width
   bool critic_gru = false;  // GRU over node states across steps
