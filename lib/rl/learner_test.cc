@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -247,6 +248,30 @@ TEST(LearnerTest, FrozenAgentsKeepTheirParametersBitForBit) {
   EXPECT_FALSE(l->SetFrozen({true}).ok());
 }
 
+// train.init_vel_std sets where every actor's velocity log-std starts.
+TEST(LearnerTest, TheVelocityStdStartsAtInitVelStd) {
+  for (const double std_v : {0.5, 0.1}) {
+    TrainOptions o = Tiny("hatrpo");
+    o.init_vel_std = std_v;
+    std::unique_ptr<Learner> l;
+    ASSERT_TRUE(Learner::Create(o, SmallEnv(), 1, &l).ok());
+    for (int m = 0; m < 2; ++m) {
+      bool found = false;
+      for (const auto& [name, t] : l->ActorParameters(m)) {
+        if (name != "log_std") continue;
+        found = true;
+        ASSERT_EQ(t.numel(), 3);
+        for (int j = 0; j < 3; ++j) {
+          EXPECT_FLOAT_EQ(t[j].item<float>(),
+                          static_cast<float>(std::log(std_v)))
+              << "agent " << m << " axis " << j;
+        }
+      }
+      EXPECT_TRUE(found) << "agent " << m;
+    }
+  }
+}
+
 // Imitation fits the free actors to the built-in policy's actions (greedy:
 // even power and bandwidth on every step, the nearest GU for UAV 1), leaves
 // a frozen agent bit-identical, counts no iteration, advances the version
@@ -476,6 +501,7 @@ TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
       {"critic_minibatches", "0"}, {"ls_kl_rescale", "1"},
       {"imitate", "oracle"},       {"imitate_iterations", "0"},
       {"imitate_epochs", "0"},     {"imitate_lr", "0"},
+      {"init_vel_std", "0"},       {"init_vel_std", "11"},
   };
   for (const auto& [key, value] : bad) {
     o = TrainOptions();
