@@ -38,6 +38,20 @@ msg::Metric MetricOf(int i) {
   return m;
 }
 
+// A recorder on a participant of its own, recording into a new bag file
+// `file` of the test's directory.
+struct Recording {
+  Participant participant;
+  std::string path;
+  std::unique_ptr<BagRecorder> rec;
+};
+void StartRecording(const BusOptions& o, const std::string& file,
+                    const RecordOptions& ro, Recording* r) {
+  ASSERT_TRUE(Participant::Open(o, &r->participant).ok());
+  r->path = TempPath(file);
+  ASSERT_TRUE(BagRecorder::Start(r->participant, r->path, ro, &r->rec).ok());
+}
+
 // Receives from `r` until `want` valid samples or the timeout.
 std::vector<RawSample> TakeRaw(RawReader& r, size_t want, double timeout_s) {
   std::vector<RawSample> got, all;
@@ -57,13 +71,11 @@ std::vector<RawSample> TakeRaw(RawReader& r, size_t want, double timeout_s) {
 // written before the recorder takes any.
 TEST(BagIoTest, ARecorderThatFallsBehindKeepsEveryLatchedSample) {
   const BusOptions o = TestOptions("behind", 3);
-  Participant rp;
-  ASSERT_TRUE(Participant::Open(o, &rp).ok());
-  const std::string path = TempPath("behind.bag");
   RecordOptions ro;
   ro.topics = {kControlTopic};
-  std::unique_ptr<BagRecorder> rec;
-  ASSERT_TRUE(BagRecorder::Start(rp, path, ro, &rec).ok());
+  Recording recording;
+  ASSERT_NO_FATAL_FAILURE(StartRecording(o, "behind.bag", ro, &recording));
+  BagRecorder* rec = recording.rec.get();
   Participant wp;
   ASSERT_TRUE(Participant::Open(o, &wp).ok());
   Writer<msg::Control> w;
@@ -88,15 +100,14 @@ TEST(BagIoTest, ARecorderThatFallsBehindKeepsEveryLatchedSample) {
 
 TEST(BagIoTest, RecordsEverySampleOfEveryWriterAndPlaysThemBack) {
   const BusOptions o = TestOptions("rec", 1);
-  Participant rp;
-  ASSERT_TRUE(Participant::Open(o, &rp).ok());
-  const std::string path = TempPath("rec.bag");
   RecordOptions ro;
   ro.topics = {kMetricsTopic, kTrajectoryTopic};
   ro.bag.zstd_level = 3;
   ro.metadata["note"] = "test";
-  std::unique_ptr<BagRecorder> rec;
-  ASSERT_TRUE(BagRecorder::Start(rp, path, ro, &rec).ok());
+  Recording recording;
+  ASSERT_NO_FATAL_FAILURE(StartRecording(o, "rec.bag", ro, &recording));
+  BagRecorder* rec = recording.rec.get();
+  const std::string& path = recording.path;
 
   // Two writers of metrics (different keys), one of trajectories.
   Participant wp;

@@ -263,17 +263,20 @@ bool RawWriter::WaitMatched(int n, double timeout_s) const {
   return WaitUntil([&] { return Matched() >= n; }, timeout_s);
 }
 
+int RawWriter::MatchedNamed(const std::string& name_prefix) const {
+  int k = 0;
+  for (const auto& name : MatchedNames())
+    k += name.compare(0, name_prefix.size(), name_prefix) == 0;
+  return k;
+}
+
 bool RawWriter::WaitMatchedNamed(const std::string& name_prefix, int n,
                                  double timeout_s) const {
   return WaitUntil(
       [&] {
         // Reading the matched status first resets the WaitSet's trigger; a
         // reader that matches after the names were read sets it again.
-        if (Matched() < n) return false;
-        int k = 0;
-        for (const auto& name : MatchedNames())
-          k += name.compare(0, name_prefix.size(), name_prefix) == 0;
-        return k >= n;
+        return Matched() >= n && MatchedNamed(name_prefix) >= n;
       },
       timeout_s);
 }

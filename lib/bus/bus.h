@@ -160,6 +160,9 @@ class RawWriter {
   // The endpoint names (BusOptions::endpoint_name) of the readers matched
   // now, one per reader; "" for a reader without one.
   std::vector<std::string> MatchedNames() const;
+  // How many of the readers matched now have an endpoint name beginning
+  // with `name_prefix`.
+  int MatchedNamed(const std::string& name_prefix) const;
   // Waits until at least n readers match or the timeout passes.
   bool WaitMatched(int n, double timeout_s) const;
   // Waits until at least n readers whose endpoint name begins with

@@ -191,9 +191,7 @@ Status DdsTransport::WaitForReaders(const std::string& topic,
   GAMATR_RETURN_IF_ERROR(Advertise(topic));
   const RawWriter& w = *writers_.at(topic);
   if (w.WaitMatchedNamed(name_prefix, n, timeout_s)) return Status::Ok();
-  int k = 0;
-  for (const auto& name : w.MatchedNames())
-    k += name.compare(0, name_prefix.size(), name_prefix) == 0;
+  const int k = w.MatchedNamed(name_prefix);
   return Status::Timeout(topic + ": " + std::to_string(k) + " of " +
                          std::to_string(n) + " '" + name_prefix +
                          "' readers matched");
