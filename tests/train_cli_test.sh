@@ -170,7 +170,8 @@ bad "eval episodes" "--eval-episodes: must be >= 1" --best-response 1 --against 
 bad "trace steps" "--trace-steps: must be >= 1" --trace "$work/x.csv" --trace-steps 0
 bad "evaluate without resume" "--evaluate: needs --resume" --evaluate
 bad "deviation without br" "--deviation: needs --best-response" --deviation greedy
-bad "deviation unknown" "--deviation: must be a built-in policy (random, nearest, greedy, greedy-search), got 'best'" --best-response 1 --against greedy --deviation best
+bad "deviation unknown" "--deviation: must be a built-in policy (random, nearest, greedy, greedy-search, greedy-search:POWER,BANDWIDTH), got 'best'" --best-response 1 --against greedy --deviation best
+bad "deviation options" "--deviation: must be a built-in policy (random, nearest, greedy, greedy-search, greedy-search:POWER,BANDWIDTH), got 'greedy-search:even,mixed'" --best-response 1 --against greedy --deviation greedy-search:even,mixed
 bad "deviation with resume" "--deviation: trains nothing; --resume has no use" --best-response 1 --against greedy --deviation greedy --resume "$work/ck.pt"
 bad "br-init value" "--br-init: must be own or fresh (got 'new')" --best-response 1 --against greedy --br-init new
 bad "br-init without br" "--br-init: needs --best-response" --br-init fresh

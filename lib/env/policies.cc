@@ -134,7 +134,17 @@ class NearestPolicy : public Policy {
 // fixed-order game's equilibrium.
 class GreedyPolicy : public Policy {
  public:
-  explicit GreedyPolicy(bool search) : search_(search) {}
+  // With `search`, the options the search may pick for power and for
+  // bandwidth (even and distance for greedy-search).
+  explicit GreedyPolicy(
+      bool search,
+      std::vector<AllocOption> power = {AllocOption::kEven,
+                                        AllocOption::kDistance},
+      std::vector<AllocOption> bandwidth = {AllocOption::kEven,
+                                            AllocOption::kDistance})
+      : search_(search),
+        power_(std::move(power)),
+        bandwidth_(std::move(bandwidth)) {}
 
   void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
               uint8_t* pairing, AgentAction* action) const override {
@@ -159,10 +169,10 @@ class GreedyPolicy : public Policy {
 
  private:
   // One-step lookahead: over a 21 x 21 grid of horizontal velocities (z
-  // toward z_min) and the even / distance options for power and bandwidth,
-  // keeps the choice whose reward at the GUs' current positions is highest.
-  static void SearchFlight(const BatchEnv& env, int e, int agent,
-                           const uint8_t* pairing, AgentAction* action) {
+  // toward z_min) and the allowed options for power and bandwidth, keeps
+  // the choice whose reward at the GUs' current positions is highest.
+  void SearchFlight(const BatchEnv& env, int e, int agent,
+                    const uint8_t* pairing, AgentAction* action) const {
     const EnvParams& p = env.params();
     const double* me = env.UavPos(e, agent);
     std::vector<double> gxy;
@@ -175,7 +185,6 @@ class GreedyPolicy : public Policy {
     const ChannelConsts k(p);
     std::vector<double> work(4 * s), rates(s);
     const double reach = p.v_uav_max * p.decision_interval_s;
-    const AllocOption opts[2] = {AllocOption::kEven, AllocOption::kDistance};
     double best = -std::numeric_limits<double>::infinity();
     double z =
         std::clamp(me[2] + action->velocity[2] * reach, p.z_min_m, p.z_max_m);
@@ -185,8 +194,8 @@ class GreedyPolicy : public Policy {
             std::clamp(me[0] + ix * reach / 10, -p.area_half_m, p.area_half_m),
             std::clamp(me[1] + iy * reach / 10, -p.area_half_m, p.area_half_m),
             z};
-        for (AllocOption po : opts) {
-          for (AllocOption bo : opts) {
+        for (AllocOption po : power_) {
+          for (AllocOption bo : bandwidth_) {
             UavRatesResult r = UavRates(p, k, u, gxy.data(), s, po, bo, nullptr,
                                         nullptr, work.data(), rates.data());
             if (r.reward > best) {
@@ -203,7 +212,20 @@ class GreedyPolicy : public Policy {
   }
 
   bool search_;
+  std::vector<AllocOption> power_, bandwidth_;
 };
+
+// "even" or "distance" (the options greedy-search chooses from).
+bool SearchOption(const std::string& name, AllocOption* out) {
+  if (name == "even") {
+    *out = AllocOption::kEven;
+  } else if (name == "distance") {
+    *out = AllocOption::kDistance;
+  } else {
+    return false;
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -217,10 +239,24 @@ Status MakeBuiltinPolicy(const std::string& name,
     out->reset(new GreedyPolicy(false));
   } else if (name == "greedy-search") {
     out->reset(new GreedyPolicy(true));
+  } else if (name.rfind("greedy-search:", 0) == 0) {
+    const std::string opts = name.substr(name.find(':') + 1);
+    const size_t comma = opts.find(',');
+    AllocOption po, bo;
+    if (comma == std::string::npos ||
+        !SearchOption(opts.substr(0, comma), &po) ||
+        !SearchOption(opts.substr(comma + 1), &bo)) {
+      return Status::InvalidArgument(
+          "policy: '" + name +
+          "': greedy-search:POWER,BANDWIDTH takes even or distance for each "
+          "(e.g. greedy-search:even,even)");
+    }
+    out->reset(new GreedyPolicy(true, {po}, {bo}));
   } else {
     return Status::InvalidArgument(
         "policy: unknown '" + name +
-        "' (known: random, nearest, greedy, greedy-search)");
+        "' (known: random, nearest, greedy, greedy-search, "
+        "greedy-search:POWER,BANDWIDTH)");
   }
   return Status::Ok();
 }

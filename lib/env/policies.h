@@ -5,7 +5,10 @@
 // `greedy` flies the same way, but every agent except the last takes only the
 // fewest GUs its mask allows (its nearest), leaving the rest to the last;
 // `greedy-search` pairs as greedy and picks each step's velocity and options
-// by a one-step grid search of the reward (slower; a stronger reference).
+// by a one-step grid search of the reward (slower; a stronger reference);
+// `greedy-search:POWER,BANDWIDTH` (each even or distance) searches only
+// the flight, with those options, e.g. greedy-search:even,even, the best
+// one-step flight under even shares.
 // Both draw only from the counter-based generator (purpose kPolicy), so a
 // rollout is a pure function of the seed.
 // Thread safety: Decide is const and may be called concurrently.
@@ -31,7 +34,8 @@ class Policy {
                       AgentAction* action) const = 0;
 };
 
-// "random", "nearest", "greedy" or "greedy-search".
+// "random", "nearest", "greedy", "greedy-search", or
+// "greedy-search:POWER,BANDWIDTH".
 Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 
 // Result of RunRollout: per-agent mean episode reward (sum of r_m over an

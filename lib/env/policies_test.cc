@@ -71,5 +71,59 @@ TEST(PoliciesTest, GreedySearchPairsAsGreedyAndServesTheLastAgentBetter) {
   EXPECT_GT(s.mean_episode_reward[1], g.mean_episode_reward[1]);
 }
 
+// greedy-search:P,B searches the flight with its options fixed: every
+// step of the last agent uses them, and with both options allowed the
+// search is greedy-search itself.
+TEST(PoliciesTest, GreedySearchWithFixedOptionsUsesOnlyThose) {
+  EnvParams p;
+  ASSERT_TRUE(MakeParams("paper-2x8", {{"T_max", "50"}}, &p).ok());
+  BatchEnv::Options o;
+  o.params = p;
+  o.seed = 9;
+  std::unique_ptr<BatchEnv> env;
+  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
+  env->Reset(0, 0);
+  std::unique_ptr<Policy> even, dist, full;
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:even,even", &even).ok());
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:distance,even", &dist).ok());
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &full).ok());
+  std::vector<uint8_t> allowed(p.N), pairing(p.N);
+  std::vector<AgentAction> acts(p.M);
+  int distance_steps = 0;
+  for (int t = 0; t < p.T_max; ++t) {
+    for (int k = 0; k < p.M; ++k) {
+      const int a = env->Order(0)[k];
+      PairingMask mask;
+      mask.allowed = allowed.data();
+      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+      AgentAction ae, ad;
+      even->Decide(*env, 0, a, mask, pairing.data(), &ae);
+      dist->Decide(*env, 0, a, mask, pairing.data(), &ad);
+      full->Decide(*env, 0, a, mask, pairing.data(), &acts[k]);
+      EXPECT_EQ(ae.power_option, static_cast<int>(AllocOption::kEven));
+      EXPECT_EQ(ae.bandwidth_option, static_cast<int>(AllocOption::kEven));
+      EXPECT_EQ(ad.power_option, static_cast<int>(AllocOption::kDistance));
+      EXPECT_EQ(ad.bandwidth_option, static_cast<int>(AllocOption::kEven));
+      distance_steps +=
+          acts[k].power_option == static_cast<int>(AllocOption::kDistance);
+      ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
+    }
+    ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
+  }
+  // The unrestricted search does pick the distance shares: the
+  // restriction is a real one.
+  EXPECT_GT(distance_steps, 0);
+  for (const char* bad :
+       {"greedy-search:", "greedy-search:even", "greedy-search:even,random",
+        "greedy-search:x,even", "greedy-search:even,even,even"}) {
+    std::unique_ptr<Policy> q;
+    const Status s = MakeBuiltinPolicy(bad, &q);
+    EXPECT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.message().find("greedy-search:POWER,BANDWIDTH"),
+              std::string::npos)
+        << bad << ": " << s.message();
+  }
+}
+
 }  // namespace
 }  // namespace gamatr::env

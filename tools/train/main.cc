@@ -268,8 +268,10 @@ void AddFlags(CLI::App& app, TrainFlags* f) {
                  "(random, nearest, greedy, greedy-search)");
   app.add_option("--deviation", f->deviation,
                  "best response: play the UAV by this built-in policy "
-                 "(random, nearest, greedy, greedy-search) instead of "
-                 "training it, and report its gain");
+                 "(random, nearest, greedy, greedy-search, or "
+                 "greedy-search:POWER,BANDWIDTH with each even or distance: "
+                 "the search with those options) instead of training it, "
+                 "and report its gain");
   app.add_option("--br-init", f->br_init,
                  "best response: own (default; the --against checkpoint's "
                  "actor, or --resume's actor and critic) or fresh (a new "
@@ -361,7 +363,8 @@ void CheckFlags(const CLI::App& app, const TrainFlags& f, const Run& run) {
     if (!genv::MakeBuiltinPolicy(f.deviation, &p).ok()) {
       throw Failure{2,
                     "--deviation: must be a built-in policy (random, "
-                    "nearest, greedy, greedy-search), got '" +
+                    "nearest, greedy, greedy-search, "
+                    "greedy-search:POWER,BANDWIDTH), got '" +
                         f.deviation + "'"};
     }
     if (!f.resume_path.empty())
