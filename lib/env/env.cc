@@ -71,13 +71,15 @@ GAMATR_ENV_CLONES void SinCosTurns(int n, const double* t, double* s,
 }
 }  // namespace
 
-ObsLayout MakeObsLayout(int M, int N, bool margin) {
+ObsLayout MakeObsLayout(int M, int N, bool margin, bool log_distance) {
   ObsLayout l;
   l.M = M;
   l.N = N;
   l.own_pos = 0;
   l.gu_base = ObsLayout::kOwnDim;
+  l.margin = margin;
   l.gu_stride = margin ? 7 : 6;
+  if (log_distance) l.gu_log_distance = l.gu_stride++;
   l.other_base = l.gu_base + l.gu_stride * N;
   l.other_stride = 4 + N;
   l.time = l.other_base + l.other_stride * (M - 1);
@@ -87,11 +89,12 @@ ObsLayout MakeObsLayout(int M, int N, bool margin) {
 }
 
 ObsLayout MakeObsLayout(const EnvParams& params) {
-  return MakeObsLayout(params.M, params.N, params.obs_margin);
+  return MakeObsLayout(params.M, params.N, params.obs_margin,
+                       params.obs_log_distance);
 }
 
-int ObservationDim(int M, int N, bool margin) {
-  return MakeObsLayout(M, N, margin).dim;
+int ObservationDim(int M, int N, bool margin, bool log_distance) {
+  return MakeObsLayout(M, N, margin, log_distance).dim;
 }
 
 int ObservationDim(const EnvParams& params) {
@@ -347,8 +350,10 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
     }
     if (stride == 6) {
       StoreGuFields<6>(c, rel, fm, near, g);
-    } else {
+    } else if (stride == 7) {
       StoreGuFields<7>(c, rel, fm, near, g);
+    } else {
+      StoreGuFields<8>(c, rel, fm, near, g);
     }
     g += c * stride;
   }
@@ -379,6 +384,18 @@ GAMATR_ENV_CLONES void BatchEnv::Observe(int e, int agent, float* out) const {
       }
       TanhFloats(margin, c);
       for (int i = 0; i < c; ++i, g += stride) *g = margin[i];
+    }
+  }
+  if (layout_.gu_log_distance >= 0) {
+    const double mz2 = me[2] * me[2];
+    const double unit = inv_r > 0 ? inv_r : 1.0;  // metres if r is 0
+    g = out + layout_.gu_base + layout_.gu_log_distance;
+    for (int n = 0; n < N; ++n, g += stride) {
+      const double dx = gx[n] - mx, dy = gy[n] - my;
+      const double d = std::sqrt(dx * dx + dy * dy + mz2);
+      // A UAV on the ground above its GU (z_min 0): the least distance
+      // the rates use (channel.h clamps d^2 at 1e-4).
+      *g = static_cast<float>(0.5 * std::log(std::max(d, 1e-2) * unit));
     }
   }
   float* o = out + layout_.other_base;

@@ -45,6 +45,8 @@ namespace gamatr::env {
 //                          ground), d_later the least such distance from
 //                          the UAVs after m in this step's order, at their
 //                          last broadcast positions; 1 for the last agent
+//                          with params.obs_log_distance one more field
+//                          (seventh or eighth): log(d_m / r) / 2
 //   [other_base, +(4+N)(M-1))  per other agent j (index order, m skipped):
 //                          x / a, y / a, (z - z_mid) / z_half of its last
 //                          broadcast, fresh (1 if broadcast this step),
@@ -66,19 +68,25 @@ struct ObsLayout {
   // Fields of a GU's block, from gu_base + n * gu_stride.
   static constexpr int kGuRelX = 0, kGuRelY = 1, kGuFree = 2, kGuMine = 3,
                        kGuNearX = 4, kGuNearY = 5;
-  static constexpr int kGuMargin = 6;  // present when gu_stride > kGuMargin
-  bool has_margin() const { return gu_stride > kGuMargin; }
+  static constexpr int kGuMargin = 6;  // present with has_margin()
+  bool margin = false;
+  bool has_margin() const { return margin; }
+  // The log-distance field's index in a block (obs_log_distance), or -1.
+  int gu_log_distance = -1;
   int other_base = 0;
   int other_stride = 0;
   int time = 0;
   int order = 0;
   int dim = 0;
 };
-ObsLayout MakeObsLayout(int M, int N, bool margin = false);
-// The layout of params' observation: M, N and obs_margin.
+ObsLayout MakeObsLayout(int M, int N, bool margin = false,
+                        bool log_distance = false);
+// The layout of params' observation: M, N, obs_margin, obs_log_distance.
 ObsLayout MakeObsLayout(const EnvParams& params);
-// = 4 + 6 N + (M - 1)(4 + N) + 2, plus N with the margin field
-int ObservationDim(int M, int N, bool margin = false);
+// = 4 + 6 N + (M - 1)(4 + N) + 2, plus N for each of the margin and the
+// log-distance fields
+int ObservationDim(int M, int N, bool margin = false,
+                   bool log_distance = false);
 int ObservationDim(const EnvParams& params);
 
 // The non-pairing part of an agent's action.

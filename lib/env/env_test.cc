@@ -554,6 +554,68 @@ TEST(EnvTest, MarginFieldIsTanhOfTheDistanceGapToLaterUavs) {
   EXPECT_GT(negative, 20);     // and GUs nearer to a later UAV
 }
 
+// With obs_log_distance, GU n's block gains log(d / 20 m) / 2 (d the 3-D
+// distance from the observing UAV) after the margin, if any; every other
+// field is as without it, in the same world.
+TEST(EnvTest, LogDistanceFieldIsHalfTheLogOfTheDistanceInReaches) {
+  for (const bool margin : {false, true}) {
+    EnvParams p = Preset("paper-3x9", {{"T_max", "40"}});
+    p.obs_margin = margin;
+    EnvParams q = p;
+    q.obs_log_distance = true;
+    auto plain = MakeEnv(p, 23);
+    auto env = MakeEnv(q, 23);
+    const ObsLayout& lp = plain->layout();
+    const ObsLayout& l = env->layout();
+    ASSERT_EQ(l.gu_stride, lp.gu_stride + 1);
+    ASSERT_EQ(l.gu_log_distance, lp.gu_stride);
+    ASSERT_EQ(l.has_margin(), margin);
+    ASSERT_EQ(lp.gu_log_distance, -1);
+    ASSERT_EQ(l.dim, lp.dim + p.N);
+    ASSERT_EQ(l.dim, ObservationDim(p.M, p.N, margin, true));
+    std::unique_ptr<Policy> pol;
+    ASSERT_TRUE(MakeBuiltinPolicy("random", &pol).ok());
+    const int M = p.M, N = p.N;
+    std::vector<float> obs(l.dim), obs_plain(lp.dim);
+    std::vector<uint8_t> allowed(N), pair(N);
+    std::vector<AgentAction> act(M);
+    double worst = 0, lo = 1e9, hi = -1e9;
+    for (int t = 0; t < 30; ++t) {
+      for (int k = 0; k < M; ++k) {
+        const int a = env->Order(0)[k];
+        env->Observe(0, a, obs.data());
+        plain->Observe(0, a, obs_plain.data());
+        const double* u = env->UavPos(0, a);
+        for (int n = 0; n < N; ++n) {
+          const float* g = &obs[l.gu_base + l.gu_stride * n];
+          const float* h = &obs_plain[lp.gu_base + lp.gu_stride * n];
+          for (int f = 0; f < lp.gu_stride; ++f) ASSERT_EQ(g[f], h[f]);
+          const double dx = env->GuPos(0, n)[0] - u[0];
+          const double dy = env->GuPos(0, n)[1] - u[1];
+          const double want =
+              0.5 * std::log(std::sqrt(dx * dx + dy * dy + u[2] * u[2]) / 20);
+          worst = std::max(worst, std::abs(g[l.gu_log_distance] - want));
+          lo = std::min(lo, want);
+          hi = std::max(hi, want);
+        }
+        for (int i = 0; i < lp.gu_base; ++i) ASSERT_EQ(obs[i], obs_plain[i]);
+        for (int i = lp.other_base; i < lp.dim; ++i)
+          ASSERT_EQ(obs[i + N], obs_plain[i]);
+        PairingMask mask;
+        mask.allowed = allowed.data();
+        ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+        pol->Decide(*env, 0, a, mask, pair.data(), &act[a]);
+        ASSERT_TRUE(env->SubmitPairing(0, a, pair.data()).ok());
+        ASSERT_TRUE(plain->SubmitPairing(0, a, pair.data()).ok());
+      }
+      ASSERT_TRUE(env->Advance(0, act.data(), M).ok());
+      ASSERT_TRUE(plain->Advance(0, act.data(), M).ok());
+    }
+    EXPECT_LT(worst, 5e-7) << "margin " << margin;
+    EXPECT_GT(hi - lo, 0.5);  // distances over a factor e of each other
+  }
+}
+
 TEST(EnvTest, BatchEnvsAreIndependentOfBatchSize) {
   // Env id 7 stepped alone equals env id 7 stepped inside a batch of 4.
   EnvParams p = Preset("paper-2x8");

@@ -42,6 +42,7 @@ const std::vector<Field>& Fields() {
       GAMATR_BOOL(random_order),
       GAMATR_STR(reward),
       GAMATR_BOOL(obs_margin),
+      GAMATR_BOOL(obs_log_distance),
   };
 #undef GAMATR_INT
 #undef GAMATR_DBL

@@ -53,6 +53,13 @@ struct EnvParams {
   // reach (see ObsLayout). Off by default: the observation stays the
   // paper's.
   bool obs_margin = false;
+  // Adds a field to every GU's block (after the margin, if both): the log
+  // of the distance from the observing UAV to the GU (3-D, the GU on the
+  // ground) in units of one step's reach, halved: log(d / r) / 2. A
+  // softmax over the GU blocks (train.vel_pool) then weighs the GUs by a
+  // power of their distance, as the gradient of the rates does. Off by
+  // default.
+  bool obs_log_distance = false;
 
   // Checks every field; the message names the first bad field.
   Status Validate() const;

@@ -96,6 +96,7 @@ TEST(ParamsTest, DescribeRoundTrips) {
   p.N = 4;
   p.reward = "system";
   p.obs_margin = true;
+  p.obs_log_distance = true;
   std::string text = DescribeParams(p);
   EnvParams q;
   size_t pos = 0;
@@ -110,7 +111,8 @@ TEST(ParamsTest, DescribeRoundTrips) {
   EXPECT_EQ(DescribeParams(q), text);
   EXPECT_EQ(q.reward, "system");
   EXPECT_TRUE(q.obs_margin);
-  EXPECT_EQ(ParamKeys().size(), 26u);
+  EXPECT_TRUE(q.obs_log_distance);
+  EXPECT_EQ(ParamKeys().size(), 27u);
 }
 
 TEST(ParamsTest, RewardIsPaperOrSystem) {

@@ -112,8 +112,9 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
   agent_ids_ = register_buffer("agent_ids", torch::eye(M));
   // The start-of-step fields of an observation: nothing an agent's action
   // at this step changes before Advance.
-  const env::ObsLayout l = env::MakeObsLayout(
-      static_cast<int>(M), static_cast<int>(N), o.obs_margin);
+  const env::ObsLayout l =
+      env::MakeObsLayout(static_cast<int>(M), static_cast<int>(N), o.obs_margin,
+                         o.obs_log_distance);
   keep_reduced_ = torch::zeros({D}, torch::kBool);
   keep_reduced_.narrow(0, l.own_pos, env::ObsLayout::kOwnDim).fill_(true);
   for (int n = 0; n < N; ++n) {
@@ -125,6 +126,8 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
     keep_reduced_[g + env::ObsLayout::kGuMine] = true;  // the last pairing
     // The margin: from the order and the last broadcasts.
     if (l.has_margin()) keep_reduced_[g + env::ObsLayout::kGuMargin] = true;
+    // The log-distance: from the positions at the start of the step.
+    if (l.gu_log_distance >= 0) keep_reduced_[g + l.gu_log_distance] = true;
   }
   keep_reduced_[l.time] = true;
   keep_reduced_[l.order] = true;
@@ -181,7 +184,8 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
 
 torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
   const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
-  const env::ObsLayout l = env::MakeObsLayout(M, N, options_.obs_margin);
+  const env::ObsLayout l =
+      env::MakeObsLayout(M, N, options_.obs_margin, options_.obs_log_distance);
   torch::Tensor adj = torch::zeros({B, M + N, M + N}, torch::kBool);
   adj.narrow(1, 0, M).narrow(2, 0, M).fill_(true);  // UAV-UAV, incl. self
   // mine[b, m, n]: agent m paired GU n at the last step.
@@ -200,7 +204,7 @@ torch::Tensor CriticImpl::FullRows(const torch::Tensor& obs) const {
   const int64_t M = options_.num_agents;
   const env::ObsLayout l = env::MakeObsLayout(
       static_cast<int>(M), static_cast<int>(options_.num_gus),
-      options_.obs_margin);
+      options_.obs_margin, options_.obs_log_distance);
   // Order positions, exact: the field holds pos / max(1, M - 1).
   torch::Tensor pos = (obs.select(2, l.order) * std::max<int64_t>(1, M - 1))
                           .round()
@@ -262,7 +266,8 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
   // the same in every view of a sample, so they are encoded once per sample
   // and shared by its views; so is the graph (the last step's pairings are
   // start-of-step fields too).
-  const env::ObsLayout l = env::MakeObsLayout(M, N, options_.obs_margin);
+  const env::ObsLayout l =
+      env::MakeObsLayout(M, N, options_.obs_margin, options_.obs_log_distance);
   const torch::Tensor o0 = obs.select(1, 0);
   const torch::Tensor rel =
       o0.narrow(1, l.gu_base, l.gu_stride * N).reshape({B, N, l.gu_stride});

@@ -48,12 +48,13 @@ const char* CriticKindName(CriticKind k);
 
 struct CriticOptions {
   CriticKind kind = CriticKind::kMlp;
-  int num_agents = 0;       // M
-  int num_gus = 0;          // N
-  int obs_dim = 0;          // D
-  bool obs_margin = false;  // the GU blocks hold the margin field
-  int64_t hidden = 128;     // MLP width
-  int64_t embed = 64;       // node / attention width
+  int num_agents = 0;             // M
+  int num_gus = 0;                // N
+  int obs_dim = 0;                // D
+  bool obs_margin = false;        // the GU blocks hold the margin field
+  bool obs_log_distance = false;  // ... and the log-distance field
+  int64_t hidden = 128;           // MLP width
+  int64_t embed = 64;             // node / attention width
   bool gru = false;
 };
 

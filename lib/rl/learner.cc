@@ -309,6 +309,7 @@ Learner::Learner(const TrainOptions& o, const AlgoSpec& spec,
   co.num_gus = N_;
   co.obs_dim = D_;
   co.obs_margin = p.obs_margin;
+  co.obs_log_distance = p.obs_log_distance;
   co.hidden = o.critic_hidden;
   co.embed = o.embed;
   co.gru = o.critic_gru;
