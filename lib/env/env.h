@@ -44,7 +44,7 @@ namespace gamatr::env {
 //                          distance from m to GU n (3-D, the GU on the
 //                          ground), d_later the least such distance from
 //                          the UAVs after m in this step's order, at their
-//                          last broadcast positions; 1 for the last agent
+//                          last broadcast positions; 1 for the last agent;
 //                          with params.obs_log_distance one more field
 //                          (seventh or eighth): log(d_m / r) / 2
 //   [other_base, +(4+N)(M-1))  per other agent j (index order, m skipped):
