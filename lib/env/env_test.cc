@@ -478,6 +478,19 @@ TEST(EnvTest, NearFieldsAreTanhOfTheOffsetOverOneStepsReach) {
   EXPECT_LT(smallest, 0.5);  // unsaturated offsets were covered
 }
 
+// Agent a's turn in env 0 of two envs of the same world that differ only
+// in their observation: `pol` decides in `env`, both take its pairing, and
+// its action goes to *act.
+void TurnInBoth(BatchEnv* env, BatchEnv* plain, const Policy& pol, int a,
+                uint8_t* allowed, uint8_t* pair, AgentAction* act) {
+  PairingMask mask;
+  mask.allowed = allowed;
+  ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+  pol.Decide(*env, 0, a, mask, pair, act);
+  ASSERT_TRUE(env->SubmitPairing(0, a, pair).ok());
+  ASSERT_TRUE(plain->SubmitPairing(0, a, pair).ok());
+}
+
 TEST(EnvTest, MarginFieldIsTanhOfTheDistanceGapToLaterUavs) {
   // With obs_margin, GU n's seventh field is tanh((d_later - d_me) / 20 m)
   // within 5e-7: d_me from the observing UAV now, d_later the least
@@ -538,12 +551,8 @@ TEST(EnvTest, MarginFieldIsTanhOfTheDistanceGapToLaterUavs) {
       for (int i = 0; i < lp.gu_base; ++i) ASSERT_EQ(obs[i], obs_plain[i]);
       for (int i = lp.other_base; i < lp.dim; ++i)
         ASSERT_EQ(obs[i + N], obs_plain[i]);
-      PairingMask mask;
-      mask.allowed = allowed.data();
-      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
-      pol->Decide(*env, 0, a, mask, pair.data(), &act[a]);
-      ASSERT_TRUE(env->SubmitPairing(0, a, pair.data()).ok());
-      ASSERT_TRUE(plain->SubmitPairing(0, a, pair.data()).ok());
+      ASSERT_NO_FATAL_FAILURE(TurnInBoth(env.get(), plain.get(), *pol, a,
+                                         allowed.data(), pair.data(), &act[a]));
     }
     ASSERT_TRUE(env->Advance(0, act.data(), M).ok());
     ASSERT_TRUE(plain->Advance(0, act.data(), M).ok());
@@ -601,12 +610,9 @@ TEST(EnvTest, LogDistanceFieldIsHalfTheLogOfTheDistanceInReaches) {
         for (int i = 0; i < lp.gu_base; ++i) ASSERT_EQ(obs[i], obs_plain[i]);
         for (int i = lp.other_base; i < lp.dim; ++i)
           ASSERT_EQ(obs[i + N], obs_plain[i]);
-        PairingMask mask;
-        mask.allowed = allowed.data();
-        ASSERT_TRUE(env->Mask(0, a, &mask).ok());
-        pol->Decide(*env, 0, a, mask, pair.data(), &act[a]);
-        ASSERT_TRUE(env->SubmitPairing(0, a, pair.data()).ok());
-        ASSERT_TRUE(plain->SubmitPairing(0, a, pair.data()).ok());
+        ASSERT_NO_FATAL_FAILURE(TurnInBoth(env.get(), plain.get(), *pol, a,
+                                           allowed.data(), pair.data(),
+                                           &act[a]));
       }
       ASSERT_TRUE(env->Advance(0, act.data(), M).ok());
       ASSERT_TRUE(plain->Advance(0, act.data(), M).ok());
