@@ -107,14 +107,15 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
   return torch::matmul(weights_, vv);
 }
 
-CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
+CriticImpl::CriticImpl(const CriticOptions& o)
+    : options_(o),
+      layout_(env::MakeObsLayout(o.num_agents, o.num_gus, o.obs_margin,
+                                 o.obs_log_distance)) {
   const int64_t M = o.num_agents, N = o.num_gus, D = o.obs_dim;
   agent_ids_ = register_buffer("agent_ids", torch::eye(M));
   // The start-of-step fields of an observation: nothing an agent's action
   // at this step changes before Advance.
-  const env::ObsLayout l =
-      env::MakeObsLayout(static_cast<int>(M), static_cast<int>(N), o.obs_margin,
-                         o.obs_log_distance);
+  const env::ObsLayout& l = layout_;
   keep_reduced_ = torch::zeros({D}, torch::kBool);
   keep_reduced_.narrow(0, l.own_pos, env::ObsLayout::kOwnDim).fill_(true);
   for (int n = 0; n < N; ++n) {
@@ -184,8 +185,7 @@ CriticImpl::CriticImpl(const CriticOptions& o) : options_(o) {
 
 torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
   const int64_t B = obs.size(0), M = options_.num_agents, N = options_.num_gus;
-  const env::ObsLayout l =
-      env::MakeObsLayout(M, N, options_.obs_margin, options_.obs_log_distance);
+  const env::ObsLayout& l = layout_;
   torch::Tensor adj = torch::zeros({B, M + N, M + N}, torch::kBool);
   adj.narrow(1, 0, M).narrow(2, 0, M).fill_(true);  // UAV-UAV, incl. self
   // mine[b, m, n]: agent m paired GU n at the last step.
@@ -202,9 +202,7 @@ torch::Tensor CriticImpl::Adjacency(const torch::Tensor& obs) const {
 
 torch::Tensor CriticImpl::FullRows(const torch::Tensor& obs) const {
   const int64_t M = options_.num_agents;
-  const env::ObsLayout l = env::MakeObsLayout(
-      static_cast<int>(M), static_cast<int>(options_.num_gus),
-      options_.obs_margin, options_.obs_log_distance);
+  const env::ObsLayout& l = layout_;
   // Order positions, exact: the field holds pos / max(1, M - 1).
   torch::Tensor pos = (obs.select(2, l.order) * std::max<int64_t>(1, M - 1))
                           .round()
@@ -266,8 +264,7 @@ torch::Tensor CriticImpl::Encode(const torch::Tensor& obs) {
   // the same in every view of a sample, so they are encoded once per sample
   // and shared by its views; so is the graph (the last step's pairings are
   // start-of-step fields too).
-  const env::ObsLayout l =
-      env::MakeObsLayout(M, N, options_.obs_margin, options_.obs_log_distance);
+  const env::ObsLayout& l = layout_;
   const torch::Tensor o0 = obs.select(1, 0);
   const torch::Tensor rel =
       o0.narrow(1, l.gu_base, l.gu_stride * N).reshape({B, N, l.gu_stride});

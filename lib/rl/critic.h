@@ -39,6 +39,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "env/env.h"
 
 namespace gamatr::rl {
 
@@ -126,6 +127,7 @@ class CriticImpl : public torch::nn::Module {
   torch::Tensor Head(const torch::Tensor& states, int64_t views);
 
   CriticOptions options_;
+  env::ObsLayout layout_;  // of options_' M, N and fields, built once
   int64_t state_dim_ = 0;
   int64_t num_nodes_ = 0;       // S: rows of the recurrent state
   int64_t num_views_ = 1;       // views per sample
