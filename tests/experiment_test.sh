@@ -121,6 +121,15 @@ check "exploitability table" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ 
 check "exploitability header" grep -qF '| algo | n | UAV 1 own G % | UAV 1 dev G % | UAV 1 max G % | UAV 2 own G % | UAV 2 dev G % | UAV 2 max G % | NashConv % |' "$out/report/exploitability-paper-2x8.md"
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
 check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"
+# --br-of: fresh responses to hatrpo's runs only; the table has its row
+# alone, and ippo's runs get no response.
+"$X" report "$out" --exploitability --br-kinds fresh --br-of hatrpo --br-episodes 20 --eval-episodes 2 > "$work/br3.log" 2>&1
+check "br-of exit" test $? -eq 0
+check "br-of trains hatrpo's 4" grep -q '^exploitability: 4 responses (4 trained: own, 20 episodes each; 0 built-in deviations)' "$work/br3.log"
+check "br-of fresh done" test -f "$runs/hatrpo/s2/br-fresh-uav2/done"
+check "br-of leaves ippo" test ! -e "$runs/ippo/s1/br-fresh-uav1"
+check "br-of row" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ \|){5}$' "$out/report/exploitability-paper-2x8.md"
+check "br-of no other row" bash -c "! grep -q '^| ippo |' '$out/report/exploitability-paper-2x8.md'"
 
 # A rerun naming more seeds extends the grid: only the new seed's runs are
 # trained, the finished ones are kept as they are.
@@ -219,6 +228,8 @@ bad "report no grid" "not found" report "$work/nothing"
 bad "distributed envs" "--distributed: must be >= 1 and divide --envs (40)" run --distributed 3 --out "$work/x"
 bad "br algo" "--br-algo: unknown 'x'" report "$out" --exploitability --br-algo x
 bad "br kinds" "--br-kinds: unknown 'x' (own, fresh, deviations)" report "$out" --exploitability --br-kinds own,x
+bad "br of" "--br-of: 'x' is not one of the grid's algorithms" report "$out" --exploitability --br-of hatrpo,x
+bad "br of alone" "--br-of: needs --exploitability" report "$out" --br-of hatrpo
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

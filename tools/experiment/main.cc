@@ -358,6 +358,12 @@ struct BrOptions {
   // (the same learner from a new actor and critic), deviations (each
   // built-in policy, untrained).
   std::vector<std::string> kinds = {"own", "deviations"};
+  // The algorithms whose runs get responses and NE-gap rows; empty: all of
+  // the grid's.
+  std::vector<std::string> of;
+  bool Responds(const std::string& algo) const {
+    return of.empty() || std::find(of.begin(), of.end(), algo) != of.end();
+  }
 };
 
 // One kind of response to a run's agent m: its directory run/<dir>-uav<m>
@@ -448,6 +454,7 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
     one.episodes = br.episodes;
     const ScenarioPlan plan = Plan(one, scenario);
     for (const auto& algo : g.algos) {
+      if (!br.Responds(algo)) continue;
       for (uint64_t seed : g.seeds) {
         const std::string run = RunDir(out, scenario, algo, seed);
         if (!fs::exists(run + "/done")) continue;
@@ -578,6 +585,7 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
   for (size_t i = 0; i < M * cols.size() + 1; ++i) md << "---|";
   md << "\n";
   for (const auto& algo : g.algos) {
+    if (!br.Responds(algo)) continue;
     std::vector<std::vector<double>> pct(M * cols.size());
     std::vector<double> nashconv;
     for (uint64_t seed : g.seeds) {
@@ -616,6 +624,13 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
   if (!gamatr::ReadFileToString(grid_path, &text).ok())
     throw Failure{2, "DIR: " + grid_path + " not found"};
   const Grid g = Grid::Parse(text, grid_path);
+  for (const auto& a : br.of) {
+    if (std::find(g.algos.begin(), g.algos.end(), a) == g.algos.end())
+      throw Failure{2, "--br-of: '" + a +
+                           "' is not one of the grid's "
+                           "algorithms (" +
+                           grid_path + ")"};
+  }
   fs::create_directories(out + "/report");
   if (br.enabled) {
     const int rc = RunBestResponses(g, out, br, o);
@@ -702,9 +717,12 @@ Grid GridOf(const GridFlags& f, bool distributed, RunOptions* ro) {
 }
 
 // `report`'s best-response flags, checked (usage errors exit 2).
-void CheckReportFlags(const std::string& kinds, bool last_given, int last,
-                      BrOptions* br) {
+void CheckReportFlags(const std::string& kinds, const std::string& of,
+                      bool last_given, int last, BrOptions* br) {
   if (last_given && last < 1) throw Failure{2, "--last: must be >= 1"};
+  br->of = SplitComma(of);
+  if (!br->of.empty() && !br->enabled)
+    throw Failure{2, "--br-of: needs --exploitability"};
   if (br->episodes < 1) throw Failure{2, "--br-episodes: must be >= 1"};
   br->kinds = SplitComma(kinds);
   for (const auto& k : br->kinds) {
@@ -745,7 +763,8 @@ void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
 }
 
 void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
-                    std::string* kinds, BrOptions* br, RunOptions* ro) {
+                    std::string* kinds, std::string* of, BrOptions* br,
+                    RunOptions* ro) {
   rep->add_option("DIR", *dir, "grid directory")->required();
   rep->add_option("--last", *last,
                   "iterations averaged per run (default: those of the last "
@@ -760,6 +779,9 @@ void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
   rep->add_option("--br-kinds", *kinds,
                   "responses for --exploitability, comma-separated: own, "
                   "fresh, deviations (default own,deviations)");
+  rep->add_option("--br-of", *of,
+                  "responses and NE-gap rows only for the runs of these "
+                  "algorithms, comma-separated (default: all of the grid's)");
   rep->add_option("--br-episodes", br->episodes,
                   "best-response budget in episodes (default 100)");
   rep->add_option("--eval-episodes", br->eval_episodes,
@@ -777,12 +799,12 @@ int main(int argc, char** argv) {
   GridFlags gf;
   RunOptions ro;
   BrOptions br;
-  std::string dir, br_kinds = "own,deviations";
+  std::string dir, br_kinds = "own,deviations", br_of;
   int last = 0;
   CLI::App* run = app.add_subcommand("run", "run (or resume) the grid");
   AddRunFlags(run, &gf, &ro);
   CLI::App* rep = app.add_subcommand("report", "tables and figures of a grid");
-  AddReportFlags(rep, &dir, &last, &br_kinds, &br, &ro);
+  AddReportFlags(rep, &dir, &last, &br_kinds, &br_of, &br, &ro);
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
@@ -791,7 +813,7 @@ int main(int argc, char** argv) {
     if (*run)
       return RunGrid(GridOf(gf, run->count("--distributed") > 0, &ro), gf.out,
                      ro);
-    CheckReportFlags(br_kinds, rep->count("--last") > 0, last, &br);
+    CheckReportFlags(br_kinds, br_of, rep->count("--last") > 0, last, &br);
     return Report(dir, last, br, ro);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-experiment: error: %s\n", f.msg.c_str());
