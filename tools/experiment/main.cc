@@ -626,10 +626,8 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
   const Grid g = Grid::Parse(text, grid_path);
   for (const auto& a : br.of) {
     if (std::find(g.algos.begin(), g.algos.end(), a) == g.algos.end())
-      throw Failure{2, "--br-of: '" + a +
-                           "' is not one of the grid's "
-                           "algorithms (" +
-                           grid_path + ")"};
+      throw Failure{2, "--br-of: '" + a + "' is not one of the grid's " +
+                           "algorithms (" + grid_path + ")"};
   }
   fs::create_directories(out + "/report");
   if (br.enabled) {
