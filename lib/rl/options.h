@@ -75,9 +75,10 @@ struct TrainOptions {
   bool critic_gru = false;  // GRU over node states across steps
   // The discount. SPEC section 3 follows HATRPO's 0.99; here 0.5, as the
   // rates are those after the move, so an action pays on the same step's
-  // reward, and at 0.5 every algorithm's last mover gains 1.4-75.2 points
-  // of greedy-search's in the paper's grid (docs/benchmarks.md, "The short
-  // discount across the grid"). --set train.gamma=0.99 gives SPEC's.
+  // reward, and at 0.5 every algorithm's last mover gains 2.2-75.8 points
+  // of greedy-search's in the paper's grid (five seeds at each discount;
+  // docs/benchmarks.md, "The paper's grid"). --set train.gamma=0.99 gives
+  // SPEC's.
   double gamma = 0.5;
   double gae_lambda = 0.95;
   bool adv_norm = true;
