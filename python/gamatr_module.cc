@@ -690,10 +690,12 @@ class TrainedPolicy {
         const grl::ActResult& r = acts.result;
         for (size_t i = 0; i < group.size(); ++i) {
           const int e = group[i];
+          genv::AgentAction act;
+          grl::EnvActionOf(nets[a], b, e, a, r, i, N, &act);
           for (int n = 0; n < N; ++n) pw(e, n) = r.pairing[i * N + n];
-          for (int j = 0; j < 3; ++j) vw(e, j) = r.vel[i * 3 + j];
-          ww(e) = r.power[i] + 1;
-          bw(e) = r.bandwidth[i] + 1;
+          for (int j = 0; j < 3; ++j) vw(e, j) = act.velocity[j];
+          ww(e) = act.power_option;
+          bw(e) = act.bandwidth_option;
         }
       }
     }

@@ -34,8 +34,13 @@ void FlyToCentroid(const BatchEnv& env, int e, int agent,
     cy += env.GuPos(e, n)[1];
     ++s;
   }
-  cx /= s;
-  cy /= s;
+  if (s > 0) {
+    cx /= s;
+    cy /= s;
+  } else {  // nobody to serve: hover where it is
+    cx = me[0];
+    cy = me[1];
+  }
   double reach = p.v_uav_max * p.decision_interval_s;
   auto toward = [&](double target, double cur) {
     return reach > 0 ? std::clamp((target - cur) / reach, -1.0, 1.0) : 0.0;
@@ -125,6 +130,11 @@ class NearestPolicy : public Policy {
     }
     FlyToCentroid(env, e, agent, pairing, action);
   }
+  bool Complete(const BatchEnv& env, int e, int agent, const uint8_t* pairing,
+                AgentAction* action) const override {
+    FlyToCentroid(env, e, agent, pairing, action);
+    return true;
+  }
 };
 
 // Every agent but the last takes as few GUs as its mask allows, the ones
@@ -166,6 +176,12 @@ class GreedyPolicy : public Policy {
     FlyToCentroid(env, e, agent, pairing, action);
     if (search_) SearchFlight(env, e, agent, pairing, action);
   }
+  bool Complete(const BatchEnv& env, int e, int agent, const uint8_t* pairing,
+                AgentAction* action) const override {
+    FlyToCentroid(env, e, agent, pairing, action);
+    if (search_) SearchFlight(env, e, agent, pairing, action);
+    return true;
+  }
 
  private:
   // One-step lookahead: over a 21 x 21 grid of horizontal velocities (z
@@ -182,6 +198,7 @@ class GreedyPolicy : public Policy {
       gxy.push_back(env.GuPos(e, n)[1]);
     }
     const int s = static_cast<int>(gxy.size() / 2);
+    if (s == 0) return;  // nobody to serve: FlyToCentroid's hover
     const ChannelConsts k(p);
     std::vector<double> work(4 * s), rates(s);
     const double reach = p.v_uav_max * p.decision_interval_s;
@@ -259,6 +276,19 @@ Status MakeBuiltinPolicy(const std::string& name,
         "greedy-search:POWER,BANDWIDTH)");
   }
   return Status::Ok();
+}
+
+Status MakeResidualBase(const std::string& name, std::unique_ptr<Policy>* out) {
+  const char* known =
+      " (known: nearest, greedy, greedy-search, "
+      "greedy-search:POWER,BANDWIDTH)";
+  if (name == "random")
+    return Status::InvalidArgument(
+        "'random' has no deterministic action to add to" + std::string(known));
+  Status s = MakeBuiltinPolicy(name, out);
+  if (!s.ok() && name.rfind("greedy-search:", 0) != 0)
+    return Status::InvalidArgument("unknown '" + name + "'" + known);
+  return s;
 }
 
 Status RunRollout(const EnvParams& params, uint64_t seed, const Policy& policy,

@@ -32,11 +32,25 @@ class Policy {
   virtual void Decide(const BatchEnv& env, int e, int agent,
                       const PairingMask& mask, uint8_t* pairing,
                       AgentAction* action) const = 0;
+  // The rest of `agent`'s action in env e (velocity and options, leaving
+  // `action->agent` set) for a pairing already chosen, as Decide would fly
+  // with it: the base a residual actor adds its output to (rl/policy.h).
+  // False if the policy has no such action (random draws its velocity).
+  virtual bool Complete(const BatchEnv& env, int e, int agent,
+                        const uint8_t* pairing, AgentAction* action) const {
+    (void)env, (void)e, (void)agent, (void)pairing, (void)action;
+    return false;
+  }
 };
 
 // "random", "nearest", "greedy", "greedy-search", or
 // "greedy-search:POWER,BANDWIDTH".
 Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
+
+// A built-in policy with a deterministic Complete (every one but random),
+// to serve as a residual actor's base. The error names the policy and
+// lists the ones allowed, without a field name (the caller adds it).
+Status MakeResidualBase(const std::string& name, std::unique_ptr<Policy>* out);
 
 // Result of RunRollout: per-agent mean episode reward (sum of r_m over an
 // episode, averaged over episodes) and the number of UAV-steps taken.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace gamatr::env {
 namespace {
 
@@ -123,6 +125,71 @@ TEST(PoliciesTest, GreedySearchWithFixedOptionsUsesOnlyThose) {
               std::string::npos)
         << bad << ": " << s.message();
   }
+}
+
+// Complete flies a given pairing as Decide flies its own: on Decide's
+// pairing the two actions are the same, for every agent of an episode and
+// every policy with a deterministic action; random has none.
+TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
+  EnvParams p;
+  ASSERT_TRUE(MakeParams("paper-3x9", {{"T_max", "30"}}, &p).ok());
+  for (const char* name :
+       {"nearest", "greedy", "greedy-search", "greedy-search:even,even"}) {
+    SCOPED_TRACE(name);
+    BatchEnv::Options o;
+    o.params = p;
+    o.seed = 4;
+    std::unique_ptr<BatchEnv> env;
+    ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
+    env->Reset(0, 0);
+    std::unique_ptr<Policy> pol;
+    ASSERT_TRUE(MakeResidualBase(name, &pol).ok());
+    std::vector<uint8_t> allowed(p.N), pairing(p.N);
+    std::vector<AgentAction> acts(p.M);
+    for (int t = 0; t < p.T_max; ++t) {
+      for (int k = 0; k < p.M; ++k) {
+        const int a = env->Order(0)[k];
+        PairingMask mask;
+        mask.allowed = allowed.data();
+        ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+        AgentAction d, c;
+        pol->Decide(*env, 0, a, mask, pairing.data(), &d);
+        c.agent = a;
+        ASSERT_TRUE(pol->Complete(*env, 0, a, pairing.data(), &c));
+        for (int j = 0; j < 3; ++j) EXPECT_EQ(c.velocity[j], d.velocity[j]);
+        EXPECT_EQ(c.power_option, d.power_option);
+        EXPECT_EQ(c.bandwidth_option, d.bandwidth_option);
+        ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
+        acts[a] = d;
+      }
+      ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
+    }
+    // A pairing of nobody (which no mask allows) still gives a finite
+    // action: hover, even shares.
+    std::vector<uint8_t> none(p.N, 0);
+    AgentAction c;
+    ASSERT_TRUE(pol->Complete(*env, 0, 0, none.data(), &c));
+    for (double v : c.velocity) EXPECT_TRUE(std::isfinite(v));
+    EXPECT_EQ(c.velocity[0], 0.0);
+    EXPECT_EQ(c.velocity[1], 0.0);
+  }
+  std::unique_ptr<Policy> rnd;
+  ASSERT_TRUE(MakeBuiltinPolicy("random", &rnd).ok());
+  std::vector<uint8_t> one(9, 0);
+  one[0] = 1;
+  BatchEnv::Options o;
+  o.params = p;
+  std::unique_ptr<BatchEnv> env;
+  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
+  env->Reset(0, 0);
+  AgentAction c;
+  EXPECT_FALSE(rnd->Complete(*env, 0, 0, one.data(), &c));
+  std::unique_ptr<Policy> q;
+  EXPECT_EQ(
+      MakeResidualBase("random", &q).message().rfind("'random' has no", 0), 0u);
+  EXPECT_EQ(
+      MakeResidualBase("oracle", &q).message().rfind("unknown 'oracle'", 0),
+      0u);
 }
 
 }  // namespace

@@ -23,5 +23,6 @@ gamatr_test(rl_test
   SOURCES heads_test.cc trust_region_test.cc gae_test.cc critic_test.cc
           gat_attention_test.cc actor_jacobian_test.cc
           learner_test.cc batch_test.cc source_test.cc policy_net_test.cc
+          policy_test.cc
   LIBS gamatr_rl
   PCH_FROM gamatr_rl)

@@ -31,6 +31,12 @@ ActorImpl::ActorImpl(const ActorOptions& options) : options_(options) {
   bw_ = register_module("bw", torch::nn::Linear(prev, kNumOptions));
   const double gain = options.output_gain;
   for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, gain);
+  if (!o.residual.empty()) {
+    const double q = options.residual_option_prob;
+    torch::NoGradGuard no_grad;
+    for (auto* l : {&power_, &bw_})
+      (*l)->bias[0].fill_(std::log(3 * q / (1 - q)));
+  }
   if (o.pair_shared) {
     pair_gu_ = register_module("pair_gu", torch::nn::Linear(o.gu_stride, 1));
     InitLinear(pair_gu_, gain);

@@ -30,6 +30,10 @@ struct ActorOptions {
   PolicyNetOptions net;
   double output_gain = 0.01;
   double init_log_std = -0.6931471805599453;  // std 0.5
+  // With a residual base (net.residual), the probability option 0 (the
+  // base's own option) starts at, on each option head: its bias starts at
+  // log(3 p / (1 - p)), the other options' at 0.
+  double residual_option_prob = 0.9;
 };
 
 class ActorImpl : public torch::nn::Module {

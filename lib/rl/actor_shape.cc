@@ -1,6 +1,9 @@
 #include "rl/actor_shape.h"
 
+#include <memory>
 #include <string>
+
+#include "env/policies.h"
 
 namespace gamatr::rl {
 
@@ -24,6 +27,13 @@ Status ActorNetOptions(const msg::ActorShape& shape,
     o.pair_shared = shape.pair_shared();
     o.vel_pool = shape.vel_pool();
     o.gu_set = static_cast<int>(shape.gu_set());
+  }
+  o.residual = shape.residual();
+  if (!o.residual.empty()) {
+    std::unique_ptr<env::Policy> base;
+    const Status st = env::MakeResidualBase(o.residual, &base);
+    if (!st.ok())
+      return Status::InvalidArgument("actor.residual: " + st.message());
   }
   GAMATR_RETURN_IF_ERROR(o.Validate());
   *out = o;

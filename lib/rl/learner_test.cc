@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "gamatr.pb.h"
 #include "rl/imitation.h"
 #include "rl/source.h"
 
@@ -272,6 +273,39 @@ TEST(LearnerTest, TheVelocityStdStartsAtInitVelStd) {
   }
 }
 
+// With train.residual every actor carries the base into its acting copy
+// and its run's actor shape, and each option head starts with option 0
+// (the base's own) at probability 0.9; without it the options start even.
+TEST(LearnerTest, AResidualActorStartsOnTheBasesOptions) {
+  for (const std::string residual : {"", "greedy-search"}) {
+    TrainOptions o = Tiny("hatrpo");
+    o.residual = residual;
+    ASSERT_TRUE(o.Validate().ok());
+    EXPECT_EQ(ActorShapeOf(o).residual(), residual);
+    std::unique_ptr<Learner> l;
+    ASSERT_TRUE(Learner::Create(o, SmallEnv(), 1, &l).ok());
+    for (int m = 0; m < 2; ++m) {
+      PolicyNet net;
+      ASSERT_TRUE(CopyToPolicyNet(l->actors()[m], &net).ok());
+      EXPECT_EQ(net.options().residual, residual);
+      EXPECT_EQ(net.residual_base() != nullptr, !residual.empty());
+      std::vector<float> obs(net.options().obs_dim, 0.3f);
+      PolicyHeads h;
+      net.Forward(obs.data(), 1, &h);
+      for (const auto* logits : {&h.power_logits, &h.bw_logits}) {
+        double z = 0;
+        for (float v : *logits) z += std::exp(v);
+        const double p0 = std::exp((*logits)[0]) / z;
+        EXPECT_NEAR(p0, residual.empty() ? 0.25 : 0.9, 0.02) << residual;
+      }
+    }
+  }
+  TrainOptions o = Tiny("hatrpo");
+  o.residual = "greedy";
+  o.imitate = "greedy";
+  EXPECT_EQ(o.Validate().message().rfind("residual: not with imitate", 0), 0u);
+}
+
 // Imitation fits the free actors to the built-in policy's actions (greedy:
 // even power and bandwidth on every step, the nearest GU for UAV 1), leaves
 // a frozen agent bit-identical, counts no iteration, advances the version
@@ -502,6 +536,7 @@ TEST(LearnerTest, OptionsRejectBadValuesNamingTheField) {
       {"imitate", "oracle"},       {"imitate_iterations", "0"},
       {"imitate_epochs", "0"},     {"imitate_lr", "0"},
       {"init_vel_std", "0"},       {"init_vel_std", "11"},
+      {"residual", "random"},      {"residual", "oracle"},
   };
   for (const auto& [key, value] : bad) {
     o = TrainOptions();

@@ -68,6 +68,7 @@ const std::vector<Field>& Fields() {
       S(imitate),        I(imitate_iterations),
       I(imitate_epochs), D(imitate_lr),
       I(gu_set),         D(init_vel_std),
+      S(residual),
   };
 #undef I
 #undef D
@@ -134,6 +135,15 @@ Status TrainOptions::Validate() const {
     const Status s = env::MakeBuiltinPolicy(imitate, &p);
     if (!s.ok()) return Bad("imitate", s.message());
   }
+  if (!residual.empty()) {
+    std::unique_ptr<env::Policy> p;
+    const Status s = env::MakeResidualBase(residual, &p);
+    if (!s.ok()) return Bad("residual", s.message());
+    if (!imitate.empty())
+      return Bad("residual",
+                 "not with imitate (the imitation fits the actor's own "
+                 "action, not one added to a base)");
+  }
   if (imitate_iterations < 1) return Bad("imitate_iterations", "must be >= 1");
   if (imitate_epochs < 1) return Bad("imitate_epochs", "must be >= 1");
   if (!(imitate_lr > 0)) return Bad("imitate_lr", "must be > 0");
@@ -158,6 +168,7 @@ msg::ActorShape ActorShapeOf(const TrainOptions& o) {
   s.set_pair_shared(o.pair_shared);
   s.set_vel_pool(o.vel_pool);
   s.set_gu_set(static_cast<uint32_t>(o.gu_set));
+  s.set_residual(o.residual);
   return s;
 }
 

@@ -145,6 +145,13 @@ struct TrainOptions {
   int imitate_iterations = 250;
   int imitate_epochs = 4;
   double imitate_lr = 1e-3;
+  // A residual actor (PolicyNetOptions::residual, rl/policy.h EnvActionOf):
+  // a built-in policy with a deterministic action (nearest, greedy,
+  // greedy-search, greedy-search:POWER,BANDWIDTH) whose velocity every
+  // agent's actor adds to, and whose options its option heads count from.
+  // The base acts on the pairing the actor drew. "" (default): the actor
+  // acts alone, as in the paper.
+  std::string residual;
 
   Status Validate() const;
 };

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "env/policies.h"
 #include "env/rng.h"
 
 namespace gamatr::rl {
@@ -195,14 +196,32 @@ Status TakeTurn(const PolicyNet& net, env::BatchEnv& env,
     b.bandwidth[s] = res.bandwidth[i];
     b.logp[s] = res.logp[i];
     GAMATR_RETURN_IF_ERROR(env.SubmitPairing(e, agent, pairing));
-    env::AgentAction& act =
-        rec.actions[static_cast<size_t>(e) * rec.stride + rec.slot];
-    act.agent = agent;
-    for (int j = 0; j < 3; ++j) act.velocity[j] = res.vel[3 * i + j];
-    act.power_option = res.power[i] + 1;
-    act.bandwidth_option = res.bandwidth[i] + 1;
+    EnvActionOf(net, env, e, agent, res, i, N,
+                &rec.actions[static_cast<size_t>(e) * rec.stride + rec.slot]);
   }
   return Status::Ok();
+}
+
+void EnvActionOf(const PolicyNet& net, const env::BatchEnv& env, int e,
+                 int agent, const ActResult& res, size_t i, int N,
+                 env::AgentAction* act) {
+  act->agent = agent;
+  const env::Policy* base = net.residual_base();
+  env::AgentAction b;
+  b.agent = agent;
+  const bool add =
+      base != nullptr && base->Complete(env, e, agent, &res.pairing[i * N], &b);
+  if (!add) {
+    for (int j = 0; j < 3; ++j) act->velocity[j] = res.vel[3 * i + j];
+    act->power_option = res.power[i] + 1;
+    act->bandwidth_option = res.bandwidth[i] + 1;
+    return;
+  }
+  for (int j = 0; j < 3; ++j)
+    act->velocity[j] = b.velocity[j] + res.vel[3 * i + j];
+  act->power_option = (b.power_option - 1 + res.power[i]) % kNumOptions + 1;
+  act->bandwidth_option =
+      (b.bandwidth_option - 1 + res.bandwidth[i]) % kNumOptions + 1;
 }
 
 }  // namespace gamatr::rl

@@ -41,6 +41,15 @@ struct ActResult {
 
 void Act(const PolicyNet& net, const ActRequest& req, ActResult* out);
 
+// Row i of `res` (drawn for `agent` in env e of `env`) as the env action it
+// plays: the net's velocity and options (1..4) as they are, or with a
+// residual base (PolicyNetOptions::residual) added to that base's action
+// for the row's pairing. Every rollout path turns a draw into an action
+// here.
+void EnvActionOf(const PolicyNet& net, const env::BatchEnv& env, int e,
+                 int agent, const ActResult& res, size_t i, int N,
+                 env::AgentAction* act);
+
 // One agent's inputs in some envs of a BatchEnv, and its sampled actions.
 struct EnvActs {
   std::vector<float> obs;        // n x D, the observations acted on

@@ -6,6 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "env/policies.h"
+
 namespace gamatr::rl {
 
 namespace {
@@ -92,6 +94,11 @@ Status PolicyNetOptions::Validate() const {
       return bad("gu_base", "the GU blocks end past obs_dim (" +
                                 std::to_string(obs_dim) + ")");
   }
+  if (!residual.empty()) {
+    std::unique_ptr<env::Policy> base;
+    const Status st = env::MakeResidualBase(residual, &base);
+    if (!st.ok()) return bad("residual", st.message());
+  }
   return Status::Ok();
 }
 
@@ -99,7 +106,8 @@ bool SameShape(const PolicyNetOptions& a, const PolicyNetOptions& b) {
   return a.obs_dim == b.obs_dim && a.num_gus == b.num_gus &&
          a.hidden == b.hidden && a.gu_base == b.gu_base &&
          a.gu_stride == b.gu_stride && a.pair_shared == b.pair_shared &&
-         a.vel_pool == b.vel_pool && a.gu_set == b.gu_set;
+         a.vel_pool == b.vel_pool && a.gu_set == b.gu_set &&
+         a.residual == b.residual;
 }
 
 PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
@@ -135,6 +143,11 @@ PolicyNet::PolicyNet(const PolicyNetOptions& o) : options_(o) {
     gu_set_out_ = linear(o.gu_set, kGuSetOut);
   }
   log_std_.assign(kVelDim, 0.f);
+  if (!o.residual.empty()) {
+    std::unique_ptr<env::Policy> base;
+    if (env::MakeResidualBase(o.residual, &base).ok())
+      residual_base_ = std::move(base);
+  }
 }
 
 template <typename Self, typename F>

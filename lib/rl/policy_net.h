@@ -25,11 +25,16 @@
 #define GAMATR_RL_POLICY_NET_H_
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "common/status.h"
+
+namespace gamatr::env {
+class Policy;
+}
 
 namespace gamatr::rl {
 
@@ -63,12 +68,21 @@ struct PolicyNetOptions {
   // options can follow sums over the GUs of nonlinear functions of their
   // offsets (as the gradient of a reward over them is).
   int gu_set = 0;
+  // A residual actor (""" or a built-in policy of env/policies.h that has
+  // a deterministic action: nearest, greedy, greedy-search,
+  // greedy-search:POWER,BANDWIDTH). The net's velocity is added to the
+  // base's for the pairing the net drew, and its options count from the
+  // base's (option k: the base's + k, mod 4), so a net whose output is 0 and
+  // whose option 0 is certain plays the base (rl/policy.h EnvActionOf). No
+  // parameter depends on it.
+  std::string residual{};
 
   // OK if the shapes are positive and, with any GU term, the blocks
   // (gu_stride > 0) lie inside the observation; the error names the field.
   Status Validate() const;
 };
-// The same layers with the same shapes (every field above).
+// The same layers with the same shapes and the same residual base (every
+// field above).
 bool SameShape(const PolicyNetOptions& a, const PolicyNetOptions& b);
 
 // Head outputs of K observations, row-major.
@@ -88,6 +102,9 @@ class PolicyNet {
   // them before use).
   explicit PolicyNet(const PolicyNetOptions& options);
   const PolicyNetOptions& options() const { return options_; }
+  // The residual base of options().residual, or null without one (or if
+  // the options did not validate).
+  const env::Policy* residual_base() const { return residual_base_.get(); }
 
   // The parameters, in ActorImpl's order (views valid while the net is).
   struct ParamView {
@@ -129,6 +146,7 @@ class PolicyNet {
   Linear vel_, pair_, power_, bw_, pair_gu_, vel_pool_score_, vel_pool_,
       gu_set_, gu_set_out_;
   std::vector<float> log_std_;
+  std::shared_ptr<const env::Policy> residual_base_;  // shared by copies
 };
 
 // log P(x) of the truncated pairing distribution of one row (in double:

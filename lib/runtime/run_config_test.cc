@@ -23,7 +23,8 @@ RunSpec Spec() {
   return s;
 }
 
-// A net's parameters: names and shapes, in order.
+// A net's parameters: names and shapes, in order, and its residual base
+// as a last entry ("residual NAME", no shape) when it has one.
 using Shapes = std::vector<std::pair<std::string, std::vector<int64_t>>>;
 
 // The parameters of the net a sim builds from the run config a learner
@@ -38,8 +39,11 @@ Shapes SimNet(const rl::TrainOptions& o) {
   EXPECT_TRUE(s.ok()) << s.message();
   Shapes out;
   if (!s.ok()) return out;
-  for (const auto& p : rl::PolicyNet(setup.net).Parameters())
-    out.emplace_back(p.name, p.shape);
+  const rl::PolicyNet net(setup.net);
+  for (const auto& p : net.Parameters()) out.emplace_back(p.name, p.shape);
+  if (net.residual_base())
+    out.emplace_back("residual " + net.options().residual,
+                     std::vector<int64_t>{});
   return out;
 }
 
@@ -55,6 +59,9 @@ Shapes LearnerNet(const rl::TrainOptions& o) {
   if (!l) return out;
   for (const auto& kv : l->actor(0)->named_parameters())
     out.emplace_back(kv.key(), kv.value().sizes().vec());
+  const std::string& residual = l->actor(0)->options().net.residual;
+  if (!residual.empty())
+    out.emplace_back("residual " + residual, std::vector<int64_t>{});
   return out;
 }
 
@@ -72,10 +79,10 @@ TEST(RunConfigTest, EveryActorShapeFieldShapesTheLearnersAndTheSimsNetAlike) {
   for (int i = 0; i < d->field_count(); ++i) {
     const auto* f = d->field(i);
     SCOPED_TRACE(f->name());
-    const std::string value =
-        f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_BOOL
-            ? "true"
-            : "24";
+    using FD = google::protobuf::FieldDescriptor;
+    const std::string value = f->cpp_type() == FD::CPPTYPE_BOOL     ? "true"
+                              : f->cpp_type() == FD::CPPTYPE_STRING ? "greedy"
+                                                                    : "24";
     rl::TrainOptions o;
     const Status s = rl::ApplyTrainOverride(f->name(), value, &o);
     ASSERT_TRUE(s.ok()) << "no train option sets the shape's field: "
@@ -124,6 +131,8 @@ TEST(RunConfigTest, NamesTheBadField) {
       {"run_config.actor", [](msg::RunConfig* c) { c->clear_actor(); }},
       {"actor.actor_hidden",
        [](msg::RunConfig* c) { c->mutable_actor()->set_actor_hidden(0); }},
+      {"actor.residual: 'random' has no deterministic action",
+       [](msg::RunConfig* c) { c->mutable_actor()->set_residual("random"); }},
       {"run_config.env: T_max",
        [](msg::RunConfig* c) { (*c->mutable_env())["T_max"] = "x"; }},
       {"run_config.env: no_such",
