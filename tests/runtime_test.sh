@@ -157,10 +157,11 @@ bit_exact_windows)
   # bit, so the sims carried their worlds across iterations as it does. With
   # reward = system, whose rewards the learner computes from every sim's
   # rates, and with the margin field, the shared pairing term, the pooled
-  # velocity term and the term over the GU blocks, which the sims take from
-  # the run config.
+  # velocity term, the term over the GU blocks and the residual base, which
+  # the sims take from the run config.
   OPT_SETS=(--set train.rollout_steps=10 --set reward=system --set obs_margin=true
-            --set train.pair_shared=true --set train.vel_pool=true --set train.gu_set=8)
+            --set train.pair_shared=true --set train.vel_pool=true --set train.gu_set=8
+            --set train.residual=greedy-search)
   "$BIN/gamatr-train" --algo ga-matr --scenario paper-2x8 --seed 3 --envs 3 --iterations 5 \
     "${ENV_SETS[@]}" "${OPT_SETS[@]}" --csv "$work/train.csv" \
     --dump-batches "$work/inproc" > "$work/train.log" 2>&1 || fail "gamatr-train failed"
