@@ -232,6 +232,40 @@ class GreedyPolicy : public Policy {
   std::vector<AllocOption> power_, bandwidth_;
 };
 
+// greedy-search:own, a residual base: the one-step flight search of
+// greedy-search under the options already in the action (the actor's own
+// choice); Decide pairs as greedy and flies the action's options. random's and
+// mixed's shares need the step's draws, which are not known before it: the
+// search flies them as even and distance.
+class OwnOptionsSearch : public Policy {
+ public:
+  void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
+              uint8_t* pairing, AgentAction* action) const override {
+    // Pairs as greedy, then flies the options the action holds.
+    const int power = action->power_option, bw = action->bandwidth_option;
+    GreedyPolicy(false).Decide(env, e, agent, mask, pairing, action);
+    action->power_option = power;
+    action->bandwidth_option = bw;
+    Complete(env, e, agent, pairing, action);
+  }
+  bool Complete(const BatchEnv& env, int e, int agent, const uint8_t* pairing,
+                AgentAction* action) const override {
+    auto known = [](int o) {
+      const auto a = static_cast<AllocOption>(o);
+      return a == AllocOption::kRandom  ? AllocOption::kEven
+             : a == AllocOption::kMixed ? AllocOption::kDistance
+                                        : a;
+    };
+    const int power = action->power_option, bw = action->bandwidth_option;
+    GreedyPolicy(true, {known(power)}, {known(bw)})
+        .Complete(env, e, agent, pairing, action);
+    action->power_option = power;
+    action->bandwidth_option = bw;
+    return true;
+  }
+  bool FliesGivenOptions() const override { return true; }
+};
+
 // "even" or "distance" (the options greedy-search chooses from).
 bool SearchOption(const std::string& name, AllocOption* out) {
   if (name == "even") {
@@ -281,10 +315,14 @@ Status MakeBuiltinPolicy(const std::string& name,
 Status MakeResidualBase(const std::string& name, std::unique_ptr<Policy>* out) {
   const char* known =
       " (known: nearest, greedy, greedy-search, "
-      "greedy-search:POWER,BANDWIDTH)";
+      "greedy-search:POWER,BANDWIDTH, greedy-search:own)";
   if (name == "random")
     return Status::InvalidArgument(
         "'random' has no deterministic action to add to" + std::string(known));
+  if (name == "greedy-search:own") {
+    out->reset(new OwnOptionsSearch());
+    return Status::Ok();
+  }
   Status s = MakeBuiltinPolicy(name, out);
   if (!s.ok() && name.rfind("greedy-search:", 0) != 0)
     return Status::InvalidArgument("unknown '" + name + "'" + known);

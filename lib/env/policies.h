@@ -41,6 +41,9 @@ class Policy {
     (void)env, (void)e, (void)agent, (void)pairing, (void)action;
     return false;
   }
+  // True if Complete flies the options already in `action` (and keeps
+  // them) instead of choosing its own.
+  virtual bool FliesGivenOptions() const { return false; }
 };
 
 // "random", "nearest", "greedy", "greedy-search", or
@@ -48,8 +51,11 @@ class Policy {
 Status MakeBuiltinPolicy(const std::string& name, std::unique_ptr<Policy>* out);
 
 // A built-in policy with a deterministic Complete (every one but random),
-// to serve as a residual actor's base. The error names the policy and
-// lists the ones allowed, without a field name (the caller adds it).
+// to serve as a residual actor's base, or "greedy-search:own": the flight
+// search of greedy-search under the options the caller put in the action
+// (random's and mixed's searched as even's and distance's: their draws
+// are the step's). The error names the policy and lists the ones allowed,
+// without a field name (the caller adds it).
 Status MakeResidualBase(const std::string& name, std::unique_ptr<Policy>* out);
 
 // Result of RunRollout: per-agent mean episode reward (sum of r_m over an

@@ -173,6 +173,40 @@ TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
     EXPECT_EQ(c.velocity[0], 0.0);
     EXPECT_EQ(c.velocity[1], 0.0);
   }
+  // greedy-search:own flies the options in the action as
+  // greedy-search:POWER,BANDWIDTH flies its own, and keeps them; random's
+  // and mixed's are flown as even's and distance's.
+  {
+    BatchEnv::Options o;
+    o.params = p;
+    o.seed = 4;
+    std::unique_ptr<BatchEnv> env;
+    ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
+    env->Reset(0, 0);
+    std::unique_ptr<Policy> own, fixed, greedy;
+    ASSERT_TRUE(MakeResidualBase("greedy-search:own", &own).ok());
+    ASSERT_TRUE(own->FliesGivenOptions());
+    ASSERT_TRUE(MakeBuiltinPolicy("greedy", &greedy).ok());
+    EXPECT_FALSE(greedy->FliesGivenOptions());
+    ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:distance,even", &fixed).ok());
+    std::vector<uint8_t> allowed(p.N), pairing(p.N);
+    const int a = env->Order(0)[0];
+    PairingMask mask;
+    mask.allowed = allowed.data();
+    ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+    AgentAction want;
+    fixed->Decide(*env, 0, a, mask, pairing.data(), &want);
+    for (const int power : {3, 4}) {  // distance, mixed
+      AgentAction got;
+      got.agent = a;
+      got.power_option = power;
+      got.bandwidth_option = 1;  // random: flown as even
+      ASSERT_TRUE(own->Complete(*env, 0, a, pairing.data(), &got));
+      for (int j = 0; j < 3; ++j) EXPECT_EQ(got.velocity[j], want.velocity[j]);
+      EXPECT_EQ(got.power_option, power);
+      EXPECT_EQ(got.bandwidth_option, 1);
+    }
+  }
   std::unique_ptr<Policy> rnd;
   ASSERT_TRUE(MakeBuiltinPolicy("random", &rnd).ok());
   std::vector<uint8_t> one(9, 0);

@@ -1,6 +1,10 @@
 #include "rl/actor.h"
 
 #include <cmath>
+#include <memory>
+
+#include "env/channel.h"
+#include "env/policies.h"
 
 namespace gamatr::rl {
 
@@ -31,11 +35,16 @@ ActorImpl::ActorImpl(const ActorOptions& options) : options_(options) {
   bw_ = register_module("bw", torch::nn::Linear(prev, kNumOptions));
   const double gain = options.output_gain;
   for (auto* l : {&vel_, &pair_, &power_, &bw_}) InitLinear(*l, gain);
-  if (!o.residual.empty()) {
+  std::unique_ptr<env::Policy> base;
+  if (!o.residual.empty() && env::MakeResidualBase(o.residual, &base).ok()) {
+    // Relative options: 0 is the base's; the actor's own: even.
+    const int start = base->FliesGivenOptions()
+                          ? static_cast<int>(env::AllocOption::kEven) - 1
+                          : 0;
     const double q = options.residual_option_prob;
     torch::NoGradGuard no_grad;
     for (auto* l : {&power_, &bw_})
-      (*l)->bias[0].fill_(std::log(3 * q / (1 - q)));
+      (*l)->bias[start].fill_(std::log(3 * q / (1 - q)));
   }
   if (o.pair_shared) {
     pair_gu_ = register_module("pair_gu", torch::nn::Linear(o.gu_stride, 1));

@@ -30,9 +30,10 @@ struct ActorOptions {
   PolicyNetOptions net;
   double output_gain = 0.01;
   double init_log_std = -0.6931471805599453;  // std 0.5
-  // With a residual base (net.residual), the probability option 0 (the
-  // base's own option) starts at, on each option head: its bias starts at
-  // log(3 p / (1 - p)), the other options' at 0.
+  // With a residual base (net.residual), the probability the base's option
+  // starts at on each option head: option 0 where options count from the
+  // base's, even where the base flies the actor's own (greedy-search:own).
+  // Its bias starts at log(3 p / (1 - p)), the other options' at 0.
   double residual_option_prob = 0.9;
 };
 

@@ -275,9 +275,11 @@ TEST(LearnerTest, TheVelocityStdStartsAtInitVelStd) {
 
 // With train.residual every actor carries the base into its acting copy
 // and its run's actor shape, and each option head starts with option 0
-// (the base's own) at probability 0.9; without it the options start even.
+// (the base's own; even where the base flies the actor's own options) at
+// probability 0.9; without it the options start even.
 TEST(LearnerTest, AResidualActorStartsOnTheBasesOptions) {
-  for (const std::string residual : {"", "greedy-search"}) {
+  for (const std::string residual :
+       {"", "greedy-search", "greedy-search:own"}) {
     TrainOptions o = Tiny("hatrpo");
     o.residual = residual;
     ASSERT_TRUE(o.Validate().ok());
@@ -295,7 +297,10 @@ TEST(LearnerTest, AResidualActorStartsOnTheBasesOptions) {
       for (const auto* logits : {&h.power_logits, &h.bw_logits}) {
         double z = 0;
         for (float v : *logits) z += std::exp(v);
-        const double p0 = std::exp((*logits)[0]) / z;
+        // The base's option: 0 (relative), or even (index 1) when the base
+        // flies the actor's own options.
+        const int start = residual == "greedy-search:own" ? 1 : 0;
+        const double p0 = std::exp((*logits)[start]) / z;
         EXPECT_NEAR(p0, residual.empty() ? 0.25 : 0.9, 0.02) << residual;
       }
     }

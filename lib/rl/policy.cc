@@ -209,6 +209,12 @@ void EnvActionOf(const PolicyNet& net, const env::BatchEnv& env, int e,
   const env::Policy* base = net.residual_base();
   env::AgentAction b;
   b.agent = agent;
+  // A base that flies the actor's own options gets them first.
+  const bool own = base != nullptr && base->FliesGivenOptions();
+  if (own) {
+    b.power_option = res.power[i] + 1;
+    b.bandwidth_option = res.bandwidth[i] + 1;
+  }
   const bool add =
       base != nullptr && base->Complete(env, e, agent, &res.pairing[i * N], &b);
   if (!add) {
@@ -219,6 +225,11 @@ void EnvActionOf(const PolicyNet& net, const env::BatchEnv& env, int e,
   }
   for (int j = 0; j < 3; ++j)
     act->velocity[j] = b.velocity[j] + res.vel[3 * i + j];
+  if (own) {
+    act->power_option = b.power_option;
+    act->bandwidth_option = b.bandwidth_option;
+    return;
+  }
   act->power_option = (b.power_option - 1 + res.power[i]) % kNumOptions + 1;
   act->bandwidth_option =
       (b.bandwidth_option - 1 + res.bandwidth[i]) % kNumOptions + 1;

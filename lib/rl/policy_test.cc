@@ -97,6 +97,39 @@ TEST(PolicyTest, EnvActionAddsTheNetToTheResidualBase) {
   EXPECT_LT(distance_steps, 2 * p.M * p.T_max);
 }
 
+// With greedy-search:own the net's options are played as drawn and the
+// base flies them: the velocity is greedy-search:POWER,BANDWIDTH's for
+// those options plus the net's.
+TEST(PolicyTest, AnOwnOptionsBaseFliesTheNetsOptions) {
+  env::EnvParams p;
+  ASSERT_TRUE(env::MakeParams("paper-2x8", {{"T_max", "20"}}, &p).ok());
+  env::BatchEnv::Options eo;
+  eo.params = p;
+  eo.seed = 5;
+  std::unique_ptr<env::BatchEnv> env;
+  ASSERT_TRUE(env::BatchEnv::Create(eo, &env).ok());
+  env->Reset(0, 0);
+  std::unique_ptr<env::Policy> fixed;
+  ASSERT_TRUE(
+      env::MakeBuiltinPolicy("greedy-search:distance,even", &fixed).ok());
+  // Net option 2 is distance (3), option 1 even (2).
+  const PolicyNet net = BiasOnlyNet(*env, "greedy-search:own", -0.125f, 2, 1);
+  for (int k = 0; k < p.M; ++k) {
+    const int a = env->Order(0)[k];
+    EnvActs turn;
+    ASSERT_TRUE(ActInEnvs(net, *env, {0}, a, 7, &turn, true).ok());
+    env::AgentAction want, got;
+    want.agent = a;
+    ASSERT_TRUE(fixed->Complete(*env, 0, a, turn.result.pairing.data(), &want));
+    EnvActionOf(net, *env, 0, a, turn.result, 0, p.N, &got);
+    for (int j = 0; j < 3; ++j)
+      EXPECT_DOUBLE_EQ(got.velocity[j], want.velocity[j] - 0.125);
+    EXPECT_EQ(got.power_option, 3);
+    EXPECT_EQ(got.bandwidth_option, 2);
+    ASSERT_TRUE(env->SubmitPairing(0, a, turn.result.pairing.data()).ok());
+  }
+}
+
 // A residual base must have a deterministic action; the error names the
 // field and the policies allowed.
 TEST(PolicyTest, ResidualBaseMustBeDeterministic) {
@@ -107,15 +140,17 @@ TEST(PolicyTest, ResidualBaseMustBeDeterministic) {
   EXPECT_EQ(o.Validate().message(),
             "policy net: residual: 'random' has no deterministic action to "
             "add to (known: nearest, greedy, greedy-search, "
-            "greedy-search:POWER,BANDWIDTH)");
+            "greedy-search:POWER,BANDWIDTH, greedy-search:own)");
   o.residual = "greedy-serch";
   EXPECT_EQ(o.Validate().message(),
             "policy net: residual: unknown 'greedy-serch' (known: nearest, "
-            "greedy, greedy-search, greedy-search:POWER,BANDWIDTH)");
+            "greedy, greedy-search, greedy-search:POWER,BANDWIDTH, "
+            "greedy-search:own)");
   o.residual = "greedy-search:even,far";
   EXPECT_NE(o.Validate().message().find("greedy-search:POWER,BANDWIDTH takes"),
             std::string::npos);
-  for (const char* ok : {"nearest", "greedy", "greedy-search:even,even"}) {
+  for (const char* ok :
+       {"nearest", "greedy", "greedy-search:even,even", "greedy-search:own"}) {
     o.residual = ok;
     EXPECT_TRUE(o.Validate().ok()) << ok;
     EXPECT_NE(PolicyNet(o).residual_base(), nullptr) << ok;
