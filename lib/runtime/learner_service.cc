@@ -472,6 +472,14 @@ std::string LearnerService::Superseder() const {
   return "";
 }
 
+std::string LearnerService::Senior() const {
+  for (const auto& [key, p] : learners_)
+    if (p.since < standby_wall_ ||
+        (p.since == standby_wall_ && key < instance_))
+      return key;
+  return "";
+}
+
 Status LearnerService::PublishHello() {
   msg::Hello h;
   h.set_role("learner");
@@ -505,23 +513,33 @@ Status LearnerService::MaybeActivate() {
                    learners_[active].epoch);
       return PublishHello();
     }
+    // A standby that started before it goes first: the active learner may
+    // be gone unheard (a new reader does not hear a dead writer's Hello),
+    // and that standby takes over when its lease ends.
+    if (const std::string senior = Senior(); !senior.empty()) {
+      role_ = Role::kStandby;
+      spdlog::info(
+          "learner: {} stands by since before this learner started; standing "
+          "by",
+          senior);
+      return PublishHello();
+    }
     return waited < opt_.probe_s ? Status::Ok() : Activate();
   }
   if (!active.empty()) return Status::Ok();
   // The run is complete: it leaves when the learner that completed it has.
   if (!finished_by_.empty()) return Status::Ok();
-  // Of the standbys left when the active one went, the one standing by the
-  // longest goes first; the others wait for it to become active (or to go)
-  // for up to learner_timeout_s.
-  if (heard_active_ && MonotonicSeconds() - gone_at_ < opt_.learner_timeout_s) {
-    for (const auto& [key, p] : learners_) {
-      if (p.since < standby_wall_ ||
-          (p.since == standby_wall_ && key < instance_))
-        return Status::Ok();
-    }
-  }
-  if (!heard_active_ &&
-      MonotonicSeconds() - standby_since_ < opt_.learner_timeout_s)
+  // With no active learner heard since it started, it waits
+  // learner_timeout_s for one.
+  const double now = MonotonicSeconds();
+  if (!heard_active_ && now - standby_since_ < opt_.learner_timeout_s)
+    return Status::Ok();
+  // Of the standbys left, the one standing by the longest goes first; the
+  // others wait for it to become active (or to go) for up to
+  // learner_timeout_s more, from the active one's end or their own wait's.
+  const double waiting_since =
+      heard_active_ ? gone_at_ : standby_since_ + opt_.learner_timeout_s;
+  if (now - waiting_since < opt_.learner_timeout_s && !Senior().empty())
     return Status::Ok();
   if (heard_active_)
     spdlog::warn("learner: the active learner is gone; taking over");

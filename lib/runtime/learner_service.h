@@ -26,7 +26,9 @@
 // epoch (runtime/epoch_file.h), resumes from the shared checkpoint and
 // continues with the sims as they are (of several standbys the one standing
 // by the longest goes first). A learner started without --standby
-// first listens for probe_s: if another is active it stands by instead. An
+// first listens for probe_s: if another is active, or one stands by that
+// started before it (a restarted learner beside a live standby), it stands
+// by instead. An
 // active learner that sees an active one of a greater (epoch, instance)
 // stands down and stands by; so does one whose epoch file names another
 // when it is about to write a checkpoint. Sims take control and weights
@@ -176,6 +178,9 @@ class LearnerService {
   Status Reclaim();
   // An active learner with a greater (epoch, instance), or "".
   std::string Superseder() const;
+  // A learner of the run it hears that has stood by longer (an earlier
+  // Hello start_time, ties by instance), so goes first; or "".
+  std::string Senior() const;
   // Back to standby: the training state goes, the sims' heartbeats stay.
   // heard: the superseder is a learner it hears.
   Status StandDown(const std::string& why, bool heard);

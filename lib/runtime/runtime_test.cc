@@ -952,6 +952,41 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
   std::filesystem::remove_all(dir);
 }
 
+// A learner started (not as a standby) while no active one is heard but a
+// standby is, as a learner restarted after a crash beside a live standby
+// that has not yet seen the crashed one go: it stands by, and the standby
+// takes over alone (one activation, one resume).
+TEST(RuntimeTest, ALearnerStartedBesideAnOlderStandbyStandsBy) {
+  const std::string dir = FreshDir("runtime_restart_beside_standby");
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  o.learner_timeout_s = 2;  // the standby's wait for an active learner
+  LearnerServiceOptions so = o;
+  so.standby = true;
+  auto standby = c.StartLearner(so, 60);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  o.probe_s = 0.2;  // it would activate well before the standby
+  auto restarted = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return standby->reported() >= 3; }));
+  EXPECT_EQ(restarted->service->activations(), 0);
+  EXPECT_FALSE(restarted->service->active());
+  EXPECT_EQ(restarted->reported(), 0);
+  standby->stop = restarted->stop = true;
+  c.Join(standby.get());
+  c.Join(restarted.get());
+  ASSERT_TRUE(standby->result.ok()) << standby->result.message();
+  ASSERT_TRUE(restarted->result.ok()) << restarted->result.message();
+  EXPECT_EQ(standby->service->stats().activations, 1);
+  EXPECT_EQ(standby->service->stats().stand_downs, 0);
+  EXPECT_EQ(restarted->service->stats().stand_downs, 0);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::filesystem::remove_all(dir);
+}
+
 // The in-process transport with recorders that are absent until Open():
 // WaitForReaders times out as DDS would, with the count reached, and
 // records the topics it was asked about.
