@@ -274,6 +274,11 @@ void LocalHub::Gone(const std::string& topic, const std::string& key) {
   cv_.notify_all();
 }
 
+void LocalHub::Unlatch(const std::string& topic, const std::string& key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  latched_[topic].erase(key);
+}
+
 Status LocalTransport::Subscribe(const std::string& topic) {
   if (!FindTopic(topic))
     return Status::InvalidArgument("topic: unknown '" + topic + "'");

@@ -145,6 +145,10 @@ class LocalHub {
   std::vector<Item> Drain(int id, double timeout_s);
   // Delivers an instance-gone notification for `key` on `topic`.
   void Gone(const std::string& topic, const std::string& key);
+  // Drops the kept message of `key` on `topic` without a notification, as
+  // for a writer whose process died: later subscribers do not hear it, and
+  // the current ones only notice its silence.
+  void Unlatch(const std::string& topic, const std::string& key);
 
  private:
   std::mutex mu_;

@@ -456,9 +456,12 @@ void LearnerService::OnLearnerHello(const std::string& key,
   p.active = h->learner().active();
   p.iteration = h->learner().iteration();
   p.since = h->start_time();
+  p.follows = h->learner().follows();
   p.last_seen = MonotonicSeconds();
   max_epoch_seen_ = std::max(max_epoch_seen_, p.epoch);
   if (p.active && !was_active) {
+    // A standby says at once that it follows this one (LearnerState.follows).
+    if (role_ == Role::kStandby && !heard_active_) last_hello_ = -1e9;
     heard_active_ = true;
     spdlog::info("learner: learner {} is active (epoch {}, iteration {})", key,
                  p.epoch, p.iteration);
@@ -472,11 +475,13 @@ std::string LearnerService::Superseder() const {
   return "";
 }
 
-std::string LearnerService::Senior() const {
-  for (const auto& [key, p] : learners_)
+std::string LearnerService::Senior(bool following) const {
+  for (const auto& [key, p] : learners_) {
+    if (following && p.follows == 0) continue;
     if (p.since < standby_wall_ ||
         (p.since == standby_wall_ && key < instance_))
       return key;
+  }
   return "";
 }
 
@@ -497,6 +502,8 @@ Status LearnerService::PublishHello() {
   ls->set_active(role_ == Role::kActive && !finished);
   ls->set_iteration(learner_ ? learner_->iteration() : 0);
   ls->set_finished(finished);
+  if (role_ == Role::kStandby && heard_active_)
+    ls->set_follows(max_epoch_seen_);
   last_hello_ = MonotonicSeconds();
   return t_->Publish(bus::kHelloTopic, instance_, h, kHelloPublishTimeoutS);
 }
@@ -513,15 +520,15 @@ Status LearnerService::MaybeActivate() {
                    learners_[active].epoch);
       return PublishHello();
     }
-    // A standby that started before it goes first: the active learner may
-    // be gone unheard (a new reader does not hear a dead writer's Hello),
-    // and that standby takes over when its lease ends.
-    if (const std::string senior = Senior(); !senior.empty()) {
+    // A standby that follows an active learner not heard here: that one
+    // may be gone unheard (a new reader does not hear a dead writer's
+    // Hello), and the standby takes over when its lease ends.
+    if (const std::string senior = Senior(true); !senior.empty()) {
       role_ = Role::kStandby;
       spdlog::info(
-          "learner: {} stands by since before this learner started; standing "
-          "by",
-          senior);
+          "learner: {} follows an active learner (epoch {}) not heard here; "
+          "standing by",
+          senior, learners_[senior].follows);
       return PublishHello();
     }
     return waited < opt_.probe_s ? Status::Ok() : Activate();
@@ -539,7 +546,7 @@ Status LearnerService::MaybeActivate() {
   // learner_timeout_s more, from the active one's end or their own wait's.
   const double waiting_since =
       heard_active_ ? gone_at_ : standby_since_ + opt_.learner_timeout_s;
-  if (now - waiting_since < opt_.learner_timeout_s && !Senior().empty())
+  if (now - waiting_since < opt_.learner_timeout_s && !Senior(false).empty())
     return Status::Ok();
   if (heard_active_)
     spdlog::warn("learner: the active learner is gone; taking over");

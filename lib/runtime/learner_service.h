@@ -26,9 +26,9 @@
 // epoch (runtime/epoch_file.h), resumes from the shared checkpoint and
 // continues with the sims as they are (of several standbys the one standing
 // by the longest goes first). A learner started without --standby
-// first listens for probe_s: if another is active, or one stands by that
-// started before it (a restarted learner beside a live standby), it stands
-// by instead. An
+// first listens for probe_s: if another is active, or a standby follows
+// one (a restarted learner beside a live standby that waits out the crashed
+// one's lease), it stands by instead. An
 // active learner that sees an active one of a greater (epoch, instance)
 // stands down and stands by; so does one whose epoch file names another
 // when it is about to write a checkpoint. Sims take control and weights
@@ -165,6 +165,7 @@ class LearnerService {
     bool active = false;
     int64_t iteration = 0;
     double since = 0;      // when it began standing by (Hello start_time)
+    uint64_t follows = 0;  // LearnerState.follows
     double last_seen = 0;  // MonotonicSeconds
   };
   // The standby's and the prober's turn of the loop: becomes active when
@@ -179,8 +180,9 @@ class LearnerService {
   // An active learner with a greater (epoch, instance), or "".
   std::string Superseder() const;
   // A learner of the run it hears that has stood by longer (an earlier
-  // Hello start_time, ties by instance), so goes first; or "".
-  std::string Senior() const;
+  // Hello start_time, ties by instance), so goes first; with
+  // `following`, only one that follows an active learner; or "".
+  std::string Senior(bool following) const;
   // Back to standby: the training state goes, the sims' heartbeats stay.
   // heard: the superseder is a learner it hears.
   Status StandDown(const std::string& why, bool heard);

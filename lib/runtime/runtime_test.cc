@@ -952,22 +952,35 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
   std::filesystem::remove_all(dir);
 }
 
-// A learner started (not as a standby) while no active one is heard but a
-// standby is, as a learner restarted after a crash beside a live standby
-// that has not yet seen the crashed one go: it stands by, and the standby
-// takes over alone (one activation, one resume).
-TEST(RuntimeTest, ALearnerStartedBesideAnOlderStandbyStandsBy) {
+// A learner restarted after a crash, beside a live standby that has heard
+// the crashed one and waits out its lease: the newcomer does not hear the
+// crashed learner (a dead writer's Hello reaches no new reader), but hears
+// the standby follow it, so it stands by, and the standby takes over alone
+// (one activation, one resume). At the start of a run, with no active
+// learner followed, a learner started beside a standby is the active one.
+TEST(RuntimeTest, ALearnerRestartedBesideAFollowingStandbyStandsBy) {
   const std::string dir = FreshDir("runtime_restart_beside_standby");
   Cluster c;
   SimProc* a = c.AddSim(2);
   SimProc* b = c.AddSim(2);
   LearnerServiceOptions o = SmallRun(1000);
   o.checkpoint = dir + "/learner.pt";
-  o.learner_timeout_s = 2;  // the standby's wait for an active learner
+  // The crashed one's silence, then the takeover (Hellos come every 2 s).
+  o.learner_timeout_s = 3;
   LearnerServiceOptions so = o;
   so.standby = true;
   auto standby = c.StartLearner(so, 60);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The crashed learner: heard by the standby once, as active, then silent.
+  bus::LocalTransport crashed(c.hub());
+  msg::Hello h;
+  h.set_role("learner");
+  h.set_instance("learner-crashed");
+  h.mutable_learner()->set_run(o.run.run);
+  h.mutable_learner()->set_epoch(1);
+  h.mutable_learner()->set_active(true);
+  ASSERT_TRUE(crashed.Publish(bus::kHelloTopic, "learner-crashed", h, 1).ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  c.hub()->Unlatch(bus::kHelloTopic, "learner-crashed");
   o.probe_s = 0.2;  // it would activate well before the standby
   auto restarted = c.StartLearner(o, 60);
   ASSERT_TRUE(WaitFor([&] { return standby->reported() >= 3; }));
@@ -980,8 +993,41 @@ TEST(RuntimeTest, ALearnerStartedBesideAnOlderStandbyStandsBy) {
   ASSERT_TRUE(standby->result.ok()) << standby->result.message();
   ASSERT_TRUE(restarted->result.ok()) << restarted->result.message();
   EXPECT_EQ(standby->service->stats().activations, 1);
+  EXPECT_EQ(standby->service->stats().epoch, 2u);
   EXPECT_EQ(standby->service->stats().stand_downs, 0);
   EXPECT_EQ(restarted->service->stats().stand_downs, 0);
+  c.Stop(a, false);
+  c.Stop(b, false);
+  std::filesystem::remove_all(dir);
+}
+
+// At the start of a run a standby follows no one: a learner started after
+// it is the active one, and the standby stays a standby.
+TEST(RuntimeTest, ALearnerStartedAfterAStandbyIsTheActiveOne) {
+  const std::string dir = FreshDir("runtime_start_beside_standby");
+  Cluster c;
+  SimProc* a = c.AddSim(2);
+  SimProc* b = c.AddSim(2);
+  LearnerServiceOptions o = SmallRun(1000);
+  o.checkpoint = dir + "/learner.pt";
+  o.learner_timeout_s = 3;  // Hellos come every 2 s
+  LearnerServiceOptions so = o;
+  so.standby = true;
+  auto standby = c.StartLearner(so, 60);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  o.probe_s = 0.2;
+  auto primary = c.StartLearner(o, 60);
+  ASSERT_TRUE(WaitFor([&] { return primary->reported() >= 3; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(3500));  // > timeout
+  EXPECT_EQ(standby->service->activations(), 0);
+  EXPECT_EQ(standby->reported(), 0);
+  standby->stop = primary->stop = true;
+  c.Join(standby.get());
+  c.Join(primary.get());
+  ASSERT_TRUE(primary->result.ok()) << primary->result.message();
+  ASSERT_TRUE(standby->result.ok()) << standby->result.message();
+  EXPECT_EQ(primary->service->stats().activations, 1);
+  EXPECT_EQ(primary->service->stats().stand_downs, 0);
   c.Stop(a, false);
   c.Stop(b, false);
   std::filesystem::remove_all(dir);
