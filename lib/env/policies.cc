@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "env/channel.h"
+#include "env/fast_math.h"
 #include "env/rng.h"
 
 namespace gamatr::env {
@@ -186,7 +187,12 @@ class GreedyPolicy : public Policy {
  private:
   // One-step lookahead: over a 21 x 21 grid of horizontal velocities (z
   // toward z_min) and the allowed options for power and bandwidth, keeps
-  // the choice whose reward at the GUs' current positions is highest.
+  // the choice whose reward at the GUs' current positions is highest (the
+  // first of equals, in the order x, y, power, bandwidth). Per position the
+  // distances and each option's shares are made once and the log2 of all
+  // option pairs' rates taken in one call; every value is UavRates' (the
+  // same expressions of UavShareParts, RateArgs and FinishRates), so the
+  // choice is the one UavRates per pair would make.
   void SearchFlight(const BatchEnv& env, int e, int agent,
                     const uint8_t* pairing, AgentAction* action) const {
     const EnvParams& p = env.params();
@@ -200,7 +206,15 @@ class GreedyPolicy : public Policy {
     const int s = static_cast<int>(gxy.size() / 2);
     if (s == 0) return;  // nobody to serve: FlyToCentroid's hover
     const ChannelConsts k(p);
-    std::vector<double> work(4 * s), rates(s);
+    const int np = static_cast<int>(power_.size());
+    const int nb = static_cast<int>(bandwidth_.size());
+    const int pairs = np * nb;
+    // d2, then the power shares of each power option and the bandwidth
+    // shares of each bandwidth option; the pairs' bandwidths and log2
+    // arguments (then their log2), pair after pair; one pair's rates.
+    const int sets = std::max(np, nb);
+    std::vector<double> d2(s), sp(np * s), sb(nb * s), spare(s);
+    std::vector<double> b_hz(pairs * s), arg(pairs * s), rates(s);
     const double reach = p.v_uav_max * p.decision_interval_s;
     double best = -std::numeric_limits<double>::infinity();
     double z =
@@ -211,19 +225,36 @@ class GreedyPolicy : public Policy {
             std::clamp(me[0] + ix * reach / 10, -p.area_half_m, p.area_half_m),
             std::clamp(me[1] + iy * reach / 10, -p.area_half_m, p.area_half_m),
             z};
-        for (AllocOption po : power_) {
-          for (AllocOption bo : bandwidth_) {
-            UavRatesResult r = UavRates(p, k, u, gxy.data(), s, po, bo, nullptr,
-                                        nullptr, work.data(), rates.data());
+        // The shares depend on one option each: power option i's from the
+        // i-th call, bandwidth option j's from the j-th (the last option of
+        // the shorter list repeated, its shares written to `spare`).
+        for (int i = 0; i < sets; ++i) {
+          double* out_p = i < np ? &sp[i * s] : spare.data();
+          double* out_b = i < nb ? &sb[i * s] : spare.data();
+          UavShareParts(p, u, gxy.data(), s, power_[std::min(i, np - 1)],
+                        bandwidth_[std::min(i, nb - 1)], nullptr, nullptr,
+                        d2.data(), out_p, out_b);
+        }
+        for (int i = 0; i < np; ++i)
+          for (int j = 0; j < nb; ++j) {
+            const int at = (i * nb + j) * s;
+            RateArgs(p, k, s, d2.data(), &sp[i * s], &sb[j * s], &b_hz[at],
+                     &arg[at]);
+          }
+        Log2Doubles(arg.data(), pairs * s);
+        for (int i = 0; i < np; ++i)
+          for (int j = 0; j < nb; ++j) {
+            const int at = (i * nb + j) * s;
+            UavRatesResult r =
+                FinishRates(p, s, &b_hz[at], &arg[at], rates.data());
             if (r.reward > best) {
               best = r.reward;
               action->velocity[0] = ix / 10.0;
               action->velocity[1] = iy / 10.0;
-              action->power_option = static_cast<int>(po);
-              action->bandwidth_option = static_cast<int>(bo);
+              action->power_option = static_cast<int>(power_[i]);
+              action->bandwidth_option = static_cast<int>(bandwidth_[j]);
             }
           }
-        }
       }
     }
   }

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "env/channel.h"
 
 namespace gamatr::env {
 namespace {
@@ -71,6 +75,79 @@ TEST(PoliciesTest, GreedySearchPairsAsGreedyAndServesTheLastAgentBetter) {
   // The last agent's seven GUs: searching the flight and options beats
   // flying to their centroid with even shares.
   EXPECT_GT(s.mean_episode_reward[1], g.mean_episode_reward[1]);
+}
+
+// greedy-search's choice is the first best of UavRates over its grid of
+// flights and the four option pairs, by a search written out here: the
+// search's shared distances, shares and one log2 call change no bit.
+TEST(PoliciesTest, GreedySearchKeepsTheBestOfUavRatesOverItsGrid) {
+  EnvParams p;
+  ASSERT_TRUE(MakeParams("paper-3x9", {{"T_max", "30"}}, &p).ok());
+  BatchEnv::Options o;
+  o.params = p;
+  o.seed = 21;
+  std::unique_ptr<BatchEnv> env;
+  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
+  env->Reset(0, 0);
+  std::unique_ptr<Policy> search;
+  ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &search).ok());
+  const ChannelConsts k(p);
+  const AllocOption opts[2] = {AllocOption::kEven, AllocOption::kDistance};
+  std::vector<uint8_t> allowed(p.N), pairing(p.N);
+  std::vector<AgentAction> acts(p.M);
+  int checked = 0;
+  for (int t = 0; t < p.T_max; ++t) {
+    for (int m = 0; m < p.M; ++m) {
+      const int a = env->Order(0)[m];
+      PairingMask mask;
+      mask.allowed = allowed.data();
+      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+      search->Decide(*env, 0, a, mask, pairing.data(), &acts[m]);
+      std::vector<double> gxy;
+      for (int n = 0; n < p.N; ++n) {
+        if (!pairing[n]) continue;
+        gxy.push_back(env->GuPos(0, n)[0]);
+        gxy.push_back(env->GuPos(0, n)[1]);
+      }
+      const int s = static_cast<int>(gxy.size() / 2);
+      const double* me = env->UavPos(0, a);
+      const double reach = p.v_uav_max * p.decision_interval_s;
+      // The search keeps FlyToCentroid's climb or descent.
+      const double z =
+          std::clamp(me[2] + acts[m].velocity[2] * reach, p.z_min_m, p.z_max_m);
+      std::vector<double> work(4 * s), rates(s);
+      double best = -std::numeric_limits<double>::infinity();
+      AgentAction want;
+      for (int ix = -10; ix <= 10; ++ix)
+        for (int iy = -10; iy <= 10; ++iy)
+          for (AllocOption po : opts)
+            for (AllocOption bo : opts) {
+              const double u[3] = {std::clamp(me[0] + ix * reach / 10,
+                                              -p.area_half_m, p.area_half_m),
+                                   std::clamp(me[1] + iy * reach / 10,
+                                              -p.area_half_m, p.area_half_m),
+                                   z};
+              const UavRatesResult r =
+                  UavRates(p, k, u, gxy.data(), s, po, bo, nullptr, nullptr,
+                           work.data(), rates.data());
+              if (r.reward > best) {
+                best = r.reward;
+                want.velocity[0] = ix / 10.0;
+                want.velocity[1] = iy / 10.0;
+                want.power_option = static_cast<int>(po);
+                want.bandwidth_option = static_cast<int>(bo);
+              }
+            }
+      ASSERT_EQ(acts[m].velocity[0], want.velocity[0]) << "t " << t;
+      ASSERT_EQ(acts[m].velocity[1], want.velocity[1]) << "t " << t;
+      ASSERT_EQ(acts[m].power_option, want.power_option) << "t " << t;
+      ASSERT_EQ(acts[m].bandwidth_option, want.bandwidth_option) << "t " << t;
+      checked += s > 1;
+      ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
+    }
+    ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
+  }
+  EXPECT_EQ(checked, p.T_max);  // the last mover's many GUs, every step
 }
 
 // greedy-search:P,B searches the flight with its options fixed: every
