@@ -189,12 +189,14 @@ class GreedyPolicy : public Policy {
   // toward z_min) and the allowed options for power and bandwidth, keeps
   // the choice whose reward at the GUs' current positions is highest (the
   // first of equals, in the order x, y, power, bandwidth). Per position the
-  // distances and each option's shares are made once and the log2 of all
-  // option pairs' rates taken in one call; every value is UavRates' (the
-  // same expressions of UavShareParts, RateArgs and FinishRates), so the
-  // choice is the one UavRates per pair would make.
+  // distances and each option's shares are made once, and the log2 of the
+  // rates of a row of positions (one x, every y) and every option pair
+  // taken in one call; every value is UavRates' (the same expressions of
+  // UavShareParts, RateArgs and FinishRates), so the choice is the one
+  // UavRates per position and pair would make.
   void SearchFlight(const BatchEnv& env, int e, int agent,
                     const uint8_t* pairing, AgentAction* action) const {
+    constexpr int kSide = 10, kRow = 2 * kSide + 1;
     const EnvParams& p = env.params();
     const double* me = env.UavPos(e, agent);
     std::vector<double> gxy;
@@ -209,22 +211,23 @@ class GreedyPolicy : public Policy {
     const int np = static_cast<int>(power_.size());
     const int nb = static_cast<int>(bandwidth_.size());
     const int pairs = np * nb;
-    // d2, then the power shares of each power option and the bandwidth
-    // shares of each bandwidth option; the pairs' bandwidths and log2
-    // arguments (then their log2), pair after pair; one pair's rates.
+    // d2; the power shares of each power option and the bandwidth shares of
+    // each bandwidth option; per position of the row and option pair, the
+    // bandwidths and log2 arguments (then their log2); one pair's rates.
     const int sets = std::max(np, nb);
     std::vector<double> d2(s), sp(np * s), sb(nb * s), spare(s);
-    std::vector<double> b_hz(pairs * s), arg(pairs * s), rates(s);
+    std::vector<double> b_hz(kRow * pairs * s), arg(kRow * pairs * s), rates(s);
     const double reach = p.v_uav_max * p.decision_interval_s;
     double best = -std::numeric_limits<double>::infinity();
     double z =
         std::clamp(me[2] + action->velocity[2] * reach, p.z_min_m, p.z_max_m);
-    for (int ix = -10; ix <= 10; ++ix) {
-      for (int iy = -10; iy <= 10; ++iy) {
-        const double u[3] = {
-            std::clamp(me[0] + ix * reach / 10, -p.area_half_m, p.area_half_m),
-            std::clamp(me[1] + iy * reach / 10, -p.area_half_m, p.area_half_m),
-            z};
+    for (int ix = -kSide; ix <= kSide; ++ix) {
+      for (int iy = -kSide; iy <= kSide; ++iy) {
+        const double u[3] = {std::clamp(me[0] + ix * reach / kSide,
+                                        -p.area_half_m, p.area_half_m),
+                             std::clamp(me[1] + iy * reach / kSide,
+                                        -p.area_half_m, p.area_half_m),
+                             z};
         // The shares depend on one option each: power option i's from the
         // i-th call, bandwidth option j's from the j-th (the last option of
         // the shorter list repeated, its shares written to `spare`).
@@ -237,25 +240,26 @@ class GreedyPolicy : public Policy {
         }
         for (int i = 0; i < np; ++i)
           for (int j = 0; j < nb; ++j) {
-            const int at = (i * nb + j) * s;
+            const int at = (((iy + kSide) * np + i) * nb + j) * s;
             RateArgs(p, k, s, d2.data(), &sp[i * s], &sb[j * s], &b_hz[at],
                      &arg[at]);
           }
-        Log2Doubles(arg.data(), pairs * s);
+      }
+      Log2Doubles(arg.data(), kRow * pairs * s);
+      for (int iy = -kSide; iy <= kSide; ++iy)
         for (int i = 0; i < np; ++i)
           for (int j = 0; j < nb; ++j) {
-            const int at = (i * nb + j) * s;
+            const int at = (((iy + kSide) * np + i) * nb + j) * s;
             UavRatesResult r =
                 FinishRates(p, s, &b_hz[at], &arg[at], rates.data());
             if (r.reward > best) {
               best = r.reward;
-              action->velocity[0] = ix / 10.0;
-              action->velocity[1] = iy / 10.0;
+              action->velocity[0] = ix / static_cast<double>(kSide);
+              action->velocity[1] = iy / static_cast<double>(kSide);
               action->power_option = static_cast<int>(power_[i]);
               action->bandwidth_option = static_cast<int>(bandwidth_[j]);
             }
           }
-      }
     }
   }
 
