@@ -25,11 +25,11 @@ def checkpoint(tmp_path_factory):
     return ckpt
 
 
-def cli_eval(ckpt, seed, episodes):
+def cli_eval(ckpt, seed, episodes, sets=SETS):
     out = subprocess.run(
         [str(BIN_DIR / "gamatr-train"), "--scenario", "paper-2x8", "--algo",
          "hatrpo", "--resume", ckpt, "--evaluate", "--eval-seed", str(seed),
-         "--eval-episodes", str(episodes)] + SETS,
+         "--eval-episodes", str(episodes)] + sets,
         check=True, capture_output=True, text=True).stdout
     got = {}
     for line in out.splitlines():
@@ -55,6 +55,26 @@ def test_eval_policy_equals_gamatr_train_evaluate(checkpoint):
     # Another seed, other episodes.
     assert (gamatr.eval_policy(policy, seed=1, episodes=3, T_max=20) !=
             gamatr.eval_policy(policy, seed=2, episodes=3, T_max=20))
+
+
+RESIDUAL_SETS = SETS + ["--set", "train.residual=greedy-search"]
+
+
+def test_a_residual_policy_acts_as_the_trainer_does(tmp_path):
+    # The actor adds to greedy-search's action (train.residual): the base
+    # is part of the policy file, and Python's actions are the trainer's.
+    ckpt = str(tmp_path / "res.pt")
+    subprocess.run(
+        [str(BIN_DIR / "gamatr-train"), "--scenario", "paper-2x8", "--algo",
+         "hatrpo", "--seed", "3", "--envs", "4", "--iterations", "4",
+         "--checkpoint", ckpt, "--csv", str(tmp_path / "res.csv")] +
+        RESIDUAL_SETS, check=True, capture_output=True, text=True)
+    policy = gamatr.load_policy(ckpt + ".policy")
+    cli = cli_eval(ckpt, 1000003, 2, RESIDUAL_SETS)
+    for det, key in ((False, "eval_sampled"), (True, "eval_deterministic")):
+        py = gamatr.eval_policy(policy, "paper-2x8", seed=1000003, episodes=2,
+                                deterministic=det, T_max=20)
+        assert np.allclose(py, cli[key], rtol=0, atol=1e-9), (key, py, cli)
 
 
 def test_act_drives_an_env_and_is_deterministic_for_a_seed(checkpoint):
