@@ -5,11 +5,24 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "env/channel.h"
 
 namespace gamatr::env {
 namespace {
+
+// One env of `p` with the run seed `seed`, reset to episode 0 (null if
+// the params are bad).
+std::unique_ptr<BatchEnv> OneEnv(const EnvParams& p, uint64_t seed) {
+  BatchEnv::Options o;
+  o.params = p;
+  o.seed = seed;
+  std::unique_ptr<BatchEnv> env;
+  if (!BatchEnv::Create(o, &env).ok()) return nullptr;
+  env->Reset(0, 0);
+  return env;
+}
 
 TEST(PoliciesTest, UnknownPolicyIsAnError) {
   std::unique_ptr<Policy> p;
@@ -83,12 +96,8 @@ TEST(PoliciesTest, GreedySearchPairsAsGreedyAndServesTheLastAgentBetter) {
 TEST(PoliciesTest, GreedySearchKeepsTheBestOfUavRatesOverItsGrid) {
   EnvParams p;
   ASSERT_TRUE(MakeParams("paper-3x9", {{"T_max", "30"}}, &p).ok());
-  BatchEnv::Options o;
-  o.params = p;
-  o.seed = 21;
-  std::unique_ptr<BatchEnv> env;
-  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
-  env->Reset(0, 0);
+  std::unique_ptr<BatchEnv> env = OneEnv(p, 21);
+  ASSERT_NE(env, nullptr);
   std::unique_ptr<Policy> search;
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &search).ok());
   const ChannelConsts k(p);
@@ -156,12 +165,8 @@ TEST(PoliciesTest, GreedySearchKeepsTheBestOfUavRatesOverItsGrid) {
 TEST(PoliciesTest, GreedySearchWithFixedOptionsUsesOnlyThose) {
   EnvParams p;
   ASSERT_TRUE(MakeParams("paper-2x8", {{"T_max", "50"}}, &p).ok());
-  BatchEnv::Options o;
-  o.params = p;
-  o.seed = 9;
-  std::unique_ptr<BatchEnv> env;
-  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
-  env->Reset(0, 0);
+  std::unique_ptr<BatchEnv> env = OneEnv(p, 9);
+  ASSERT_NE(env, nullptr);
   std::unique_ptr<Policy> even, dist, full;
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:even,even", &even).ok());
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:distance,even", &dist).ok());
@@ -213,12 +218,8 @@ TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
   for (const char* name :
        {"nearest", "greedy", "greedy-search", "greedy-search:even,even"}) {
     SCOPED_TRACE(name);
-    BatchEnv::Options o;
-    o.params = p;
-    o.seed = 4;
-    std::unique_ptr<BatchEnv> env;
-    ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
-    env->Reset(0, 0);
+    std::unique_ptr<BatchEnv> env = OneEnv(p, 4);
+    ASSERT_NE(env, nullptr);
     std::unique_ptr<Policy> pol;
     ASSERT_TRUE(MakeResidualBase(name, &pol).ok());
     std::vector<uint8_t> allowed(p.N), pairing(p.N);
@@ -254,12 +255,8 @@ TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
   // greedy-search:POWER,BANDWIDTH flies its own, and keeps them; random's
   // and mixed's are flown as even's and distance's.
   {
-    BatchEnv::Options o;
-    o.params = p;
-    o.seed = 4;
-    std::unique_ptr<BatchEnv> env;
-    ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
-    env->Reset(0, 0);
+    std::unique_ptr<BatchEnv> env = OneEnv(p, 4);
+    ASSERT_NE(env, nullptr);
     std::unique_ptr<Policy> own, fixed, greedy;
     ASSERT_TRUE(MakeResidualBase("greedy-search:own", &own).ok());
     ASSERT_TRUE(own->FliesGivenOptions());
@@ -288,11 +285,8 @@ TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
   ASSERT_TRUE(MakeBuiltinPolicy("random", &rnd).ok());
   std::vector<uint8_t> one(9, 0);
   one[0] = 1;
-  BatchEnv::Options o;
-  o.params = p;
-  std::unique_ptr<BatchEnv> env;
-  ASSERT_TRUE(BatchEnv::Create(o, &env).ok());
-  env->Reset(0, 0);
+  std::unique_ptr<BatchEnv> env = OneEnv(p, 0);
+  ASSERT_NE(env, nullptr);
   AgentAction c;
   EXPECT_FALSE(rnd->Complete(*env, 0, 0, one.data(), &c));
   std::unique_ptr<Policy> q;
