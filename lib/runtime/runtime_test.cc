@@ -978,8 +978,21 @@ TEST(RuntimeTest, ALearnerRestartedBesideAFollowingStandbyStandsBy) {
   h.mutable_learner()->set_run(o.run.run);
   h.mutable_learner()->set_epoch(1);
   h.mutable_learner()->set_active(true);
+  bus::LocalTransport watch(c.hub());
+  ASSERT_TRUE(watch.Subscribe(bus::kHelloTopic).ok());
   ASSERT_TRUE(crashed.Publish(bus::kHelloTopic, "learner-crashed", h, 1).ok());
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Until the standby says it follows the crashed learner.
+  ASSERT_TRUE(WaitFor([&] {
+    std::vector<bus::Incoming> in;
+    if (!watch.Receive(&in, 0.1).ok()) return false;
+    for (const bus::Incoming& m : in) {
+      const auto* hello = dynamic_cast<const msg::Hello*>(m.msg.get());
+      if (hello && hello->instance() == standby->service->instance() &&
+          hello->learner().follows() == 1)
+        return true;
+    }
+    return false;
+  }));
   c.hub()->Unlatch(bus::kHelloTopic, "learner-crashed");
   o.probe_s = 0.2;  // it would activate well before the standby
   auto restarted = c.StartLearner(o, 60);
