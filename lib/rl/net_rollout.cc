@@ -7,8 +7,19 @@
 namespace gamatr::rl {
 
 RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max) {
+  return WindowOf(iteration, rollout_steps, T_max, 0);
+}
+
+int64_t StaggerOffset(int e, int K, int rollout_steps, int T_max) {
   const int r = RolloutSteps(rollout_steps, T_max);
-  const int64_t first = iteration * r;
+  const int64_t windows = T_max / r;  // per episode
+  return r * (static_cast<int64_t>(e) * windows / std::max(K, 1));
+}
+
+RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max,
+                       int64_t offset) {
+  const int r = RolloutSteps(rollout_steps, T_max);
+  const int64_t first = iteration * r + offset;
   RolloutWindow w;
   w.episode = static_cast<uint32_t>(first / T_max);
   w.first_step = static_cast<int>(first % T_max);
@@ -39,6 +50,14 @@ Status NetRollout::Create(const Options& o, std::unique_ptr<NetRollout>* out) {
 
 NetRollout::NetRollout(const Options& o, std::unique_ptr<env::BatchEnv> env)
     : opt_(o), env_(std::move(env)) {}
+
+RolloutWindow NetRollout::Window(int64_t iteration, int e) const {
+  const int T_max = env_->params().T_max;
+  const int64_t offset = opt_.stagger ? StaggerOffset(e, env_->num_envs(),
+                                                      opt_.rollout_steps, T_max)
+                                      : 0;
+  return WindowOf(iteration, opt_.rollout_steps, T_max, offset);
+}
 
 Status NetRollout::ActBuiltin(int a, const std::vector<int>& envs, int t,
                               RolloutBatch* b,
@@ -101,12 +120,13 @@ Status NetRollout::Collect(int64_t iteration, int64_t version,
   b->policy_version = version;
   b->episode_length = p.T_max;
   for (int e = 0; e < K; ++e) {
+    const RolloutWindow we = opt_.stagger ? Window(iteration, e) : w;
     const bool continues =
-        primed_ && env.episode(e) == w.episode && env.step(e) == w.first_step;
-    if (w.first_step == 0)
-      env.Reset(e, w.episode);
+        primed_ && env.episode(e) == we.episode && env.step(e) == we.first_step;
+    if (we.first_step == 0)
+      env.Reset(e, we.episode);
     else if (!continues)
-      GAMATR_RETURN_IF_ERROR(env.ResetAt(e, w.episode, w.first_step));
+      GAMATR_RETURN_IF_ERROR(env.ResetAt(e, we.episode, we.first_step));
   }
   primed_ = true;
 

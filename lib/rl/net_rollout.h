@@ -32,6 +32,16 @@ struct RolloutWindow {
 };
 RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max);
 
+// A staggered schedule (NetRollout::Options::stagger) runs env e of K this
+// many steps ahead: a multiple of the rollout length r (a divisor of T_max)
+// spread evenly over one episode, r * floor(e * (T_max / r) / K), so every
+// window still lies inside one episode of each env. Env 0's offset is 0.
+int64_t StaggerOffset(int e, int K, int rollout_steps, int T_max);
+// The window of iteration `iteration` of a schedule `offset` steps ahead:
+// WindowOf with offset 0.
+RolloutWindow WindowOf(int64_t iteration, int rollout_steps, int T_max,
+                       int64_t offset);
+
 // Env 0 after one step: where everyone is and who serves whom.
 struct TraceStep {
   int step = 0;                 // the step's index in its episode
@@ -66,6 +76,12 @@ class NetRollout {
     // Nets play the modes of their distributions (evaluation) instead of
     // samples.
     bool deterministic = false;
+    // Env e runs StaggerOffset(e, K) steps ahead of the iteration's window:
+    // its first episode starts that far in, on a fresh world
+    // (BatchEnv::ResetAt), so a batch holds steps of every phase of the
+    // episode instead of the same steps of all K. false: every env in the
+    // window WindowOf(iteration).
+    bool stagger = false;
   };
   static Status Create(const Options& options,
                        std::unique_ptr<NetRollout>* out);
@@ -73,6 +89,8 @@ class NetRollout {
   // acting with nets[a] (ignored for an agent with a built-in policy).
   Status Collect(int64_t iteration, int64_t version,
                  const std::vector<PolicyNet>& nets, RolloutBatch* out);
+  // The window env e (0-based, < K) steps in iteration `iteration`.
+  RolloutWindow Window(int64_t iteration, int e) const;
   const Options& options() const { return opt_; }
 
  private:

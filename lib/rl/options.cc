@@ -68,7 +68,7 @@ const std::vector<Field>& Fields() {
       S(imitate),        I(imitate_iterations),
       I(imitate_epochs), D(imitate_lr),
       I(gu_set),         D(init_vel_std),
-      S(residual),
+      S(residual),       B(stagger),
   };
 #undef I
 #undef D

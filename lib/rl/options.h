@@ -152,6 +152,13 @@ struct TrainOptions {
   // The base acts on the pairing the actor drew. "" (default): the actor
   // acts alone, as in the paper.
   std::string residual;
+  // Staggered episodes (NetRollout::Options::stagger): env e of the
+  // in-process trainer starts its first episode StaggerOffset(e, envs)
+  // steps in, so each batch mixes every phase of the episode (at 40 x 10
+  // without it, all 40 envs are at the same 10 steps). false (default):
+  // every env at the same step, as the process set runs (the learner
+  // service refuses true).
+  bool stagger = false;
 
   Status Validate() const;
 };

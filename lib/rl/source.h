@@ -38,6 +38,7 @@ class InProcessSource : public RolloutSource {
                        std::unique_ptr<InProcessSource>* out);
   Status Collect(int64_t iteration, int64_t version,
                  RolloutBatch* out) override;
+  const NetRollout& rollout() const { return *rollout_; }
 
  private:
   InProcessSource(std::unique_ptr<NetRollout> rollout,

@@ -122,6 +122,98 @@ TEST(SourceTest, EpisodeSplitOverThreeIterationsEqualsOneCollection) {
   }
 }
 
+// Env e's rows of a (steps and the final observation) equal env e's rows
+// of b, byte for byte.
+void ExpectEnvRows(const RolloutBatch& a, const RolloutBatch& b, int e,
+                   const std::string& what) {
+  ASSERT_EQ(a.T, b.T) << what;
+  for (int t = 0; t <= a.T; ++t) {
+    for (int m = 0; m < a.M; ++m) {
+      const size_t i = a.StepIndex(t, e, m), j = b.StepIndex(t, e, m);
+      const std::string at = what + " t " + std::to_string(t);
+      EXPECT_EQ(
+          std::memcmp(&a.obs[i * a.D], &b.obs[j * b.D], sizeof(float) * a.D), 0)
+          << at;
+      if (t == a.T) continue;  // only the final observation
+      EXPECT_EQ(std::memcmp(&a.vel[i * 3], &b.vel[j * 3], sizeof(float) * 3), 0)
+          << at;
+      EXPECT_EQ(std::memcmp(&a.pairing[i * a.N], &b.pairing[j * b.N], a.N), 0)
+          << at;
+      EXPECT_EQ(a.power[i], b.power[j]) << at;
+      EXPECT_EQ(a.bandwidth[i], b.bandwidth[j]) << at;
+      EXPECT_EQ(a.logp[i], b.logp[j]) << at;
+      EXPECT_EQ(a.reward[i], b.reward[j]) << at;
+    }
+  }
+}
+
+TEST(SourceTest, StaggerOffsetsSpreadTheEnvsOverAnEpisodeInWholeWindows) {
+  // 40 envs x 10 steps of 1000-step episodes: 100 windows per episode.
+  std::vector<int64_t> got;
+  for (int e = 0; e < 40; ++e) got.push_back(StaggerOffset(e, 40, 10, 1000));
+  EXPECT_EQ(got[0], 0);
+  EXPECT_EQ(got[1], 20);
+  EXPECT_EQ(got[2], 50);
+  EXPECT_EQ(got[39], 970);
+  for (int e = 1; e < 40; ++e) {
+    EXPECT_EQ(got[e] % 10, 0) << e;
+    EXPECT_GT(got[e], got[e - 1]) << e;
+  }
+  // More envs than windows: several envs share an offset.
+  EXPECT_EQ(StaggerOffset(1, 4, 10, 20), 0);
+  EXPECT_EQ(StaggerOffset(2, 4, 10, 20), 10);
+  EXPECT_EQ(StaggerOffset(3, 4, 10, 20), 10);
+  // Whole episodes per window: no offset.
+  EXPECT_EQ(StaggerOffset(3, 4, 0, 20), 0);
+  RolloutWindow w = WindowOf(2, 10, 1000, 970);  // steps 990..999
+  EXPECT_EQ(w.episode, 0u);
+  EXPECT_EQ(w.first_step, 990);
+  EXPECT_TRUE(w.ends_episode());
+  w = WindowOf(3, 10, 1000, 970);
+  EXPECT_EQ(w.episode, 1u);
+  EXPECT_EQ(w.first_step, 0);
+}
+
+// A staggered env e, StaggerOffset(e) = k windows ahead, collects in
+// iteration i what the unstaggered schedule collects for env e in
+// iteration i + k: its first window on a fresh world as a resumed run's,
+// then the episode continued, the next one begun at its own step 0. In
+// the fixed order every turn's net call covers the same three envs in both
+// schedules (in random order the envs of a turn differ, and a call's
+// rounding depends on its rows).
+TEST(SourceTest, AStaggeredEnvStepsTheWindowsOfItsOffset) {
+  for (const char* preset : {"paper-2x8", "paper-3x9"}) {
+    const std::string what = preset;
+    env::EnvParams p = Env(preset, 12, false);
+    auto l = Actors(p);
+    InProcessSource::Options o;
+    o.params = p;
+    o.seed = 5;
+    o.num_envs = 3;
+    o.rollout_steps = 4;  // 3 windows per episode: offsets 0, 4, 8
+    o.stagger = true;
+    std::unique_ptr<InProcessSource> staggered;
+    ASSERT_TRUE(InProcessSource::Create(o, l->actors(), &staggered).ok());
+    std::vector<RolloutBatch> got(4);
+    for (int i = 0; i < 4; ++i)
+      ASSERT_TRUE(staggered->Collect(i, 0, &got[i]).ok());
+    for (int e = 0; e < 3; ++e) {
+      const RolloutWindow w0 = staggered->rollout().Window(0, e);
+      EXPECT_EQ(w0.first_step, 4 * e) << what;
+      EXPECT_EQ(staggered->rollout().Window(3 - e, e).episode, 1u) << what;
+      EXPECT_EQ(staggered->rollout().Window(3 - e, e).first_step, 0) << what;
+      auto plain = Source(p, *l, 4);
+      for (int i = 0; i < 4; ++i) {
+        RolloutBatch want;
+        ASSERT_TRUE(plain->Collect(i + e, 0, &want).ok());
+        ExpectEnvRows(got[i], want, e,
+                      what + " env " + std::to_string(e) + " iteration " +
+                          std::to_string(i));
+      }
+    }
+  }
+}
+
 TEST(SourceTest, ResumedMidEpisodeStartsTheWindowOnAFreshWorld) {
   env::EnvParams p = Env("paper-2x8", 12, false);
   auto l = Actors(p);

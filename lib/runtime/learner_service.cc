@@ -24,6 +24,10 @@ namespace metrics = bus::metrics;
 
 Status LearnerServiceOptions::Validate() const {
   GAMATR_RETURN_IF_ERROR(train.Validate());
+  if (train.stagger)
+    return Status::InvalidArgument(
+        "train.stagger: the in-process trainer's option; the process set's "
+        "workers step every env in the learner's one window");
   if (iterations < 0)
     return Status::InvalidArgument("iterations: must be >= 0");
   if (checkpoint_every < 1)

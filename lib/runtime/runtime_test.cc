@@ -403,6 +403,15 @@ TEST(RuntimeTest, AGroupThatBreaksIsDiscardedWhileTheOthersGoOn) {
   EXPECT_EQ(l->reports[0].env_steps, 10 * 2);  // the real group's only
 }
 
+TEST(RuntimeTest, TheLearnerServiceRefusesAStaggeredSchedule) {
+  LearnerServiceOptions o = SmallRun(1);
+  ASSERT_TRUE(o.Validate().ok());
+  o.train.stagger = true;
+  const Status s = o.Validate();
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind("train.stagger:", 0), 0u) << s.message();
+}
+
 TEST(RuntimeTest, ForeignStaleAndMisshapenSegmentsAreRejectedAndCounted) {
   Cluster c;
   c.AddSim(2);

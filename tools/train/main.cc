@@ -580,35 +580,40 @@ class EpisodeCsv {
     for (int m = 0; m < M; ++m) out_ << ",reward_uav" << m + 1;
     out_ << "\n";
   }
-  // The batch of `iteration` (1-based, as in the curve) over window `w`.
-  void Add(const rl::RolloutBatch& b, const rl::RolloutWindow& w,
+  // The batch of `iteration` (1-based, as in the curve), env e over the
+  // window rollout.Window(iteration - 1, e). An env's episode is written
+  // when its window ends it, if its first step was collected here (not the
+  // shortened first episode of a staggered env or a resumed run).
+  void Add(const rl::RolloutBatch& b, const rl::NetRollout& rollout,
            int64_t iteration) {
-    if (w.first_step == 0) {
-      sums_.assign(static_cast<size_t>(b.E) * M_, 0.0);
-      started_ = true;
-    }
-    if (!started_) return;
-    for (int t = 0; t < b.T; ++t)
-      for (int e = 0; e < b.E; ++e)
-        for (int m = 0; m < M_; ++m)
-          sums_[static_cast<size_t>(e) * M_ + m] +=
-              b.reward[b.StepIndex(t, e, m)];
-    if (!w.ends_episode()) return;
+    sums_.resize(static_cast<size_t>(b.E) * M_, 0.0);
+    started_.resize(b.E, 0);
+    bool wrote = false;
     for (int e = 0; e < b.E; ++e) {
+      const rl::RolloutWindow w = rollout.Window(iteration - 1, e);
+      double* sum = &sums_[static_cast<size_t>(e) * M_];
+      if (w.first_step == 0) {
+        std::fill(sum, sum + M_, 0.0);
+        started_[e] = 1;
+      }
+      if (!started_[e]) continue;
+      for (int t = 0; t < b.T; ++t)
+        for (int m = 0; m < M_; ++m) sum[m] += b.reward[b.StepIndex(t, e, m)];
+      if (!w.ends_episode()) continue;
       out_ << iteration << "," << w.episode << "," << e;
-      for (int m = 0; m < M_; ++m)
-        out_ << "," << sums_[static_cast<size_t>(e) * M_ + m];
+      for (int m = 0; m < M_; ++m) out_ << "," << sum[m];
       out_ << "\n";
+      started_[e] = 0;
+      wrote = true;
     }
-    out_.flush();
-    started_ = false;
+    if (wrote) out_.flush();
   }
 
  private:
   int M_;
   std::ofstream out_;
-  std::vector<double> sums_;
-  bool started_ = false;
+  std::vector<double> sums_;      // E x M: each env's episode so far
+  std::vector<uint8_t> started_;  // E: its episode's first step was seen
 };
 
 // One iteration's progress line.
@@ -642,9 +647,7 @@ std::vector<double> Train(const TrainFlags& f, const Run& run,
     rl::RolloutBatch batch;
     Check(source->Collect(learner->iteration(), learner->version(), &batch), 1);
     if (episodes) {
-      episodes->Add(batch,
-                    rl::WindowOf(it, run.opts.rollout_steps, run.params.T_max),
-                    it + 1);
+      episodes->Add(batch, source->rollout(), it + 1);
     }
     if (!f.dump_path.empty() && it == start_iter)
       Check(rl::WriteBatchDump(batch, f.dump_path), 1);
@@ -708,6 +711,7 @@ void RunTrain(const CLI::App& app, TrainFlags f) {
     so.rollout_steps = run.opts.rollout_steps;
     so.turn_groups = run.opts.turn_groups;
     so.turn_group_min = run.opts.turn_group_min;
+    so.stagger = run.opts.stagger;
     so.builtin = b.builtin;
     Check(rl::InProcessSource::Create(so, learner->actors(), &source));
   }
