@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 #include <tuple>
@@ -45,8 +46,14 @@ Status LearnerServiceOptions::Validate() const {
         "standby: needs a checkpoint (the active learner's) to resume from");
   if (!(probe_s >= 0) || probe_s > 60)
     return Status::InvalidArgument("probe: must be in [0, 60] s");
-  if (!(learner_timeout_s > 0) || learner_timeout_s > 3600)
-    return Status::InvalidArgument("learner_timeout: must be in (0, 3600] s");
+  if (!(learner_timeout_s > bus::kHelloPeriodS) || learner_timeout_s > 3600) {
+    char why[128];
+    std::snprintf(why, sizeof why,
+                  "learner_timeout: must be in (%g, 3600] s (a learner's "
+                  "Hellos come every %g s)",
+                  bus::kHelloPeriodS, bus::kHelloPeriodS);
+    return Status::InvalidArgument(why);
+  }
   if (run.recorders < 0 || run.recorders > kMaxRecorders)
     return Status::InvalidArgument("recorders: must be in [0, " +
                                    std::to_string(kMaxRecorders) + "]");

@@ -102,6 +102,8 @@ struct LearnerServiceOptions {
   // The backstop for a lost liveliness notification: an active learner
   // whose Hello has not come for this long is taken as gone. A standby that
   // has heard no active learner for this long since it started takes over.
+  // Longer than the Hello period (bus::kHelloPeriodS), so a live learner
+  // is never taken as silent between two Hellos.
   double learner_timeout_s = 6;
   // With run.recorders > 0: how long the learner waits when Run begins,
   // before it publishes anything, for that many recorder readers to match

@@ -412,6 +412,16 @@ TEST(RuntimeTest, TheLearnerServiceRefusesAStaggeredSchedule) {
   EXPECT_EQ(s.message().rfind("train.stagger:", 0), 0u) << s.message();
 }
 
+TEST(RuntimeTest, TheLearnerTimeoutMustExceedTheHelloPeriod) {
+  LearnerServiceOptions o = SmallRun(1);
+  o.learner_timeout_s = bus::kHelloPeriodS;
+  const Status s = o.Validate();
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.message().rfind("learner_timeout:", 0), 0u) << s.message();
+  o.learner_timeout_s = bus::kHelloPeriodS + 0.5;
+  EXPECT_TRUE(o.Validate().ok());
+}
+
 TEST(RuntimeTest, ForeignStaleAndMisshapenSegmentsAreRejectedAndCounted) {
   Cluster c;
   c.AddSim(2);
@@ -897,7 +907,7 @@ TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
   SimProc* b = c.AddSim(2);
   LearnerServiceOptions o = SmallRun(1000);
   o.checkpoint = dir + "/learner.pt";
-  o.learner_timeout_s = 1;
+  o.learner_timeout_s = 2.5;  // just over the Hello period
   auto l = c.StartLearner(o, 60);
   ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
   uint64_t claimed = 0;
