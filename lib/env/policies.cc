@@ -274,31 +274,41 @@ class GreedyPolicy : public Policy {
 // search flies them as even and distance.
 class OwnOptionsSearch : public Policy {
  public:
+  OwnOptionsSearch() : pair_(false) {
+    for (AllocOption p : {AllocOption::kEven, AllocOption::kDistance})
+      for (AllocOption b : {AllocOption::kEven, AllocOption::kDistance})
+        search_.emplace_back(true, std::vector<AllocOption>{p},
+                             std::vector<AllocOption>{b});
+  }
   void Decide(const BatchEnv& env, int e, int agent, const PairingMask& mask,
               uint8_t* pairing, AgentAction* action) const override {
     // Pairs as greedy, then flies the options the action holds.
     const int power = action->power_option, bw = action->bandwidth_option;
-    GreedyPolicy(false).Decide(env, e, agent, mask, pairing, action);
+    pair_.Decide(env, e, agent, mask, pairing, action);
     action->power_option = power;
     action->bandwidth_option = bw;
     Complete(env, e, agent, pairing, action);
   }
   bool Complete(const BatchEnv& env, int e, int agent, const uint8_t* pairing,
                 AgentAction* action) const override {
-    auto known = [](int o) {
+    // Random's shares are flown as even's, mixed's as distance's: the
+    // search of search_[2 * (power flown as distance) + (bandwidth ...)].
+    auto as_distance = [](int o) {
       const auto a = static_cast<AllocOption>(o);
-      return a == AllocOption::kRandom  ? AllocOption::kEven
-             : a == AllocOption::kMixed ? AllocOption::kDistance
-                                        : a;
+      return a == AllocOption::kDistance || a == AllocOption::kMixed ? 1 : 0;
     };
     const int power = action->power_option, bw = action->bandwidth_option;
-    GreedyPolicy(true, {known(power)}, {known(bw)})
-        .Complete(env, e, agent, pairing, action);
+    search_[2 * as_distance(power) + as_distance(bw)].Complete(env, e, agent,
+                                                               pairing, action);
     action->power_option = power;
     action->bandwidth_option = bw;
     return true;
   }
   bool FliesGivenOptions() const override { return true; }
+
+ private:
+  GreedyPolicy pair_;                 // greedy's pairing
+  std::vector<GreedyPolicy> search_;  // (even | distance)^2, power first
 };
 
 // "even" or "distance" (the options greedy-search chooses from).
