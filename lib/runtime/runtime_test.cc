@@ -777,16 +777,37 @@ TEST(RuntimeTest, ASimWithoutHeartbeatsIsTakenAsGone) {
   EXPECT_TRUE(l->result.ok()) << l->result.message();
 }
 
+// The failover tests' setting: two sims of K = 2 and a run of 1000
+// iterations whose learners share a checkpoint in a fresh directory, which
+// is removed at the end, after the sims are stopped. Learners started after
+// it end before it.
+struct FailoverRun {
+  explicit FailoverRun(const std::string& name)
+      : dir(FreshDir(name)), a(c.AddSim(2)), b(c.AddSim(2)), o(SmallRun(1000)) {
+    o.checkpoint = dir + "/learner.pt";
+  }
+  ~FailoverRun() {
+    StopSims();
+    std::filesystem::remove_all(dir);
+  }
+  void StopSims() {
+    c.Stop(a, false);
+    c.Stop(b, false);
+  }
+  std::string dir;
+  Cluster c;
+  SimProc* a;
+  SimProc* b;
+  LearnerServiceOptions o;
+};
+
 // Failover (learner_service.h): a standby follows the run and takes over
 // when the active learner is gone, from the shared checkpoint, with the
 // sims as they are (same processes, same slots).
 TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
-  const std::string dir = FreshDir("runtime_failover");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_failover");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   auto primary = c.StartLearner(o, 60);
   ASSERT_TRUE(WaitFor([&] { return primary->reported() >= 3; }));
   LearnerServiceOptions so = o;
@@ -816,9 +837,8 @@ TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
   // It resumed where the primary's final checkpoint left it, and continued.
   EXPECT_EQ(ss.resumed_at, last);
   EXPECT_EQ(standby->reports.front().iteration, last + 1);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  for (SimProc* s : {a, b}) {
+  r.StopSims();
+  for (SimProc* s : {r.a, r.b}) {
     ASSERT_TRUE(s->result.ok()) << s->result.message();
     const auto& e = s->worker->stats().applied_epochs;
     ASSERT_FALSE(e.empty());
@@ -829,7 +849,6 @@ TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
     // the slots they had.
     EXPECT_EQ(s->worker->stats().assignments, 2);
   }
-  std::filesystem::remove_all(dir);
 }
 
 // Two learners of one run: one started while the other is active stands by;
@@ -837,12 +856,9 @@ TEST(RuntimeTest, AStandbyTakesOverWhenTheActiveLearnerIsGone) {
 // an epoch, and the lower stands down), and no sim ever goes back to the
 // older one's weights.
 TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
-  const std::string dir = FreshDir("runtime_split");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_split");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   {
     auto first = c.StartLearner(o, 60);
     ASSERT_TRUE(WaitFor([&] { return first->reported() >= 2; }));
@@ -885,28 +901,23 @@ TEST(RuntimeTest, OfTwoLearnersOneIsActiveAndTheSimsNeverGoBack) {
       << ls.activations << " activations, " << ls.stand_downs << " stand-downs";
   RecordProperty("loser_activated", static_cast<int>(ls.activations));
   EXPECT_EQ(winner->service->stats().stand_downs, 0);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  for (SimProc* s : {a, b}) {
+  r.StopSims();
+  for (SimProc* s : {r.a, r.b}) {
     const auto& e = s->worker->stats().applied_epochs;
     EXPECT_TRUE(std::is_sorted(e.begin(), e.end()));
     EXPECT_EQ(e.back(), winner->service->stats().epoch);
     RecordProperty("fenced_samples",
                    static_cast<int>(s->worker->stats().fenced));
   }
-  std::filesystem::remove_all(dir);
 }
 
 // A learner whose epoch file another has claimed writes no checkpoint over
 // the other's: it stands down, and with no active learner heard it takes
 // the run again after learner_timeout_s, with a greater epoch.
 TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
-  const std::string dir = FreshDir("runtime_fence");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_fence");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   o.learner_timeout_s = 2.5;  // just over the Hello period
   auto l = c.StartLearner(o, 60);
   ASSERT_TRUE(WaitFor([&] { return l->reported() >= 2; }));
@@ -934,20 +945,14 @@ TEST(RuntimeTest, ALearnerFencedByTheEpochFileWritesNoCheckpoint) {
   c.Join(l.get());
   ASSERT_TRUE(l->result.ok()) << l->result.message();
   EXPECT_EQ(l->service->stats().epoch, 3u);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  std::filesystem::remove_all(dir);
 }
 
 // Of two standbys the one standing by the longer takes over; the other
 // stays a standby (no second activation, no second resume).
 TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
-  const std::string dir = FreshDir("runtime_senior");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_senior");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   auto primary = c.StartLearner(o, 60);
   ASSERT_TRUE(WaitFor([&] { return primary->reported() >= 2; }));
   LearnerServiceOptions so = o;
@@ -966,9 +971,6 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
   c.Join(junior.get());
   EXPECT_EQ(senior->service->stats().activations, 1);
   EXPECT_EQ(senior->service->stats().epoch, 2u);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  std::filesystem::remove_all(dir);
 }
 
 // A learner restarted after a crash, beside a live standby that has heard
@@ -978,12 +980,9 @@ TEST(RuntimeTest, OfTwoStandbysTheSeniorTakesOver) {
 // (one activation, one resume). At the start of a run, with no active
 // learner followed, a learner started beside a standby is the active one.
 TEST(RuntimeTest, ALearnerRestartedBesideAFollowingStandbyStandsBy) {
-  const std::string dir = FreshDir("runtime_restart_beside_standby");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_restart_beside_standby");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   // The crashed one's silence, then the takeover (Hellos come every 2 s).
   o.learner_timeout_s = 3;
   LearnerServiceOptions so = o;
@@ -1028,20 +1027,14 @@ TEST(RuntimeTest, ALearnerRestartedBesideAFollowingStandbyStandsBy) {
   EXPECT_EQ(standby->service->stats().epoch, 2u);
   EXPECT_EQ(standby->service->stats().stand_downs, 0);
   EXPECT_EQ(restarted->service->stats().stand_downs, 0);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  std::filesystem::remove_all(dir);
 }
 
 // At the start of a run a standby follows no one: a learner started after
 // it is the active one, and the standby stays a standby.
 TEST(RuntimeTest, ALearnerStartedAfterAStandbyIsTheActiveOne) {
-  const std::string dir = FreshDir("runtime_start_beside_standby");
-  Cluster c;
-  SimProc* a = c.AddSim(2);
-  SimProc* b = c.AddSim(2);
-  LearnerServiceOptions o = SmallRun(1000);
-  o.checkpoint = dir + "/learner.pt";
+  FailoverRun r("runtime_start_beside_standby");
+  Cluster& c = r.c;
+  LearnerServiceOptions& o = r.o;
   o.learner_timeout_s = 3;  // Hellos come every 2 s
   LearnerServiceOptions so = o;
   so.standby = true;
@@ -1060,9 +1053,6 @@ TEST(RuntimeTest, ALearnerStartedAfterAStandbyIsTheActiveOne) {
   ASSERT_TRUE(standby->result.ok()) << standby->result.message();
   EXPECT_EQ(primary->service->stats().activations, 1);
   EXPECT_EQ(primary->service->stats().stand_downs, 0);
-  c.Stop(a, false);
-  c.Stop(b, false);
-  std::filesystem::remove_all(dir);
 }
 
 // The in-process transport with recorders that are absent until Open():
