@@ -2,7 +2,8 @@
 # gamatr-experiment: a grid killed mid-run resumes (no finished run is
 # repeated, the killed one continues from its checkpoint), the report's mean
 # and 95 % CI against a hand computation, its normalised IQM, probability of
-# improvement and performance profile, and bad input (exit 2). KEEP=1
+# improvement and performance profile, the evaluation tables (--evaluate)
+# against a hand computation, and bad input (exit 2). KEEP=1
 # keeps the work directory.
 set -u
 BIN="${GAMATR_BIN:?}"
@@ -131,6 +132,28 @@ check "br-of leaves ippo" test ! -e "$runs/ippo/s1/br-fresh-uav1"
 check "br-of row" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ \|){5}$' "$out/report/exploitability-paper-2x8.md"
 check "br-of no other row" bash -c "! grep -q '^| ippo |' '$out/report/exploitability-paper-2x8.md'"
 
+# --evaluate: every built-in policy and every finished run on the same 2
+# evaluation episodes. hatrpo's deterministic UAV 1 IQM (2 seeds: the mean)
+# is the mean of its evaluations over greedy-search's on those episodes; a
+# second report evaluates none again.
+"$X" report "$out" --evaluate --eval-episodes 2 > "$work/ev.log" 2>&1
+check "evaluate exit" test $? -eq 0
+check "evaluate jobs" grep -q '^evaluation: 8 evaluations of 2 episodes (seed 1000003)' "$work/ev.log"
+check "evaluate policy rollout" grep -q '^policy: greedy-search .* episodes=2  seed=1000003' "$runs/greedy-search/eval-e2/rollout.txt"
+check "evaluate run" grep -qE '^eval_deterministic: -?[0-9.]+ -?[0-9.]+$' "$runs/ippo/s2/eval-e2/eval.txt"
+e="$out/report/evaluation-paper-2x8.csv"
+ecol() { awk -F, -v mode="$2" -v m="$3" -v c="$4" 'NR == 1 { for (i = 1; i <= NF; ++i) if ($i == c) k = i } $1 == mode && $2 == m { print $k }' "$1"; }
+gs1=$(awk '$1 == "uav" && $2 == "1:" { print $4 }' "$runs/greedy-search/eval-e2/rollout.txt")
+want=$(cat "$runs"/hatrpo/s{1,2}/eval-e2/eval.txt | awk -v g="$gs1" '$1 == "eval_deterministic:" { s += $2 / g; ++n } END { print s / n }')
+check "evaluation IQM = mean / greedy-search ($(ecol "$e" deterministic hatrpo iqm_uav1) vs $want)" \
+  awk -v x="$(ecol "$e" deterministic hatrpo iqm_uav1)" -v w="$want" 'BEGIN { d = x - w; exit !(d < 1e-4 && d > -1e-4) }'
+check "evaluation greedy-search is 1" test "$(ecol "$e" sampled greedy-search iqm_all)" = 1
+check "evaluation rewards table" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ \|){4}$' "$out/report/evaluation-paper-2x8.md"
+check "evaluation improvement" grep -qE '^deterministic,ippo,2,[0-9.]+,' "$out/report/improvement-eval-paper-2x8.csv"
+check "evaluation listed" grep -q 'evaluation-paper-2x8.md, improvement-eval-paper-2x8.md' "$work/ev.log"
+"$X" report "$out" --evaluate --eval-episodes 2 > "$work/ev2.log" 2>&1
+check "evaluation second report evaluates none" bash -c "! grep -q '^evaluation:' '$work/ev2.log'"
+
 # A rerun naming more seeds extends the grid: only the new seed's runs are
 # trained, the finished ones are kept as they are.
 "$X" run "${grid[@]/1-2/1-3}" --out "$out" > "$work/run4.log" 2>&1
@@ -191,6 +214,27 @@ for s in 1 2 3; do
 done
 "$X" report "$fake" --last 5 --exploitability --br-kinds own,deviations > "$work/fake-br2.log" 2>&1
 check "hand exploitability with deviations" grep -qF '| matr | 3 | 20.0 ± 24.8 | -20.0 ± 0.0 | 20.0 ± 24.8 | 1.0 ± 0.0 | 50.0 ± 0.0 | 50.0 ± 0.0 | 35.0 ± 12.4 |' "$fake/report/exploitability-paper-2x8.md"
+
+# The evaluation tables by hand: greedy-search gets 2 and 4 on the
+# evaluation episodes; matr's deterministic UAV 1 gets 2, 4, 9 (normalised
+# 1, 2, 4.5: with 3 runs the IQM trims none, 2.5), UAV 2 4 each (1); the
+# sums 6, 8, 13 over 6: IQM 1.5; sampled UAV 1 1 each (0.5).
+for p in random nearest greedy greedy-search; do
+  d="$fake/runs/paper-2x8/$p/eval-e2"; mkdir -p "$d"; touch "$d/done"
+  v=1; [[ $p == greedy-search ]] && v=2
+  printf 'uav 1: mean_episode_reward %s mean_rate_mbps 1 mean_paired_gus 1\nuav 2: mean_episode_reward %s mean_rate_mbps 1 mean_paired_gus 7\n' "$v" $((2 * v)) > "$d/rollout.txt"
+done
+for s in 1 2 3; do
+  d="$fake/runs/paper-2x8/matr/s$s/eval-e2"; mkdir -p "$d"; touch "$d/done"
+  printf 'eval_sampled: 1 4\neval_deterministic: %s 4\n' "$(echo "2 4 9" | cut -d' ' -f$s)" > "$d/eval.txt"
+done
+"$X" report "$fake" --last 5 --evaluate --eval-episodes 2 > "$work/fake-ev.log" 2>&1
+check "hand evaluation exit" test $? -eq 0
+check "hand evaluation runs none" bash -c "! grep -q '^evaluation:' '$work/fake-ev.log'"
+check "hand evaluation deterministic" grep -q '^deterministic,matr,3,2.5,[0-9.]*,[0-9.]*,1,1,1,1.5,' "$fake/report/evaluation-paper-2x8.csv"
+check "hand evaluation sampled" grep -q '^sampled,matr,3,0.5,0.5,0.5,1,1,1,' "$fake/report/evaluation-paper-2x8.csv"
+check "hand evaluation rewards" grep -qF '| matr | 3 | 5.0 ± 9.0 | 1.0 ± 0.0 | 4.0 ± 0.0 | 4.0 ± 0.0 |' "$fake/report/evaluation-paper-2x8.md"
+check "hand evaluation improvement over greedy-search" grep -q '^deterministic,greedy-search,1,0.833333,' "$fake/report/improvement-eval-paper-2x8.csv"
 
 # A distributed grid: the run goes over the launcher's process set. It does
 # not set train.rollout_steps, so the grid records its default window of 10

@@ -5,6 +5,7 @@
 #define GAMATR_RL_ROLLOUT_H_
 
 #include <algorithm>
+#include <cstdint>
 #include <string>
 
 #include "common/status.h"
@@ -20,6 +21,13 @@ namespace gamatr::rl {
 // read these.
 constexpr int kDefaultEnvs = 40;
 constexpr int kDefaultRolloutSteps = 10;
+
+// The evaluation episodes' seed (gamatr-train --evaluate, the best
+// responses, the grid's evaluation report): far from the training seeds
+// (1, 2, ...), so no evaluation world is a training world. Env e of E
+// evaluation episodes is env e of a batch of E envs of this seed, as
+// `gamatr-env rollout --seed kEvalSeed --episodes E --envs E` steps it.
+constexpr uint64_t kEvalSeed = 1000003;
 
 // The steps per iteration for episodes of T_max steps: rollout_steps capped
 // at T_max (0: T_max).

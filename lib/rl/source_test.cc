@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -265,6 +266,41 @@ TEST(SourceTest, AnAgentMayPlayABuiltinPolicy) {
     for (int e = 0; e < b.E; ++e) EXPECT_EQ(b.logp[b.StepIndex(t, e, 0)], 0.f);
   o.builtin = {greedy.get()};
   EXPECT_FALSE(InProcessSource::Create(o, l->actors(), &src).ok());
+}
+
+// The evaluation episodes are one whole episode per env: a profile of one
+// built-in policy collects what RunRollout (gamatr-env rollout) gets from
+// that policy with as many envs as episodes, on every UAV (within the
+// batch's float rewards), so the grid's
+// evaluation report may normalise a checkpoint's evaluation by the
+// policy's rollout.
+TEST(SourceTest, ABuiltinProfileCollectsTheRolloutOfItsPolicy) {
+  for (const char* preset : {"paper-2x8", "paper-3x9"}) {
+    env::EnvParams p = Env(preset, 30, true);
+    auto l = Actors(p);
+    for (const char* name : {"random", "greedy-search"}) {
+      std::unique_ptr<env::Policy> policy;
+      ASSERT_TRUE(env::MakeBuiltinPolicy(name, &policy).ok());
+      InProcessSource::Options o;
+      o.params = p;
+      o.seed = 1000003;
+      o.num_envs = 3;
+      o.builtin.assign(p.M, policy.get());
+      std::unique_ptr<InProcessSource> src;
+      ASSERT_TRUE(InProcessSource::Create(o, l->actors(), &src).ok());
+      RolloutBatch b;
+      ASSERT_TRUE(src->Collect(0, 0, &b).ok());
+      env::RolloutResult r;
+      ASSERT_TRUE(env::RunRollout(p, o.seed, *policy, 3, 3, &r).ok());
+      const std::vector<double> got = b.MeanEpisodeReward();
+      ASSERT_EQ(got.size(), r.mean_episode_reward.size());
+      for (int m = 0; m < p.M; ++m) {
+        EXPECT_NEAR(got[m], r.mean_episode_reward[m],
+                    1e-6 * std::abs(r.mean_episode_reward[m]))
+            << preset << " " << name << " uav " << m + 1;
+      }
+    }
+  }
 }
 
 TEST(SourceTest, RolloutStepsMustDivideTheEpisode) {

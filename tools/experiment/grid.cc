@@ -148,6 +148,20 @@ std::string CurvePath(const Grid& g, const std::string& run_dir) {
   return run_dir + (g.workers > 0 ? "/launch/learner.csv" : "/train.csv");
 }
 
+std::string CheckpointPath(const Grid& g, const std::string& run_dir) {
+  return run_dir + (g.workers > 0 ? "/launch/checkpoint.pt" : "/ckpt.pt");
+}
+
+std::string RunEvalDir(const std::string& run_dir, int episodes) {
+  return run_dir + "/eval-e" + std::to_string(episodes);
+}
+
+std::string PolicyEvalDir(const std::string& out, const std::string& scenario,
+                          const std::string& policy, int episodes) {
+  return out + "/runs/" + scenario + "/" + policy + "/eval-e" +
+         std::to_string(episodes);
+}
+
 std::vector<std::string> SplitComma(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);

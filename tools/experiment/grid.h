@@ -6,7 +6,8 @@
 // runs/<scenario>/<method>/s<seed>/ with train.csv, train.log, ckpt.pt,
 // trace.csv and done for a learner (launch/ holding the launcher's run
 // directory when the grid is distributed), rollout.txt for a built-in
-// policy, and br-uav<m>/ for a best response to the run; report/.
+// policy, br-uav<m>/ for a best response to the run and eval-e<E>/ for its
+// checkpoint on E evaluation episodes (RunEvalDir); report/.
 // Thread safety: plain value types and pure functions.
 #ifndef GAMATR_TOOLS_EXPERIMENT_GRID_H_
 #define GAMATR_TOOLS_EXPERIMENT_GRID_H_
@@ -68,6 +69,16 @@ std::string RunDir(const std::string& out, const std::string& scenario,
 // The learning curve of a learner's run (train.csv, or the launcher's
 // learner.csv for a distributed grid).
 std::string CurvePath(const Grid& g, const std::string& run_dir);
+// The final checkpoint of a learner's run (ckpt.pt, or the launcher's).
+std::string CheckpointPath(const Grid& g, const std::string& run_dir);
+// The evaluation on `episodes` episodes of rl::kEvalSeed (report
+// --evaluate): a learner run's checkpoint in <run_dir>/eval-e<E>/ (eval.txt,
+// gamatr-train --evaluate), a built-in policy's rollout of the same
+// episodes, one per scenario, in runs/<scenario>/<policy>/eval-e<E>/
+// (rollout.txt); each holds `done` when finished.
+std::string RunEvalDir(const std::string& run_dir, int episodes);
+std::string PolicyEvalDir(const std::string& out, const std::string& scenario,
+                          const std::string& policy, int episodes);
 
 std::vector<std::string> SplitComma(const std::string& s);
 std::string Join(const std::vector<std::string>& v);

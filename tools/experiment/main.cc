@@ -11,7 +11,9 @@
 //          seeds (Markdown and CSV), the built-in policies as reference
 //          rows; reward curves, box plots and trajectory figures; with
 //          --exploitability, a best response to every run and agent
-//          (gamatr-train --best-response) and the NE-gap table.
+//          (gamatr-train --best-response) and the NE-gap table; with
+//          --evaluate, every run's checkpoint and every built-in policy on
+//          the same evaluation episodes, and their normalised scores.
 //
 // The layout of DIR is in grid.h.
 #include <unistd.h>
@@ -390,10 +392,6 @@ std::string BrDir(const std::string& run, const BrKind& k, int m) {
   return run + "/" + k.dir + "-uav" + std::to_string(m);
 }
 
-std::string Checkpoint(const Grid& g, const std::string& run_dir) {
-  return run_dir + (g.workers > 0 ? "/launch/checkpoint.pt" : "/ckpt.pt");
-}
-
 // The job of response kind `k` to agent m of `run`; an empty dir if it is
 // done already.
 Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
@@ -419,7 +417,7 @@ Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
             "--best-response",
             std::to_string(m),
             "--against",
-            Checkpoint(g, run),
+            CheckpointPath(g, run),
             "--eval-episodes",
             std::to_string(br.eval_episodes)};
   if (!k.trained) {
@@ -437,7 +435,7 @@ Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
       j.argv.push_back("fresh");
     } else if (br.algo == "own") {
       j.argv.push_back("--resume");
-      j.argv.push_back(Checkpoint(g, run));
+      j.argv.push_back(CheckpointPath(g, run));
     }
   }
   AppendSets(g, &j.argv);
@@ -480,6 +478,58 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
   const size_t total = todo.size();
   const RunStats st = RunJobs(&todo, o.jobs, [&](double el, int, int done) {
     std::printf("exploitability: %d/%zu done, elapsed %s\n", done, total,
+                Hms(el).c_str());
+    std::fflush(stdout);
+  });
+  if (st.stopped) return 130;
+  return st.failed ? 1 : 0;
+}
+
+// --evaluate: every built-in policy on `episodes` evaluation episodes
+// (gamatr-env rollout of rl::kEvalSeed, one per scenario) and every
+// finished run's final checkpoint on the same episodes (gamatr-train
+// --evaluate: sampled and deterministic); those done already are skipped.
+int RunEvaluations(const Grid& g, const std::string& out, int episodes,
+                   const RunOptions& o) {
+  const std::string seed = std::to_string(gamatr::rl::kEvalSeed);
+  const std::string n = std::to_string(episodes);
+  std::vector<Job> todo;
+  auto add = [&](const std::string& dir, const std::string& log,
+                 std::vector<std::string> argv) {
+    if (fs::exists(dir + "/done")) return;
+    fs::create_directories(dir);
+    Job j;
+    j.dir = dir;
+    j.log = dir + "/" + log;
+    j.append_log = false;
+    j.argv = std::move(argv);
+    AppendSets(g, &j.argv);
+    todo.push_back(std::move(j));
+  };
+  for (const auto& scenario : g.scenarios) {
+    for (const auto& p : kPolicies) {
+      add(PolicyEvalDir(out, scenario, p, episodes), "rollout.txt",
+          {o.bin + "/gamatr-env", "rollout", "--scenario", scenario, "--policy",
+           p, "--episodes", n, "--envs", n, "--seed", seed});
+    }
+    for (const auto& algo : g.algos) {
+      for (uint64_t s : g.seeds) {
+        const std::string run = RunDir(out, scenario, algo, s);
+        if (!fs::exists(run + "/done")) continue;
+        add(RunEvalDir(run, episodes), "eval.txt",
+            {o.bin + "/gamatr-train", "--scenario", scenario, "--algo", algo,
+             "--seed", std::to_string(s), "--envs", std::to_string(g.envs),
+             "--resume", CheckpointPath(g, run), "--evaluate",
+             "--eval-episodes", n, "--eval-seed", seed});
+      }
+    }
+  }
+  if (todo.empty()) return 0;
+  const size_t total = todo.size();
+  std::printf("evaluation: %zu evaluations of %d episodes (seed %s)\n", total,
+              episodes, seed.c_str());
+  const RunStats st = RunJobs(&todo, o.jobs, [&](double el, int, int done) {
+    std::printf("evaluation: %d/%zu done, elapsed %s\n", done, total,
                 Hms(el).c_str());
     std::fflush(stdout);
   });
@@ -617,8 +667,8 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
 }
 
 // last_arg: iterations averaged per run; 0: DefaultLast.
-int Report(const std::string& out, int last_arg, const BrOptions& br,
-           const RunOptions& o) {
+int Report(const std::string& out, int last_arg, bool evaluate,
+           const BrOptions& br, const RunOptions& o) {
   const std::string grid_path = out + "/grid.txt";
   std::string text;
   if (!gamatr::ReadFileToString(grid_path, &text).ok())
@@ -630,6 +680,10 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
                            "algorithms (" + grid_path + ")"};
   }
   fs::create_directories(out + "/report");
+  if (evaluate) {
+    const int rc = RunEvaluations(g, out, br.eval_episodes, o);
+    if (rc != 0) return rc;
+  }
   if (br.enabled) {
     const int rc = RunBestResponses(g, out, br, o);
     if (rc != 0) return rc;
@@ -647,6 +701,11 @@ int Report(const std::string& out, int last_arg, const BrOptions& br,
     Check(RobustReport(g, out, scenario, plan.params.M,
                        last_arg > 0 ? last_arg : DefaultLast(plan), &files),
           1);
+    if (evaluate) {
+      Check(EvaluationReport(g, out, scenario, plan.params.M, br.eval_episodes,
+                             &files),
+            1);
+    }
     for (const auto& algo : g.algos) {
       bool drawn = false;
       Check(PlotTrajectory(g, out, scenario, algo, &drawn), 1);
@@ -760,13 +819,18 @@ void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
                   "uses base + k % 80 (default 150, at most 151)");
 }
 
-void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
+void AddReportFlags(CLI::App* rep, std::string* dir, int* last, bool* evaluate,
                     std::string* kinds, std::string* of, BrOptions* br,
                     RunOptions* ro) {
   rep->add_option("DIR", *dir, "grid directory")->required();
   rep->add_option("--last", *last,
                   "iterations averaged per run (default: those of the last "
                   "20 episodes, at least 5)");
+  rep->add_flag("--evaluate", *evaluate,
+                "first evaluate every finished run's checkpoint and every "
+                "built-in policy on the same --eval-episodes episodes, then "
+                "add their normalised scores and probabilities of "
+                "improvement");
   rep->add_flag("--exploitability", br->enabled,
                 "first train a best response to every finished run and agent, "
                 "then add the NE-gap table");
@@ -783,9 +847,10 @@ void AddReportFlags(CLI::App* rep, std::string* dir, int* last,
   rep->add_option("--br-episodes", br->episodes,
                   "best-response budget in episodes (default 100)");
   rep->add_option("--eval-episodes", br->eval_episodes,
-                  "best response: evaluation episodes (default 8)");
+                  "evaluation episodes of --evaluate and of the best "
+                  "responses (default 8)");
   rep->add_option("--jobs", ro->jobs,
-                  "best-response runs at a time (default 2)");
+                  "evaluations and best-response runs at a time (default 2)");
   rep->add_option("--bin", ro->bin, "directory of the gamatr binaries");
 }
 
@@ -799,10 +864,11 @@ int main(int argc, char** argv) {
   BrOptions br;
   std::string dir, br_kinds = "own,deviations", br_of;
   int last = 0;
+  bool evaluate = false;
   CLI::App* run = app.add_subcommand("run", "run (or resume) the grid");
   AddRunFlags(run, &gf, &ro);
   CLI::App* rep = app.add_subcommand("report", "tables and figures of a grid");
-  AddReportFlags(rep, &dir, &last, &br_kinds, &br_of, &br, &ro);
+  AddReportFlags(rep, &dir, &last, &evaluate, &br_kinds, &br_of, &br, &ro);
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
@@ -812,7 +878,7 @@ int main(int argc, char** argv) {
       return RunGrid(GridOf(gf, run->count("--distributed") > 0, &ro), gf.out,
                      ro);
     CheckReportFlags(br_kinds, br_of, rep->count("--last") > 0, last, &br);
-    return Report(dir, last, br, ro);
+    return Report(dir, last, evaluate, br, ro);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-experiment: error: %s\n", f.msg.c_str());
     return f.code;

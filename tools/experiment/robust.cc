@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -10,6 +11,8 @@
 #include "common/robust_stats.h"
 #include "finals.h"
 #include "plots.h"
+
+namespace fs = std::filesystem;
 
 namespace gamatr::experiment {
 namespace {
@@ -36,90 +39,136 @@ Status Iqm(const TaskScores& s, IntervalEstimate* e) {
       BootstrapOptions{}, e);
 }
 
-void ScoreTable(const std::string& out, const std::string& scenario, int M,
-                const std::vector<Normalised>& all) {
-  std::ostringstream md, csv;
-  md << "Normalised final reward, " << scenario << ": each run's reward per "
-     << "UAV divided by " << kReference << "'s mean for that UAV (the sum "
-     << "by its summed reward); IQM over runs [stratified-bootstrap 95 % "
-     << "interval]; all UAVs: the IQM over every (run, UAV) score, tasks = "
-     << "UAVs.\n\n| method | n |";
-  csv << "method,n";
-  for (int m = 1; m <= M; ++m) {
-    md << " UAV " << m << " |";
-    csv << ",iqm_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
-  }
-  md << " sum | all UAVs |\n|---|---|";
-  csv << ",iqm_sum,lo_sum,hi_sum,iqm_all,lo_all,hi_all\n";
-  for (int i = 0; i < M + 2; ++i) md << "---|";
-  md << "\n";
+// The IQM table of `all`: a Markdown table (after `caption`) and CSV rows
+// that start with `lead` (each ending in a comma) and the method.
+void IqmTable(const std::string& caption, const std::string& lead, int M,
+              const std::vector<Normalised>& all, std::ostringstream* md,
+              std::ostringstream* csv) {
+  *md << caption << "\n\n| method | n |";
+  for (int m = 1; m <= M; ++m) *md << " UAV " << m << " |";
+  *md << " sum | all UAVs |\n|---|---|";
+  for (int i = 0; i < M + 2; ++i) *md << "---|";
+  *md << "\n";
   for (const Normalised& n : all) {
-    md << "| " << n.method << " | " << n.runs << " |";
-    csv << n.method << "," << n.runs;
+    *md << "| " << n.method << " | " << n.runs << " |";
+    *csv << lead << n.method << "," << n.runs;
     auto cell = [&](const TaskScores& s) {
       IntervalEstimate e;
       if (n.runs == 0 || !Iqm(s, &e).ok()) {
-        md << " - |";
-        csv << ",,,";
+        *md << " - |";
+        *csv << ",,,";
         return;
       }
-      md << " " << Interval(e) << " |";
-      csv << "," << e.point << "," << e.lo << "," << e.hi;
+      *md << " " << Interval(e) << " |";
+      *csv << "," << e.point << "," << e.lo << "," << e.hi;
     };
     for (int m = 0; m < M; ++m) cell({n.uav[m]});
     cell({n.sum});
     cell(n.uav);
-    md << "\n";
-    csv << "\n";
+    *md << "\n";
+    *csv << "\n";
   }
-  const std::string base = out + "/report/robust-" + scenario;
+}
+
+std::string IqmCsvHeader(int M) {
+  std::ostringstream h;
+  h << "method,n";
+  for (int m = 1; m <= M; ++m)
+    h << ",iqm_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
+  h << ",iqm_sum,lo_sum,hi_sum,iqm_all,lo_all,hi_all";
+  return h.str();
+}
+
+// The probability-of-improvement table of x over every other method of
+// `all` with runs, as IqmTable.
+void ImprovementRows(const std::string& caption, const std::string& lead, int M,
+                     const Normalised& x, const std::vector<Normalised>& all,
+                     std::ostringstream* md, std::ostringstream* csv) {
+  *md << caption << " P(" << x.method << " > Y), the share of pairs of runs ("
+      << x.method << ", Y) in which " << x.method << "'s normalised reward "
+      << "is higher (ties count 1/2) [stratified-bootstrap 95 % interval]; "
+      << "all UAVs: the mean over UAVs. Above 0.5: " << x.method
+      << " tends to do better; an interval that holds 0.5 does not tell "
+      << "them apart.\n\n| Y | n |";
+  for (int m = 1; m <= M; ++m) *md << " UAV " << m << " |";
+  *md << " all UAVs |\n|---|---|";
+  for (int i = 0; i < M + 1; ++i) *md << "---|";
+  *md << "\n";
+  for (const Normalised& y : all) {
+    if (y.method == x.method || y.runs == 0) continue;
+    *md << "| " << y.method << " | " << y.runs << " |";
+    *csv << lead << y.method << "," << y.runs;
+    auto cell = [&](const TaskScores& a, const TaskScores& b) {
+      IntervalEstimate e;
+      if (!ProbabilityOfImprovementCi(a, b, BootstrapOptions{}, &e).ok()) {
+        *md << " - |";
+        *csv << ",,,";
+        return;
+      }
+      *md << " " << Interval(e) << " |";
+      *csv << "," << e.point << "," << e.lo << "," << e.hi;
+    };
+    for (int m = 0; m < M; ++m) cell({x.uav[m]}, {y.uav[m]});
+    cell(x.uav, y.uav);
+    *md << "\n";
+    *csv << "\n";
+  }
+}
+
+std::string ImprovementCsvHeader(int M) {
+  std::ostringstream h;
+  h << "y,n";
+  for (int m = 1; m <= M; ++m)
+    h << ",p_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
+  h << ",p_all,lo_all,hi_all";
+  return h.str();
+}
+
+// The method the improvement tables compare: ga-matr if it has runs, else
+// the grid's first algorithm; null if neither has.
+const Normalised* Subject(const Grid& g, const std::vector<Normalised>& all) {
+  for (const Normalised& n : all) {
+    if (n.method == "ga-matr" && n.runs > 0) return &n;
+  }
+  for (const Normalised& n : all) {
+    if (n.runs > 0 && n.method == g.algos.front()) return &n;
+  }
+  return nullptr;
+}
+
+void Write(const std::string& base, const std::ostringstream& md,
+           const std::ostringstream& csv) {
   std::ofstream(base + ".md") << md.str();
   std::ofstream(base + ".csv") << csv.str();
   std::cout << md.str() << "\n";
 }
 
-void ImprovementTable(const std::string& out, const std::string& scenario,
-                      int M, const Normalised& x,
-                      const std::vector<Normalised>& all) {
-  std::ostringstream md, csv;
-  md << "Probability of improvement, " << scenario << ": P(" << x.method
-     << " > Y), the share of pairs of runs (" << x.method << ", Y) in "
-     << "which " << x.method << "'s normalised reward is higher (ties "
-     << "count 1/2) [stratified-bootstrap 95 % interval]; all UAVs: the "
-     << "mean over UAVs. Above 0.5: " << x.method << " tends to do better; "
-     << "an interval that holds 0.5 does not tell them apart.\n\n| Y | n |";
-  csv << "y,n";
-  for (int m = 1; m <= M; ++m) {
-    md << " UAV " << m << " |";
-    csv << ",p_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
+// Scores divided per UAV by `scale` (the sum by the sum of scale).
+void AddScores(const std::vector<double>& reward,
+               const std::vector<double>& scale, Normalised* n) {
+  double s = 0, scale_sum = 0;
+  for (size_t m = 0; m < scale.size(); ++m) {
+    n->uav[m].push_back(reward[m] / scale[m]);
+    s += reward[m];
+    scale_sum += scale[m];
   }
-  md << " all UAVs |\n|---|---|";
-  csv << ",p_all,lo_all,hi_all\n";
-  for (int i = 0; i < M + 1; ++i) md << "---|";
-  md << "\n";
-  for (const Normalised& y : all) {
-    if (y.method == x.method || y.runs == 0) continue;
-    md << "| " << y.method << " | " << y.runs << " |";
-    csv << y.method << "," << y.runs;
-    auto cell = [&](const TaskScores& a, const TaskScores& b) {
-      IntervalEstimate e;
-      if (!ProbabilityOfImprovementCi(a, b, BootstrapOptions{}, &e).ok()) {
-        md << " - |";
-        csv << ",,,";
-        return;
-      }
-      md << " " << Interval(e) << " |";
-      csv << "," << e.point << "," << e.lo << "," << e.hi;
-    };
-    for (int m = 0; m < M; ++m) cell({x.uav[m]}, {y.uav[m]});
-    cell(x.uav, y.uav);
-    md << "\n";
-    csv << "\n";
+  n->sum.push_back(s / scale_sum);
+  ++n->runs;
+}
+
+// "eval_<mode>: v1 v2 ..." of a gamatr-train --evaluate output, M values.
+bool ReadEvaluation(const std::string& path, const std::string& mode, int M,
+                    std::vector<double>* r) {
+  std::ifstream in(path);
+  const std::string key = "eval_" + mode + ":";
+  for (std::string line; std::getline(in, line);) {
+    if (line.compare(0, key.size(), key) != 0) continue;
+    std::istringstream ss(line.substr(key.size()));
+    r->clear();
+    for (double v; ss >> v;) r->push_back(v);
+    return static_cast<int>(r->size()) == M;
   }
-  const std::string base = out + "/report/improvement-" + scenario;
-  std::ofstream(base + ".md") << md.str();
-  std::ofstream(base + ".csv") << csv.str();
-  std::cout << md.str() << "\n";
+  return false;
 }
 
 }  // namespace
@@ -134,11 +183,9 @@ Status RobustReport(const Grid& g, const std::string& out,
     return Status::Ok();
   }
   std::vector<double> scale(M, 0.0);
-  double scale_sum = 0;
   for (const Final& f : ref) {
     for (int m = 0; m < M; ++m) scale[m] += f.reward[m] / ref.size();
   }
-  for (double s : scale) scale_sum += s;
   std::vector<std::string> methods = kPolicies;
   methods.insert(methods.end(), g.algos.begin(), g.algos.end());
   std::vector<Normalised> all;
@@ -146,28 +193,26 @@ Status RobustReport(const Grid& g, const std::string& out,
     Normalised n;
     n.method = method;
     n.uav.resize(M);
-    for (const Final& f : FinalsOf(g, out, scenario, method, M, last)) {
-      double s = 0;
-      for (int m = 0; m < M; ++m) {
-        n.uav[m].push_back(f.reward[m] / scale[m]);
-        s += f.reward[m];
-      }
-      n.sum.push_back(s / scale_sum);
-      ++n.runs;
-    }
+    for (const Final& f : FinalsOf(g, out, scenario, method, M, last))
+      AddScores(f.reward, scale, &n);
     all.push_back(std::move(n));
   }
-  ScoreTable(out, scenario, M, all);
+  std::ostringstream md, csv;
+  csv << IqmCsvHeader(M) << "\n";
+  IqmTable(std::string("Normalised final reward, ") + scenario +
+               ": each run's reward per UAV divided by " + kReference +
+               "'s mean for that UAV (the sum by its summed reward); IQM "
+               "over runs [stratified-bootstrap 95 % interval]; all UAVs: "
+               "the IQM over every (run, UAV) score, tasks = UAVs.",
+           "", M, all, &md, &csv);
+  Write(out + "/report/robust-" + scenario, md, csv);
   written->push_back("robust-" + scenario + ".md");
-  const Normalised* x = nullptr;
-  for (const Normalised& n : all) {
-    if (n.method == "ga-matr" && n.runs > 0) x = &n;
-  }
-  for (const Normalised& n : all) {
-    if (!x && n.runs > 0 && n.method == g.algos.front()) x = &n;
-  }
-  if (x) {
-    ImprovementTable(out, scenario, M, *x, all);
+  if (const Normalised* x = Subject(g, all)) {
+    std::ostringstream imd, icsv;
+    icsv << ImprovementCsvHeader(M) << "\n";
+    ImprovementRows("Probability of improvement, " + scenario + ":", "", M, *x,
+                    all, &imd, &icsv);
+    Write(out + "/report/improvement-" + scenario, imd, icsv);
     written->push_back("improvement-" + scenario + ".md");
   }
   // The performance profile over tau in [0, 1.5].
@@ -182,6 +227,113 @@ Status RobustReport(const Grid& g, const std::string& out,
   }
   GAMATR_RETURN_IF_ERROR(PlotProfile(out, scenario, names, tau, share));
   written->push_back("profile-" + scenario + ".png");
+  return Status::Ok();
+}
+
+Status EvaluationReport(const Grid& g, const std::string& out,
+                        const std::string& scenario, int M, int episodes,
+                        std::vector<std::string>* written) {
+  auto policy_reward = [&](const std::string& p, std::vector<double>* r) {
+    Final f;
+    if (!FinalOfRollout(
+            PolicyEvalDir(out, scenario, p, episodes) + "/rollout.txt", M, &f))
+      return false;
+    *r = f.reward;
+    return true;
+  };
+  std::vector<double> scale;
+  if (!policy_reward(kReference, &scale)) {
+    std::printf("report: %s: no %s evaluation, no evaluation scores\n",
+                scenario.c_str(), kReference);
+    return Status::Ok();
+  }
+  const std::vector<std::string> modes = {"deterministic", "sampled"};
+  // [mode][method], and the raw rewards [mode][method][UAV][run].
+  std::vector<std::vector<Normalised>> all(modes.size());
+  std::vector<std::vector<TaskScores>> raw(modes.size());
+  for (size_t k = 0; k < modes.size(); ++k) {
+    for (const auto& p : kPolicies) {
+      Normalised n;
+      n.method = p;
+      n.uav.resize(M);
+      raw[k].emplace_back(M);
+      std::vector<double> r;
+      if (policy_reward(p, &r)) {
+        AddScores(r, scale, &n);
+        for (int m = 0; m < M; ++m) raw[k].back()[m].push_back(r[m]);
+      }
+      all[k].push_back(std::move(n));
+    }
+    for (const auto& algo : g.algos) {
+      Normalised n;
+      n.method = algo;
+      n.uav.resize(M);
+      raw[k].emplace_back(M);
+      for (uint64_t seed : g.seeds) {
+        const std::string dir =
+            RunEvalDir(RunDir(out, scenario, algo, seed), episodes);
+        std::vector<double> r;
+        if (!fs::exists(dir + "/done") ||
+            !ReadEvaluation(dir + "/eval.txt", modes[k], M, &r))
+          continue;
+        AddScores(r, scale, &n);
+        for (int m = 0; m < M; ++m) raw[k].back()[m].push_back(r[m]);
+      }
+      all[k].push_back(std::move(n));
+    }
+  }
+  std::ostringstream md, csv, imd, icsv;
+  md << "Evaluation, " << scenario << ": each run's final checkpoint on "
+     << episodes << " evaluation episodes (seed " << rl::kEvalSeed
+     << "), its actions sampled and deterministic (each head's mode); the "
+     << "built-in policies on the same episodes (one rollout each, the same "
+     << "in both modes). " << kReference << " there:";
+  for (int m = 0; m < M; ++m) {
+    char v[32];
+    std::snprintf(v, sizeof v, "%.1f", scale[m]);
+    md << (m ? "," : "") << " UAV " << m + 1 << " " << v;
+  }
+  md << ".\n\nReward per episode, mean ± 95 % CI over seeds:\n\n| method | n |";
+  for (int m = 1; m <= M; ++m)
+    for (const auto& mode : modes) md << " UAV " << m << " " << mode << " |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < M * modes.size(); ++i) md << "---|";
+  md << "\n";
+  for (size_t i = 0; i < all[0].size(); ++i) {
+    md << "| " << all[0][i].method << " | " << all[0][i].runs << " |";
+    for (int m = 0; m < M; ++m)
+      for (size_t k = 0; k < modes.size(); ++k)
+        md << " " << Cell(MeanWithCi95(raw[k][i][m]), 1) << " |";
+    md << "\n";
+  }
+  md << "\n";
+  csv << "mode," << IqmCsvHeader(M) << "\n";
+  icsv << "mode," << ImprovementCsvHeader(M) << "\n";
+  for (size_t k = 0; k < modes.size(); ++k) {
+    IqmTable("Normalised, " + modes[k] +
+                 ": each run's reward per UAV on "
+                 "those episodes divided by " +
+                 kReference +
+                 "'s (the sum by "
+                 "its summed reward); IQM over runs [stratified-bootstrap "
+                 "95 % interval]; all UAVs: tasks = UAVs.",
+             modes[k] + ",", M, all[k], &md, &csv);
+    md << "\n";
+    if (const Normalised* x = Subject(g, all[k])) {
+      ImprovementRows("Probability of improvement, " + scenario +
+                          ", the "
+                          "evaluation episodes, " +
+                          modes[k] + ":",
+                      modes[k] + ",", M, *x, all[k], &imd, &icsv);
+      imd << "\n";
+    }
+  }
+  Write(out + "/report/evaluation-" + scenario, md, csv);
+  written->push_back("evaluation-" + scenario + ".md");
+  if (!imd.str().empty()) {
+    Write(out + "/report/improvement-eval-" + scenario, imd, icsv);
+    written->push_back("improvement-eval-" + scenario + ".md");
+  }
   return Status::Ok();
 }
 

@@ -22,6 +22,7 @@
 #include "rl/imitation.h"
 #include "rl/learner.h"
 #include "rl/policy_weights.h"
+#include "rl/rollout.h"
 #include "rl/source.h"
 
 using gamatr::Status;
@@ -32,10 +33,6 @@ namespace {
 
 using gamatr::tool::Check;
 using gamatr::tool::Failure;
-
-// The evaluation episodes' seed unless --eval-seed: far from the training
-// seeds (1, 2, ...), so no evaluation world is a training world.
-constexpr uint64_t kEvalSeed = 1000003;
 
 // Mean episode reward per agent over `episodes` whole episodes (one per
 // env) of the evaluation seed, every agent playing its actor (sampled, or
@@ -229,7 +226,7 @@ struct TrainFlags {
   uint64_t seed = 1;
   std::string against, deviation, br_init = "own";
   int br_uav = 0, eval_episodes = 8;
-  uint64_t eval_seed = kEvalSeed;
+  uint64_t eval_seed = rl::kEvalSeed;
   std::string trace_path, episodes_path;
   int trace_steps = 25;
   bool evaluate = false;
