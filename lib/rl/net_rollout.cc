@@ -120,7 +120,7 @@ Status NetRollout::Collect(int64_t iteration, int64_t version,
   b->policy_version = version;
   b->episode_length = p.T_max;
   for (int e = 0; e < K; ++e) {
-    const RolloutWindow we = opt_.stagger ? Window(iteration, e) : w;
+    const RolloutWindow we = Window(iteration, e);
     const bool continues =
         primed_ && env.episode(e) == we.episode && env.step(e) == we.first_step;
     if (we.first_step == 0)
