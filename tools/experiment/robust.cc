@@ -81,9 +81,10 @@ std::string IqmCsvHeader(int M) {
 
 // The probability-of-improvement table of x over every other method of
 // `all` with runs, as IqmTable.
-void ImprovementRows(const std::string& caption, const std::string& lead, int M,
-                     const Normalised& x, const std::vector<Normalised>& all,
-                     std::ostringstream* md, std::ostringstream* csv) {
+void ImprovementTable(const std::string& caption, const std::string& lead,
+                      int M, const Normalised& x,
+                      const std::vector<Normalised>& all,
+                      std::ostringstream* md, std::ostringstream* csv) {
   *md << caption << " P(" << x.method << " > Y), the share of pairs of runs ("
       << x.method << ", Y) in which " << x.method << "'s normalised reward "
       << "is higher (ties count 1/2) [stratified-bootstrap 95 % interval]; "
@@ -210,8 +211,8 @@ Status RobustReport(const Grid& g, const std::string& out,
   if (const Normalised* x = Subject(g, all)) {
     std::ostringstream imd, icsv;
     icsv << ImprovementCsvHeader(M) << "\n";
-    ImprovementRows("Probability of improvement, " + scenario + ":", "", M, *x,
-                    all, &imd, &icsv);
+    ImprovementTable("Probability of improvement, " + scenario + ":", "", M, *x,
+                     all, &imd, &icsv);
     Write(out + "/report/improvement-" + scenario, imd, icsv);
     written->push_back("improvement-" + scenario + ".md");
   }
@@ -320,11 +321,11 @@ Status EvaluationReport(const Grid& g, const std::string& out,
              modes[k] + ",", M, all[k], &md, &csv);
     md << "\n";
     if (const Normalised* x = Subject(g, all[k])) {
-      ImprovementRows("Probability of improvement, " + scenario +
-                          ", the "
-                          "evaluation episodes, " +
-                          modes[k] + ":",
-                      modes[k] + ",", M, *x, all[k], &imd, &icsv);
+      ImprovementTable("Probability of improvement, " + scenario +
+                           ", the "
+                           "evaluation episodes, " +
+                           modes[k] + ":",
+                       modes[k] + ",", M, *x, all[k], &imd, &icsv);
       imd << "\n";
     }
   }
