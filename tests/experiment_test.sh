@@ -136,7 +136,7 @@ check "br-of no other row" bash -c "! grep -q '^| ippo |' '$out/report/exploitab
 # evaluation episodes. hatrpo's deterministic UAV 1 IQM (2 seeds: the mean)
 # is the mean of its evaluations over greedy-search's on those episodes; a
 # second report evaluates none again.
-"$X" report "$out" --evaluate --eval-episodes 2 > "$work/ev.log" 2>&1
+"$X" report "$out" --evaluate --evaluate-episodes 2 > "$work/ev.log" 2>&1
 check "evaluate exit" test $? -eq 0
 check "evaluate jobs" grep -q '^evaluation: 8 evaluations of 2 episodes (seed 1000003)' "$work/ev.log"
 check "evaluate policy rollout" grep -q '^policy: greedy-search .* episodes=2  seed=1000003' "$runs/greedy-search/eval-e2/rollout.txt"
@@ -151,7 +151,7 @@ check "evaluation greedy-search is 1" test "$(ecol "$e" sampled greedy-search iq
 check "evaluation rewards table" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ \|){4}$' "$out/report/evaluation-paper-2x8.md"
 check "evaluation improvement" grep -qE '^deterministic,ippo,2,[0-9.]+,' "$out/report/improvement-eval-paper-2x8.csv"
 check "evaluation listed" grep -q 'evaluation-paper-2x8.md, improvement-eval-paper-2x8.md' "$work/ev.log"
-"$X" report "$out" --evaluate --eval-episodes 2 > "$work/ev2.log" 2>&1
+"$X" report "$out" --evaluate --evaluate-episodes 2 > "$work/ev2.log" 2>&1
 check "evaluation second report evaluates none" bash -c "! grep -q '^evaluation:' '$work/ev2.log'"
 
 # A rerun naming more seeds extends the grid: only the new seed's runs are
@@ -228,7 +228,7 @@ for s in 1 2 3; do
   d="$fake/runs/paper-2x8/matr/s$s/eval-e2"; mkdir -p "$d"; touch "$d/done"
   printf 'eval_sampled: 1 4\neval_deterministic: %s 4\n' "$(echo "2 4 9" | cut -d' ' -f$s)" > "$d/eval.txt"
 done
-"$X" report "$fake" --last 5 --evaluate --eval-episodes 2 > "$work/fake-ev.log" 2>&1
+"$X" report "$fake" --last 5 --evaluate --evaluate-episodes 2 > "$work/fake-ev.log" 2>&1
 check "hand evaluation exit" test $? -eq 0
 check "hand evaluation runs none" bash -c "! grep -q '^evaluation:' '$work/fake-ev.log'"
 check "hand evaluation deterministic" grep -q '^deterministic,matr,3,2.5,[0-9.]*,[0-9.]*,1,1,1,1.5,' "$fake/report/evaluation-paper-2x8.csv"
@@ -274,6 +274,8 @@ bad "br algo" "--br-algo: unknown 'x'" report "$out" --exploitability --br-algo 
 bad "br kinds" "--br-kinds: unknown 'x' (own, fresh, deviations)" report "$out" --exploitability --br-kinds own,x
 bad "br of" "--br-of: 'x' is not one of the grid's algorithms" report "$out" --exploitability --br-of hatrpo,x
 bad "br of alone" "--br-of: needs --exploitability" report "$out" --br-of hatrpo
+bad "evaluate episodes" "--evaluate-episodes: must be >= 1" report "$out" --evaluate --evaluate-episodes 0
+bad "evaluate episodes alone" "--evaluate-episodes: needs --evaluate" report "$out" --evaluate-episodes 4
 
 echo "$pass passed, $fails failed"
 ((fails == 0))

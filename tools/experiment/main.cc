@@ -347,6 +347,16 @@ void Table(const Grid& g, const std::string& out, const std::string& scenario,
   std::cout << md.str() << "\n";
 }
 
+// --evaluate: every run's final policy and every built-in policy on the
+// same `episodes` evaluation episodes. 32 by default: at 8 the last
+// mover's normalised IQM moved by up to 0.026 against 32 on the same runs
+// (docs/benchmarks.md, "The final policies on the same evaluation
+// episodes").
+struct EvalOptions {
+  bool enabled = false;
+  int episodes = 32;
+};
+
 struct BrOptions {
   bool enabled = false;
   // The best-response learner: "own" continues the run's own algorithm from
@@ -667,7 +677,7 @@ void ExploitabilityTable(const Grid& g, const std::string& out,
 }
 
 // last_arg: iterations averaged per run; 0: DefaultLast.
-int Report(const std::string& out, int last_arg, bool evaluate,
+int Report(const std::string& out, int last_arg, const EvalOptions& ev,
            const BrOptions& br, const RunOptions& o) {
   const std::string grid_path = out + "/grid.txt";
   std::string text;
@@ -680,8 +690,8 @@ int Report(const std::string& out, int last_arg, bool evaluate,
                            "algorithms (" + grid_path + ")"};
   }
   fs::create_directories(out + "/report");
-  if (evaluate) {
-    const int rc = RunEvaluations(g, out, br.eval_episodes, o);
+  if (ev.enabled) {
+    const int rc = RunEvaluations(g, out, ev.episodes, o);
     if (rc != 0) return rc;
   }
   if (br.enabled) {
@@ -701,8 +711,8 @@ int Report(const std::string& out, int last_arg, bool evaluate,
     Check(RobustReport(g, out, scenario, plan.params.M,
                        last_arg > 0 ? last_arg : DefaultLast(plan), &files),
           1);
-    if (evaluate) {
-      Check(EvaluationReport(g, out, scenario, plan.params.M, br.eval_episodes,
+    if (ev.enabled) {
+      Check(EvaluationReport(g, out, scenario, plan.params.M, ev.episodes,
                              &files),
             1);
     }
@@ -819,18 +829,20 @@ void AddRunFlags(CLI::App* run, GridFlags* f, RunOptions* ro) {
                   "uses base + k % 80 (default 150, at most 151)");
 }
 
-void AddReportFlags(CLI::App* rep, std::string* dir, int* last, bool* evaluate,
+void AddReportFlags(CLI::App* rep, std::string* dir, int* last, EvalOptions* ev,
                     std::string* kinds, std::string* of, BrOptions* br,
                     RunOptions* ro) {
   rep->add_option("DIR", *dir, "grid directory")->required();
   rep->add_option("--last", *last,
                   "iterations averaged per run (default: those of the last "
                   "20 episodes, at least 5)");
-  rep->add_flag("--evaluate", *evaluate,
+  rep->add_flag("--evaluate", ev->enabled,
                 "first evaluate every finished run's checkpoint and every "
-                "built-in policy on the same --eval-episodes episodes, then "
-                "add their normalised scores and probabilities of "
+                "built-in policy on the same --evaluate-episodes episodes, "
+                "then add their normalised scores and probabilities of "
                 "improvement");
+  rep->add_option("--evaluate-episodes", ev->episodes,
+                  "episodes of --evaluate (default 32)");
   rep->add_flag("--exploitability", br->enabled,
                 "first train a best response to every finished run and agent, "
                 "then add the NE-gap table");
@@ -847,8 +859,7 @@ void AddReportFlags(CLI::App* rep, std::string* dir, int* last, bool* evaluate,
   rep->add_option("--br-episodes", br->episodes,
                   "best-response budget in episodes (default 100)");
   rep->add_option("--eval-episodes", br->eval_episodes,
-                  "evaluation episodes of --evaluate and of the best "
-                  "responses (default 8)");
+                  "best response: evaluation episodes (default 8)");
   rep->add_option("--jobs", ro->jobs,
                   "evaluations and best-response runs at a time (default 2)");
   rep->add_option("--bin", ro->bin, "directory of the gamatr binaries");
@@ -864,11 +875,11 @@ int main(int argc, char** argv) {
   BrOptions br;
   std::string dir, br_kinds = "own,deviations", br_of;
   int last = 0;
-  bool evaluate = false;
+  EvalOptions ev;
   CLI::App* run = app.add_subcommand("run", "run (or resume) the grid");
   AddRunFlags(run, &gf, &ro);
   CLI::App* rep = app.add_subcommand("report", "tables and figures of a grid");
-  AddReportFlags(rep, &dir, &last, &evaluate, &br_kinds, &br_of, &br, &ro);
+  AddReportFlags(rep, &dir, &last, &ev, &br_kinds, &br_of, &br, &ro);
   if (const int rc = gamatr::tool::ParseCommandLine(app, argc, argv); rc >= 0)
     return rc;
   try {
@@ -878,7 +889,10 @@ int main(int argc, char** argv) {
       return RunGrid(GridOf(gf, run->count("--distributed") > 0, &ro), gf.out,
                      ro);
     CheckReportFlags(br_kinds, br_of, rep->count("--last") > 0, last, &br);
-    return Report(dir, last, evaluate, br, ro);
+    if (ev.episodes < 1) throw Failure{2, "--evaluate-episodes: must be >= 1"};
+    if (rep->count("--evaluate-episodes") && !ev.enabled)
+      throw Failure{2, "--evaluate-episodes: needs --evaluate"};
+    return Report(dir, last, ev, br, ro);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-experiment: error: %s\n", f.msg.c_str());
     return f.code;
