@@ -122,6 +122,12 @@ check "exploitability table" grep -qE '^\| hatrpo \| 2 \|( -?[0-9.]+ ± [0-9.]+ 
 check "exploitability header" grep -qF '| algo | n | UAV 1 own G % | UAV 1 dev G % | UAV 1 max G % | UAV 2 own G % | UAV 2 dev G % | UAV 2 max G % | NashConv % |' "$out/report/exploitability-paper-2x8.md"
 "$X" report "$out" --exploitability --br-episodes 20 --eval-episodes 2 > "$work/br2.log" 2>&1
 check "exploitability second report trains none" bash -c "! grep -q '^exploitability:' '$work/br2.log'"
+# Another number of evaluation episodes makes the responses again: none
+# done on 2 is reported as done on 3.
+"$X" report "$out" --exploitability --br-kinds deviations --eval-episodes 3 > "$work/br-e3.log" 2>&1
+check "exploitability on other episodes exit" test $? -eq 0
+check "exploitability on other episodes redoes the deviations" grep -q '^exploitability: 32 responses (0 trained: own, 100 episodes each; 32 built-in deviations)' "$work/br-e3.log"
+check "exploitability on other episodes evaluates on 3" grep -q '^best_response: uav 2 against .* (3 episodes, seed 1000003)$' "$runs/ippo/s1/dev-greedy-uav2/train.log"
 # --br-of: fresh responses to hatrpo's runs only; the table has its row
 # alone, and ippo's runs get no response.
 "$X" report "$out" --exploitability --br-kinds fresh --br-of hatrpo --br-episodes 20 --eval-episodes 2 > "$work/br3.log" 2>&1
@@ -197,7 +203,7 @@ for s in 1 2 3; do
 done
 # NashConv: per seed (0.1 s + 0.01) x 1 over the summed reward 2: 5.5, 10.5,
 # 15.5 %: 10.5 +- 4.3027 * 5 / sqrt(3) = 12.42.
-"$X" report "$fake" --last 5 --exploitability --br-kinds own > "$work/fake-br.log" 2>&1
+"$X" report "$fake" --last 5 --exploitability --br-kinds own --eval-episodes 2 > "$work/fake-br.log" 2>&1
 check "hand exploitability exit" test $? -eq 0
 check "hand exploitability row" grep -qF '| matr | 3 | 20.0 ± 24.8 | 20.0 ± 24.8 | 1.0 ± 0.0 | 1.0 ± 0.0 | 10.5 ± 12.4 |' "$fake/report/exploitability-paper-2x8.md"
 # With deviations: UAV 2's best (greedy-search) gains 50 %, the others
@@ -212,7 +218,7 @@ for s in 1 2 3; do
     done
   done
 done
-"$X" report "$fake" --last 5 --exploitability --br-kinds own,deviations > "$work/fake-br2.log" 2>&1
+"$X" report "$fake" --last 5 --exploitability --br-kinds own,deviations --eval-episodes 2 > "$work/fake-br2.log" 2>&1
 check "hand exploitability with deviations" grep -qF '| matr | 3 | 20.0 ± 24.8 | -20.0 ± 0.0 | 20.0 ± 24.8 | 1.0 ± 0.0 | 50.0 ± 0.0 | 50.0 ± 0.0 | 35.0 ± 12.4 |' "$fake/report/exploitability-paper-2x8.md"
 
 # The evaluation tables by hand: greedy-search gets 2 and 4 on the

@@ -402,14 +402,33 @@ std::string BrDir(const std::string& run, const BrKind& k, int m) {
   return run + "/" + k.dir + "-uav" + std::to_string(m);
 }
 
+// The evaluation episodes of a finished response's log (its best_response
+// line); 0 if it has none.
+int BrEvalEpisodes(const std::string& log) {
+  std::ifstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("best_response: ", 0) != 0) continue;
+    const size_t at = line.rfind(" (");
+    int n = 0;
+    if (at != std::string::npos &&
+        std::sscanf(line.c_str() + at, " (%d episodes", &n) == 1)
+      return n;
+  }
+  return 0;
+}
+
 // The job of response kind `k` to agent m of `run`; an empty dir if it is
-// done already.
+// done already on br.eval_episodes evaluation episodes (one done on
+// another number is made again).
 Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
           const std::string& algo, uint64_t seed, int m, const BrKind& k,
           const ScenarioPlan& plan, const BrOptions& br, const RunOptions& o) {
   Job j;
   const std::string dir = BrDir(run, k, m);
-  if (fs::exists(dir + "/done")) return j;
+  if (fs::exists(dir + "/done") &&
+      BrEvalEpisodes(dir + "/train.log") == br.eval_episodes)
+    return j;
+  fs::remove(dir + "/done");
   j.dir = dir;
   fs::create_directories(j.dir);
   fs::remove(j.dir + "/train.csv");
