@@ -471,6 +471,20 @@ Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
   return j;
 }
 
+// Runs the report's jobs `parallel` at a time, printing "<what>: k/n done,
+// elapsed hh:mm:ss" as they end; the exit code: 130 if stopped by a signal,
+// 1 if any failed, else 0.
+int RunCounted(std::vector<Job>* todo, int parallel, const char* what) {
+  const size_t total = todo->size();
+  const RunStats st = RunJobs(todo, parallel, [&](double el, int, int done) {
+    std::printf("%s: %d/%zu done, elapsed %s\n", what, done, total,
+                Hms(el).c_str());
+    std::fflush(stdout);
+  });
+  if (st.stopped) return 130;
+  return st.failed ? 1 : 0;
+}
+
 // Best responses of every kind to every finished run, agent by agent
 // (BrDir, started over if killed), `parallel` at a time.
 int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
@@ -504,14 +518,7 @@ int RunBestResponses(const Grid& g, const std::string& out, const BrOptions& br,
       "built-in deviations)\n",
       todo.size(), trained, br.algo.c_str(), br.episodes,
       todo.size() - trained);
-  const size_t total = todo.size();
-  const RunStats st = RunJobs(&todo, o.jobs, [&](double el, int, int done) {
-    std::printf("exploitability: %d/%zu done, elapsed %s\n", done, total,
-                Hms(el).c_str());
-    std::fflush(stdout);
-  });
-  if (st.stopped) return 130;
-  return st.failed ? 1 : 0;
+  return RunCounted(&todo, o.jobs, "exploitability");
 }
 
 // --evaluate: every built-in policy on `episodes` evaluation episodes
@@ -554,16 +561,9 @@ int RunEvaluations(const Grid& g, const std::string& out, int episodes,
     }
   }
   if (todo.empty()) return 0;
-  const size_t total = todo.size();
-  std::printf("evaluation: %zu evaluations of %d episodes (seed %s)\n", total,
-              episodes, seed.c_str());
-  const RunStats st = RunJobs(&todo, o.jobs, [&](double el, int, int done) {
-    std::printf("evaluation: %d/%zu done, elapsed %s\n", done, total,
-                Hms(el).c_str());
-    std::fflush(stdout);
-  });
-  if (st.stopped) return 130;
-  return st.failed ? 1 : 0;
+  std::printf("evaluation: %zu evaluations of %d episodes (seed %s)\n",
+              todo.size(), episodes, seed.c_str());
+  return RunCounted(&todo, o.jobs, "evaluation");
 }
 
 struct BrResult {

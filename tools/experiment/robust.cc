@@ -33,6 +33,41 @@ std::string Interval(const IntervalEstimate& e) {
   return buf;
 }
 
+// One interval cell of a table: e in the Markdown row and its point, lo
+// and hi in the CSV row, or "-" and three empty fields if !ok.
+void IntervalCell(bool ok, const IntervalEstimate& e, std::ostringstream* md,
+                  std::ostringstream* csv) {
+  if (!ok) {
+    *md << " - |";
+    *csv << ",,,";
+    return;
+  }
+  *md << " " << Interval(e) << " |";
+  *csv << "," << e.point << "," << e.lo << "," << e.hi;
+}
+
+// The CSV header of an interval table: `lead`, then `stat`, lo and hi for
+// each UAV and for each of `tails` (e.g. "iqm_uav1,lo_uav1,hi_uav1").
+std::string IntervalCsvHeader(const std::string& lead, const std::string& stat,
+                              int M, const std::vector<std::string>& tails) {
+  std::ostringstream h;
+  h << lead;
+  auto group = [&](const std::string& of) {
+    h << "," << stat << "_" << of << ",lo_" << of << ",hi_" << of;
+  };
+  for (int m = 1; m <= M; ++m) group("uav" + std::to_string(m));
+  for (const std::string& t : tails) group(t);
+  return h.str();
+}
+
+// The headers of IqmTable's and ImprovementTable's CSV rows.
+std::string IqmCsvHeader(int M) {
+  return IntervalCsvHeader("method,n", "iqm", M, {"sum", "all"});
+}
+std::string ImprovementCsvHeader(int M) {
+  return IntervalCsvHeader("y,n", "p", M, {"all"});
+}
+
 Status Iqm(const TaskScores& s, IntervalEstimate* e) {
   return StratifiedBootstrap(
       s, [](const TaskScores& x) { return InterquartileMean(x); },
@@ -54,13 +89,7 @@ void IqmTable(const std::string& caption, const std::string& lead, int M,
     *csv << lead << n.method << "," << n.runs;
     auto cell = [&](const TaskScores& s) {
       IntervalEstimate e;
-      if (n.runs == 0 || !Iqm(s, &e).ok()) {
-        *md << " - |";
-        *csv << ",,,";
-        return;
-      }
-      *md << " " << Interval(e) << " |";
-      *csv << "," << e.point << "," << e.lo << "," << e.hi;
+      IntervalCell(n.runs > 0 && Iqm(s, &e).ok(), e, md, csv);
     };
     for (int m = 0; m < M; ++m) cell({n.uav[m]});
     cell({n.sum});
@@ -68,15 +97,6 @@ void IqmTable(const std::string& caption, const std::string& lead, int M,
     *md << "\n";
     *csv << "\n";
   }
-}
-
-std::string IqmCsvHeader(int M) {
-  std::ostringstream h;
-  h << "method,n";
-  for (int m = 1; m <= M; ++m)
-    h << ",iqm_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
-  h << ",iqm_sum,lo_sum,hi_sum,iqm_all,lo_all,hi_all";
-  return h.str();
 }
 
 // The probability-of-improvement table of x over every other method of
@@ -101,28 +121,15 @@ void ImprovementTable(const std::string& caption, const std::string& lead,
     *csv << lead << y.method << "," << y.runs;
     auto cell = [&](const TaskScores& a, const TaskScores& b) {
       IntervalEstimate e;
-      if (!ProbabilityOfImprovementCi(a, b, BootstrapOptions{}, &e).ok()) {
-        *md << " - |";
-        *csv << ",,,";
-        return;
-      }
-      *md << " " << Interval(e) << " |";
-      *csv << "," << e.point << "," << e.lo << "," << e.hi;
+      IntervalCell(
+          ProbabilityOfImprovementCi(a, b, BootstrapOptions{}, &e).ok(), e, md,
+          csv);
     };
     for (int m = 0; m < M; ++m) cell({x.uav[m]}, {y.uav[m]});
     cell(x.uav, y.uav);
     *md << "\n";
     *csv << "\n";
   }
-}
-
-std::string ImprovementCsvHeader(int M) {
-  std::ostringstream h;
-  h << "y,n";
-  for (int m = 1; m <= M; ++m)
-    h << ",p_uav" << m << ",lo_uav" << m << ",hi_uav" << m;
-  h << ",p_all,lo_all,hi_all";
-  return h.str();
 }
 
 // The method the improvement tables compare: ga-matr if it has runs, else
@@ -157,19 +164,25 @@ void AddScores(const std::vector<double>& reward,
   ++n->runs;
 }
 
-// "eval_<mode>: v1 v2 ..." of a gamatr-train --evaluate output, M values.
-bool ReadEvaluation(const std::string& path, const std::string& mode, int M,
-                    std::vector<double>* r) {
+// The lines "eval_<mode>: v1 v2 ..." of a gamatr-train --evaluate output,
+// M values each, into (*r)[k] for modes[k]; false unless every mode has one.
+bool ReadEvaluations(const std::string& path,
+                     const std::vector<std::string>& modes, int M,
+                     std::vector<std::vector<double>>* r) {
   std::ifstream in(path);
-  const std::string key = "eval_" + mode + ":";
+  r->assign(modes.size(), {});
+  size_t found = 0;
   for (std::string line; std::getline(in, line);) {
-    if (line.compare(0, key.size(), key) != 0) continue;
-    std::istringstream ss(line.substr(key.size()));
-    r->clear();
-    for (double v; ss >> v;) r->push_back(v);
-    return static_cast<int>(r->size()) == M;
+    for (size_t k = 0; k < modes.size(); ++k) {
+      const std::string key = "eval_" + modes[k] + ":";
+      if (line.compare(0, key.size(), key) != 0 || !(*r)[k].empty()) continue;
+      std::istringstream ss(line.substr(key.size()));
+      for (double v; ss >> v;) (*r)[k].push_back(v);
+      if (static_cast<int>((*r)[k].size()) != M) return false;
+      ++found;
+    }
   }
-  return false;
+  return found == modes.size();
 }
 
 }  // namespace
@@ -252,35 +265,36 @@ Status EvaluationReport(const Grid& g, const std::string& out,
   // [mode][method], and the raw rewards [mode][method][UAV][run].
   std::vector<std::vector<Normalised>> all(modes.size());
   std::vector<std::vector<TaskScores>> raw(modes.size());
-  for (size_t k = 0; k < modes.size(); ++k) {
-    for (const auto& p : kPolicies) {
+  // A method's rows in every mode, then its runs' rewards added to them.
+  auto start = [&](const std::string& method) {
+    for (size_t k = 0; k < modes.size(); ++k) {
       Normalised n;
-      n.method = p;
+      n.method = method;
       n.uav.resize(M);
-      raw[k].emplace_back(M);
-      std::vector<double> r;
-      if (policy_reward(p, &r)) {
-        AddScores(r, scale, &n);
-        for (int m = 0; m < M; ++m) raw[k].back()[m].push_back(r[m]);
-      }
       all[k].push_back(std::move(n));
+      raw[k].emplace_back(M);
     }
-    for (const auto& algo : g.algos) {
-      Normalised n;
-      n.method = algo;
-      n.uav.resize(M);
-      raw[k].emplace_back(M);
-      for (uint64_t seed : g.seeds) {
-        const std::string dir =
-            RunEvalDir(RunDir(out, scenario, algo, seed), episodes);
-        std::vector<double> r;
-        if (!fs::exists(dir + "/done") ||
-            !ReadEvaluation(dir + "/eval.txt", modes[k], M, &r))
-          continue;
-        AddScores(r, scale, &n);
-        for (int m = 0; m < M; ++m) raw[k].back()[m].push_back(r[m]);
-      }
-      all[k].push_back(std::move(n));
+  };
+  auto add = [&](size_t k, const std::vector<double>& r) {
+    AddScores(r, scale, &all[k].back());
+    for (int m = 0; m < M; ++m) raw[k].back()[m].push_back(r[m]);
+  };
+  for (const auto& p : kPolicies) {
+    start(p);
+    std::vector<double> r;
+    if (!policy_reward(p, &r)) continue;
+    for (size_t k = 0; k < modes.size(); ++k) add(k, r);  // no modes of its own
+  }
+  for (const auto& algo : g.algos) {
+    start(algo);
+    for (uint64_t seed : g.seeds) {
+      const std::string dir =
+          RunEvalDir(RunDir(out, scenario, algo, seed), episodes);
+      std::vector<std::vector<double>> r;
+      if (!fs::exists(dir + "/done") ||
+          !ReadEvaluations(dir + "/eval.txt", modes, M, &r))
+        continue;
+      for (size_t k = 0; k < modes.size(); ++k) add(k, r[k]);
     }
   }
   std::ostringstream md, csv, imd, icsv;
