@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 
@@ -22,6 +23,35 @@ std::unique_ptr<BatchEnv> OneEnv(const EnvParams& p, uint64_t seed) {
   if (!BatchEnv::Create(o, &env).ok()) return nullptr;
   env->Reset(0, 0);
   return env;
+}
+
+// Agent a's turn at step t: its pairing (satisfying `mask`) into `pairing`
+// and its action into `action`.
+using Turn = std::function<void(int t, int a, const PairingMask& mask,
+                                uint8_t* pairing, AgentAction* action)>;
+
+// Plays env 0 of `env` for T_max steps: every agent's turn in the step's
+// order, its pairing submitted, then the step advanced with every action.
+void PlaySteps(BatchEnv* env, const Turn& turn) {
+  const EnvParams& p = env->params();
+  std::vector<uint8_t> allowed(p.N), pairing(p.N);
+  std::vector<AgentAction> acts(p.M);
+  for (int t = 0; t < p.T_max; ++t) {
+    for (int k = 0; k < p.M; ++k) {
+      const int a = env->Order(0)[k];
+      PairingMask mask;
+      mask.allowed = allowed.data();
+      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
+      AgentAction act;
+      act.agent = a;
+      turn(t, a, mask, pairing.data(), &act);
+      if (::testing::Test::HasFatalFailure()) return;
+      ASSERT_EQ(act.agent, a);
+      acts[a] = act;
+      ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
+    }
+    ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
+  }
 }
 
 TEST(PoliciesTest, UnknownPolicyIsAnError) {
@@ -102,60 +132,51 @@ TEST(PoliciesTest, GreedySearchKeepsTheBestOfUavRatesOverItsGrid) {
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &search).ok());
   const ChannelConsts k(p);
   const AllocOption opts[2] = {AllocOption::kEven, AllocOption::kDistance};
-  std::vector<uint8_t> allowed(p.N), pairing(p.N);
-  std::vector<AgentAction> acts(p.M);
   int checked = 0;
-  for (int t = 0; t < p.T_max; ++t) {
-    for (int m = 0; m < p.M; ++m) {
-      const int a = env->Order(0)[m];
-      PairingMask mask;
-      mask.allowed = allowed.data();
-      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
-      search->Decide(*env, 0, a, mask, pairing.data(), &acts[m]);
-      std::vector<double> gxy;
-      for (int n = 0; n < p.N; ++n) {
-        if (!pairing[n]) continue;
-        gxy.push_back(env->GuPos(0, n)[0]);
-        gxy.push_back(env->GuPos(0, n)[1]);
-      }
-      const int s = static_cast<int>(gxy.size() / 2);
-      const double* me = env->UavPos(0, a);
-      const double reach = p.v_uav_max * p.decision_interval_s;
-      // The search keeps FlyToCentroid's climb or descent.
-      const double z =
-          std::clamp(me[2] + acts[m].velocity[2] * reach, p.z_min_m, p.z_max_m);
-      std::vector<double> work(4 * s), rates(s);
-      double best = -std::numeric_limits<double>::infinity();
-      AgentAction want;
-      for (int ix = -10; ix <= 10; ++ix)
-        for (int iy = -10; iy <= 10; ++iy)
-          for (AllocOption po : opts)
-            for (AllocOption bo : opts) {
-              const double u[3] = {std::clamp(me[0] + ix * reach / 10,
-                                              -p.area_half_m, p.area_half_m),
-                                   std::clamp(me[1] + iy * reach / 10,
-                                              -p.area_half_m, p.area_half_m),
-                                   z};
-              const UavRatesResult r =
-                  UavRates(p, k, u, gxy.data(), s, po, bo, nullptr, nullptr,
-                           work.data(), rates.data());
-              if (r.reward > best) {
-                best = r.reward;
-                want.velocity[0] = ix / 10.0;
-                want.velocity[1] = iy / 10.0;
-                want.power_option = static_cast<int>(po);
-                want.bandwidth_option = static_cast<int>(bo);
-              }
-            }
-      ASSERT_EQ(acts[m].velocity[0], want.velocity[0]) << "t " << t;
-      ASSERT_EQ(acts[m].velocity[1], want.velocity[1]) << "t " << t;
-      ASSERT_EQ(acts[m].power_option, want.power_option) << "t " << t;
-      ASSERT_EQ(acts[m].bandwidth_option, want.bandwidth_option) << "t " << t;
-      checked += s > 1;
-      ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
+  PlaySteps(env.get(), [&](int t, int a, const PairingMask& mask,
+                           uint8_t* pairing, AgentAction* act) {
+    search->Decide(*env, 0, a, mask, pairing, act);
+    std::vector<double> gxy;
+    for (int n = 0; n < p.N; ++n) {
+      if (!pairing[n]) continue;
+      gxy.push_back(env->GuPos(0, n)[0]);
+      gxy.push_back(env->GuPos(0, n)[1]);
     }
-    ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
-  }
+    const int s = static_cast<int>(gxy.size() / 2);
+    const double* me = env->UavPos(0, a);
+    const double reach = p.v_uav_max * p.decision_interval_s;
+    // The search keeps FlyToCentroid's climb or descent.
+    const double z =
+        std::clamp(me[2] + act->velocity[2] * reach, p.z_min_m, p.z_max_m);
+    std::vector<double> work(4 * s), rates(s);
+    double best = -std::numeric_limits<double>::infinity();
+    AgentAction want;
+    for (int ix = -10; ix <= 10; ++ix)
+      for (int iy = -10; iy <= 10; ++iy)
+        for (AllocOption po : opts)
+          for (AllocOption bo : opts) {
+            const double u[3] = {std::clamp(me[0] + ix * reach / 10,
+                                            -p.area_half_m, p.area_half_m),
+                                 std::clamp(me[1] + iy * reach / 10,
+                                            -p.area_half_m, p.area_half_m),
+                                 z};
+            const UavRatesResult r =
+                UavRates(p, k, u, gxy.data(), s, po, bo, nullptr, nullptr,
+                         work.data(), rates.data());
+            if (r.reward > best) {
+              best = r.reward;
+              want.velocity[0] = ix / 10.0;
+              want.velocity[1] = iy / 10.0;
+              want.power_option = static_cast<int>(po);
+              want.bandwidth_option = static_cast<int>(bo);
+            }
+          }
+    ASSERT_EQ(act->velocity[0], want.velocity[0]) << "t " << t;
+    ASSERT_EQ(act->velocity[1], want.velocity[1]) << "t " << t;
+    ASSERT_EQ(act->power_option, want.power_option) << "t " << t;
+    ASSERT_EQ(act->bandwidth_option, want.bandwidth_option) << "t " << t;
+    checked += s > 1;
+  });
   EXPECT_EQ(checked, p.T_max);  // the last mover's many GUs, every step
 }
 
@@ -171,29 +192,20 @@ TEST(PoliciesTest, GreedySearchWithFixedOptionsUsesOnlyThose) {
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:even,even", &even).ok());
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search:distance,even", &dist).ok());
   ASSERT_TRUE(MakeBuiltinPolicy("greedy-search", &full).ok());
-  std::vector<uint8_t> allowed(p.N), pairing(p.N);
-  std::vector<AgentAction> acts(p.M);
   int distance_steps = 0;
-  for (int t = 0; t < p.T_max; ++t) {
-    for (int k = 0; k < p.M; ++k) {
-      const int a = env->Order(0)[k];
-      PairingMask mask;
-      mask.allowed = allowed.data();
-      ASSERT_TRUE(env->Mask(0, a, &mask).ok());
-      AgentAction ae, ad;
-      even->Decide(*env, 0, a, mask, pairing.data(), &ae);
-      dist->Decide(*env, 0, a, mask, pairing.data(), &ad);
-      full->Decide(*env, 0, a, mask, pairing.data(), &acts[k]);
-      EXPECT_EQ(ae.power_option, static_cast<int>(AllocOption::kEven));
-      EXPECT_EQ(ae.bandwidth_option, static_cast<int>(AllocOption::kEven));
-      EXPECT_EQ(ad.power_option, static_cast<int>(AllocOption::kDistance));
-      EXPECT_EQ(ad.bandwidth_option, static_cast<int>(AllocOption::kEven));
-      distance_steps +=
-          acts[k].power_option == static_cast<int>(AllocOption::kDistance);
-      ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
-    }
-    ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
-  }
+  PlaySteps(env.get(), [&](int, int a, const PairingMask& mask,
+                           uint8_t* pairing, AgentAction* act) {
+    AgentAction ae, ad;
+    even->Decide(*env, 0, a, mask, pairing, &ae);
+    dist->Decide(*env, 0, a, mask, pairing, &ad);
+    full->Decide(*env, 0, a, mask, pairing, act);
+    EXPECT_EQ(ae.power_option, static_cast<int>(AllocOption::kEven));
+    EXPECT_EQ(ae.bandwidth_option, static_cast<int>(AllocOption::kEven));
+    EXPECT_EQ(ad.power_option, static_cast<int>(AllocOption::kDistance));
+    EXPECT_EQ(ad.bandwidth_option, static_cast<int>(AllocOption::kEven));
+    distance_steps +=
+        act->power_option == static_cast<int>(AllocOption::kDistance);
+  });
   // The unrestricted search does pick the distance shares: the
   // restriction is a real one.
   EXPECT_GT(distance_steps, 0);
@@ -222,26 +234,16 @@ TEST(PoliciesTest, CompleteFliesAGivenPairingAsDecideDoes) {
     ASSERT_NE(env, nullptr);
     std::unique_ptr<Policy> pol;
     ASSERT_TRUE(MakeResidualBase(name, &pol).ok());
-    std::vector<uint8_t> allowed(p.N), pairing(p.N);
-    std::vector<AgentAction> acts(p.M);
-    for (int t = 0; t < p.T_max; ++t) {
-      for (int k = 0; k < p.M; ++k) {
-        const int a = env->Order(0)[k];
-        PairingMask mask;
-        mask.allowed = allowed.data();
-        ASSERT_TRUE(env->Mask(0, a, &mask).ok());
-        AgentAction d, c;
-        pol->Decide(*env, 0, a, mask, pairing.data(), &d);
-        c.agent = a;
-        ASSERT_TRUE(pol->Complete(*env, 0, a, pairing.data(), &c));
-        for (int j = 0; j < 3; ++j) EXPECT_EQ(c.velocity[j], d.velocity[j]);
-        EXPECT_EQ(c.power_option, d.power_option);
-        EXPECT_EQ(c.bandwidth_option, d.bandwidth_option);
-        ASSERT_TRUE(env->SubmitPairing(0, a, pairing.data()).ok());
-        acts[a] = d;
-      }
-      ASSERT_TRUE(env->Advance(0, acts.data(), p.M).ok());
-    }
+    PlaySteps(env.get(), [&](int, int a, const PairingMask& mask,
+                             uint8_t* pairing, AgentAction* act) {
+      AgentAction c;
+      pol->Decide(*env, 0, a, mask, pairing, act);
+      c.agent = a;
+      ASSERT_TRUE(pol->Complete(*env, 0, a, pairing, &c));
+      for (int j = 0; j < 3; ++j) EXPECT_EQ(c.velocity[j], act->velocity[j]);
+      EXPECT_EQ(c.power_option, act->power_option);
+      EXPECT_EQ(c.bandwidth_option, act->bandwidth_option);
+    });
     // A pairing of nobody (which no mask allows) still gives a finite
     // action: hover, even shares.
     std::vector<uint8_t> none(p.N, 0);
