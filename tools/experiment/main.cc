@@ -425,10 +425,10 @@ Job BrJob(const Grid& g, const std::string& run, const std::string& scenario,
           const ScenarioPlan& plan, const BrOptions& br, const RunOptions& o) {
   Job j;
   const std::string dir = BrDir(run, k, m);
-  if (fs::exists(dir + "/done") &&
-      BrEvalEpisodes(dir + "/train.log") == br.eval_episodes)
-    return j;
-  fs::remove(dir + "/done");
+  if (fs::exists(dir + "/done")) {
+    if (BrEvalEpisodes(dir + "/train.log") == br.eval_episodes) return j;
+    fs::remove(dir + "/done");
+  }
   j.dir = dir;
   fs::create_directories(j.dir);
   fs::remove(j.dir + "/train.csv");
@@ -804,8 +804,12 @@ Grid GridOf(const GridFlags& f, bool distributed, RunOptions* ro) {
 
 // `report`'s best-response flags, checked (usage errors exit 2).
 void CheckReportFlags(const std::string& kinds, const std::string& of,
-                      bool last_given, int last, BrOptions* br) {
+                      bool last_given, int last, bool eval_episodes_given,
+                      const EvalOptions& ev, BrOptions* br) {
   if (last_given && last < 1) throw Failure{2, "--last: must be >= 1"};
+  if (ev.episodes < 1) throw Failure{2, "--evaluate-episodes: must be >= 1"};
+  if (eval_episodes_given && !ev.enabled)
+    throw Failure{2, "--evaluate-episodes: needs --evaluate"};
   br->of = SplitComma(of);
   if (!br->of.empty() && !br->enabled)
     throw Failure{2, "--br-of: needs --exploitability"};
@@ -907,10 +911,8 @@ int main(int argc, char** argv) {
     if (*run)
       return RunGrid(GridOf(gf, run->count("--distributed") > 0, &ro), gf.out,
                      ro);
-    CheckReportFlags(br_kinds, br_of, rep->count("--last") > 0, last, &br);
-    if (ev.episodes < 1) throw Failure{2, "--evaluate-episodes: must be >= 1"};
-    if (rep->count("--evaluate-episodes") && !ev.enabled)
-      throw Failure{2, "--evaluate-episodes: needs --evaluate"};
+    CheckReportFlags(br_kinds, br_of, rep->count("--last") > 0, last,
+                     rep->count("--evaluate-episodes") > 0, ev, &br);
     return Report(dir, last, ev, br, ro);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gamatr-experiment: error: %s\n", f.msg.c_str());
